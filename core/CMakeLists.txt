@@ -1,0 +1,42 @@
+# The forceguide C++ core: a static library (standard library only), its GoogleTest suite and
+# its benchmark. Built on its own (`cmake -S core`) for the C++ tests, or as part of the Python
+# package by the top-level CMakeLists.txt.
+cmake_minimum_required(VERSION 3.18)
+project(forceguide_core LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(FORCEGUIDE_BUILD_TESTS "Build the GoogleTest suite" OFF)
+option(FORCEGUIDE_BUILD_BENCH "Build the C++ benchmark" OFF)
+option(FORCEGUIDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(FORCEGUIDE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+file(GLOB FORCEGUIDE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(forceguide_core STATIC ${FORCEGUIDE_SOURCES})
+target_include_directories(forceguide_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(forceguide_core PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror)
+
+if(FORCEGUIDE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB FORCEGUIDE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cpp)
+  add_executable(forceguide_tests ${FORCEGUIDE_TESTS})
+  target_link_libraries(forceguide_tests PRIVATE forceguide_core GTest::gtest GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(forceguide_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+if(FORCEGUIDE_BUILD_BENCH)
+  add_executable(forceguide_bench ${CMAKE_CURRENT_SOURCE_DIR}/bench/bench_controller.cpp)
+  target_link_libraries(forceguide_bench PRIVATE forceguide_core)
+endif()

@@ -1,0 +1,47 @@
+// MotionAssistance (thesis section 4.5.3, eqs. 4.18-4.19): the platform behaves as a virtual
+// mass-damper in translation and an inertia-damper in rotation.
+#pragma once
+
+#include "forceguide/types.hpp"
+
+namespace forceguide {
+
+struct MotionAssistanceParams {
+  double m_ttf = 10.0;  ///< M_TTF, virtual mass [kg] (table 4.2).
+  double d_ttf = 9.0;   ///< D_TTF, translational damping [kg/s] (table 4.2).
+  double j_rtf = 5.0;   ///< J_RTF, virtual inertia [kg m^2] (table 4.2).
+  double d_rtf = 30.0;  ///< D_RTF, rotational damping [kg m^2/s] (table 4.2).
+  double v_max = 0.5;   ///< Vymax, translational speed limit [m/s] (table 4.2).
+  double w_max = 1.0;   ///< rotational speed limit [rad/s] (thesis: not given).
+
+  void validate() const;
+};
+
+class MotionAssistance {
+ public:
+  explicit MotionAssistance(const MotionAssistanceParams& params);
+
+  /// Exact zero-order-hold discretisation of V/F = 1/(M s + D) and W/T = 1/(J s + D_r): stable
+  /// and exact for any dt > 0, also with D = 0. Mode 1 drives vx from fx, Mode 2 vy from fy,
+  /// Mode 3 only rotates; the rotation from tz is computed in every mode (the Supervisor keeps
+  /// the ICR on the mode's line). Speeds saturate at v_max and w_max, with the state clamped so
+  /// that a long push does not wind up.
+  Twist step(Mode mode, const Wrench& wrench, double dt);
+  void reset();
+
+  double speed() const { return speed_; }          ///< along the mode's axis [m/s]
+  double yaw_rate() const { return yaw_rate_; }    ///< [rad/s]
+  bool saturated() const { return saturated_; }
+  const MotionAssistanceParams& params() const { return params_; }
+
+ private:
+  MotionAssistanceParams params_;
+  double speed_ = 0.0;
+  double yaw_rate_ = 0.0;
+  bool saturated_ = false;
+};
+
+/// One exact ZOH step of x' = (u - d x) / m over dt.
+double first_order_step(double x, double u, double m, double d, double dt);
+
+}  // namespace forceguide

@@ -1,0 +1,40 @@
+// Supervisor (annex B, intelligent_walker_supervisor): keeps the ICR on the line of the current
+// mode and holds the mode's default wheel orientation when the twist is zero.
+#pragma once
+
+#include "forceguide/geometry.hpp"
+#include "forceguide/kinematics.hpp"
+#include "forceguide/types.hpp"
+
+namespace forceguide {
+
+struct SupervisorParams {
+  /// Mode 1 keeps the ICR on the lateral axis at |y| >= this (outside the chassis, in the
+  /// triangular regions of fig. 4.2) [m] (thesis: not given).
+  double mode1_min_turn_radius = 0.5;
+  /// Mode 2: the ICR on the longitudinal axis at |x| >= this [m] (thesis: not given).
+  double mode2_min_turn_radius = 0.5;
+  double zero_speed = 1e-4;      ///< |v| [m/s] and |wz| [rad/s] below which the twist is zero.
+
+  void validate() const;
+};
+
+class Supervisor {
+ public:
+  Supervisor(const Geometry& geometry, const SupervisorParams& params);
+
+  /// Mode 1: vy = 0, |wz| <= |vx| / R1. Mode 2: vx = 0, |wz| <= |vy| / R2. Mode 3: vx = vy = 0.
+  Twist constrain(Mode mode, const Twist& twist) const;
+  bool is_zero(const Twist& twist) const;
+  /// Mode 1 parallel to x, Mode 2 parallel to y, Mode 3 tangent to the circle through the axes;
+  /// each inside its wheel's steering range.
+  const WheelArray& default_steer(Mode mode) const;
+
+  const SupervisorParams& params() const { return params_; }
+
+ private:
+  SupervisorParams params_;
+  std::array<WheelArray, 3> default_steer_{};
+};
+
+}  // namespace forceguide

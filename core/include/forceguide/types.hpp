@@ -1,0 +1,60 @@
+// Shared plain types of the forceguide core.
+//
+// Frame convention (ROS REP-103): origin P at the chassis centre, x forward, y left, z up.
+// The thesis writes forces with y forward and x to the right (its F'_APPy drives V_x); the
+// mapping into REP-103 is made once, in wrench_estimator.cpp (thesis F'_APPy = fx,
+// F'_APPx = -fy), and derived in docs/physics.md.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace forceguide {
+
+/// Number of steerable wheels on AZIMUT-3. Every array of four follows the documented order:
+/// 0 front-left, 1 rear-left, 2 rear-right, 3 front-right.
+inline constexpr std::size_t kNumWheels = 4;
+
+using WheelArray = std::array<double, kNumWheels>;
+
+struct Vec2 {
+  double x = 0.0;
+  double y = 0.0;
+};
+
+/// Planar twist of the chassis at P, in the robot frame [m/s, m/s, rad/s].
+struct Twist {
+  double vx = 0.0;
+  double vy = 0.0;
+  double wz = 0.0;
+};
+
+/// Planar wrench applied by the user, reduced to P, in the robot frame [N, N, N m].
+struct Wrench {
+  double fx = 0.0;
+  double fy = 0.0;
+  double tz = 0.0;
+};
+
+/// Locomotion modes of AZIMUT-3 (thesis section 4.4, fig. 4.2).
+enum class Mode : std::uint8_t {
+  kForward = 1,   ///< Mode 1: ICR on the lateral axis, moves like a shopping cart (vx, wz).
+  kLateral = 2,   ///< Mode 2: ICR on the longitudinal axis, moves sideways (vy, wz).
+  kRotation = 3,  ///< Mode 3: ICR at the centre, rotates in place (wz).
+};
+
+/// One sample of the wheel states, as the DEAs and wheel encoders give them.
+struct Frame {
+  WheelArray steer_torque{};  ///< T'_{0->i}: torque of the steering actuator on wheel i about +z [N m].
+  WheelArray steer_angle{};   ///< beta_i: rolling direction of wheel i from +x, CCW [rad].
+  WheelArray wheel_speed{};   ///< phi_dot_i: wheel angular speed, positive rolls along beta_i [rad/s].
+};
+
+/// Per-wheel set points sent to the motion control.
+struct WheelCommand {
+  WheelArray steer_angle{};  ///< [rad], always inside the wheel's steering range.
+  WheelArray wheel_speed{};  ///< [rad/s].
+};
+
+}  // namespace forceguide

@@ -1,0 +1,134 @@
+#include "forceguide/controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+void ControllerOptions::validate() const {
+  detail::require_positive(standstill_speed, "ControllerOptions.standstill_speed");
+  detail::require_positive(standstill_yaw_rate, "ControllerOptions.standstill_yaw_rate");
+  if (!(steer_tolerance > 0.0 && steer_tolerance <= 3.14159265358979323846))
+    detail::fail("ControllerOptions.steer_tolerance", "in (0, pi]", steer_tolerance);
+}
+
+void ControllerParams::validate() const {
+  geometry.validate();
+  estimator.validate();
+  mode_selector.validate();
+  motion_assistance.validate();
+  push_intent.validate();
+  kinematics.validate();
+  supervisor.validate();
+  options.validate();
+}
+
+namespace {
+bool all_finite(const WheelArray& values) {
+  return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+}
+}  // namespace
+
+Controller::Controller(const ControllerParams& params)
+    : params_(params),
+      estimator_(params.geometry, params.estimator),
+      mode_selector_(params.mode_selector),
+      motion_assistance_(params.motion_assistance),
+      push_intent_(params.push_intent),
+      kinematics_(params.geometry, params.kinematics),
+      supervisor_(params.geometry, params.supervisor) {
+  params_.validate();
+  reset();
+}
+
+void Controller::reset() {
+  estimator_.reset();
+  mode_selector_.reset();
+  motion_assistance_.reset();
+  command_ = Command{};
+  command_.mode = mode_selector_.mode();
+  command_.wheels.steer_angle = supervisor_.default_steer(command_.mode);
+}
+
+std::uint32_t Controller::check(const Frame& frame, double dt) const {
+  std::uint32_t faults = kFaultNone;
+  if (!all_finite(frame.steer_torque)) faults |= kFaultSteerTorque;
+  if (!all_finite(frame.steer_angle)) faults |= kFaultSteerAngle;
+  if (!all_finite(frame.wheel_speed)) faults |= kFaultWheelSpeed;
+  if (!(std::isfinite(dt) && dt > 0.0)) faults |= kFaultDt;
+  return faults;
+}
+
+void Controller::safe_stop(std::uint32_t faults) {
+  // Hold the wheels where they were commanded, stop them, and forget the virtual velocity so
+  // that the platform restarts from rest, as it really is, on the next good frame.
+  motion_assistance_.reset();
+  estimator_.forget_speed();
+  command_.faults = faults;
+  command_.status = kStatusNone;
+  command_.twist = {};
+  command_.user_twist = {};
+  command_.icr = icr_from_twist({}, params_.kinematics.icr_length_scale);
+  command_.wheels.wheel_speed = {};
+  command_.estimate = {};
+  command_.odometry = {};
+}
+
+bool Controller::at_standstill(const Twist& measured) const {
+  const ControllerOptions& o = params_.options;
+  auto still = [&o](const Twist& t) {
+    return std::hypot(t.vx, t.vy) < o.standstill_speed && std::abs(t.wz) < o.standstill_yaw_rate;
+  };
+  return still(measured) && still(command_.twist);
+}
+
+const Command& Controller::step(const Frame& frame, double dt) {
+  const std::uint32_t faults = check(frame, dt);
+  if (faults != kFaultNone) {
+    safe_stop(faults);
+    return command_;
+  }
+  Command& c = command_;
+  c.faults = kFaultNone;
+  c.status = kStatusNone;
+  c.estimate = estimator_.step(frame, dt);
+  const Wrench& wrench = c.estimate.wrench;
+  c.odometry = kinematics_.to_twist(frame.steer_angle, frame.wheel_speed);
+  const bool standstill = at_standstill(c.odometry);
+  if (standstill) c.status |= kStatusStandstill;
+
+  const Mode previous_mode = c.mode;
+  c.mode = mode_selector_.step(wrench, standstill, dt);
+  if (c.mode != previous_mode) motion_assistance_.reset();
+  c.user_twist = motion_assistance_.step(c.mode, wrench, dt);
+  if (motion_assistance_.saturated()) c.status |= kStatusSaturated;
+  push_intent_.compute(wrench, c.goal);
+
+  c.twist = supervisor_.constrain(c.mode, c.user_twist);
+  if (supervisor_.is_zero(c.twist)) {  // annex B: hold the mode's default wheel orientation
+    c.twist = {};
+    c.wheels.steer_angle = supervisor_.default_steer(c.mode);
+    c.wheels.wheel_speed = {};
+  } else {
+    c.wheels = kinematics_.to_wheels(c.twist, frame.steer_angle);
+  }
+
+  // Moving while a wheel is still far from its set point would drag it sideways: hold the
+  // motion (and the virtual velocity) until the wheels have turned.
+  double misalignment = 0.0;
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    misalignment = std::max(misalignment,
+                            std::abs(angle_difference(frame.steer_angle[i], c.wheels.steer_angle[i])));
+  if (misalignment > params_.options.steer_tolerance) {
+    c.status |= kStatusAligning;
+    motion_assistance_.reset();
+    c.twist = {};
+    c.wheels.wheel_speed = {};
+  }
+  c.icr = icr_from_twist(c.twist, params_.kinematics.icr_length_scale);
+  return c;
+}
+
+}  // namespace forceguide

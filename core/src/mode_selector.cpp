@@ -1,0 +1,37 @@
+#include "forceguide/mode_selector.hpp"
+
+#include <cmath>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+void ModeSelectorParams::validate() const {
+  detail::require_positive(c_tf, "ModeSelectorParams.c_tf");
+  detail::require_positive(c_tt, "ModeSelectorParams.c_tt");
+  detail::require_positive(c_in, "ModeSelectorParams.c_in");
+}
+
+ModeSelector::ModeSelector(const ModeSelectorParams& params) : params_(params) { params_.validate(); }
+
+void ModeSelector::reset() {
+  mode_ = Mode::kRotation;
+  inactive_time_ = 0.0;
+}
+
+Mode ModeSelector::step(const Wrench& wrench, bool standstill, double dt) {
+  const double force = std::hypot(wrench.fx, wrench.fy);
+  const bool pushed = force > params_.c_tf;
+  const bool perceived = pushed || std::abs(wrench.tz) > params_.c_tt;
+  inactive_time_ = perceived ? 0.0 : inactive_time_ + dt;  // the thesis's counter c_in
+
+  if (!standstill) return mode_;  // fig. 4.7: the wheels re-orient only at rest
+  if (mode_ == Mode::kRotation && pushed) {
+    mode_ = std::abs(wrench.fx) >= std::abs(wrench.fy) ? Mode::kForward : Mode::kLateral;
+  } else if (mode_ != Mode::kRotation && inactive_time_ >= params_.c_in) {
+    mode_ = Mode::kRotation;
+  }
+  return mode_;
+}
+
+}  // namespace forceguide

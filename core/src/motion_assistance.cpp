@@ -1,0 +1,63 @@
+#include "forceguide/motion_assistance.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+void MotionAssistanceParams::validate() const {
+  detail::require_positive(m_ttf, "MotionAssistanceParams.m_ttf");
+  detail::require_non_negative(d_ttf, "MotionAssistanceParams.d_ttf");
+  detail::require_positive(j_rtf, "MotionAssistanceParams.j_rtf");
+  detail::require_non_negative(d_rtf, "MotionAssistanceParams.d_rtf");
+  detail::require_positive(v_max, "MotionAssistanceParams.v_max");
+  detail::require_positive(w_max, "MotionAssistanceParams.w_max");
+}
+
+double first_order_step(double x, double u, double m, double d, double dt) {
+  if (d == 0.0) return x + u * dt / m;  // pure mass: the limit of the expression below
+  // x(t+dt) = e^{-d dt/m} x + (1 - e^{-d dt/m}) u / d, exact under a zero-order hold on u.
+  const double decay = std::exp(-d * dt / m);
+  const double gain = -std::expm1(-d * dt / m) / d;
+  return decay * x + gain * u;
+}
+
+MotionAssistance::MotionAssistance(const MotionAssistanceParams& params) : params_(params) {
+  params_.validate();
+}
+
+void MotionAssistance::reset() {
+  speed_ = 0.0;
+  yaw_rate_ = 0.0;
+  saturated_ = false;
+}
+
+namespace {
+double saturate(double value, double limit, bool& saturated) {
+  if (std::abs(value) <= limit) return value;
+  saturated = true;
+  return std::copysign(limit, value);
+}
+}  // namespace
+
+Twist MotionAssistance::step(Mode mode, const Wrench& wrench, double dt) {
+  const MotionAssistanceParams& p = params_;
+  saturated_ = false;
+  // Eq. 4.18 along the mode's axis (Mode 1: thesis F'_APPy, our fx; Mode 2: the lateral force).
+  const double force = mode == Mode::kForward ? wrench.fx : mode == Mode::kLateral ? wrench.fy : 0.0;
+  speed_ = mode == Mode::kRotation ? 0.0 : first_order_step(speed_, force, p.m_ttf, p.d_ttf, dt);
+  yaw_rate_ = first_order_step(yaw_rate_, wrench.tz, p.j_rtf, p.d_rtf, dt);  // eq. 4.19
+  // Clamping the state itself is the anti-windup: released at the limit, it decays at once.
+  speed_ = saturate(speed_, p.v_max, saturated_);
+  yaw_rate_ = saturate(yaw_rate_, p.w_max, saturated_);
+
+  Twist twist;
+  if (mode == Mode::kForward) twist.vx = speed_;
+  if (mode == Mode::kLateral) twist.vy = speed_;
+  twist.wz = yaw_rate_;
+  return twist;
+}
+
+}  // namespace forceguide

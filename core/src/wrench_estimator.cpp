@@ -1,0 +1,107 @@
+#include "forceguide/wrench_estimator.hpp"
+
+#include <cmath>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+void WrenchEstimatorParams::validate() const {
+  detail::require_in_open_interval(torque_cutoff, 0.0, 1.0, "WrenchEstimatorParams.torque_cutoff");
+  detail::require_positive(torque_ripple_db, "WrenchEstimatorParams.torque_ripple_db");
+  detail::require_in_open_interval(accel_cutoff, 0.0, 1.0, "WrenchEstimatorParams.accel_cutoff");
+  detail::require_positive(accel_ripple_db, "WrenchEstimatorParams.accel_ripple_db");
+  detail::require_finite(c_acc, "WrenchEstimatorParams.c_acc");
+  detail::require_non_negative(t_dz, "WrenchEstimatorParams.t_dz");
+}
+
+namespace {
+
+// Applied wrench balancing the ground's rolling-direction forces f_i at the contacts B_i
+// (eqs. 4.5-4.6 with 4.8-4.9 and A.1-A.15, re-derived in REP-103, see docs/physics.md):
+//   F'_APP = -sum_i f_i u_i                      (eq. 4.16: thesis F'_APPy = fx, F'_APPx = -fy)
+//   T'_APP = -sum_i f_i (B_i x u_i)_z            (eq. 4.17 with L_arm where the text prints D)
+Wrench wrench_from_rolling_forces(const Geometry& geometry, const WheelArray& rolling_force,
+                                  const WheelArray& steer_angle) {
+  Wrench w;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const Vec2 u = rolling_direction(steer_angle[i]);
+    const Vec2 b = contact_point(geometry.wheels[i], steer_angle[i]);
+    w.fx -= rolling_force[i] * u.x;
+    w.fy -= rolling_force[i] * u.y;
+    w.tz -= rolling_force[i] * (b.x * u.y - b.y * u.x);
+  }
+  return w;
+}
+
+// Moment balance of wheel i about its steering axis (eq. A.7 with our sign convention): the
+// actuator's torque tau_i cancels the moment of the ground force at B_i, and only its rolling
+// component f_i has an arm: tau_i = arm_side_i * L_arm_i * f_i.
+double rolling_force_from_torque(const WheelGeometry& wheel, double torque) {
+  return torque / (wheel.arm_side * wheel.arm);
+}
+
+// Eq. 4.4: a dead zone (not a shift) against the harmonic drive's residual torques.
+double dead_zone(double torque, double threshold) {
+  return std::abs(torque) > threshold ? torque : 0.0;
+}
+
+}  // namespace
+
+Wrench wrench_from_steer_torques(const Geometry& geometry, const WheelArray& steer_torque,
+                                 const WheelArray& steer_angle) {
+  WheelArray force{};
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    force[i] = rolling_force_from_torque(geometry.wheels[i], steer_torque[i]);
+  return wrench_from_rolling_forces(geometry, force, steer_angle);
+}
+
+WrenchEstimator::WrenchEstimator(const Geometry& geometry, const WrenchEstimatorParams& params)
+    : geometry_(geometry), params_(params) {
+  geometry_.validate();
+  params_.validate();
+  const BiquadCoefficients torque =
+      design_cheby1_lowpass(params_.torque_cutoff, params_.torque_ripple_db, true);  // eq. 4.2
+  const BiquadCoefficients accel =
+      design_lowpass(params_.accel_filter, params_.accel_cutoff, params_.accel_ripple_db);
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    torque_filter_[i] = Biquad(torque);
+    accel_filter_[i] = Biquad(accel);
+  }
+}
+
+void WrenchEstimator::reset() {
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    torque_filter_[i].reset();
+    accel_filter_[i].reset();
+  }
+  previous_speed_ = {};
+  has_previous_speed_ = false;
+  estimate_ = {};
+}
+
+void WrenchEstimator::forget_speed() { has_previous_speed_ = false; }
+
+const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const WheelGeometry& wheel = geometry_.wheels[i];
+    const double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
+    const double raw_accel =
+        has_previous_speed_ ? (frame.wheel_speed[i] - previous_speed_[i]) / dt : 0.0;
+    const double accel = accel_filter_[i].step(raw_accel);
+    // Eq. 4.3. The thesis's C_acc carries the arm's side: accelerating the platform makes the
+    // ground push the wheel along its rolling direction, a torque arm_side * L_arm * f_i.
+    const double inertial = filtered - wheel.arm_side * params_.c_acc * accel;
+    const double net = dead_zone(inertial, params_.t_dz);  // eq. 4.4
+    estimate_.torque_filtered[i] = filtered;
+    estimate_.wheel_accel[i] = accel;
+    estimate_.torque_net[i] = net;
+    estimate_.rolling_force[i] = rolling_force_from_torque(wheel, net);
+  }
+  previous_speed_ = frame.wheel_speed;
+  has_previous_speed_ = true;
+  estimate_.wrench = wrench_from_rolling_forces(geometry_, estimate_.rolling_force, frame.steer_angle);
+  return estimate_;
+}
+
+}  // namespace forceguide

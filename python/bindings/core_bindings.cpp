@@ -1,0 +1,580 @@
+// nanobind bindings of the forceguide core: module forceguide._core.
+//
+// Speed matters here (a control tick through Python should cost a few microseconds), so the
+// hot path takes bound C++ objects (Frame) and returns a reference to the controller's own
+// Command, and per-wheel arrays are numpy views on the C++ storage rather than fresh copies.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/array.h>
+#include <nanobind/stl/string.h>
+
+#include <cmath>
+#include <string>
+
+#include "forceguide/controller.hpp"
+#include "forceguide/filters.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+namespace fg = forceguide;
+
+namespace {
+
+using Vector = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
+using Matrix = nb::ndarray<nb::numpy, double, nb::ndim<2>>;
+using InputVector = nb::ndarray<const double, nb::ndim<1>, nb::device::cpu>;
+using InputMatrix = nb::ndarray<const double, nb::ndim<2>, nb::device::cpu>;
+
+// ---------------------------------------------------------------------------- array helpers
+
+/// A writable numpy view of four doubles owned by the Python object `owner`.
+Vector wheel_view(fg::WheelArray& values, nb::handle owner) {
+  return Vector(values.data(), {fg::kNumWheels}, owner);
+}
+
+/// A numpy array owning fresh zeroed storage.
+template <typename Array>
+Array new_array(std::initializer_list<size_t> shape) {
+  size_t count = 1;
+  for (size_t n : shape) count *= n;
+  double* data = new double[count]();
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+  return Array(data, shape, owner);
+}
+
+/// Four values from a numpy array or any sequence; ValueError naming `field` on a wrong length
+/// or, with require_finite, on a NaN or infinite value.
+fg::WheelArray to_wheel_array(nb::handle h, const char* field, bool require_finite) {
+  fg::WheelArray out{};
+  InputVector array;
+  if (nb::try_cast(h, array, false)) {
+    if (array.shape(0) != fg::kNumWheels)
+      throw nb::value_error((std::string(field) + ": expected 4 values (one per wheel), got " +
+                             std::to_string(array.shape(0))).c_str());
+    for (size_t i = 0; i < fg::kNumWheels; ++i) out[i] = array.data()[i * array.stride(0)];
+  } else {
+    if (!nb::isinstance<nb::sequence>(h) || nb::isinstance<nb::str>(h))
+      throw nb::value_error((std::string(field) + ": expected a sequence of 4 numbers").c_str());
+    const size_t n = nb::len(h);
+    if (n != fg::kNumWheels)
+      throw nb::value_error((std::string(field) + ": expected 4 values (one per wheel), got " +
+                             std::to_string(n)).c_str());
+    for (size_t i = 0; i < n; ++i) {
+      double value = 0.0;
+      if (!nb::try_cast(h[i], value))
+        throw nb::value_error((std::string(field) + "[" + std::to_string(i) + "] is not a number").c_str());
+      out[i] = value;
+    }
+  }
+  if (require_finite) {
+    for (size_t i = 0; i < fg::kNumWheels; ++i)
+      if (!std::isfinite(out[i]))
+        throw nb::value_error((std::string(field) + "[" + std::to_string(i) + "] is " +
+                               std::to_string(out[i]) + ": must be finite").c_str());
+  }
+  return out;
+}
+
+double checked_dt(double dt) {
+  if (!(std::isfinite(dt) && dt > 0.0))
+    throw nb::value_error(("dt must be finite and > 0 (got " + std::to_string(dt) + ")").c_str());
+  return dt;
+}
+
+const fg::Wrench& checked_wrench(const fg::Wrench& w) {
+  const char* names[3] = {"wrench.fx", "wrench.fy", "wrench.tz"};
+  const double values[3] = {w.fx, w.fy, w.tz};
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(values[i]))
+      throw nb::value_error((std::string(names[i]) + " must be finite").c_str());
+  return w;
+}
+
+const fg::Twist& checked_twist(const fg::Twist& t) {
+  if (!(std::isfinite(t.vx) && std::isfinite(t.vy) && std::isfinite(t.wz)))
+    throw nb::value_error("twist: vx, vy and wz must be finite");
+  return t;
+}
+
+fg::Frame checked_frame(nb::handle torque, nb::handle angle, nb::handle speed) {
+  fg::Frame f;
+  f.steer_torque = to_wheel_array(torque, "steer_torque", true);
+  f.steer_angle = to_wheel_array(angle, "steer_angle", true);
+  f.wheel_speed = to_wheel_array(speed, "wheel_speed", true);
+  return f;
+}
+
+/// A (N, 4) input matrix, checked for shape, as a lambda giving element (row, wheel).
+struct MatrixReader {
+  InputMatrix m;
+  double operator()(size_t row, size_t col) const {
+    return m.data()[row * m.stride(0) + col * m.stride(1)];
+  }
+};
+
+MatrixReader wheel_matrix(const InputMatrix& m, size_t rows, const char* field) {
+  if (m.shape(0) != rows || m.shape(1) != fg::kNumWheels)
+    throw nb::value_error((std::string(field) + ": expected shape (" + std::to_string(rows) +
+                           ", 4), got (" + std::to_string(m.shape(0)) + ", " +
+                           std::to_string(m.shape(1)) + ")").c_str());
+  return MatrixReader{m};
+}
+
+// ------------------------------------------------------------------- Controller.run (batch)
+
+/// Runs the controller over N samples: the replay's fast path. The dt of row k is t[k]-t[k-1];
+/// row 0 uses dt0 (default t[1]-t[0]). Bad rows behave as in step(): a fault flag, no throw.
+nb::dict run_controller(fg::Controller& controller, const InputVector& t, const InputMatrix& torque,
+                        const InputMatrix& angle, const InputMatrix& speed, nb::object dt0_obj) {
+  const size_t n = t.shape(0);
+  const MatrixReader tq = wheel_matrix(torque, n, "steer_torque");
+  const MatrixReader an = wheel_matrix(angle, n, "steer_angle");
+  const MatrixReader sp = wheel_matrix(speed, n, "wheel_speed");
+  auto time = [&t](size_t k) { return t.data()[k * t.stride(0)]; };
+  double dt0 = 1e-3;
+  if (!dt0_obj.is_none()) dt0 = nb::cast<double>(dt0_obj);
+  else if (n >= 2) dt0 = time(1) - time(0);
+
+  const char* scalar_names[] = {"t", "fx", "fy", "tz", "mode", "vx", "vy", "wz", "user_vx", "user_vy",
+                                "user_wz", "odom_vx", "odom_vy", "odom_wz", "goal_rho",
+                                "goal_gamma", "goal_x", "goal_y", "faults", "status"};
+  const char* wheel_names[] = {"torque_filtered", "torque_net", "wheel_accel", "rolling_force",
+                               "steer_cmd", "wheel_speed_cmd"};
+  constexpr size_t kScalars = sizeof(scalar_names) / sizeof(scalar_names[0]);
+  constexpr size_t kWheelColumns = sizeof(wheel_names) / sizeof(wheel_names[0]);
+  Vector scalars[kScalars];
+  Matrix wheels[kWheelColumns];
+  for (size_t j = 0; j < kScalars; ++j) scalars[j] = new_array<Vector>({n});
+  for (size_t j = 0; j < kWheelColumns; ++j) wheels[j] = new_array<Matrix>({n, fg::kNumWheels});
+
+  {
+    nb::gil_scoped_release release;
+    fg::Frame frame;
+    for (size_t k = 0; k < n; ++k) {
+      for (size_t i = 0; i < fg::kNumWheels; ++i) {
+        frame.steer_torque[i] = tq(k, i);
+        frame.steer_angle[i] = an(k, i);
+        frame.wheel_speed[i] = sp(k, i);
+      }
+      const double dt = k == 0 ? dt0 : time(k) - time(k - 1);
+      const fg::Command& c = controller.step(frame, dt);
+      const double row[kScalars] = {
+          time(k), c.estimate.wrench.fx, c.estimate.wrench.fy, c.estimate.wrench.tz,
+          static_cast<double>(c.mode), c.twist.vx, c.twist.vy, c.twist.wz, c.user_twist.vx,
+          c.user_twist.vy, c.user_twist.wz, c.odometry.vx, c.odometry.vy, c.odometry.wz,
+          c.goal.rho, c.goal.gamma, c.goal.point.x, c.goal.point.y,
+          static_cast<double>(c.faults), static_cast<double>(c.status)};
+      for (size_t j = 0; j < kScalars; ++j) scalars[j].data()[k] = row[j];
+      const fg::WheelArray* per_wheel[kWheelColumns] = {
+          &c.estimate.torque_filtered, &c.estimate.torque_net, &c.estimate.wheel_accel,
+          &c.estimate.rolling_force, &c.wheels.steer_angle, &c.wheels.wheel_speed};
+      for (size_t j = 0; j < kWheelColumns; ++j)
+        for (size_t i = 0; i < fg::kNumWheels; ++i)
+          wheels[j].data()[k * fg::kNumWheels + i] = (*per_wheel[j])[i];
+    }
+  }
+  nb::dict out;
+  for (size_t j = 0; j < kScalars; ++j) out[scalar_names[j]] = scalars[j];
+  for (size_t j = 0; j < kWheelColumns; ++j) out[wheel_names[j]] = wheels[j];
+  return out;
+}
+
+// ------------------------------------------------------------------------------- bindings
+
+void bind_types(nb::module_& m) {
+  nb::enum_<fg::Mode>(m, "Mode", nb::is_arithmetic(), "Locomotion mode (thesis section 4.4).")
+      .value("FORWARD", fg::Mode::kForward, "Mode 1: ICR on the lateral axis (vx, wz)")
+      .value("LATERAL", fg::Mode::kLateral, "Mode 2: ICR on the longitudinal axis (vy, wz)")
+      .value("ROTATION", fg::Mode::kRotation, "Mode 3: ICR at the centre (wz)");
+  nb::enum_<fg::FilterKind>(m, "FilterKind")
+      .value("CHEBYSHEV1", fg::FilterKind::kChebyshev1)
+      .value("BUTTERWORTH", fg::FilterKind::kButterworth);
+
+  nb::class_<fg::Vec2>(m, "Vec2", "A point or vector of the robot frame [m].")
+      .def(nb::init<>())
+      .def("__init__", [](fg::Vec2* v, double x, double y) { new (v) fg::Vec2{x, y}; }, "x"_a, "y"_a)
+      .def_rw("x", &fg::Vec2::x)
+      .def_rw("y", &fg::Vec2::y)
+      .def("__repr__", [](const fg::Vec2& v) {
+        return "Vec2(x=" + std::to_string(v.x) + ", y=" + std::to_string(v.y) + ")";
+      });
+  nb::class_<fg::Twist>(m, "Twist", "Planar twist at P in the robot frame [m/s, m/s, rad/s].")
+      .def("__init__", [](fg::Twist* t, double vx, double vy, double wz) { new (t) fg::Twist{vx, vy, wz}; },
+           "vx"_a = 0.0, "vy"_a = 0.0, "wz"_a = 0.0)
+      .def_rw("vx", &fg::Twist::vx)
+      .def_rw("vy", &fg::Twist::vy)
+      .def_rw("wz", &fg::Twist::wz)
+      .def("__repr__", [](const fg::Twist& t) {
+        return "Twist(vx=" + std::to_string(t.vx) + ", vy=" + std::to_string(t.vy) +
+               ", wz=" + std::to_string(t.wz) + ")";
+      });
+  nb::class_<fg::Wrench>(m, "Wrench", "Planar wrench at P in the robot frame [N, N, N m].")
+      .def("__init__", [](fg::Wrench* w, double fx, double fy, double tz) { new (w) fg::Wrench{fx, fy, tz}; },
+           "fx"_a = 0.0, "fy"_a = 0.0, "tz"_a = 0.0)
+      .def_rw("fx", &fg::Wrench::fx)
+      .def_rw("fy", &fg::Wrench::fy)
+      .def_rw("tz", &fg::Wrench::tz)
+      .def("__repr__", [](const fg::Wrench& w) {
+        return "Wrench(fx=" + std::to_string(w.fx) + ", fy=" + std::to_string(w.fy) +
+               ", tz=" + std::to_string(w.tz) + ")";
+      });
+
+  nb::class_<fg::Frame>(m, "Frame",
+                        "One sample of wheel states: steer_torque [N m] (actuator on wheel, about +z), "
+                        "steer_angle [rad], wheel_speed [rad/s], four values each in wheel order. "
+                        "Attributes are writable numpy views.")
+      .def("__init__",
+           [](fg::Frame* f, nb::handle torque, nb::handle angle, nb::handle speed) {
+             new (f) fg::Frame{};
+             if (!torque.is_none()) f->steer_torque = to_wheel_array(torque, "steer_torque", false);
+             if (!angle.is_none()) f->steer_angle = to_wheel_array(angle, "steer_angle", false);
+             if (!speed.is_none()) f->wheel_speed = to_wheel_array(speed, "wheel_speed", false);
+           },
+           "steer_torque"_a = nb::none(), "steer_angle"_a = nb::none(), "wheel_speed"_a = nb::none())
+      .def_prop_rw("steer_torque",
+                   [](nb::handle self) { return wheel_view(nb::cast<fg::Frame&>(self).steer_torque, self); },
+                   [](fg::Frame& f, nb::handle v) { f.steer_torque = to_wheel_array(v, "steer_torque", false); })
+      .def_prop_rw("steer_angle",
+                   [](nb::handle self) { return wheel_view(nb::cast<fg::Frame&>(self).steer_angle, self); },
+                   [](fg::Frame& f, nb::handle v) { f.steer_angle = to_wheel_array(v, "steer_angle", false); })
+      .def_prop_rw("wheel_speed",
+                   [](nb::handle self) { return wheel_view(nb::cast<fg::Frame&>(self).wheel_speed, self); },
+                   [](fg::Frame& f, nb::handle v) { f.wheel_speed = to_wheel_array(v, "wheel_speed", false); });
+
+  nb::class_<fg::WheelCommand>(m, "WheelCommand", "Per-wheel set points: steer_angle [rad], wheel_speed [rad/s].")
+      .def(nb::init<>())
+      .def_prop_ro("steer_angle",
+                   [](nb::handle self) { return wheel_view(nb::cast<fg::WheelCommand&>(self).steer_angle, self); })
+      .def_prop_ro("wheel_speed",
+                   [](nb::handle self) { return wheel_view(nb::cast<fg::WheelCommand&>(self).wheel_speed, self); });
+
+  nb::class_<fg::Icr>(m, "Icr", "ICR on the unit sphere: (x, y, z) ~ (-vy, vx, wz*length_scale), eta = norm [m/s].")
+      .def(nb::init<>())
+      .def_rw("x", &fg::Icr::x)
+      .def_rw("y", &fg::Icr::y)
+      .def_rw("z", &fg::Icr::z)
+      .def_rw("eta", &fg::Icr::eta)
+      .def("planar",
+           [](const fg::Icr& icr, double length_scale) -> nb::object {
+             fg::Vec2 p;
+             if (!icr.planar(length_scale, p)) return nb::none();
+             return nb::make_tuple(p.x, p.y);
+           },
+           "length_scale"_a, "The planar ICR (x, y) [m], or None for a pure translation.");
+}
+
+void bind_geometry(nb::module_& m) {
+  nb::class_<fg::WheelGeometry>(m, "WheelGeometry",
+                                "One AZIMUT wheel: steering axis A_i (axis_x, axis_y) [m], arm L_arm [m] "
+                                "along the axle on side arm_side (+1 left of the rolling direction), "
+                                "steering range [steer_min, steer_max] [rad].")
+      .def(nb::init<>())
+      .def("__init__",
+           [](fg::WheelGeometry* w, double axis_x, double axis_y, double arm, double arm_side,
+              double steer_min, double steer_max) {
+             new (w) fg::WheelGeometry{{axis_x, axis_y}, arm, arm_side, steer_min, steer_max};
+           },
+           "axis_x"_a, "axis_y"_a, "arm"_a, "arm_side"_a, "steer_min"_a, "steer_max"_a)
+      .def_prop_rw("axis_x", [](const fg::WheelGeometry& w) { return w.axis.x; },
+                   [](fg::WheelGeometry& w, double v) { w.axis.x = v; })
+      .def_prop_rw("axis_y", [](const fg::WheelGeometry& w) { return w.axis.y; },
+                   [](fg::WheelGeometry& w, double v) { w.axis.y = v; })
+      .def_rw("arm", &fg::WheelGeometry::arm)
+      .def_rw("arm_side", &fg::WheelGeometry::arm_side)
+      .def_rw("steer_min", &fg::WheelGeometry::steer_min)
+      .def_rw("steer_max", &fg::WheelGeometry::steer_max)
+      .def("contact_point", [](const fg::WheelGeometry& w, double beta) { return fg::contact_point(w, beta); },
+           "beta"_a, "Ground contact B_i [m] for steering angle beta [rad].");
+
+  nb::class_<fg::Geometry>(m, "Geometry", "Platform geometry: four wheels in order FL, RL, RR, FR, wheel_radius [m].")
+      .def(nb::init<>())
+      .def_prop_rw(
+          "wheels",
+          [](nb::handle self) {  // references into this Geometry, so g.wheels[0].arm = x works
+            fg::Geometry& g = nb::cast<fg::Geometry&>(self);
+            nb::list wheels;
+            for (auto& w : g.wheels) wheels.append(nb::cast(&w, nb::rv_policy::reference_internal, self));
+            return nb::tuple(wheels);
+          },
+          [](fg::Geometry& g, nb::sequence wheels) {
+            if (nb::len(wheels) != fg::kNumWheels)
+              throw nb::value_error("Geometry.wheels: expected 4 WheelGeometry");
+            for (size_t i = 0; i < fg::kNumWheels; ++i) g.wheels[i] = nb::cast<fg::WheelGeometry>(wheels[i]);
+          })
+      .def_rw("wheel_radius", &fg::Geometry::wheel_radius)
+      .def("validate", &fg::Geometry::validate);
+  m.def("azimut3_geometry", &fg::azimut3_geometry, "The AZIMUT-3 geometry of the thesis (L_arm corrected to 0.0903 m).");
+  m.def("square_geometry", &fg::square_geometry, "l_diag"_a, "alpha"_a, "arm"_a, "wheel_radius"_a,
+        "steer_min"_a, "steer_max"_a, "Axes at l_diag (cos alpha_i, sin alpha_i), contacts outboard.");
+}
+
+void bind_params(nb::module_& m) {
+  nb::class_<fg::WrenchEstimatorParams>(m, "WrenchEstimatorParams")
+      .def(nb::init<>())
+      .def_rw("torque_cutoff", &fg::WrenchEstimatorParams::torque_cutoff)
+      .def_rw("torque_ripple_db", &fg::WrenchEstimatorParams::torque_ripple_db)
+      .def_rw("accel_filter", &fg::WrenchEstimatorParams::accel_filter)
+      .def_rw("accel_cutoff", &fg::WrenchEstimatorParams::accel_cutoff)
+      .def_rw("accel_ripple_db", &fg::WrenchEstimatorParams::accel_ripple_db)
+      .def_rw("c_acc", &fg::WrenchEstimatorParams::c_acc)
+      .def_rw("t_dz", &fg::WrenchEstimatorParams::t_dz)
+      .def("validate", &fg::WrenchEstimatorParams::validate);
+  nb::class_<fg::ModeSelectorParams>(m, "ModeSelectorParams")
+      .def(nb::init<>())
+      .def_rw("c_tf", &fg::ModeSelectorParams::c_tf)
+      .def_rw("c_tt", &fg::ModeSelectorParams::c_tt)
+      .def_rw("c_in", &fg::ModeSelectorParams::c_in)
+      .def("validate", &fg::ModeSelectorParams::validate);
+  nb::class_<fg::MotionAssistanceParams>(m, "MotionAssistanceParams")
+      .def(nb::init<>())
+      .def_rw("m_ttf", &fg::MotionAssistanceParams::m_ttf)
+      .def_rw("d_ttf", &fg::MotionAssistanceParams::d_ttf)
+      .def_rw("j_rtf", &fg::MotionAssistanceParams::j_rtf)
+      .def_rw("d_rtf", &fg::MotionAssistanceParams::d_rtf)
+      .def_rw("v_max", &fg::MotionAssistanceParams::v_max)
+      .def_rw("w_max", &fg::MotionAssistanceParams::w_max)
+      .def("validate", &fg::MotionAssistanceParams::validate);
+  nb::class_<fg::PushIntentParams>(m, "PushIntentParams")
+      .def(nb::init<>())
+      .def_rw("c_rho_g", &fg::PushIntentParams::c_rho_g)
+      .def_rw("c_gamma_g", &fg::PushIntentParams::c_gamma_g)
+      .def_rw("rho_max", &fg::PushIntentParams::rho_max)
+      .def_rw("gamma_max", &fg::PushIntentParams::gamma_max)
+      .def_rw("path_spacing", &fg::PushIntentParams::path_spacing)
+      .def("validate", &fg::PushIntentParams::validate);
+  nb::class_<fg::KinematicsParams>(m, "KinematicsParams")
+      .def(nb::init<>())
+      .def_rw("icr_length_scale", &fg::KinematicsParams::icr_length_scale)
+      .def_rw("min_contact_speed", &fg::KinematicsParams::min_contact_speed)
+      .def("validate", &fg::KinematicsParams::validate);
+  nb::class_<fg::SupervisorParams>(m, "SupervisorParams")
+      .def(nb::init<>())
+      .def_rw("mode1_min_turn_radius", &fg::SupervisorParams::mode1_min_turn_radius)
+      .def_rw("mode2_min_turn_radius", &fg::SupervisorParams::mode2_min_turn_radius)
+      .def_rw("zero_speed", &fg::SupervisorParams::zero_speed)
+      .def("validate", &fg::SupervisorParams::validate);
+  nb::class_<fg::ControllerOptions>(m, "ControllerOptions")
+      .def(nb::init<>())
+      .def_rw("standstill_speed", &fg::ControllerOptions::standstill_speed)
+      .def_rw("standstill_yaw_rate", &fg::ControllerOptions::standstill_yaw_rate)
+      .def_rw("steer_tolerance", &fg::ControllerOptions::steer_tolerance)
+      .def("validate", &fg::ControllerOptions::validate);
+  nb::class_<fg::ControllerParams>(m, "ControllerParams", "All parameters of the Controller; defaults = thesis table 4.2.")
+      .def(nb::init<>())
+      .def_rw("geometry", &fg::ControllerParams::geometry)
+      .def_rw("estimator", &fg::ControllerParams::estimator)
+      .def_rw("mode_selector", &fg::ControllerParams::mode_selector)
+      .def_rw("motion_assistance", &fg::ControllerParams::motion_assistance)
+      .def_rw("push_intent", &fg::ControllerParams::push_intent)
+      .def_rw("kinematics", &fg::ControllerParams::kinematics)
+      .def_rw("supervisor", &fg::ControllerParams::supervisor)
+      .def_rw("options", &fg::ControllerParams::options)
+      .def("validate", &fg::ControllerParams::validate);
+}
+
+void bind_filters(nb::module_& m) {
+  nb::class_<fg::BiquadCoefficients>(m, "BiquadCoefficients",
+                                     "H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2).")
+      .def(nb::init<>())
+      .def_rw("b0", &fg::BiquadCoefficients::b0)
+      .def_rw("b1", &fg::BiquadCoefficients::b1)
+      .def_rw("b2", &fg::BiquadCoefficients::b2)
+      .def_rw("a1", &fg::BiquadCoefficients::a1)
+      .def_rw("a2", &fg::BiquadCoefficients::a2)
+      .def_prop_ro("b", [](const fg::BiquadCoefficients& c) { return nb::make_tuple(c.b0, c.b1, c.b2); })
+      .def_prop_ro("a", [](const fg::BiquadCoefficients& c) { return nb::make_tuple(1.0, c.a1, c.a2); })
+      .def("dc_gain", &fg::BiquadCoefficients::dc_gain);
+  m.def("design_cheby1_lowpass", &fg::design_cheby1_lowpass, "cutoff"_a, "ripple_db"_a, "normalise_dc"_a = true,
+        "2nd-order Chebyshev I low-pass (eq. 4.2), cutoff normalised to Nyquist, as scipy.signal.cheby1.");
+  m.def("design_butter_lowpass", &fg::design_butter_lowpass, "cutoff"_a,
+        "2nd-order Butterworth low-pass, cutoff normalised to Nyquist, as scipy.signal.butter.");
+  nb::class_<fg::Biquad>(m, "Biquad", "One biquad channel in transposed direct form II (as scipy.signal.lfilter).")
+      .def(nb::init<const fg::BiquadCoefficients&>(), "coefficients"_a)
+      .def("step", &fg::Biquad::step, "x"_a)
+      .def("reset", &fg::Biquad::reset)
+      .def("reset_to", &fg::Biquad::reset_to, "x"_a)
+      .def_prop_ro("coefficients", &fg::Biquad::coefficients)
+      .def("filter",
+           [](fg::Biquad& b, const InputVector& x) {
+             const size_t n = x.shape(0);
+             Vector y = new_array<Vector>({n});
+             for (size_t k = 0; k < n; ++k) y.data()[k] = b.step(x.data()[k * x.stride(0)]);
+             return y;
+           },
+           "x"_a, "Filters a 1-D array sample by sample, continuing from the current state.");
+}
+
+void bind_components(nb::module_& m) {
+  nb::class_<fg::WrenchEstimate>(m, "WrenchEstimate")
+      .def(nb::init<>())
+      .def_rw("wrench", &fg::WrenchEstimate::wrench)
+      .def_prop_ro("torque_filtered", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_filtered, s); })
+      .def_prop_ro("wheel_accel", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).wheel_accel, s); })
+      .def_prop_ro("torque_net", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_net, s); })
+      .def_prop_ro("rolling_force", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).rolling_force, s); });
+  m.def("wrench_from_steer_torques",
+        [](const fg::Geometry& g, nb::handle torque, nb::handle angle) {
+          return fg::wrench_from_steer_torques(g, to_wheel_array(torque, "steer_torque", true),
+                                               to_wheel_array(angle, "steer_angle", true));
+        },
+        "geometry"_a, "steer_torque"_a, "steer_angle"_a,
+        "The statics of eqs. 4.5-4.17: the wrench [N, N, N m] balanced by the steering torques [N m].");
+
+  nb::class_<fg::WrenchEstimator>(m, "WrenchEstimator", "Applied force and torque from the steering torques (section 4.5.1).")
+      .def(nb::init<const fg::Geometry&, const fg::WrenchEstimatorParams&>(), "geometry"_a, "params"_a)
+      .def("step",
+           [](fg::WrenchEstimator& e, nb::handle torque, nb::handle angle, nb::handle speed, double dt) {
+             const fg::Frame f = checked_frame(torque, angle, speed);
+             return e.step(f, checked_dt(dt));
+           },
+           "steer_torque"_a, "steer_angle"_a, "wheel_speed"_a, "dt"_a,
+           "One sample: torques [N m], angles [rad], wheel speeds [rad/s], dt [s] -> WrenchEstimate (a copy).")
+      .def("reset", &fg::WrenchEstimator::reset)
+      .def_prop_ro("params", &fg::WrenchEstimator::params)
+      .def_prop_ro("geometry", &fg::WrenchEstimator::geometry);
+
+  nb::class_<fg::ModeSelector>(m, "ModeSelector", "Mode FSM (section 4.5.2, fig. 4.7).")
+      .def(nb::init<const fg::ModeSelectorParams&>(), "params"_a)
+      .def("step",
+           [](fg::ModeSelector& s, const fg::Wrench& w, bool standstill, double dt) {
+             return s.step(checked_wrench(w), standstill, checked_dt(dt));
+           },
+           "wrench"_a, "standstill"_a, "dt"_a)
+      .def("reset", &fg::ModeSelector::reset)
+      .def_prop_ro("mode", &fg::ModeSelector::mode)
+      .def_prop_ro("inactive_time", &fg::ModeSelector::inactive_time)
+      .def_prop_ro("params", &fg::ModeSelector::params);
+
+  nb::class_<fg::MotionAssistance>(m, "MotionAssistance", "Virtual mass-damper (section 4.5.3, eqs. 4.18-4.19).")
+      .def(nb::init<const fg::MotionAssistanceParams&>(), "params"_a)
+      .def("step",
+           [](fg::MotionAssistance& a, fg::Mode mode, const fg::Wrench& w, double dt) {
+             return a.step(mode, checked_wrench(w), checked_dt(dt));
+           },
+           "mode"_a, "wrench"_a, "dt"_a)
+      .def("reset", &fg::MotionAssistance::reset)
+      .def_prop_ro("speed", &fg::MotionAssistance::speed)
+      .def_prop_ro("yaw_rate", &fg::MotionAssistance::yaw_rate)
+      .def_prop_ro("saturated", &fg::MotionAssistance::saturated)
+      .def_prop_ro("params", &fg::MotionAssistance::params);
+  m.def("first_order_step", &fg::first_order_step, "x"_a, "u"_a, "m"_a, "d"_a, "dt"_a);
+
+  nb::class_<fg::PushGoal>(m, "PushGoal", "Goal (rho [m], gamma [rad]) and the arc of path points to it.")
+      .def(nb::init<>())
+      .def_ro("rho", &fg::PushGoal::rho)
+      .def_ro("gamma", &fg::PushGoal::gamma)
+      .def_ro("point", &fg::PushGoal::point)
+      .def_ro("curvature", &fg::PushGoal::curvature)
+      .def_ro("arc_length", &fg::PushGoal::arc_length)
+      .def_ro("path_size", &fg::PushGoal::path_size)
+      .def_prop_ro("path", [](const fg::PushGoal& g) {
+        Matrix path = new_array<Matrix>({g.path_size, 2});
+        for (size_t j = 0; j < g.path_size; ++j) {
+          path.data()[2 * j] = g.path[j].x;
+          path.data()[2 * j + 1] = g.path[j].y;
+        }
+        return path;
+      }, "(n, 2) array of path points [m] (a copy).");
+  nb::class_<fg::PushIntent>(m, "PushIntent", "Push intent (section 4.5.4, eqs. 4.20-4.21).")
+      .def(nb::init<const fg::PushIntentParams&>(), "params"_a)
+      .def("compute",
+           [](const fg::PushIntent& p, const fg::Wrench& w) {
+             fg::PushGoal goal;
+             p.compute(checked_wrench(w), goal);
+             return goal;
+           },
+           "wrench"_a)
+      .def_prop_ro("params", &fg::PushIntent::params);
+  m.def("arc_point", [](double k, double s) { return fg::arc_point(k, s); }, "curvature"_a, "s"_a);
+
+  m.def("icr_from_twist", &fg::icr_from_twist, "twist"_a, "length_scale"_a);
+  m.def("twist_from_icr", &fg::twist_from_icr, "icr"_a, "length_scale"_a);
+  m.def("angle_difference", &fg::angle_difference, "a"_a, "b"_a);
+  nb::class_<fg::Kinematics>(m, "Kinematics", "Twist <-> ICR <-> wheel set points, and odometry.")
+      .def(nb::init<const fg::Geometry&, const fg::KinematicsParams&>(), "geometry"_a, "params"_a)
+      .def("to_wheels",
+           [](const fg::Kinematics& k, const fg::Twist& t, nb::handle current) {
+             const fg::WheelArray steer =
+                 current.is_none() ? fg::WheelArray{} : to_wheel_array(current, "current_steer", true);
+             return k.to_wheels(checked_twist(t), steer);
+           },
+           "twist"_a, "current_steer"_a = nb::none())
+      .def("to_twist",
+           [](const fg::Kinematics& k, nb::handle angle, nb::handle speed) {
+             return k.to_twist(to_wheel_array(angle, "steer_angle", true),
+                               to_wheel_array(speed, "wheel_speed", true));
+           },
+           "steer_angle"_a, "wheel_speed"_a)
+      .def_prop_ro("geometry", &fg::Kinematics::geometry)
+      .def_prop_ro("params", &fg::Kinematics::params);
+
+  nb::class_<fg::Supervisor>(m, "Supervisor", "Mode constraints on the ICR and default wheel orientation (annex B).")
+      .def(nb::init<const fg::Geometry&, const fg::SupervisorParams&>(), "geometry"_a, "params"_a)
+      .def("constrain", [](const fg::Supervisor& s, fg::Mode mode, const fg::Twist& t) {
+             return s.constrain(mode, checked_twist(t));
+           }, "mode"_a, "twist"_a)
+      .def("is_zero", &fg::Supervisor::is_zero, "twist"_a)
+      .def("default_steer", [](const fg::Supervisor& s, fg::Mode mode) {
+             Vector out = new_array<Vector>({fg::kNumWheels});
+             const fg::WheelArray& steer = s.default_steer(mode);
+             for (size_t i = 0; i < fg::kNumWheels; ++i) out.data()[i] = steer[i];
+             return out;
+           }, "mode"_a)
+      .def_prop_ro("params", &fg::Supervisor::params);
+}
+
+void bind_controller(nb::module_& m) {
+  m.attr("FAULT_STEER_TORQUE") = static_cast<std::uint32_t>(fg::kFaultSteerTorque);
+  m.attr("FAULT_STEER_ANGLE") = static_cast<std::uint32_t>(fg::kFaultSteerAngle);
+  m.attr("FAULT_WHEEL_SPEED") = static_cast<std::uint32_t>(fg::kFaultWheelSpeed);
+  m.attr("FAULT_DT") = static_cast<std::uint32_t>(fg::kFaultDt);
+  m.attr("STATUS_STANDSTILL") = static_cast<std::uint32_t>(fg::kStatusStandstill);
+  m.attr("STATUS_ALIGNING") = static_cast<std::uint32_t>(fg::kStatusAligning);
+  m.attr("STATUS_SATURATED") = static_cast<std::uint32_t>(fg::kStatusSaturated);
+
+  nb::class_<fg::Command>(m, "Command",
+                          "What one tick produces. Returned by reference: valid until the next step().")
+      .def_ro("mode", &fg::Command::mode)
+      .def_ro("twist", &fg::Command::twist)
+      .def_ro("user_twist", &fg::Command::user_twist)
+      .def_ro("icr", &fg::Command::icr)
+      .def_ro("wheels", &fg::Command::wheels)
+      .def_ro("estimate", &fg::Command::estimate)
+      .def_ro("odometry", &fg::Command::odometry)
+      .def_ro("goal", &fg::Command::goal)
+      .def_ro("faults", &fg::Command::faults)
+      .def_ro("status", &fg::Command::status);
+
+  nb::class_<fg::Controller>(m, "Controller", "The force-guidance pipeline: step(frame, dt) -> Command.")
+      .def(nb::init<const fg::ControllerParams&>(), "params"_a = fg::ControllerParams{})
+      .def("step", &fg::Controller::step, "frame"_a, "dt"_a, nb::rv_policy::reference_internal,
+           "One tick [s]. Never raises on bad data: a non-finite value or dt <= 0 gives a zero twist "
+           "and fault flags. The Command is the controller's own, overwritten by the next step.")
+      .def("step_arrays",
+           [](fg::Controller& c, nb::handle torque, nb::handle angle, nb::handle speed, double dt) -> const fg::Command& {
+             fg::Frame f;
+             f.steer_torque = to_wheel_array(torque, "steer_torque", false);
+             f.steer_angle = to_wheel_array(angle, "steer_angle", false);
+             f.wheel_speed = to_wheel_array(speed, "wheel_speed", false);
+             return c.step(f, dt);
+           },
+           "steer_torque"_a, "steer_angle"_a, "wheel_speed"_a, "dt"_a, nb::rv_policy::reference_internal)
+      .def("run", &run_controller, "t"_a, "steer_torque"_a, "steer_angle"_a, "wheel_speed"_a,
+           "dt0"_a = nb::none(), "Runs N samples (t (N,), others (N, 4)) -> dict of numpy arrays.")
+      .def("reset", &fg::Controller::reset)
+      .def_prop_ro("last", &fg::Controller::last)
+      .def_prop_ro("params", &fg::Controller::params);
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+  m.doc() = "forceguide C++ core: force guidance of AZIMUT-3 (Fremy 2011).";
+  m.attr("NUM_WHEELS") = fg::kNumWheels;
+  bind_types(m);
+  bind_geometry(m);
+  bind_params(m);
+  bind_filters(m);
+  bind_components(m);
+  bind_controller(m);
+}

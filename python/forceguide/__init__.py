@@ -1,0 +1,74 @@
+"""forceguide: push a mobile robot anywhere on its body; it moves where you mean, safely.
+
+The algorithms live in the C++ core (``forceguide._core``); this package adds configuration,
+replay, plots and the ``forceguide`` command. Units are SI, angles in radians, frames REP-103.
+"""
+from __future__ import annotations
+
+from . import _core
+from ._core import (  # noqa: F401  (re-exported API)
+    FAULT_DT,
+    FAULT_STEER_ANGLE,
+    FAULT_STEER_TORQUE,
+    FAULT_WHEEL_SPEED,
+    NUM_WHEELS,
+    STATUS_ALIGNING,
+    STATUS_SATURATED,
+    STATUS_STANDSTILL,
+    Biquad,
+    BiquadCoefficients,
+    Command,
+    ControllerOptions,
+    ControllerParams,
+    FilterKind,
+    Frame,
+    Geometry,
+    Icr,
+    Kinematics,
+    KinematicsParams,
+    Mode,
+    ModeSelector,
+    ModeSelectorParams,
+    MotionAssistance,
+    MotionAssistanceParams,
+    PushGoal,
+    PushIntent,
+    PushIntentParams,
+    Supervisor,
+    SupervisorParams,
+    Twist,
+    Vec2,
+    WheelCommand,
+    WheelGeometry,
+    Wrench,
+    WrenchEstimate,
+    WrenchEstimator,
+    WrenchEstimatorParams,
+    arc_point,
+    azimut3_geometry,
+    design_butter_lowpass,
+    design_cheby1_lowpass,
+    icr_from_twist,
+    square_geometry,
+    twist_from_icr,
+    wrench_from_steer_torques,
+)
+from .config import Config, ConfigError, load_config  # noqa: F401
+
+__version__ = "0.1.0"
+
+WHEEL_NAMES = ("front_left", "rear_left", "rear_right", "front_right")
+
+
+class Controller(_core.Controller):
+    """The force-guidance controller: ``step(frame, dt) -> Command``.
+
+    ``config`` is a :class:`Config` (from :func:`load_config`), a ``ControllerParams``, or None
+    for the thesis defaults (table 4.2).
+    """
+
+    def __init__(self, config: Config | ControllerParams | None = None):
+        if config is None:
+            config = load_config()
+        params = config.to_params() if isinstance(config, Config) else config
+        super().__init__(params)
