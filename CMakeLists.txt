@@ -10,4 +10,5 @@ find_package(nanobind CONFIG REQUIRED)
 
 nanobind_add_module(_core NB_STATIC python/bindings/core_bindings.cpp)
 target_link_libraries(_core PRIVATE forceguide_core)
+target_include_directories(_core PRIVATE core/bench)
 install(TARGETS _core LIBRARY DESTINATION forceguide)

@@ -44,9 +44,10 @@ double limit_steer(const WheelGeometry& wheel, double beta, double current, bool
   double best_distance = std::numeric_limits<double>::infinity();
   // beta + k pi for k = 0, -1, 1, ..., +-4 covers ranges within [-2 pi, 2 pi]; on a tie the
   // smallest |k| wins, so the unflipped wheel is preferred.
+  const double wrapped = std::remainder(beta, 2.0 * kPi);
   for (int j = 0; j <= 8; ++j) {
     const int k = (j % 2 == 0) ? j / 2 : -(j + 1) / 2;
-    const double candidate = std::remainder(beta, 2.0 * kPi) + k * kPi;
+    const double candidate = wrapped + k * kPi;
     if (candidate < wheel.steer_min - kTol || candidate > wheel.steer_max + kTol) continue;
     const double distance = std::abs(candidate - current);
     if (distance < best_distance - kTol) {

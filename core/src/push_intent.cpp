@@ -53,14 +53,29 @@ void PushIntent::compute(const Wrench& wrench, PushGoal& out) const {
   out.arc_length = arc_length_to(out.rho, out.gamma);
   out.path_size = 0;
   if (out.arc_length <= 0.0) return;
-  const double direction = out.rho < 0.0 ? -1.0 : 1.0;
-  const auto count = static_cast<std::size_t>(std::ceil(out.arc_length / p.path_spacing - 1e-9));
-  for (std::size_t j = 1; j <= count && j <= kMaxPathPoints; ++j) {
-    const double s = std::min(static_cast<double>(j) * p.path_spacing, out.arc_length);
-    out.path[j - 1] = arc_point(out.curvature, direction * s);
+  const double step = out.rho < 0.0 ? -p.path_spacing : p.path_spacing;
+  const auto count = std::min(
+      kMaxPathPoints, static_cast<std::size_t>(std::ceil(out.arc_length / p.path_spacing - 1e-9)));
+  fill_arc(out.curvature, step, count, out.path.data());
+  out.path_size = count;
+  out.path[count - 1] = out.point;  // the goal itself, exactly (the last step may be shorter)
+}
+
+void fill_arc(double curvature, double step, std::size_t count, Vec2* points) {
+  const double dphi = curvature * step;
+  if (std::abs(dphi * static_cast<double>(count)) < 1e-3) {  // nearly straight: the series is exact enough
+    for (std::size_t j = 1; j <= count; ++j) points[j - 1] = arc_point(curvature, step * static_cast<double>(j));
+    return;
   }
-  out.path_size = std::min(count, kMaxPathPoints);
-  out.path[out.path_size - 1] = out.point;  // the goal itself, exactly
+  // Rotate (cos phi, sin phi) by dphi at each point: one sine and cosine for the whole path.
+  const double c = std::cos(dphi), s = std::sin(dphi);
+  double cos_phi = 1.0, sin_phi = 0.0;
+  for (std::size_t j = 1; j <= count; ++j) {
+    const double next_cos = cos_phi * c - sin_phi * s;
+    sin_phi = sin_phi * c + cos_phi * s;
+    cos_phi = next_cos;
+    points[j - 1] = {sin_phi / curvature, (1.0 - cos_phi) / curvature};
+  }
 }
 
 }  // namespace forceguide

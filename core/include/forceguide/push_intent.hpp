@@ -47,4 +47,7 @@ class PushIntent {
 /// (straight line when k = 0), well conditioned for small k.
 Vec2 arc_point(double curvature, double s);
 
+/// points[j-1] = arc_point(curvature, j * step) for j = 1..count, at the cost of one sin/cos.
+void fill_arc(double curvature, double step, std::size_t count, Vec2* points);
+
 }  // namespace forceguide
