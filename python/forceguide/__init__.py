@@ -53,11 +53,9 @@ from ._core import (  # noqa: F401  (re-exported API)
     twist_from_icr,
     wrench_from_steer_torques,
 )
-from .config import Config, ConfigError, load_config  # noqa: F401
+from .config import WHEEL_NAMES, Config, ConfigError, load_config  # noqa: F401
 
 __version__ = "0.1.0"
-
-WHEEL_NAMES = ("front_left", "rear_left", "rear_right", "front_right")
 
 
 class Controller(_core.Controller):

@@ -1,0 +1,155 @@
+"""Generate examples/recording_push_turn_release.csv: a person pushes AZIMUT-3 forward, turns
+it left, and lets go.
+
+    python examples/make_recording.py [--out FILE] [--seed N]
+
+The recording is made in closed loop, so that it is what the real platform would have logged
+with this controller in charge:
+
+1. Scenario (the wrench the person applies at the centre P, robot frame REP-103, x forward,
+   y left): at rest for 1 s; a forward push fx ramps to 12 N over 0.3 s (1.0 s); a torque tz
+   ramps to 3 N m over 0.3 s to turn left (4.0 s); both are released over 0.3 s (7.0 s); then
+   the platform coasts to a stop and the controller returns to Mode 3 (about 11 s). 12 s at
+   1 kHz, 12001 rows.
+2. Platform: it starts at rest with the wheels at the Mode 3 default angles (tangent to the
+   circle through the steering axes). Each tick, the measured steering angles follow the
+   controller's commanded angles through a first-order lag (tau = 50 ms), and the wheel speeds
+   follow the commanded wheel speeds through the same lag (exact discretisation,
+   x += (1 - exp(-dt/tau)) (command - x)).
+3. Sensors: the steering torques are the statics of the push. With u_i = (cos b_i, sin b_i)
+   the rolling direction of wheel i and B_i its contact point (offset l_arm along the axle on
+   the side arm_side_i), the per-wheel rolling forces f_i are the minimum-norm solution
+   (numpy lstsq) of
+       -sum_i f_i u_i = (fx, fy)        -sum_i (B_i x u_i)_z f_i = tz,
+   and each steering torque is tau_i = arm_side_i l_arm f_i + arm_side_i c_acc a_i + noise,
+   with a_i the wheel's acceleration (backward difference of its speed) and Gaussian noise of
+   0.01 N m (numpy default_rng, seeded: the file is reproducible bit for bit).
+4. Quantisation: the values are rounded to the resolution written in the file (t 1 ms, torques
+   1e-4 N m, angles 1e-5 rad, speeds 1e-4 rad/s) before the controller sees them, so that
+   replaying the file reproduces the commands that drove the simulation exactly.
+
+Besides the replay's input columns (t, steer_torque_0..3, steer_angle_0..3, wheel_speed_0..3),
+the file carries the ground truth applied_fx, applied_fy, applied_tz [N, N, N m], which the
+replay ignores and the demo plots. Wheel order: 0 front-left, 1 rear-left, 2 rear-right,
+3 front-right. Parameters are the defaults of forceguide.config (table 4.2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+import forceguide
+from forceguide import _core
+from forceguide.config import Config, load_config
+
+DEFAULT_OUT = Path(__file__).resolve().parent / "recording_push_turn_release.csv"
+SEED = 2011
+RATE_HZ = 1000
+DURATION = 12.0        # [s]
+LAG_TAU = 0.05         # [s], steering and wheel-speed servos
+TORQUE_NOISE = 0.01    # [N m], standard deviation
+PUSH_FORCE = 12.0      # [N], forward
+TURN_TORQUE = 3.0      # [N m], to the left
+PUSH_AT, TURN_AT, RELEASE_AT, RAMP = 1.0, 4.0, 7.0, 0.3  # [s]
+
+# Resolution of each column as written (and as the controller sees it in the loop).
+FORMATS = {"t": "{:.3f}", "steer_torque": "{:.4f}", "steer_angle": "{:.5f}",
+           "wheel_speed": "{:.4f}", "applied": "{:.4f}"}
+
+
+def ramp(t: float, start: float, duration: float = RAMP) -> float:
+    """Smooth step from 0 (before start) to 1 (after start + duration), raised cosine."""
+    x = min(max((t - start) / duration, 0.0), 1.0)
+    return 0.5 - 0.5 * math.cos(math.pi * x)
+
+
+def applied_wrench(t: float) -> tuple[float, float, float]:
+    """The person's wrench at P at time t [s]: (fx [N], fy [N], tz [N m])."""
+    held = 1.0 - ramp(t, RELEASE_AT)
+    return PUSH_FORCE * ramp(t, PUSH_AT) * held, 0.0, TURN_TORQUE * ramp(t, TURN_AT) * held
+
+
+def rolling_forces(config: Config, steer: np.ndarray, wrench: tuple[float, float, float]) -> np.ndarray:
+    """Minimum-norm ground forces f_i [N] along each rolling direction balancing the wrench."""
+    g = config.geometry
+    u = np.column_stack((np.cos(steer), np.sin(steer)))
+    axle = np.column_stack((-np.sin(steer), np.cos(steer)))
+    offset = np.asarray(g.arm_side) * np.asarray(g.l_arm)
+    contact = np.asarray(config.wheel_axes()) + offset[:, None] * axle
+    moment = contact[:, 0] * u[:, 1] - contact[:, 1] * u[:, 0]  # (B_i x u_i)_z
+    a = -np.vstack((u[:, 0], u[:, 1], moment))
+    return np.linalg.lstsq(a, np.asarray(wrench), rcond=None)[0]
+
+
+def quantise(value: float, kind: str) -> float:
+    """The value as the file stores it (so a replay sees exactly what the loop saw)."""
+    return float(FORMATS[kind].format(value))
+
+
+def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.ndarray]:
+    """Run the closed loop; arrays t (N,), steer_torque/steer_angle/wheel_speed (N, 4),
+    applied (N, 3)."""
+    config = config or load_config()
+    params = config.to_params()
+    controller = forceguide.Controller(params)
+    rng = np.random.default_rng(seed)
+    g = config.geometry
+    side, arm, c_acc = np.asarray(g.arm_side), np.asarray(g.l_arm), config.estimator.c_acc
+    n = int(round(DURATION * RATE_HZ)) + 1
+    t = np.array([quantise(k / RATE_HZ, "t") for k in range(n)])
+    supervisor = _core.Supervisor(params.geometry, params.supervisor)
+    steer = np.array(supervisor.default_steer(_core.Mode.ROTATION), dtype=float)
+    speed = np.zeros(4)
+    previous_speed = speed.copy()
+    out = {name: np.zeros((n, 4)) for name in ("steer_torque", "steer_angle", "wheel_speed")}
+    out["t"], out["applied"] = t, np.zeros((n, 3))
+    for k in range(n):
+        dt = t[1] - t[0] if k == 0 else t[k] - t[k - 1]
+        wrench = applied_wrench(t[k])
+        accel = (speed - previous_speed) / dt
+        torque = side * arm * rolling_forces(config, steer, wrench) + side * c_acc * accel
+        torque += rng.normal(0.0, TORQUE_NOISE, 4)
+        measured = {
+            "steer_torque": [quantise(v, "steer_torque") for v in torque],
+            "steer_angle": [quantise(v, "steer_angle") for v in steer],
+            "wheel_speed": [quantise(v, "wheel_speed") for v in speed],
+        }
+        for name, values in measured.items():
+            out[name][k] = values
+        out["applied"][k] = [quantise(v, "applied") for v in wrench]
+        command = controller.step(_core.Frame(**measured), dt)
+        gain = 1.0 - math.exp(-dt / LAG_TAU)
+        previous_speed = speed.copy()
+        steer = steer + gain * (np.asarray(command.wheels.steer_angle) - steer)
+        speed = speed + gain * (np.asarray(command.wheels.wheel_speed) - speed)
+    return out
+
+
+def to_csv(recording: dict[str, np.ndarray]) -> str:
+    """The recording as CSV text, at the resolutions of FORMATS."""
+    header = (["t"] + [f"{s}_{i}" for s in ("steer_torque", "steer_angle", "wheel_speed")
+                       for i in range(4)] + ["applied_fx", "applied_fy", "applied_tz"])
+    lines = [",".join(header)]
+    for k in range(recording["t"].size):
+        fields = [FORMATS["t"].format(recording["t"][k])]
+        for name in ("steer_torque", "steer_angle", "wheel_speed", "applied"):
+            fields += [FORMATS[name].format(v) for v in recording[name][k]]
+        lines.append(",".join(fields))
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="CSV file to write")
+    parser.add_argument("--seed", type=int, default=SEED, help="noise seed")
+    args = parser.parse_args()
+    args.out.write_text(to_csv(simulate(seed=args.seed)), newline="")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

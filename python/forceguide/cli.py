@@ -1,0 +1,208 @@
+"""The ``forceguide`` command.
+
+    forceguide config show [--config FILE] [--json]   the effective configuration + geometry
+    forceguide config docs [--out FILE]               docs/parameters.md from the schema
+    forceguide config defaults [--out FILE]           examples/default.toml from the schema
+    forceguide replay IN.csv --out OUT.csv [--config FILE] [--allow-nonfinite]
+    forceguide demo [--out DIR] [--recording FILE] [--config FILE]
+    forceguide bench [--json]
+
+Bad input (a configuration or recording error, a missing file) prints one message on stderr
+naming the problem and exits with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import click
+
+from forceguide import config as config_module
+from forceguide.config import ConfigError, load_config
+
+__all__ = ["main"]
+
+
+class InputError(click.ClickException):
+    """A user error: message on stderr, exit status 2."""
+
+    exit_code = 2
+
+
+def user_errors(command):
+    """Turn the errors a user can cause into InputError (no traceback)."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        from forceguide.replay import ReplayError
+
+        try:
+            return command(*args, **kwargs)
+        except (ConfigError, ReplayError) as exc:
+            raise InputError(str(exc)) from exc
+        except OSError as exc:
+            name = f" {exc.filename}" if exc.filename else ""
+            raise InputError(f"cannot access{name}: {exc.strerror or exc}") from exc
+
+    return wrapper
+
+
+CONFIG_OPTION = click.option("--config", "config_path", type=click.Path(dir_okay=False),
+                             default=None, help="TOML file over the defaults (table 4.2).")
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="forceguide")
+def main() -> None:
+    """Force guidance of AZIMUT-3 (Fremy 2011): configuration, replay, demo, benchmarks."""
+
+
+# ------------------------------------------------------------------------------------ config
+
+
+@main.group("config")
+def config_group() -> None:
+    """Inspect the configuration and regenerate its documents."""
+
+
+@config_group.command("show")
+@CONFIG_OPTION
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@user_errors
+def config_show(config_path: str | None, as_json: bool) -> None:
+    """Print the whole effective configuration, with the geometry table."""
+    cfg = load_config(config_path)
+    cfg.to_params()  # the core must accept it too
+    if as_json:
+        document = {"config_file": str(cfg.path) if cfg.path else None,
+                    "parameters": cfg.to_dict(), "geometry": cfg.geometry_table()}
+        click.echo(json.dumps(document, indent=2))
+        return
+    click.echo(f"# forceguide configuration: {cfg.path or 'defaults (table 4.2 + chosen values)'}")
+    for section, values in cfg.to_dict().items():
+        click.echo(f"\n[{section}]")
+        for key, value in values.items():
+            p = config_module.PARAMS[f"{section}.{key}"]
+            click.echo(f"{key:<22} = {_shown(value):<28} [{p.unit}]  ({p.source})")
+    click.echo("")
+    click.echo("\n".join(geometry_lines(cfg.geometry_table())))
+
+
+def _shown(value) -> str:
+    return config_module.format_value(tuple(value) if isinstance(value, list) else value)
+
+
+def geometry_lines(table: dict) -> list[str]:
+    """The geometry table as text: one row per wheel in the wheel order."""
+    lines = ["# geometry: steering axis A_i, contact offset l_arm along the axle (robot frame, "
+             "x forward, y left)",
+             f"{'wheel':<15} {'axis_x [m]':>10} {'axis_y [m]':>10} {'alpha [deg]':>11} "
+             f"{'l_arm [m]':>9} {'arm_side':>8} {'steer range [deg]':>18}"]
+    for w in table["wheels"]:
+        steer = f"[{w['steer_min_deg']:g}, {w['steer_max_deg']:g}]"
+        lines.append(f"{w['index']} {w['name']:<13} {w['axis_x']:>10.4f} {w['axis_y']:>10.4f} "
+                     f"{w['alpha_deg']:>11g} {w['l_arm']:>9.4f} {w['arm_side']:>+8d} {steer:>18}")
+    lines.append(f"wheel radius {table['wheel_radius']:g} m")
+    return lines
+
+
+def _write_or_print(text: str, out: str | None) -> None:
+    if out:
+        Path(out).write_text(text, encoding="utf-8")
+        click.echo(f"wrote {out}")
+    else:
+        click.echo(text, nl=False)
+
+
+@config_group.command("docs")
+@click.option("--out", type=click.Path(dir_okay=False), help="File to write (default: stdout).")
+@user_errors
+def config_docs(out: str | None) -> None:
+    """Print (or write) docs/parameters.md, generated from the schema."""
+    _write_or_print(config_module.parameters_markdown(), out)
+
+
+@config_group.command("defaults")
+@click.option("--out", type=click.Path(dir_okay=False), help="File to write (default: stdout).")
+@user_errors
+def config_defaults(out: str | None) -> None:
+    """Print (or write) the defaults as a commented TOML file (examples/default.toml)."""
+    _write_or_print(config_module.default_toml(), out)
+
+
+# ------------------------------------------------------------------------------------ replay
+
+
+@main.command("replay")
+@click.argument("in_csv", type=click.Path(dir_okay=False))
+@click.option("--out", "out_csv", type=click.Path(dir_okay=False), required=True,
+              help="Output CSV (written atomically).")
+@CONFIG_OPTION
+@click.option("--allow-nonfinite", is_flag=True,
+              help="Pass NaN/inf wheel values to the controller (it flags the frame and stops) "
+                   "instead of rejecting the file.")
+@user_errors
+def replay_command(in_csv: str, out_csv: str, config_path: str | None, allow_nonfinite: bool) -> None:
+    """Replay a recording of wheel states (IN_CSV) through the controller."""
+    from forceguide.replay import replay
+
+    cfg = load_config(config_path)
+    summary = replay(in_csv, out_csv, cfg, allow_nonfinite=allow_nonfinite)
+    click.echo(f"{in_csv} -> {out_csv}: {summary.one_line()}")
+    configured = cfg.estimator.sample_rate_hz
+    if math.isfinite(summary.sample_rate_hz) and abs(summary.sample_rate_hz / configured - 1) > 0.1:
+        click.echo(f"warning: the recording runs at {summary.sample_rate_hz:.0f} Hz but the filters' "
+                   f"normalised cutoffs assume estimator.sample_rate_hz = {configured:g} Hz", err=True)
+
+
+# -------------------------------------------------------------------------------------- demo
+
+
+@main.command("demo")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default="runs/demo",
+              show_default=True, help="Folder for replay.csv and demo.png.")
+@click.option("--recording", type=click.Path(dir_okay=False), default=None,
+              help="Recording to replay (default: examples/recording_push_turn_release.csv).")
+@CONFIG_OPTION
+@user_errors
+def demo_command(out_dir: str, recording: str | None, config_path: str | None) -> None:
+    """Replay the shipped push-turn-release recording; print a summary and plot it."""
+    from forceguide.demo import run_demo
+
+    run_demo(out_dir, recording=recording, config=load_config(config_path), echo=click.echo)
+
+
+# ------------------------------------------------------------------------------------- bench
+
+
+@main.command("bench")
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@user_errors
+def bench_command(as_json: bool) -> None:
+    """Run the benchmarks (forceguide.bench.run)."""
+    if importlib.util.find_spec("forceguide.bench") is None:
+        raise click.UsageError("not yet: forceguide.bench is not written")
+    results = importlib.import_module("forceguide.bench").run(json_output=as_json)
+    if as_json:
+        click.echo(json.dumps(results, indent=2, default=str))
+    else:
+        for key, value in _flatten(results or {}):
+            click.echo(f"{key}: {value:.6g}" if isinstance(value, float) else f"{key}: {value}")
+
+
+def _flatten(tree: dict, prefix: str = ""):
+    """(dotted.key, leaf value) pairs of a nested dict."""
+    for key, value in tree.items():
+        if isinstance(value, dict):
+            yield from _flatten(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,636 @@
+"""TOML configuration of the force-guidance controller.
+
+The defaults are table 4.2 of Fremy (2011) plus every value the thesis leaves open, chosen in
+the core's headers (core/include/forceguide/*.hpp) for the reasons given there. One declarative
+schema, ``SCHEMA``, drives loading, validation, ``forceguide config show``, the shipped
+``examples/default.toml`` and ``docs/parameters.md`` (see :func:`parameters_markdown`).
+
+Units are SI; angles are radians inside the code and degrees only in the user-facing keys,
+whose names end in ``_deg``. A file overrides only the keys it names::
+
+    [motion_assistance]
+    m_ttf = 20.0   # a heavier virtual mass
+
+    cfg = load_config("my.toml")
+    params = cfg.to_params()      # forceguide._core.ControllerParams, validated by the core too
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Callable, Mapping
+
+try:  # Python 3.11+
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+__all__ = [
+    "SCHEMA",
+    "SECTIONS",
+    "WHEEL_NAMES",
+    "Config",
+    "ConfigError",
+    "PARAMS",
+    "Param",
+    "default_toml",
+    "format_value",
+    "load_config",
+    "loads_config",
+    "parameters_markdown",
+]
+
+#: Wheel order of every array of four (core/include/forceguide/types.hpp).
+WHEEL_NAMES = ("front-left", "rear-left", "rear-right", "front-right")
+#: Capacity of the core's push-intent path (kMaxPathPoints in push_intent.hpp).
+MAX_PATH_POINTS = 128
+
+
+class ConfigError(ValueError):
+    """An invalid configuration file or value; the message names the file and section.key."""
+
+
+class _Invalid(Exception):
+    """Raised by a converter or a check with the reason only; the caller adds section.key."""
+
+
+# --------------------------------------------------------------------------------------------
+# Value kinds: convert a TOML value into the stored Python value or raise _Invalid.
+
+
+def _describe(value: Any) -> str:
+    return f"{type(value).__name__} {value!r}"
+
+
+def _number(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _Invalid(f"expected a number, got {_describe(value)}")
+    if not math.isfinite(value):
+        raise _Invalid(f"must be finite, got {value!r}")
+    return float(value)
+
+
+def _four_numbers(value: Any) -> tuple[float, ...]:
+    if not isinstance(value, list):
+        raise _Invalid(f"expected a list of 4 numbers (one per wheel), got {_describe(value)}")
+    if len(value) != 4:
+        raise _Invalid(f"expected a list of 4 numbers (one per wheel), got {len(value)}")
+    return tuple(_number(v) for v in value)
+
+
+def _four_signs(value: Any) -> tuple[int, ...]:
+    numbers = _four_numbers(value)
+    if any(v not in (-1.0, 1.0) for v in numbers):
+        raise _Invalid(f"each entry must be +1 or -1, got {format_value(numbers)}")
+    return tuple(int(v) for v in numbers)
+
+
+def _number_or_four(value: Any) -> tuple[float, ...]:
+    if isinstance(value, list):
+        return _four_numbers(value)
+    return (_number(value),) * 4
+
+
+def _text(value: Any) -> str:
+    if not isinstance(value, str):
+        raise _Invalid(f"expected a string, got {_describe(value)}")
+    return value
+
+
+KINDS: Mapping[str, Callable[[Any], Any]] = MappingProxyType({
+    "number": _number,
+    "4 numbers": _four_numbers,
+    "4 signs": _four_signs,
+    "number or 4 numbers": _number_or_four,
+    "string": _text,
+})
+
+
+# --------------------------------------------------------------------------------------------
+# Checks on converted values: return None or raise _Invalid. Lists are checked element-wise.
+
+
+def _require(value: Any, ok: Callable[[float], bool], requirement: str) -> None:
+    """Raise _Invalid("must be <requirement>, got ...") unless every entry satisfies ok."""
+    entries = value if isinstance(value, tuple) else (value,)
+    bad = [(i, v) for i, v in enumerate(entries) if not ok(v)]
+    if not bad:
+        return
+    if len(set(entries)) == 1:
+        got = format_value(entries[0])
+    else:
+        got = ", ".join(f"{format_value(v)} for wheel {i} ({WHEEL_NAMES[i]})" for i, v in bad)
+    raise _Invalid(f"must be {requirement}, got {got}")
+
+
+def _check(requirement: str, ok: Callable[[float], bool]) -> Callable[[Any], None]:
+    def check(value: Any) -> None:
+        _require(value, ok, requirement)
+    check.__doc__ = requirement
+    return check
+
+
+positive = _check("> 0", lambda v: v > 0)
+non_negative = _check(">= 0", lambda v: v >= 0)
+inside_unit_interval = _check("inside (0, 1)", lambda v: 0 < v < 1)
+
+
+def half_open(low: float, high: float) -> Callable[[Any], None]:
+    return _check(f"inside ({low:g}, {high:g}]", lambda v: low < v <= high)
+
+
+def between(low: float, high: float) -> Callable[[Any], None]:
+    return _check(f"inside [{low:g}, {high:g}]", lambda v: low <= v <= high)
+
+
+def signs(value: Any) -> None:
+    """each +1 or -1"""  # enforced by the "4 signs" kind; here for the docs
+
+
+def one_of(*choices: str) -> Callable[[Any], None]:
+    def check(value: Any) -> None:
+        if value not in choices:
+            hint = difflib.get_close_matches(value, choices, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise _Invalid(f"must be one of {', '.join(map(repr, choices))}, got {value!r}{tip}")
+    check.__doc__ = "one of " + ", ".join(choices)
+    return check
+
+
+def anything(value: Any) -> None:
+    """finite"""
+
+
+# --------------------------------------------------------------------------------------------
+# The schema.
+
+
+@dataclass(frozen=True)
+class Param:
+    """One configuration key: its default, unit, provenance and validation.
+
+    ``core`` names the field of the core's parameter struct it fills (None: not passed to the
+    core) and ``to_core`` converts the user value (e.g. degrees to radians).
+    """
+
+    section: str
+    key: str
+    default: Any
+    unit: str
+    source: str  # "table 4.2", "table 4.2, corrected", "thesis 4.5.1" or "chosen"
+    reason: str
+    kind: str = "number"
+    check: Callable[[Any], None] = anything
+    core: str | None = None
+    to_core: Callable[[Any], Any] = lambda v: v
+
+    @property
+    def name(self) -> str:
+        return f"{self.section}.{self.key}"
+
+
+def _p(section: str, key: str, default: Any, unit: str, source: str, reason: str, **kw: Any) -> Param:
+    core = kw.pop("core", key)
+    return Param(section, key, default, unit, source, reason, core=core, **kw)
+
+
+_RAD = math.radians
+
+
+def _filter_kind(name: str):
+    """The core's FilterKind for "chebyshev1" or "butterworth"."""
+    from forceguide import _core
+
+    return {"chebyshev1": _core.FilterKind.CHEBYSHEV1,
+            "butterworth": _core.FilterKind.BUTTERWORTH}[name]
+
+
+_T42 = "table 4.2"
+
+SCHEMA: tuple[Param, ...] = (
+    # geometry: built into _core.Geometry by Config.to_params, not field by field.
+    _p("geometry", "l_diag", 0.2501, "m", _T42,
+       "distance from the centre P to each steering axis A_i", check=positive, core=None),
+    _p("geometry", "alpha_deg", (45.0, 135.0, 225.0, 315.0), "deg", "chosen",
+       "direction of each A_i from P (fig. 4.5: a square), in the wheel order",
+       kind="4 numbers", core=None),
+    _p("geometry", "l_arm", 0.0903, "m", "table 4.2, corrected",
+       "distance A_i B_i: offset of each contact from its steering axis; the printed 0.903 m is a slipped "
+       "decimal point (C_acc = 5.87e-2 kg m^2 ~ l_arm m r / 4 for a 34 kg platform, r = 0.08 m)",
+       kind="number or 4 numbers", check=positive, core=None),
+    _p("geometry", "arm_side", (1, 1, -1, -1), "-", "chosen",
+       "+1: contact left of the rolling direction; +1 left, -1 right keeps contacts outboard",
+       kind="4 signs", check=signs, core=None),
+    _p("geometry", "wheel_radius", 0.08, "m", "chosen",
+       "AZIMUT-3 wheel radius, converts wheel speed [rad/s] to contact speed [m/s]",
+       check=positive, core=None),
+    _p("geometry", "steer_min_deg", -90.0, "deg", "chosen",
+       "lower steering limit; the range must span at least 180 deg",
+       kind="number or 4 numbers", check=between(-360.0, 360.0), core=None),
+    _p("geometry", "steer_max_deg", 90.0, "deg", "chosen",
+       "upper steering limit; [-90, 90] covers every direction with a wheel-speed sign flip",
+       kind="number or 4 numbers", check=between(-360.0, 360.0), core=None),
+    # dea: the steering actuators' admittance X/F = 1/(D s + K); used by the simulator.
+    _p("dea", "d", 1.0, "N m s/rad", _T42,
+       "DEA damping of the steering axis (the table prints kg.s^-2 for D and K)",
+       check=non_negative, core=None),
+    _p("dea", "k", 800.0, "N m/rad", _T42, "DEA stiffness of the steering axis",
+       check=positive, core=None),
+    # estimator
+    _p("estimator", "sample_rate_hz", 1000.0, "Hz", "chosen",
+       "torque sampling rate behind the normalised cutoff: 1 kHz gives a 6 ms filter delay; "
+       "used only for the first row's dt of a replay, never passed to the core",
+       check=positive, core=None),
+    _p("estimator", "torque_cutoff", 0.05, "x Nyquist", "thesis 4.5.1",
+       "cutoff of the 2nd-order Chebyshev low-pass on each steering torque (eq. 4.2)",
+       check=inside_unit_interval),
+    _p("estimator", "torque_ripple_db", 0.5, "dB", "chosen",
+       "Chebyshev pass-band ripple (not given); the DC gain is normalised to 1",
+       check=positive),
+    _p("estimator", "accel_filter", "chebyshev1", "-", "chosen",
+       "2nd-order low-pass on the differentiated wheel speed (eq. 4.3)",
+       kind="string", check=one_of("chebyshev1", "butterworth"), to_core=_filter_kind),
+    _p("estimator", "accel_cutoff", 0.05, "x Nyquist", "chosen",
+       "equal to the torque cutoff so that eq. 4.3 subtracts signals of equal delay",
+       check=inside_unit_interval),
+    _p("estimator", "accel_ripple_db", 0.5, "dB", "chosen",
+       "pass-band ripple of the acceleration filter when it is a Chebyshev",
+       check=positive),
+    _p("estimator", "c_acc", 5.87e-2, "kg m^2", _T42,
+       "C_acc of eq. 4.3: steering torque per unit wheel acceleration", check=non_negative),
+    _p("estimator", "t_dz", 2e-2, "N m", _T42,
+       "T_dz of eq. 4.4: dead zone on each compensated steering torque", check=non_negative),
+    # mode_selector
+    _p("mode_selector", "c_tf", 1.5, "N", _T42,
+       "C_tf: force that leaves Mode 3 for Mode 1 or 2 (fig. 4.7)", check=positive),
+    _p("mode_selector", "c_tt", 0.4, "N m", "chosen",
+       "torque below which no torque is perceived for inactivity (about C_tf times L_diag)",
+       check=positive),
+    _p("mode_selector", "c_in", 2.0, "s", "chosen",
+       "C_in: inactivity period before returning to Mode 3", check=positive),
+    # motion_assistance
+    _p("motion_assistance", "m_ttf", 10.0, "kg", _T42, "M_TTF: virtual mass (eq. 4.18)",
+       check=positive),
+    _p("motion_assistance", "d_ttf", 9.0, "kg/s", _T42,
+       "D_TTF: translational damping (eq. 4.18)", check=non_negative),
+    _p("motion_assistance", "j_rtf", 5.0, "kg m^2", _T42, "J_RTF: virtual inertia (eq. 4.19)",
+       check=positive),
+    _p("motion_assistance", "d_rtf", 30.0, "kg m^2/s", _T42,
+       "D_RTF: rotational damping (eq. 4.19)", check=non_negative),
+    _p("motion_assistance", "v_max", 0.5, "m/s", _T42,
+       "Vymax: translational speed limit", check=positive),
+    _p("motion_assistance", "w_max", 1.0, "rad/s", "chosen",
+       "rotational speed limit (not given)", check=positive),
+    # push_intent
+    _p("push_intent", "c_rho_g", 5.0, "m/N", _T42,
+       "C_rho_g of eq. 4.20: goal distance per newton of forward force", check=positive),
+    _p("push_intent", "c_gamma_g", 3.0, "rad/(N m)", _T42,
+       "C_gamma_g of eq. 4.21: goal bearing per newton-metre of torque", check=positive),
+    _p("push_intent", "rho_max", 2.5, "m", "chosen",
+       "limit of |rho_g|: the goal stays inside the local map", check=positive),
+    _p("push_intent", "gamma_max_deg", 90.0, "deg", "chosen",
+       "limit of |gamma_g|: at 90 deg the arc to the goal is a half circle",
+       check=half_open(0.0, 90.0), core="gamma_max", to_core=_RAD),
+    _p("push_intent", "path_spacing", 0.1, "m", "chosen",
+       "distance between path points along the arc (the 10 cm map resolution)", check=positive),
+    # kinematics
+    _p("kinematics", "icr_length_scale", 0.2501, "m", "chosen",
+       "makes wz commensurable with vx, vy on the ICR sphere (L_diag)", check=positive),
+    # supervisor
+    _p("supervisor", "mode1_min_turn_radius", 0.5, "m", "chosen",
+       "Mode 1 keeps the ICR on the lateral axis at |y| >= this, outside the chassis",
+       check=positive),
+    _p("supervisor", "mode2_min_turn_radius", 0.5, "m", "chosen",
+       "Mode 2 keeps the ICR on the longitudinal axis at |x| >= this", check=positive),
+    # controller (the core's ControllerOptions)
+    _p("controller", "standstill_speed", 0.02, "m/s", "chosen",
+       "measured and commanded speed below which the platform is at a standstill",
+       check=positive),
+    _p("controller", "standstill_yaw_rate", 0.05, "rad/s", "chosen",
+       "measured and commanded yaw rate below which the platform is at a standstill",
+       check=positive),
+    _p("controller", "steer_tolerance_deg", 20.0, "deg", "chosen",
+       "motion is held while a wheel is farther than this from its set point",
+       check=half_open(0.0, 180.0), core="steer_tolerance", to_core=_RAD),
+)
+
+#: Section name -> the core attribute of ControllerParams it fills ("" for config-only ones).
+SECTIONS: Mapping[str, str] = MappingProxyType({
+    "geometry": "geometry",
+    "dea": "",
+    "estimator": "estimator",
+    "mode_selector": "mode_selector",
+    "motion_assistance": "motion_assistance",
+    "push_intent": "push_intent",
+    "kinematics": "kinematics",
+    "supervisor": "supervisor",
+    "controller": "options",
+})
+
+#: Section -> the name of the core struct it fills, as the core's messages spell it.
+_CORE_STRUCTS: Mapping[str, str] = MappingProxyType({
+    "geometry": "Geometry", "estimator": "WrenchEstimatorParams",
+    "mode_selector": "ModeSelectorParams", "motion_assistance": "MotionAssistanceParams",
+    "push_intent": "PushIntentParams", "kinematics": "KinematicsParams",
+    "supervisor": "SupervisorParams", "controller": "ControllerOptions",
+})
+
+#: "section.key" -> its Param.
+PARAMS: Mapping[str, Param] = MappingProxyType({p.name: p for p in SCHEMA})
+
+
+# --------------------------------------------------------------------------------------------
+# The configuration object.
+
+
+class _Section:
+    """Read-only attribute view of one section's values."""
+
+    __slots__ = ("_name", "_values")
+
+    def __init__(self, name: str, values: Mapping[str, Any]):
+        object.__setattr__(self, "_name", name)
+        object.__setattr__(self, "_values", MappingProxyType(dict(values)))
+
+    def __getattr__(self, key: str) -> Any:
+        try:
+            return self._values[key]
+        except KeyError:
+            raise AttributeError(f"config section [{self._name}] has no key {key!r}") from None
+
+    def __setattr__(self, key: str, value: Any) -> None:
+        raise AttributeError("Config is read-only: write a TOML file and load it")
+
+    def __repr__(self) -> str:
+        items = ", ".join(f"{k}={v!r}" for k, v in self._values.items())
+        return f"<[{self._name}] {items}>"
+
+
+class Config:
+    """A validated, read-only configuration: ``cfg.estimator.c_acc``, ``cfg.value("a.b")``."""
+
+    __slots__ = ("_values", "_path", "_sections")
+
+    def __init__(self, values: Mapping[str, Any], path: Path | None = None):
+        object.__setattr__(self, "_values", MappingProxyType(dict(values)))
+        object.__setattr__(self, "_path", path)
+        sections = {s: _Section(s, {p.key: values[p.name] for p in SCHEMA if p.section == s})
+                    for s in SECTIONS}
+        object.__setattr__(self, "_sections", MappingProxyType(sections))
+
+    def __getattr__(self, section: str) -> _Section:
+        try:
+            return self._sections[section]
+        except KeyError:
+            raise AttributeError(f"no config section [{section}]") from None
+
+    def __setattr__(self, key: str, value: Any) -> None:
+        raise AttributeError("Config is read-only: write a TOML file and load it")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Config) and dict(self._values) == dict(other._values)
+
+    def __hash__(self) -> int:
+        return hash(tuple(self._values.items()))
+
+    def __repr__(self) -> str:
+        return f"Config(path={str(self._path) if self._path else None!r})"
+
+    @property
+    def path(self) -> Path | None:
+        """The file it was loaded from (None: the defaults)."""
+        return self._path
+
+    def value(self, name: str) -> Any:
+        """The value of ``section.key``."""
+        return self._values[name]
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Nested plain dict {section: {key: value}}, lists for the per-wheel values."""
+        out: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
+        for p in SCHEMA:
+            v = self._values[p.name]
+            out[p.section][p.key] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    def wheel_axes(self) -> list[tuple[float, float]]:
+        """Steering axis A_i of each wheel in the robot frame [m]."""
+        g = self.geometry
+        return [(g.l_diag * math.cos(_RAD(a)), g.l_diag * math.sin(_RAD(a))) for a in g.alpha_deg]
+
+    def geometry_table(self) -> dict[str, Any]:
+        """Per-wheel geometry in the wheel order, plus the wheel radius (SI, angles in deg)."""
+        g = self.geometry
+        wheels = []
+        for i, (ax, ay) in enumerate(self.wheel_axes()):
+            wheels.append({
+                "index": i, "name": WHEEL_NAMES[i], "axis_x": ax, "axis_y": ay,
+                "alpha_deg": g.alpha_deg[i], "l_arm": g.l_arm[i], "arm_side": int(g.arm_side[i]),
+                "steer_min_deg": g.steer_min_deg[i], "steer_max_deg": g.steer_max_deg[i],
+            })
+        return {"wheels": wheels, "wheel_radius": g.wheel_radius}
+
+    def to_params(self):
+        """The core's ControllerParams, validated by the core (ConfigError if it disagrees)."""
+        from forceguide import _core
+
+        params = _core.ControllerParams()
+        params.geometry = self._core_geometry(_core)
+        for section, attribute in SECTIONS.items():
+            if not attribute or section == "geometry":
+                continue
+            struct = getattr(params, attribute)  # a copy: fill it, then assign it back
+            for p in SCHEMA:
+                if p.section == section and p.core:
+                    setattr(struct, p.core, p.to_core(self._values[p.name]))
+            setattr(params, attribute, struct)
+        try:
+            params.validate()
+        except ValueError as exc:
+            section = next((s for s, struct in _CORE_STRUCTS.items() if str(exc).startswith(struct)),
+                           None)
+            hint = f" (config section [{section}])" if section else ""
+            raise ConfigError(f"{self._where()}the core rejects the parameters: {exc}{hint}") from exc
+        return params
+
+    def _core_geometry(self, _core):
+        g = self.geometry
+        wheels = []
+        for i, (ax, ay) in enumerate(self.wheel_axes()):
+            w = _core.WheelGeometry()
+            w.axis_x, w.axis_y = ax, ay
+            w.arm, w.arm_side = g.l_arm[i], float(g.arm_side[i])
+            w.steer_min, w.steer_max = _RAD(g.steer_min_deg[i]), _RAD(g.steer_max_deg[i])
+            wheels.append(w)
+        geometry = _core.Geometry()
+        geometry.wheels = wheels
+        geometry.wheel_radius = g.wheel_radius
+        return geometry
+
+    def _where(self) -> str:
+        return f"{self._path}: " if self._path else ""
+
+
+# --------------------------------------------------------------------------------------------
+# Loading and validation.
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Load a TOML file over the defaults (None: the defaults). Raises ConfigError."""
+    if path is None:
+        return _build({}, None)
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    return loads_config(text, path)
+
+
+def loads_config(text: str, path: Path | None = None) -> Config:
+    """Parse TOML text over the defaults; ``path`` only names the source in messages."""
+    where = f"{path}: " if path else ""
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where}malformed TOML: {exc}") from exc
+    return _build(document, path)
+
+
+def _build(document: Mapping[str, Any], path: Path | None) -> Config:
+    where = f"{path}: " if path else ""
+    values = {p.name: _convert(p, p.default, where) for p in SCHEMA}
+    for section, table in document.items():
+        if section not in SECTIONS:
+            raise ConfigError(f"{where}{_unknown_section(section, table)}")
+        if not isinstance(table, dict):
+            raise ConfigError(f"{where}[{section}] must be a table of keys, got {_describe(table)}")
+        for key, raw in table.items():
+            name = f"{section}.{key}"
+            if name not in PARAMS:
+                keys = [p.key for p in SCHEMA if p.section == section]
+                hint = difflib.get_close_matches(key, keys, n=1)
+                tip = f"; did you mean {section}.{hint[0]}?" if hint else ""
+                raise ConfigError(f"{where}unknown key {name}{tip}")
+            values[name] = _convert(PARAMS[name], raw, where)
+    _check_relations(values, where)
+    return Config(values, path)
+
+
+def _unknown_section(section: str, table: Any) -> str:
+    if not isinstance(table, dict):  # a key written above every [section] header
+        owners = [p.name for p in SCHEMA if p.key == section]
+        tip = f"; did you mean {owners[0]} (under [{owners[0].split('.')[0]}])?" if owners else ""
+        return f"top-level key {section!r}: every key belongs to a [section]{tip}"
+    return f"unknown section [{section}]{_suggest(section, SECTIONS)}"
+
+
+def _convert(p: Param, raw: Any, where: str) -> Any:
+    if isinstance(raw, tuple):
+        raw = list(raw)
+    try:
+        value = KINDS[p.kind](raw)
+        p.check(value)
+    except _Invalid as exc:
+        raise ConfigError(f"{where}{p.name}: {exc}") from None
+    return value
+
+
+def _check_relations(values: Mapping[str, Any], where: str) -> None:
+    """Checks that involve several keys, named after the one a user would change."""
+    lows, highs = values["geometry.steer_min_deg"], values["geometry.steer_max_deg"]
+    for i, (low, high) in enumerate(zip(lows, highs)):
+        if high - low < 180.0:
+            raise ConfigError(
+                f"{where}geometry.steer_max_deg must be >= geometry.steer_min_deg + 180 (every "
+                f"direction reachable): wheel {i} ({WHEEL_NAMES[i]}) steers in "
+                f"[{format_value(low)}, {format_value(high)}] deg, {format_value(high - low)} deg wide")
+    rho, gamma = values["push_intent.rho_max"], _RAD(values["push_intent.gamma_max_deg"])
+    longest_arc = rho * gamma / math.sin(gamma)  # chord rho at bearing gamma on a tangent arc
+    spacing = values["push_intent.path_spacing"]
+    if math.ceil(longest_arc / spacing) > MAX_PATH_POINTS:
+        raise ConfigError(
+            f"{where}push_intent.path_spacing = {format_value(spacing)}: the longest path "
+            f"({longest_arc:.3g} m, from rho_max and gamma_max_deg) needs more than "
+            f"{MAX_PATH_POINTS} points; use a spacing >= {longest_arc / MAX_PATH_POINTS:.3g} m")
+
+
+def _suggest(word: str, options) -> str:
+    hint = difflib.get_close_matches(word, list(options), n=1)
+    return f"; did you mean [{hint[0]}]?" if hint else ""
+
+
+# --------------------------------------------------------------------------------------------
+# Generated documents.
+
+
+def format_value(value: Any) -> str:
+    """A value as the docs and messages show it (floats to 6 significant digits)."""
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(format_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return f"{value:.1f}" if value.is_integer() and abs(value) < 1e6 else f"{value:.6g}"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return str(value)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        return f'"{value}"'
+    return str(value)
+
+
+def default_toml() -> str:
+    """The defaults as a commented TOML file (examples/default.toml)."""
+    lines = ["# forceguide configuration: the defaults (table 4.2 of Fremy 2011 + chosen values).",
+             "# Generated by forceguide.config.default_toml(); a file may name only the keys it",
+             "# changes. Units in brackets; see docs/parameters.md for the reasons."]
+    for section in SECTIONS:
+        lines += ["", f"[{section}]"]
+        for p in (p for p in SCHEMA if p.section == section):
+            lines.append(f"# {p.reason}")
+            lines.append(f"{p.key} = {_toml_value(p.default)}  # [{p.unit}] {p.source}")
+    return "\n".join(lines) + "\n"
+
+
+def parameters_markdown() -> str:
+    """docs/parameters.md, generated from SCHEMA (tests check that the file is up to date)."""
+    out = [
+        "# Parameters",
+        "",
+        "<!-- Generated by forceguide.config.parameters_markdown(): edit the schema in",
+        "     python/forceguide/config.py, then run `forceguide config docs --out docs/parameters.md`. -->",
+        "",
+        "The controller reads one TOML file (`forceguide ... --config FILE`); a file names only",
+        "the keys it changes, the others keep the defaults below. `examples/default.toml` lists",
+        "them all. Defaults are table 4.2 of Fremy (2011) where the thesis gives a value",
+        "(*source* `table 4.2`), and otherwise values chosen for this project (*source*",
+        "`chosen`). Units are SI; angles are degrees only in keys ending in `_deg`.",
+        "Per-wheel values follow the wheel order 0 front-left, 1 rear-left, 2 rear-right,",
+        "3 front-right; a `number or 4 numbers` key takes one value for all wheels or a list.",
+    ]
+    for section in SECTIONS:
+        core = SECTIONS[section]
+        target = (f"Fills `ControllerParams.{core}`." if core else
+                  "Not passed to the controller (read by the tools that need it).")
+        out += ["", f"## [{section}]", "", target, "",
+                "| key | default | unit | source | kind | valid | reason |",
+                "|---|---|---|---|---|---|---|"]
+        for p in (p for p in SCHEMA if p.section == section):
+            cells = [f"`{p.key}`", format_value(p.default), p.unit, p.source, p.kind,
+                     (p.check.__doc__ or "").strip(), p.reason]
+            out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(out) + "\n"
+
+

@@ -1,0 +1,311 @@
+"""The TOML configuration: thesis defaults, validation messages, overrides, generated docs."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import forceguide
+from forceguide import _core
+from forceguide.cli import main
+from forceguide.config import (SCHEMA, Config, ConfigError, default_toml, load_config,
+                               loads_config, parameters_markdown)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Table 4.2 of Fremy (2011), typed from the thesis (not from the code).
+TABLE_4_2 = {
+    "dea.d": 1,                        # D
+    "dea.k": 800,                      # K
+    "estimator.c_acc": 5.87e-2,        # C_acc
+    "estimator.t_dz": 2e-2,            # T_dz
+    "geometry.l_diag": 0.2501,         # L_diag
+    "motion_assistance.d_ttf": 9,      # D_TTF
+    "motion_assistance.m_ttf": 10,     # M_TTF
+    "motion_assistance.j_rtf": 5,      # J_RTF
+    "motion_assistance.d_rtf": 30,     # D_RTF
+    "mode_selector.c_tf": 1.5,         # C_tf
+    "motion_assistance.v_max": 0.5,    # Vymax
+    "push_intent.c_rho_g": 5,          # C_rho_g
+    "push_intent.c_gamma_g": 3,        # C_gamma_g
+}
+
+
+def cli_runner() -> CliRunner:
+    """stdout and stderr apart (click 8.1 needs mix_stderr=False; 8.2 always separates them)."""
+    try:
+        return CliRunner(mix_stderr=False)
+    except TypeError:
+        return CliRunner()
+
+
+def write(tmp_path: Path, text: str, name: str = "cfg.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+# ------------------------------------------------------------------------------- defaults
+
+
+@pytest.mark.parametrize("name, thesis_value", TABLE_4_2.items())
+def test_defaults_are_table_4_2(name, thesis_value):
+    cfg = load_config()
+    assert cfg.value(name) == thesis_value
+    assert next(p for p in SCHEMA if p.name == name).source == "table 4.2"
+
+
+def test_l_arm_is_the_corrected_table_value():
+    # The thesis prints L_arm = 0.903 m, 3.6 times L_diag: a slipped decimal point.
+    assert load_config().geometry.l_arm == (0.903 / 10,) * 4
+
+
+def test_torque_cutoff_is_the_thesis_normalised_cutoff():
+    assert load_config().estimator.torque_cutoff == 0.05  # section 4.5.1, eq. 4.2
+
+
+def test_every_parameter_has_unit_source_and_reason():
+    for p in SCHEMA:
+        assert p.unit and p.reason, p.name
+        assert p.source in {"table 4.2", "table 4.2, corrected", "thesis 4.5.1", "chosen"}, p.name
+
+
+def _fields(struct) -> dict:
+    return {k: getattr(struct, k) for k in dir(struct)
+            if not k.startswith("_") and not callable(getattr(struct, k))}
+
+
+def test_defaults_agree_with_the_core_defaults():
+    params, core = load_config().to_params(), _core.ControllerParams()
+    for section in ("estimator", "mode_selector", "motion_assistance", "push_intent",
+                    "kinematics", "supervisor", "options"):
+        ours, theirs = _fields(getattr(params, section)), _fields(getattr(core, section))
+        for key, value in theirs.items():
+            assert ours[key] == pytest.approx(value, rel=1e-12) if isinstance(value, float) \
+                else ours[key] == value, f"{section}.{key}"
+    azimut3 = _core.azimut3_geometry()
+    assert params.geometry.wheel_radius == azimut3.wheel_radius
+    for mine, reference in zip(params.geometry.wheels, azimut3.wheels):
+        for key, value in _fields(reference).items():
+            assert getattr(mine, key) == pytest.approx(value, abs=1e-15), key
+
+
+def test_config_is_read_only_and_comparable():
+    cfg = load_config()
+    with pytest.raises(AttributeError):
+        cfg.estimator = None
+    with pytest.raises(AttributeError):
+        cfg.estimator.c_acc = 1.0
+    assert cfg == load_config()
+    assert issubclass(ConfigError, ValueError)
+
+
+def test_geometry_table_follows_the_wheel_order():
+    table = load_config().geometry_table()
+    names = [w["name"] for w in table["wheels"]]
+    assert names == ["front-left", "rear-left", "rear-right", "front-right"]
+    for w in table["wheels"]:
+        alpha = math.radians(w["alpha_deg"])
+        assert (w["axis_x"], w["axis_y"]) == pytest.approx((0.2501 * math.cos(alpha),
+                                                             0.2501 * math.sin(alpha)))
+        assert w["l_arm"] == 0.0903 and (w["steer_min_deg"], w["steer_max_deg"]) == (-90, 90)
+    assert [w["arm_side"] for w in table["wheels"]] == [1, 1, -1, -1]
+    assert table["wheel_radius"] == 0.08
+
+
+# ----------------------------------------------------------------------------- validation
+
+INVALID = [
+    ("motion_assistance", "m_ttf", "-10.0", "must be > 0"),          # negative mass
+    ("motion_assistance", "m_ttf", "0", "must be > 0"),
+    ("motion_assistance", "j_rtf", "-5", "must be > 0"),
+    ("motion_assistance", "d_ttf", "-9", "must be >= 0"),
+    ("motion_assistance", "d_rtf", "-1", "must be >= 0"),
+    ("motion_assistance", "v_max", "0", "must be > 0"),
+    ("motion_assistance", "w_max", "nan", "must be finite"),
+    ("motion_assistance", "m_ttf", '"10"', "expected a number"),     # wrong type
+    ("motion_assistance", "m_ttf", "true", "expected a number"),
+    ("motion_assistance", "m_ttf", "inf", "must be finite"),
+    ("geometry", "l_arm", "0", "must be > 0"),                       # zero arm length
+    ("geometry", "l_arm", "-0.09", "must be > 0"),
+    ("geometry", "l_arm", "[0.09, 0.09, 0.0, 0.09]", "must be > 0"),
+    ("geometry", "l_arm", "[0.09, 0.09]", "expected a list of 4"),
+    ("geometry", "l_diag", "0", "must be > 0"),
+    ("geometry", "wheel_radius", "-0.08", "must be > 0"),
+    ("geometry", "alpha_deg", "[45, 135, 225]", "expected a list of 4"),  # wrong length
+    ("geometry", "alpha_deg", "45", "expected a list of 4"),
+    ("geometry", "alpha_deg", '[45, 135, 225, "x"]', "expected a number"),
+    ("geometry", "arm_side", "[1, 1, -1, 0]", "+1 or -1"),
+    ("geometry", "arm_side", "[1, 1, -1, -1, 1]", "expected a list of 4"),
+    ("geometry", "steer_min_deg", "[-90, -90, -90]", "expected a list of 4"),
+    ("geometry", "steer_max_deg", "45", "must be >= geometry.steer_min_deg + 180"),
+    ("geometry", "steer_max_deg", "400", "inside [-360, 360]"),
+    ("dea", "k", "0", "must be > 0"),
+    ("dea", "d", "-1", "must be >= 0"),
+    ("estimator", "sample_rate_hz", "0", "must be > 0"),
+    ("estimator", "torque_cutoff", "0", "inside (0, 1)"),            # cutoff outside (0, 1)
+    ("estimator", "torque_cutoff", "1", "inside (0, 1)"),
+    ("estimator", "torque_cutoff", "1.5", "inside (0, 1)"),
+    ("estimator", "accel_cutoff", "-0.05", "inside (0, 1)"),
+    ("estimator", "torque_ripple_db", "0", "must be > 0"),
+    ("estimator", "accel_ripple_db", "-0.5", "must be > 0"),
+    ("estimator", "accel_filter", '"chebyshev"', "did you mean 'chebyshev1'"),
+    ("estimator", "accel_filter", "1", "expected a string"),
+    ("estimator", "c_acc", "-5.87e-2", "must be >= 0"),
+    ("estimator", "t_dz", "-0.02", "must be >= 0"),
+    ("mode_selector", "c_tf", "0", "must be > 0"),
+    ("mode_selector", "c_tt", "-0.4", "must be > 0"),
+    ("mode_selector", "c_in", "0", "must be > 0"),
+    ("push_intent", "c_rho_g", "0", "must be > 0"),
+    ("push_intent", "c_gamma_g", "-3", "must be > 0"),
+    ("push_intent", "rho_max", "0", "must be > 0"),
+    ("push_intent", "gamma_max_deg", "120", "inside (0, 90]"),
+    ("push_intent", "gamma_max_deg", "0", "inside (0, 90]"),
+    ("push_intent", "path_spacing", "0.01", "more than 128 points"),
+    ("push_intent", "path_spacing", "0", "must be > 0"),
+    ("kinematics", "icr_length_scale", "0", "must be > 0"),
+    ("supervisor", "mode1_min_turn_radius", "-0.5", "must be > 0"),
+    ("supervisor", "mode2_min_turn_radius", "0", "must be > 0"),
+    ("controller", "standstill_speed", "0", "must be > 0"),
+    ("controller", "standstill_yaw_rate", "-1", "must be > 0"),
+    ("controller", "steer_tolerance_deg", "0", "inside (0, 180]"),
+    ("controller", "steer_tolerance_deg", "[20, 20, 20, 20]", "expected a number"),
+]
+
+
+@pytest.mark.parametrize("section, key, literal, reason", INVALID,
+                         ids=[f"{s}.{k}={v}" for s, k, v, _ in INVALID])
+def test_invalid_value_names_the_key(tmp_path, section, key, literal, reason):
+    path = write(tmp_path, f"[{section}]\n{key} = {literal}\n")
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    message = str(error.value)
+    assert f"{section}.{key}" in message
+    assert reason in message
+    assert str(path) in message
+
+
+def test_every_key_has_an_invalid_case():
+    covered = {f"{s}.{k}" for s, k, _, _ in INVALID}
+    untestable = {"geometry.alpha_deg"} - covered  # any finite angle is valid
+    assert {p.name for p in SCHEMA} - covered - untestable == set()
+
+
+def test_unknown_key_suggests_the_closest(tmp_path):
+    with pytest.raises(ConfigError, match=r"unknown key estimator\.c_ac; did you mean estimator\.c_acc\?"):
+        load_config(write(tmp_path, "[estimator]\nc_ac = 0.05\n"))
+
+
+def test_unknown_section_suggests_the_closest(tmp_path):
+    with pytest.raises(ConfigError, match=r"unknown section \[estimater\]; did you mean \[estimator\]\?"):
+        load_config(write(tmp_path, "[estimater]\nc_acc = 0.05\n"))
+
+
+def test_top_level_key_points_to_its_section(tmp_path):
+    with pytest.raises(ConfigError, match=r"did you mean motion_assistance\.m_ttf"):
+        load_config(write(tmp_path, "m_ttf = 12.0\n"))
+
+
+def test_malformed_toml_names_the_file_and_line(tmp_path):
+    path = write(tmp_path, "[estimator]\nc_acc = 0.05\nt_dz = = 2\n")
+    with pytest.raises(ConfigError) as error:
+        load_config(path)
+    assert str(path) in str(error.value) and "malformed TOML" in str(error.value)
+    assert "line 3" in str(error.value)
+
+
+def test_missing_file_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read config file"):
+        load_config(tmp_path / "nope.toml")
+
+
+def test_partial_file_overrides_only_its_keys(tmp_path):
+    cfg = load_config(write(tmp_path, "[motion_assistance]\nm_ttf = 20\n"))
+    defaults = load_config()
+    assert cfg.motion_assistance.m_ttf == 20.0
+    changed = {k for k in (p.name for p in SCHEMA) if cfg.value(k) != defaults.value(k)}
+    assert changed == {"motion_assistance.m_ttf"}
+    assert cfg.to_params().motion_assistance.m_ttf == 20.0
+    assert cfg.path == tmp_path / "cfg.toml"
+
+
+def test_per_wheel_values_take_a_scalar_or_a_list(tmp_path):
+    cfg = load_config(write(tmp_path, "[geometry]\nl_arm = 0.1\nsteer_min_deg = [-90, -100, -90, -90]\n"))
+    assert cfg.geometry.l_arm == (0.1,) * 4
+    wheels = cfg.to_params().geometry.wheels
+    assert [w.arm for w in wheels] == [0.1] * 4
+    assert wheels[1].steer_min == pytest.approx(math.radians(-100))
+
+
+def test_degrees_become_radians_only_in_the_core(tmp_path):
+    cfg = load_config(write(tmp_path, "[push_intent]\ngamma_max_deg = 45\n"
+                                      "[controller]\nsteer_tolerance_deg = 10\n"))
+    params = cfg.to_params()
+    assert params.push_intent.gamma_max == pytest.approx(math.pi / 4)
+    assert params.options.steer_tolerance == pytest.approx(math.radians(10))
+
+
+def test_butterworth_maps_to_the_core_enum(tmp_path):
+    cfg = load_config(write(tmp_path, '[estimator]\naccel_filter = "butterworth"\n'))
+    assert cfg.to_params().estimator.accel_filter == _core.FilterKind.BUTTERWORTH
+    forceguide.Controller(cfg)  # the core accepts it
+
+
+@settings(max_examples=40, deadline=None)
+@given(m=st.floats(1e-3, 1e3), d=st.floats(0, 1e3), cutoff=st.floats(1e-3, 0.999))
+def test_valid_values_round_trip_to_the_core(m, d, cutoff):
+    # repr() of a finite float is a TOML float (tomli_w is not a test dependency).
+    text = (f"[motion_assistance]\nm_ttf = {m!r}\nd_ttf = {d!r}\n"
+            f"[estimator]\ntorque_cutoff = {cutoff!r}\n")
+    params = loads_config(text).to_params()
+    assert (params.motion_assistance.m_ttf, params.motion_assistance.d_ttf) == (m, d)
+    assert params.estimator.torque_cutoff == cutoff
+
+
+# ------------------------------------------------------------------------ generated files
+
+
+def test_parameters_doc_is_up_to_date():
+    doc = ROOT / "docs" / "parameters.md"
+    assert doc.read_text(encoding="utf-8") == parameters_markdown(), (
+        "docs/parameters.md is stale: run `forceguide config docs --out docs/parameters.md`")
+
+
+def test_default_toml_is_up_to_date_and_loads_to_the_defaults():
+    path = ROOT / "examples" / "default.toml"
+    assert path.read_text(encoding="utf-8") == default_toml(), (
+        "examples/default.toml is stale: run `forceguide config defaults --out examples/default.toml`")
+    assert load_config(path) == load_config()
+
+
+def test_every_key_is_documented():
+    doc = parameters_markdown()
+    for p in SCHEMA:
+        assert f"| `{p.key}` |" in doc
+
+
+def test_config_show_json_parses_and_has_the_geometry():
+    result = cli_runner().invoke(main, ["config", "show", "--json"])
+    assert result.exit_code == 0, result.output
+    document = json.loads(result.stdout)
+    assert document["parameters"]["motion_assistance"]["m_ttf"] == 10
+    geometry = document["geometry"]
+    assert [w["name"] for w in geometry["wheels"]] == ["front-left", "rear-left", "rear-right",
+                                                       "front-right"]
+    assert geometry["wheels"][0]["axis_x"] == pytest.approx(0.2501 / math.sqrt(2))
+    assert geometry["wheels"][0]["l_arm"] == 0.0903 and geometry["wheel_radius"] == 0.08
+    assert isinstance(load_config(), Config)
+
+
+def test_a_value_the_core_rejects_is_a_config_error_naming_the_section():
+    # Config() itself does not validate: build one past the schema to reach the core's check.
+    values = {name: load_config().value(name) for name in (p.name for p in SCHEMA)}
+    values["motion_assistance.m_ttf"] = -1.0
+    with pytest.raises(ConfigError, match=r"MotionAssistanceParams\.m_ttf.*\[motion_assistance\]"):
+        Config(values).to_params()
