@@ -36,7 +36,7 @@ struct ControllerOptions {
   double standstill_speed = 0.02;     ///< [m/s] (thesis: not given).
   double standstill_yaw_rate = 0.05;  ///< [rad/s] (thesis: not given).
   /// Motion is held while a wheel is farther than this from its set point [rad] (not given).
-  double steer_tolerance = 0.35;
+  double steer_tolerance = 0.3490658503988659;  // 20 deg
 
   void validate() const;
 };
