@@ -65,7 +65,6 @@ void Controller::safe_stop(std::uint32_t faults) {
   // Hold the wheels where they were commanded, stop them, and forget the virtual velocity so
   // that the platform restarts from rest, as it really is, on the next good frame.
   motion_assistance_.reset();
-  estimator_.forget_speed();
   command_.faults = faults;
   command_.status = kStatusNone;
   command_.twist = {};
@@ -87,6 +86,7 @@ bool Controller::at_standstill(const Twist& measured) const {
 const Command& Controller::step(const Frame& frame, double dt) {
   const std::uint32_t faults = check(frame, dt);
   if (faults != kFaultNone) {
+    estimator_.skip(dt);
     safe_stop(faults);
     return command_;
   }

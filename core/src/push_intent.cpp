@@ -39,7 +39,8 @@ Vec2 arc_point(double curvature, double s) {
   if (std::abs(phi) < 1e-6) {  // series of sin(phi)/k and (1 - cos(phi))/k
     return {s * (1.0 - phi * phi / 6.0), 0.5 * phi * s * (1.0 - phi * phi / 12.0)};
   }
-  return {std::sin(phi) / curvature, (1.0 - std::cos(phi)) / curvature};
+  const double half_sine = std::sin(0.5 * phi);  // 1 - cos(phi) = 2 sin^2(phi/2), without cancellation
+  return {std::sin(phi) / curvature, 2.0 * half_sine * half_sine / curvature};
 }
 
 void PushIntent::compute(const Wrench& wrench, PushGoal& out) const {
@@ -52,10 +53,11 @@ void PushIntent::compute(const Wrench& wrench, PushGoal& out) const {
   out.curvature = out.rho == 0.0 ? 0.0 : 2.0 * std::sin(out.gamma) / out.rho;
   out.arc_length = arc_length_to(out.rho, out.gamma);
   out.path_size = 0;
-  if (out.arc_length <= 0.0) return;
+  // A goal closer than a hair of the spacing (round-off of a zero force) has no path.
+  if (out.arc_length < 1e-9 * p.path_spacing) return;
   const double step = out.rho < 0.0 ? -p.path_spacing : p.path_spacing;
-  const auto count = std::min(
-      kMaxPathPoints, static_cast<std::size_t>(std::ceil(out.arc_length / p.path_spacing - 1e-9)));
+  const auto count = std::clamp<std::size_t>(
+      static_cast<std::size_t>(std::ceil(out.arc_length / p.path_spacing - 1e-9)), 1, kMaxPathPoints);
   fill_arc(out.curvature, step, count, out.path.data());
   out.path_size = count;
   out.path[count - 1] = out.point;  // the goal itself, exactly (the last step may be shorter)
@@ -74,7 +76,9 @@ void fill_arc(double curvature, double step, std::size_t count, Vec2* points) {
     const double next_cos = cos_phi * c - sin_phi * s;
     sin_phi = sin_phi * c + cos_phi * s;
     cos_phi = next_cos;
-    points[j - 1] = {sin_phi / curvature, (1.0 - cos_phi) / curvature};
+    // 1 - cos(phi) = sin^2(phi) / (1 + cos(phi)) avoids the cancellation for small phi.
+    const double versine = cos_phi > 0.0 ? sin_phi * sin_phi / (1.0 + cos_phi) : 1.0 - cos_phi;
+    points[j - 1] = {sin_phi / curvature, versine / curvature};
   }
 }
 

@@ -77,17 +77,21 @@ void WrenchEstimator::reset() {
   }
   previous_speed_ = {};
   has_previous_speed_ = false;
+  skipped_time_ = 0.0;
   estimate_ = {};
 }
 
-void WrenchEstimator::forget_speed() { has_previous_speed_ = false; }
+void WrenchEstimator::skip(double dt) {
+  if (std::isfinite(dt) && dt > 0.0) skipped_time_ += dt;
+}
 
 const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
+  const double speed_dt = dt + skipped_time_;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
     const double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
     const double raw_accel =
-        has_previous_speed_ ? (frame.wheel_speed[i] - previous_speed_[i]) / dt : 0.0;
+        has_previous_speed_ ? (frame.wheel_speed[i] - previous_speed_[i]) / speed_dt : 0.0;
     const double accel = accel_filter_[i].step(raw_accel);
     // Eq. 4.3. The thesis's C_acc carries the arm's side: accelerating the platform makes the
     // ground push the wheel along its rolling direction, a torque arm_side * L_arm * f_i.
@@ -100,6 +104,7 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
   }
   previous_speed_ = frame.wheel_speed;
   has_previous_speed_ = true;
+  skipped_time_ = 0.0;
   estimate_.wrench = wrench_from_rolling_forces(geometry_, estimate_.rolling_force, frame.steer_angle);
   return estimate_;
 }

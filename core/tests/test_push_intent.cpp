@@ -79,9 +79,9 @@ void check_goal(const PushIntentParams& p, const Wrench& w) {
     } else {
       EXPECT_NEAR(q.y, 0.0, 1e-15) << "point " << j;
     }
-    const double s = (j + 1 < n) ? (j + 1) * p.path_spacing : length;
+    const double s = (j + 1 < n) ? static_cast<double>(j + 1) * p.path_spacing : length;
     EXPECT_NEAR(arc_coordinate(k, q), sign * s, 1e-9) << "point " << j;
-    const double ds = s - j * p.path_spacing;
+    const double ds = s - static_cast<double>(j) * p.path_spacing;
     const double chord = k == 0.0 ? ds : 2.0 / std::abs(k) * std::sin(std::abs(k) * ds / 2.0);
     EXPECT_NEAR(std::hypot(q.x - previous.x, q.y - previous.y), chord, 1e-9) << "point " << j;
     EXPECT_GT(sign * q.x, -1e-12) << "a goal ahead (behind) stays ahead (behind) within a half circle";
@@ -146,7 +146,7 @@ TEST(PushIntent, StraightLineForZeroTorque) {
   EXPECT_NEAR(g.arc_length, 1.5, 1e-12);
   ASSERT_EQ(g.path_size, 15u);
   for (std::size_t j = 0; j < g.path_size; ++j) {
-    EXPECT_NEAR(g.path[j].x, 0.1 * (j + 1), 1e-12);
+    EXPECT_NEAR(g.path[j].x, 0.1 * static_cast<double>(j + 1), 1e-12);
     EXPECT_EQ(g.path[j].y, 0.0);
   }
   check_goal(p, {0.3, 0.0, 0.0});
@@ -172,6 +172,23 @@ TEST(PushIntent, PathOnTheArcForAGridOfEfforts) {
   p.path_spacing = 0.037;
   for (double fx : {-0.4, 0.13, 0.45}) {
     for (double tz : {-0.4, 0.05, 0.3}) check_goal(p, {fx, 0.0, tz});
+  }
+}
+
+// A round-off sized forward force (|rho| far below path_spacing, as the estimator gives in
+// Mode 2 where fx is ~1e-17 N) is a goal practically at P: at most one path point, g itself,
+// and the goal's own fields intact (arc length rho gamma / sin gamma, curvature 2 sin(gamma)/rho).
+TEST(PushIntent, RoundOffForceGivesAtMostTheGoal) {
+  for (double fx : {1e-15, -3e-17, 1e-12}) {
+    const PushGoal g = compute(PushIntentParams{}, {fx, 2.0, 0.1});
+    const double rho = 5.0 * fx, gamma = 0.3;
+    ASSERT_LE(g.path_size, 1u) << fx;
+    if (g.path_size == 1) {
+      EXPECT_EQ(g.path[0].x, g.point.x);
+      EXPECT_EQ(g.path[0].y, g.point.y);
+    }
+    EXPECT_NEAR(g.arc_length, std::abs(rho) * gamma / std::sin(gamma), 1e-3 * std::abs(rho)) << fx;
+    EXPECT_NEAR(g.curvature, 2.0 * std::sin(gamma) / rho, 1e-9 * std::abs(2.0 * std::sin(gamma) / rho)) << fx;
   }
 }
 
@@ -202,16 +219,24 @@ TEST(ArcPoint, ClosedForm) {
 // Well conditioned for small curvature: the lateral offset y = 2 sin^2(k s / 2) / k (written
 // without the cancellation of 1 - cos) is reproduced to near machine precision, relative, over
 // k s from 1e-12 to 1e-1. The naive (1 - cos(k s)) / k loses about 1e-16 / (k s)^2 of relative
-// accuracy there (2e-4 at k s = 1e-6).
+// accuracy (about 1e-4 at k s = 1e-6, where the series branch stops).
 TEST(ArcPoint, WellConditionedForSmallCurvature) {
   const double s = 2.0;
-  for (double phi = 1e-12; phi < 0.2; phi *= 1.7) {
+  double worst_y = 0.0, worst_phi = 0.0, worst_x = 0.0;
+  for (double phi = 1e-12; phi < 0.2; phi *= 1.3) {
     const double k = phi / s;
     const double half = std::sin(phi / 2.0);
+    const double y = 2.0 * half * half / k;
     const Vec2 q = forceguide::arc_point(k, s);
-    EXPECT_NEAR(q.y, 2.0 * half * half / k, 1e-10 * std::abs(2.0 * half * half / k)) << "k s = " << phi;
-    EXPECT_NEAR(q.x, std::sin(phi) / k, 1e-12 * s) << "k s = " << phi;
+    const double err_y = std::abs(q.y - y) / y;
+    if (err_y > worst_y) {
+      worst_y = err_y;
+      worst_phi = phi;
+    }
+    worst_x = std::max(worst_x, std::abs(q.x - std::sin(phi) / k) / s);
   }
+  EXPECT_LT(worst_y, 1e-10) << "worst relative error of y at k s = " << worst_phi;
+  EXPECT_LT(worst_x, 1e-13);
 }
 
 // Each invalid parameter is rejected, and the message names it; so is a spacing too fine for the

@@ -374,6 +374,21 @@ TEST(WrenchEstimator, AccelerationScalesWithDt) {
   }
 }
 
+// skip(dt) (after a rejected frame) differentiates the wheel speed over the whole gap: a steady
+// speed ramp keeps its acceleration, with no spike (dt alone) and no dip (a zero input).
+TEST(WrenchEstimator, SkipDifferentiatesAcrossTheGap) {
+  const Geometry g = forceguide::azimut3_geometry();
+  WrenchEstimator a(g, WrenchEstimatorParams{});
+  const double dt = 1e-3;
+  auto speed_at = [dt](int n) { WheelArray s; s.fill(3.0 * dt * n); return s; };
+  for (int n = 0; n < 500; ++n) a.step(frame_of({0.5, 0.5, 0.5, 0.5}, kTangent, speed_at(n)), dt);
+  ASSERT_NEAR(a.last().wheel_accel[0], 3.0, 1e-6);
+  a.skip(dt);       // sample 500 rejected
+  a.skip(-1.0);     // an invalid dt adds nothing
+  const WrenchEstimate ea = a.step(frame_of({0.5, 0.5, 0.5, 0.5}, kTangent, speed_at(501)), dt);
+  for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(ea.wheel_accel[i], 3.0, 1e-6);
+}
+
 // reset() restores the initial state: the same input sequence then gives the same outputs as a
 // freshly constructed estimator.
 TEST(WrenchEstimator, ResetRestoresInitialState) {

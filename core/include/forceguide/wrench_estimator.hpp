@@ -50,9 +50,9 @@ class WrenchEstimator {
   /// dt only scales the differentiation of the wheel speed.
   const WrenchEstimate& step(const Frame& frame, double dt);
   void reset();
-  /// Drops the previous wheel-speed sample, so that the next step does not differentiate across
-  /// a gap (a rejected frame): its acceleration input is then zero.
-  void forget_speed();
+  /// A sample was rejected: the next step differentiates the wheel speed over the whole gap
+  /// (dt of the rejected sample added, when it is a valid duration). Filters are untouched.
+  void skip(double dt);
 
   const Geometry& geometry() const { return geometry_; }
   const WrenchEstimatorParams& params() const { return params_; }
@@ -66,6 +66,7 @@ class WrenchEstimator {
   std::array<Biquad, kNumWheels> accel_filter_{};
   WheelArray previous_speed_{};
   bool has_previous_speed_ = false;
+  double skipped_time_ = 0.0;  ///< time of rejected samples since previous_speed_ [s]
   WrenchEstimate estimate_{};
 };
 
