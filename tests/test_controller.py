@@ -126,3 +126,18 @@ def test_run_matches_step_by_step():
 def test_run_rejects_wrong_shapes():
     with pytest.raises(ValueError, match="steer_angle"):
         fg.Controller().run(np.arange(3.0), np.zeros((3, 4)), np.zeros((3, 3)), np.zeros((3, 4)))
+
+
+def test_external_wrench_drives_the_tick_while_the_estimate_is_kept():
+    """Like the thesis's trials driven by the handle's six-axis sensor (F_APP, T_APP)."""
+    ctl = fg.Controller()
+    beta = np.zeros(4)
+    frame = fg.Frame(push_torques(ctl.params.geometry, beta, 4.0), beta, np.zeros(4))
+    for _ in range(500):
+        c = ctl.step_with_wrench(frame, fg.Wrench(fx=9.0), DT)
+    assert c.mode == fg.Mode.FORWARD
+    assert c.wrench.fx == 9.0 and c.estimate.wrench.fx == pytest.approx(4.0, rel=1e-6)
+    p = ctl.params.motion_assistance
+    assert c.user_twist.vx > 4.0 / p.d_ttf * (1 - math.exp(-p.d_ttf * 0.4 / p.m_ttf))  # driven by 9 N, not 4 N
+    bad = ctl.step_with_wrench(frame, fg.Wrench(fx=math.nan), DT)
+    assert bad.faults & fg.FAULT_WRENCH and bad.twist.vx == 0.0

@@ -35,6 +35,7 @@ def test_rotation_step_response_is_the_closed_form():
     np.testing.assert_allclose(out[:, 2], torque / p.d_rtf * (1 - np.exp(-p.d_rtf * t / p.j_rtf)), rtol=1e-12)
 
 
+@pytest.mark.filterwarnings("ignore::scipy.signal.BadCoefficients")  # cont2discrete's leading ~0 of num
 def test_equals_scipy_zero_order_hold_on_a_random_force():
     rng = np.random.default_rng(11)
     dt, n = 0.02, 500

@@ -72,6 +72,7 @@ void Controller::safe_stop(std::uint32_t faults) {
   command_.icr = icr_from_twist({}, params_.kinematics.icr_length_scale);
   command_.wheels.wheel_speed = {};
   command_.estimate = {};
+  command_.wrench = {};
   command_.odometry = {};
 }
 
@@ -83,8 +84,17 @@ bool Controller::at_standstill(const Twist& measured) const {
   return still(measured) && still(command_.twist);
 }
 
-const Command& Controller::step(const Frame& frame, double dt) {
-  const std::uint32_t faults = check(frame, dt);
+const Command& Controller::step(const Frame& frame, double dt) { return tick(frame, dt, nullptr); }
+
+const Command& Controller::step_with_wrench(const Frame& frame, const Wrench& wrench, double dt) {
+  return tick(frame, dt, &wrench);
+}
+
+const Command& Controller::tick(const Frame& frame, double dt, const Wrench* external) {
+  std::uint32_t faults = check(frame, dt);
+  if (external != nullptr &&
+      !(std::isfinite(external->fx) && std::isfinite(external->fy) && std::isfinite(external->tz)))
+    faults |= kFaultWrench;
   if (faults != kFaultNone) {
     estimator_.skip(dt);
     safe_stop(faults);
@@ -94,7 +104,8 @@ const Command& Controller::step(const Frame& frame, double dt) {
   c.faults = kFaultNone;
   c.status = kStatusNone;
   c.estimate = estimator_.step(frame, dt);
-  const Wrench& wrench = c.estimate.wrench;
+  c.wrench = external != nullptr ? *external : c.estimate.wrench;
+  const Wrench& wrench = c.wrench;
   c.odometry = kinematics_.to_twist(frame.steer_angle, frame.wheel_speed);
   const bool standstill = at_standstill(c.odometry);
   if (standstill) c.status |= kStatusStandstill;

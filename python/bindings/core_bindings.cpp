@@ -529,6 +529,7 @@ void bind_controller(nb::module_& m) {
   m.attr("FAULT_STEER_ANGLE") = static_cast<std::uint32_t>(fg::kFaultSteerAngle);
   m.attr("FAULT_WHEEL_SPEED") = static_cast<std::uint32_t>(fg::kFaultWheelSpeed);
   m.attr("FAULT_DT") = static_cast<std::uint32_t>(fg::kFaultDt);
+  m.attr("FAULT_WRENCH") = static_cast<std::uint32_t>(fg::kFaultWrench);
   m.attr("STATUS_STANDSTILL") = static_cast<std::uint32_t>(fg::kStatusStandstill);
   m.attr("STATUS_ALIGNING") = static_cast<std::uint32_t>(fg::kStatusAligning);
   m.attr("STATUS_SATURATED") = static_cast<std::uint32_t>(fg::kStatusSaturated);
@@ -541,6 +542,7 @@ void bind_controller(nb::module_& m) {
       .def_ro("icr", &fg::Command::icr)
       .def_ro("wheels", &fg::Command::wheels)
       .def_ro("estimate", &fg::Command::estimate)
+      .def_ro("wrench", &fg::Command::wrench, "The wrench that drove the tick [N, N, N m].")
       .def_ro("odometry", &fg::Command::odometry)
       .def_ro("goal", &fg::Command::goal)
       .def_ro("faults", &fg::Command::faults)
@@ -551,6 +553,10 @@ void bind_controller(nb::module_& m) {
       .def("step", &fg::Controller::step, "frame"_a, "dt"_a, nb::rv_policy::reference_internal,
            "One tick [s]. Never raises on bad data: a non-finite value or dt <= 0 gives a zero twist "
            "and fault flags. The Command is the controller's own, overwritten by the next step.")
+      .def("step_with_wrench", &fg::Controller::step_with_wrench, "frame"_a, "wrench"_a, "dt"_a,
+           nb::rv_policy::reference_internal,
+           "A tick driven by a wrench measured elsewhere (a handle force sensor, a simulator's "
+           "ground truth) instead of the estimate; Command.estimate still holds the estimate.")
       .def("step_arrays",
            [](fg::Controller& c, nb::handle torque, nb::handle angle, nb::handle speed, double dt) -> const fg::Command& {
              fg::Frame f;

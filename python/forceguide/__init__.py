@@ -11,6 +11,7 @@ from ._core import (  # noqa: F401  (re-exported API)
     FAULT_STEER_ANGLE,
     FAULT_STEER_TORQUE,
     FAULT_WHEEL_SPEED,
+    FAULT_WRENCH,
     NUM_WHEELS,
     STATUS_ALIGNING,
     STATUS_SATURATED,

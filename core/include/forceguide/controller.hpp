@@ -22,6 +22,7 @@ enum Fault : std::uint32_t {
   kFaultSteerAngle = 1u << 1,   ///< a steering angle is NaN or infinite
   kFaultWheelSpeed = 1u << 2,   ///< a wheel speed is NaN or infinite
   kFaultDt = 1u << 3,           ///< dt is not a finite positive number
+  kFaultWrench = 1u << 4,       ///< an external wrench (step_with_wrench) is NaN or infinite
 };
 
 /// Status flags: normal conditions worth showing.
@@ -61,6 +62,7 @@ struct Command {
   Icr icr{};
   WheelCommand wheels{};
   WrenchEstimate estimate{};  ///< wrench, filtered torques, accelerations, rolling forces
+  Wrench wrench{};      ///< the wrench that drove the tick: the estimate, or the external one
   Twist odometry{};     ///< measured twist from the wheel states
   PushGoal goal{};
   std::uint32_t faults = kFaultNone;
@@ -75,6 +77,11 @@ class Controller {
   /// twist with the fault flags set, leaves the filters untouched and resets the virtual
   /// velocity, so the next good frame is processed normally.
   const Command& step(const Frame& frame, double dt);
+  /// The same tick driven by a wrench measured elsewhere (a six-axis sensor on the handle, as
+  /// in the thesis's comparison trials, or a simulator's ground truth) instead of the estimate.
+  /// The estimator still runs, so Command::estimate stays available for comparison. A
+  /// non-finite wrench is a kFaultWrench.
+  const Command& step_with_wrench(const Frame& frame, const Wrench& wrench, double dt);
   void reset();
 
   const Command& last() const { return command_; }
@@ -86,6 +93,7 @@ class Controller {
   const Supervisor& supervisor() const { return supervisor_; }
 
  private:
+  const Command& tick(const Frame& frame, double dt, const Wrench* external);
   std::uint32_t check(const Frame& frame, double dt) const;
   void safe_stop(std::uint32_t faults);
   bool at_standstill(const Twist& measured) const;
