@@ -37,7 +37,16 @@ thesis's C_acc is what this model produces: when the platform accelerates at a, 
 each wheel forward by m_total*a/4, of which m_wheel*a accelerates the offset wheel itself; the
 rest passes through the steering axis with the arm arm_side*L_arm, so the steering torque is
 arm_side * L_arm * R * (m_total/4 - m_wheel) * phi_ddot, i.e.
-C_acc = 0.0903 * 0.08 * (38.5/4 - 1.5) = 5.87e-2 kg m^2 (table 4.2).
+C_acc = 0.0903 * 0.08 * (38.5/4 - 1.5) = 5.87e-2 kg m^2 (table 4.2), and a test measures it.
+The thesis's 34 kg is AZIMUT-3's payload capacity; the 30.5 kg "chassis + payload" here is the
+sprung mass the DEAs carry, the 1.47 m/s its top speed (the drive's set-point limit).
+
+Actuators. Each steering hinge has a DEA: a position servo with stiffness K and damping D (from
+the config's [dea]) about a set point that moves along a trapezoidal profile, so that the hinge
+obeys the admittance X/F = 1/(Ds + K) of eq. 4.1 and the torque it applies is the torque
+sensor's reading. Each spin hinge has a backdrivable velocity servo kv (w_ref - w), torque-
+limited. The integrator is MuJoCo's "discrete" one, which treats both servos implicitly *and*
+solves the contacts in the same metric (see SimParams.integrator for what goes wrong otherwise).
 """
 from __future__ import annotations
 
@@ -56,6 +65,8 @@ __all__ = [
     "build_mjcf",
     "build_model",
     "expected_c_acc",
+    "corridor_walls",
+    "obstacle_names",
     "GROUP_OBSTACLE",
     "GROUP_ROBOT",
     "GROUP_FLOOR",
@@ -113,19 +124,40 @@ class SimParams:
     """
 
     # --- integration
-    #: physics step [s]. 1 ms = one step per 1 kHz control tick. With the implicitfast
-    #: integrator the servo dampings (DEA D, propulsion kv) are integrated implicitly; the stiff
-    #: part left is the DEA spring: omega_n = sqrt(K / I_steer) = sqrt(800 / 0.0256) = 177 rad/s,
-    #: omega_n * dt = 0.18, well inside the stable range (< 2) of the semi-implicit scheme, and the
-    #: contacts' default time constant (20 ms) is 20 steps.
+    #: physics step [s]. 1 ms = one step per 1 kHz control tick. The stiffest parts are the
+    #: servos, which the "discrete" integrator treats implicitly (DEA spring K and damper D,
+    #: propulsion kv); even explicitly the DEA spring would give omega_n * h = 0.18 (omega_n =
+    #: sqrt(K / I_steer) = sqrt(800 / 0.0253) = 178 rad/s), well inside the stable range, and the
+    #: contacts' default time constant (20 ms) is 20 steps. 0.5 ms gives the same statics (tests).
     timestep: float = 1e-3
+    #: MuJoCo integrator. "discrete" (MuJoCo >= 3.13) solves the contacts in the same metric
+    #: M + hD as the implicit damping of the servos. With "implicitfast" the contact solver
+    #: sees the propulsion servo's kv as an explicit force on a 0.007 kg m^2 wheel (kv h / I = 7)
+    #: and over-corrects: while a wheel steers, its tyre slides at 3 cm/s under a friction force
+    #: pointing *along* the slip, and the DEA reads 10 N m instead of 0.3 N m.
+    integrator: str = "discrete"
+    #: friction cone and impratio. Where a push could be carried either by the propulsion
+    #: (rolling direction) or by tyre friction (along the axle), the split is statically
+    #: indeterminate and follows the two paths' compliances: here, the velocity servo's creep
+    #: (1/kv) against MuJoCo's soft-friction creep, which impratio stiffens. Measured at rest
+    #: (20 N at the handle, kv = 50): elliptic/impratio 1 -> in Mode 3 34 % of a forward push
+    #: reaches the rolling forces (so 34 % of it is sensed: the thesis's "biased low" Mode 3),
+    #: a torque with parallel wheels 54 %, and front wheels (loaded by the push's pitch moment)
+    #: carry 11 % more rolling force than the rear ones; impratio 10 -> 9 %, 17 %, 2.5 %
+    #: (grippy tyres, Mode 3 almost blind); the pyramidal cone -> 40 %, 61 %, 15 %. A real wheel
+    #: (tyre lateral stiffness against DEA + drive stiffness in series, ~50-100 kN/m each)
+    #: suggests a third to a half: elliptic with impratio 1.
+    cone: str = "elliptic"
+    impratio: float = 1.0
     # --- masses and inertias
     chassis_mass: float = 30.5        #: chassis + payload [kg] (see the module docstring)
     steer_mass: float = 0.5           #: each steering body (fork), its CoM on the axis [kg]
     wheel_mass: float = 1.5           #: each wheel with its hub motor, at the wheel centre [kg]
     #: rotor inertia of each DEA reflected on the steering axis [kg m^2]. Sets, with the wheel's
-    #: own (1.5 kg at L_arm: 0.0122 + 0.0028), I_steer = 0.0256 kg m^2 about the axis, hence the
-    #: DEA's natural frequency 28 Hz -- just above the 25 Hz torque filter's cutoff.
+    #: own (1.5 kg at L_arm: 0.0122 + 0.0026) and the fork's (0.0005), I_steer = 0.0253 kg m^2
+    #: about the axis: a lifted wheel's DEA rings at 28 Hz. On the floor the steering is tied
+    #: to the wheel's rolling, and the mode that matters is the chassis on its four DEA springs
+    #: (K / L_arm^2 = 98 kN/m each along the rolling direction): ~10-17 Hz, lightly damped.
     steer_armature: float = 0.01
     #: propulsion rotor inertia reflected on the wheel [kg m^2]: adds 4*0.002/R^2 = 1.25 kg of
     #: apparent mass in translation.
@@ -142,22 +174,44 @@ class SimParams:
     # --- DEA (steering): X/F = 1/(D s + K) with K, D from the config's [dea] section
     #: actuator torque limit [N m]: the TRT-500 torque sensor's full scale (500 in lb = 56.5 N m)
     dea_torque_limit: float = 56.5
-    #: [rad/s] the steering set point moves toward the commanded angle at most this fast (the
-    #: DEA's motor speed; a step of the set point would make a K*error torque spike). The
-    #: thesis gives none; 3 rad/s turns a wheel by 90 deg in about half a second.
-    steer_rate_limit: float = 3.0
+    #: the steering set point moves toward the commanded angle along a trapezoidal profile:
+    #: speed <= steer_rate_limit [rad/s], acceleration <= steer_accel_limit [rad/s^2] (the DEA's
+    #: motor; a step of the set point would make a K*error torque spike, and a speed step a
+    #: step of the wheel's coupled rolling, see steer_coupling_compensation). The thesis gives
+    #: neither; 2 rad/s and 10 rad/s^2 turn a wheel by 45 deg in 0.6 s.
+    steer_rate_limit: float = 2.0
+    steer_accel_limit: float = 10.0
     # --- propulsion: backdrivable velocity servo tau = kv (w_ref - w), |tau| <= limit
     #: [N m s/rad] holds a 30 N push on four wheels (0.6 N m each) with a creep of
     #: 0.6 / 50 * R = 1 mm/s; integrated implicitly.
     propulsion_kv: float = 50.0
     propulsion_torque_limit: float = 10.0  #: [N m] per wheel (125 N at the contact)
+    #: [s] time constant of a first-order lag on every wheel set point -- wheel speeds and,
+    #: equally, the steering targets fed to the DEA profile, so that the lagged set points stay
+    #: kinematically consistent (a lag on the speeds alone makes the wheels fight in every
+    #: turn: 0.4 N m on each DEA, an estimated 4.6 N m of torque, while yawing at 0.26 rad/s^2).
+    #: It models the motion controller's set-point smoothing and the drive's velocity loop
+    #: (1.6 Hz of bandwidth), and it matters: the closed loop Controller -> wheel speeds ->
+    #: inertial ground forces -> DEA torques -> estimate is only as good as eq. 4.3's
+    #: compensation, which subtracts C_acc * (filtered wheel acceleration) while the torque
+    #: arrives through the DEA's spring (the chassis lags the wheels by ~4 ms, then rings at
+    #: ~10 Hz): the residual is 12 % of the 38.5 kg inertial force at 5 Hz, 44 % at 10 Hz,
+    #: against a virtual mass M_TTF of 10 kg. Measured (10 N push, thesis parameters): 0 s (the
+    #: servo sees the Controller's command directly) and 20-30 ms oscillate at ~10-15 Hz with
+    #: the estimate swinging by +-1000 N; 50 ms is stable only with the 1 ms step (numerical
+    #: damping: at 0.5 and 0.25 ms it limit-cycles at 2 Hz, +-80 N); 100 and 200 ms are stable
+    #: at 1, 0.5 and 0.25 ms (0.335 m/s = F/D_TTF with D_TTF = 30; 0.5 m/s = v_max with 9).
+    setpoint_time_constant: float = 0.1
     #: [m/s] the wheel speed set point is limited to this at the contact (thesis: 1.47 m/s)
     propulsion_speed_limit: float = 1.47
     #: add the rolling the steering rotation itself causes: turning a wheel about A_i moves its
     #: contact B_i by -arm_side*L_arm*beta_dot along u, so the drive adds
-    #: -arm_side*L_arm*beta_dot/R (measured beta_dot) to the speed set point, as a motion
-    #: controller of offset wheels does. Without it the propulsion servo brakes every steering
-    #: motion and the DEA reads the braking force.
+    #: -arm_side*L_arm*ref_dot/R to its speed set point, ref_dot being the rate of the DEA's own
+    #: (rate-limited) set point -- a feedforward, as a motion controller of offset wheels does.
+    #: Without it the propulsion servo brakes every commanded steering motion and the DEA reads
+    #: the braking force (kv*(L_arm/R)^2 = 64 N m s/rad times the steering rate). It must not
+    #: use the measured beta_dot: that feedback cancels the rolling damping of the steering with
+    #: a one-step delay and is unstable.
     steer_coupling_compensation: bool = True
     # --- floor
     floor_friction: float = 1.0       #: sliding friction coefficient tyre/floor [-]
@@ -173,14 +227,19 @@ class SimParams:
                  "in (0, 5 ms]", self.timestep)
         for name in ("chassis_mass", "steer_mass", "wheel_mass", "chassis_half_x",
                      "chassis_half_y", "wheel_width", "handle_radius", "dea_torque_limit",
-                     "steer_rate_limit", "propulsion_kv", "propulsion_torque_limit",
+                     "steer_rate_limit", "steer_accel_limit", "propulsion_kv", "propulsion_torque_limit",
                      "propulsion_speed_limit"):
             value = getattr(self, name)
             _require(value > 0.0, f"SimParams.{name}", "> 0", value)
         for name in ("steer_armature", "spin_armature", "floor_friction", "obstacle_friction",
-                     "torque_noise_std"):
+                     "torque_noise_std", "setpoint_time_constant"):
             value = getattr(self, name)
             _require(value >= 0.0, f"SimParams.{name}", ">= 0", value)
+        _require(self.integrator in ("discrete", "implicitfast", "implicit"), "SimParams.integrator",
+                 "'discrete', 'implicitfast' or 'implicit'", self.integrator)
+        _require(self.cone in ("elliptic", "pyramidal"), "SimParams.cone",
+                 "'elliptic' or 'pyramidal'", self.cone)
+        _require(self.impratio >= 1.0, "SimParams.impratio", ">= 1", self.impratio)
         _require(len(self.torque_bias) == 4, "SimParams.torque_bias", "4 values", self.torque_bias)
         _require(self.chassis_bottom < self.chassis_top, "SimParams.chassis_bottom",
                  "below chassis_top", self.chassis_bottom)
@@ -347,7 +406,8 @@ def build_mjcf(config: Any = None, sim: SimParams | None = None,
     lines = [
         '<mujoco model="azimut3">',
         '  <compiler angle="radian" autolimits="true"/>',
-        f'  <option timestep="{_f(s.timestep)}" integrator="implicitfast" gravity="0 0 -9.81"/>',
+        f'  <option timestep="{_f(s.timestep)}" integrator="{s.integrator}" cone="{s.cone}" '
+        f'impratio="{_f(s.impratio)}" gravity="0 0 -9.81"/>',
         '  <visual><global offwidth="1280" offheight="960"/></visual>',
         '  <asset>',
         '    <texture name="grid" type="2d" builtin="checker" rgb1=".85 .85 .85" rgb2=".75 .75 .75" '
@@ -437,9 +497,6 @@ def corridor_walls(length: float, width: float, *, start_x: float = 0.0, thickne
         walls.append(BoxObstacle((start_x - thickness / 2, 0.0), (thickness, width + 2 * thickness, height),
                                  name="wall_start"))
     return walls
-
-
-__all__.append("corridor_walls")
 
 
 def obstacle_names(obstacles: Sequence[Obstacle]) -> list[str]:

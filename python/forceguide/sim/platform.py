@@ -2,25 +2,32 @@
 
 What the controller sees (:meth:`Platform.read_frame`), per wheel i, exactly as a ``Frame``:
 
-- ``steer_torque``: the DEA's torque sensor = MuJoCo's ``actuator_force`` of the steering
-  actuator (the torque it applies to the wheel assembly about +z), plus a per-wheel bias and
-  white Gaussian noise drawn from the platform's seeded ``numpy.random.Generator``;
+- ``steer_torque``: the DEA's torque sensor = the torque the steering actuator applied to the
+  wheel assembly about +z over the last physics step (:meth:`Platform.steer_actuator_torque`),
+  plus a per-wheel bias and white Gaussian noise from the platform's seeded generator;
 - ``steer_angle``: the steering hinge's position beta_i (no noise: a 0.2 deg encoder);
 - ``wheel_speed``: the spin hinge's velocity phi_dot_i (positive rolls along u(beta_i)).
 
+The torque sample is the force over the step that just ended: a 1-step (1 ms) sensor latency.
+
 What the controller commands (:meth:`Platform.apply_command`), a ``WheelCommand``:
 
-- each steering set point drives the DEA, a spring-damper about the set point: actuator torque
-  K (ref - beta) + D (ref_dot - beta_dot), the admittance X/F = 1/(Ds + K) of eq. 4.1, with
-  ref moving to the commanded angle at most ``steer_rate_limit`` fast;
-- each wheel speed drives the propulsion velocity servo, kv (w_ref - w) limited in torque,
-  w_ref = commanded speed (+ the steering-coupling term, see SimParams).
+- each steering set point drives the DEA, a spring-damper about its set point: torque
+  K (ref - beta) + D (ref_dot - beta_dot), the admittance X/F = 1/(Ds + K) of eq. 4.1; ref moves
+  to the commanded angle along a trapezoidal profile (SimParams.steer_rate_limit/accel_limit);
+- each wheel speed drives the propulsion velocity servo kv (w_ref - w), limited in torque;
+  w_ref = the commanded speed through the set points' first-order lag
+  (SimParams.setpoint_time_constant, applied equally to the steering targets) plus the rolling that the steering motion itself needs
+  (SimParams.steer_coupling_compensation).
 
 What a person does (:meth:`Platform.set_push`): a force (and optionally a couple) at a point of
-the chassis, in robot or world coordinates, held until changed; applied through
-``xfrc_applied`` (force and torque at the chassis's centre of mass, world frame), refreshed before
-every physics step so a body-fixed push turns with the robot. :meth:`true_wrench` is the ground
-truth of the thesis's six-axis sensor: the applied wrench reduced to P, in the robot frame.
+the chassis, held until changed; applied through ``xfrc_applied`` (force and torque at the
+chassis's centre of mass, world frame), refreshed before every physics step so that a push in
+the robot frame turns with the robot. :meth:`Platform.true_wrench` is the ground truth of the
+thesis's six-axis sensor: the applied wrench reduced to P, in the robot frame.
+
+The per-step code works on Python floats (lists of four): at 4 elements that is several times
+faster than numpy, and the whole closed loop must run at >= 20x real time.
 """
 from __future__ import annotations
 
@@ -30,20 +37,22 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .model import (GROUP_ROBOT, Obstacle, PlatformSpec, SimParams, build_mjcf, obstacle_names,
-                    platform_spec)
+from .model import Obstacle, PlatformSpec, SimParams, build_mjcf, obstacle_names, platform_spec
 
 __all__ = ["Platform", "Push", "Contact"]
 
-_NOISE_BLOCK = 4096  # torque-noise samples drawn per refill (x4 wheels): same sequence, fewer calls
+_NOISE_BLOCK = 4096  # torque-noise rows drawn per refill: the same sequence, fewer calls
 
 
 @dataclass(frozen=True)
 class Push:
-    """A push on the chassis. ``force`` and ``torque`` (a pure couple, usually about z) are 2-
-    or 3-vectors; ``point`` (2- or 3-vector, None = the handle pole's top near P).
-    ``frame`` = "robot": force, torque and point are in the robot frame (they turn with it);
-    "world": all three in the world frame."""
+    """A person's push on the chassis, held until changed.
+
+    ``force`` [N] and ``torque`` [N m] (a pure couple, usually about z) are 2- or 3-vectors in
+    ``frame``: "robot" (they turn with the platform: a hand on the handle) or "world" (a fixed
+    direction: a rope). ``point`` is where the hand is, always a point of the chassis in robot
+    coordinates [m] (2- or 3-vector, z from P which is at axle height; None = the top of the
+    handle pole above P). :meth:`Platform.body_point` turns a world point into one."""
 
     force: Sequence[float] = (0.0, 0.0, 0.0)
     point: Sequence[float] | None = None
@@ -57,19 +66,50 @@ class Contact:
 
     robot_geom: str
     obstacle_geom: str
-    distance: float            #: signed distance, negative = penetration [m]
+    distance: float                       #: signed distance, negative = penetration [m]
     position: tuple[float, float, float]  #: world [m]
 
 
-def _vec3(v: Sequence[float] | None, default: np.ndarray) -> np.ndarray:
+def _vec3(v: Sequence[float] | None, default: Sequence[float]) -> list[float]:
     if v is None:
-        return default.copy()
+        return [float(x) for x in default]
+    if type(v) in (tuple, list) and len(v) in (2, 3):  # the per-tick path: no numpy
+        out = [float(x) for x in v] + ([0.0] if len(v) == 2 else [])
+        if all(math.isfinite(x) for x in out):
+            return out
     a = np.asarray(v, dtype=float).ravel()
     if a.size == 2:
         a = np.array([a[0], a[1], 0.0])
     if a.size != 3 or not np.all(np.isfinite(a)):
         raise ValueError(f"expected a finite 2- or 3-vector, got {v!r}")
-    return a
+    return a.tolist()
+
+
+class _Gather:
+    """Stands in for a view when the indices are irregular: ``tolist()`` and ``np.asarray``."""
+
+    def __init__(self, array: np.ndarray, index: np.ndarray):
+        self.array, self.index = array, index
+
+    def tolist(self) -> list[float]:
+        return self.array[self.index].tolist()
+
+    def __array__(self, dtype=None, copy=None):
+        return np.asarray(self.array[self.index], dtype=dtype)
+
+
+def _mat_vec(r: Sequence[float], v: Sequence[float]) -> list[float]:
+    """R v for a row-major 3x3 R given as 9 floats."""
+    return [r[0] * v[0] + r[1] * v[1] + r[2] * v[2],
+            r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
+            r[6] * v[0] + r[7] * v[1] + r[8] * v[2]]
+
+
+def _mat_t_vec(r: Sequence[float], v: Sequence[float]) -> list[float]:
+    """R^T v."""
+    return [r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
+            r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
+            r[2] * v[0] + r[5] * v[1] + r[8] * v[2]]
 
 
 class Platform:
@@ -77,9 +117,9 @@ class Platform:
 
     ``config``: a ``forceguide.Config``, a ``ControllerParams`` or None (defaults).
     ``sim``: :class:`SimParams`. ``obstacles``: boxes / cylinders placed at generation time.
-    ``pose``: (x, y, yaw) of P in the world at reset. ``steer``: initial steering angles (default
-    Mode 3's: tangent to the circle through the axes, where the Controller starts).
-    ``seed``: seeds the torque noise (and nothing else: MuJoCo itself is deterministic).
+    ``pose``: (x, y, yaw) of P in the world at reset. ``steer``: initial steering angles (default:
+    Mode 3's, tangent to the circle through the axes, where the Controller starts).
+    ``seed``: seeds the torque noise (MuJoCo itself is deterministic).
     """
 
     def __init__(self, config: Any = None, sim: SimParams | None = None,
@@ -94,79 +134,112 @@ class Platform:
         self.xml = build_mjcf(spec=self.spec, obstacles=self.obstacles)
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
-        m = self.model
+        m, s = self.model, self.sim
         self.timestep = float(m.opt.timestep)
         self.chassis_id = m.body("chassis").id
         self._steer_q = np.array([m.joint(f"steer{i}").qposadr[0] for i in range(4)])
         self._steer_v = np.array([m.joint(f"steer{i}").dofadr[0] for i in range(4)])
         self._spin_v = np.array([m.joint(f"spin{i}").dofadr[0] for i in range(4)])
-        self._dea = np.array([m.actuator(f"dea{i}").id for i in range(4)])
-        self._drive = np.array([m.actuator(f"drive{i}").id for i in range(4)])
-        assert list(self._dea) == [0, 1, 2, 3] and list(self._drive) == [4, 5, 6, 7]
+        if [m.actuator(f"dea{i}").id for i in range(4)] != [0, 1, 2, 3] or \
+                [m.actuator(f"drive{i}").id for i in range(4)] != [4, 5, 6, 7]:
+            raise RuntimeError("unexpected actuator order in the generated model")
         self.handle_site = m.site("handle").id
         self.laser_site = m.site("laser").id
         self.p_site = m.site("P").id
-        # Wheel constants (the model's own numbers, from the same spec).
-        self._arm_signed = np.array([w.arm_side * w.arm for w in self.spec.wheels])
-        self._steer_lo = np.array([w.steer_min for w in self.spec.wheels])
-        self._steer_hi = np.array([w.steer_max for w in self.spec.wheels])
+        self._com_local = m.body_ipos[self.chassis_id].tolist()  # chassis CoM, robot frame
+        self._handle = m.site_pos[self.handle_site].tolist()     # default push point
+        self._contact_sites = [m.site(f"contact{i}").id for i in range(4)]
+        self._wheel_bodies = np.array([m.body(f"wheel{i}").id for i in range(4)])
+        # Per-wheel constants, from the same spec as the model.
+        self._arm_signed = [w.arm_side * w.arm for w in self.spec.wheels]
+        self._steer_lo = [w.steer_min for w in self.spec.wheels]
+        self._steer_hi = [w.steer_max for w in self.spec.wheels]
         self._radius = self.spec.wheel_radius
         self._d_over_k = self.spec.dea_d / self.spec.dea_k
+        self._implicit_spring = s.integrator == "discrete"
+        self._dea_k = m.actuator_gainprm[0:4, 0].tolist()
+        self._dea_b = m.actuator_biasprm[0:4, 0:3].tolist()
+        self._dea_lim = m.actuator_forcerange[0:4].tolist()
+        h = self.timestep
+        self._v_max, self._a_max = s.steer_rate_limit, s.steer_accel_limit
+        tau = s.setpoint_time_constant
+        self._drive_alpha = 1.0 if tau <= 0.0 else 1.0 - math.exp(-h / tau)
+        self._drive_filtered = self._drive_alpha < 1.0
         # Geoms: robot colliders (obstacle contacts) and obstacles.
         self.robot_geoms = np.array([g for g in range(m.ngeom) if m.geom_bodyid[g] != 0
-                                     and m.geom_conaffinity[g] & 2])
-        names = obstacle_names(self.obstacles)
-        self.obstacle_geoms = np.array([m.geom(n).id for n in names], dtype=int)
+                                     and m.geom_conaffinity[g] & 2], dtype=int)
+        self.obstacle_geoms = np.array([m.geom(n).id for n in obstacle_names(self.obstacles)],
+                                       dtype=int)
         self._is_robot = np.zeros(m.ngeom, dtype=bool)
         self._is_robot[self.robot_geoms] = True
         self._is_obstacle = np.zeros(m.ngeom, dtype=bool)
         self._is_obstacle[self.obstacle_geoms] = True
-        self._bias = np.asarray(self.sim.torque_bias, dtype=float)
-        self._noise_std = float(self.sim.torque_noise_std)
+        self._floor = m.geom("floor").id
+        # Live views into MjData (valid for its lifetime; mj_resetData does not reallocate):
+        # slices when the generated tree puts the joints at a regular stride, else index arrays.
+        d = self.data
+        self._q_steer = self._view(d.qpos, self._steer_q)
+        self._v_steer = self._view(d.qvel, self._steer_v)
+        self._v_spin = self._view(d.qvel, self._spin_v)
+        self._z_wheel = self._view(d.xpos[:, 2], self._wheel_bodies)
+        self._ctrl_dea = d.ctrl[0:4]
+        self._ctrl_drive = d.ctrl[4:8]
+        self._xmat_chassis = d.xmat[self.chassis_id]
+        self._xfrc_chassis = d.xfrc_applied[self.chassis_id]
+        self._bias = [float(b) for b in s.torque_bias]
+        self._noise_std = float(s.torque_noise_std)
         self._initial_pose = tuple(float(v) for v in pose)
-        self._initial_steer = None if steer is None else np.asarray(steer, dtype=float)
-        self.reset(seed=seed)
+        self._initial_steer = None if steer is None else [float(b) for b in steer]
+        self.seed = int(seed)
+        self.reset()
+
+    @staticmethod
+    def _view(array: np.ndarray, index: np.ndarray):
+        """``array[index]`` as a live view when index is an arithmetic progression, else a
+        callable-free fallback (a fancy-index is a copy: re-read it every time)."""
+        steps = np.diff(index)
+        if len(index) > 1 and np.all(steps == steps[0]) and steps[0] > 0:
+            view = array[index[0]:index[-1] + 1:steps[0]]
+            if np.shares_memory(view, array):
+                return view
+        return _Gather(array, index)
 
     # ---------------------------------------------------------------------------- state
 
     def reset(self, pose: Sequence[float] | None = None, steer: Sequence[float] | None = None,
               seed: int | None = None) -> None:
-        """Back to rest at ``pose`` with the wheels at ``steer`` (defaults: the constructor's)."""
-        mj = self._mj
-        m, d = self.model, self.data
+        """Back to rest at ``pose`` with the wheels at ``steer`` (defaults: the constructor's),
+        no push, zero set points; ``seed`` restarts the torque noise (default: the same seed)."""
+        mj, m, d = self._mj, self.model, self.data
         mj.mj_resetData(m, d)
         x, y, yaw = pose if pose is not None else self._initial_pose
         d.qpos[0:3] = (x, y, self._radius)
         d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
         if steer is None:
             steer = self._initial_steer if self._initial_steer is not None else self.mode3_steer()
-        steer = np.clip(np.asarray(steer, dtype=float), self._steer_lo, self._steer_hi)
+        steer = [min(max(float(b), lo), hi) for b, lo, hi in zip(steer, self._steer_lo, self._steer_hi)]
         d.qpos[self._steer_q] = steer
-        self._steer_ref = steer.copy()
-        self._steer_target = steer.copy()
-        self._steer_ref_dot = np.zeros(4)
-        self._wheel_speed_cmd = np.zeros(4)
+        self._ref = list(steer)        # DEA set points
+        self._target_cmd = list(steer)  # commanded steering angles
+        self._target = list(steer)      # ... through the set-point lag (= _target_cmd without)
+        self._ref_dot = [0.0] * 4
+        self._steering = False
+        self._drive_dirty = False
+        self._w_cmd = [0.0] * 4        # drive set points after the drive's lag
+        self._w_target = [0.0] * 4     # commanded wheel speeds
         d.ctrl[:] = 0.0
         d.ctrl[0:4] = steer
         self._push: Push | None = None
-        self._push_world = (np.zeros(3), np.zeros(3), np.zeros(3))  # F, T, point (world)
+        d.xfrc_applied[:] = 0.0
         if seed is not None:
             self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
-        self._noise = np.empty((0, 4))
+        self._noise: list[list[float]] = []
         self._noise_k = 0
         mj.mj_forward(m, d)
 
-    def mode3_steer(self) -> np.ndarray:
-        """The Controller's Mode 3 default angles (tangent to the circle through the axes)."""
-        from forceguide import _core
-
-        params = _core.ControllerParams()
-        params.geometry = self._core_geometry()
-        sup = _core.Supervisor(params.geometry, params.supervisor)
-        return np.asarray(sup.default_steer(_core.Mode.ROTATION), dtype=float)
-
-    def _core_geometry(self):
+    def core_geometry(self):
+        """The platform's geometry as a ``forceguide.Geometry`` (what the estimator uses)."""
         from forceguide import _core
 
         g = _core.Geometry()
@@ -180,6 +253,14 @@ class Platform:
         g.wheel_radius = self.spec.wheel_radius
         return g
 
+    def mode3_steer(self) -> np.ndarray:
+        """The Controller's Mode 3 default angles (tangent to the circle through the axes)."""
+        from forceguide import _core
+
+        geometry = self.core_geometry()
+        sup = _core.Supervisor(geometry, _core.SupervisorParams())
+        return np.asarray(sup.default_steer(_core.Mode.ROTATION), dtype=float)
+
     @property
     def time(self) -> float:
         return float(self.data.time)
@@ -189,64 +270,137 @@ class Platform:
     def apply_command(self, wheels: Any = None, *, steer_angle: Sequence[float] | None = None,
                       wheel_speed: Sequence[float] | None = None) -> None:
         """Set the steering and wheel-speed set points (a ``WheelCommand`` or arrays of four).
-        They hold until the next call."""
+        They hold until the next call. Steering angles are clipped to the hinge's range."""
         if wheels is not None:
             steer_angle, wheel_speed = wheels.steer_angle, wheels.wheel_speed
         if steer_angle is not None:
-            self._steer_target = np.clip(np.asarray(steer_angle, dtype=float), self._steer_lo,
-                                         self._steer_hi)
+            target = [min(max(b, lo), hi) for b, lo, hi in
+                      zip(steer_angle.tolist() if hasattr(steer_angle, "tolist") else steer_angle,
+                          self._steer_lo, self._steer_hi)]
+            if target != self._target_cmd:
+                self._target_cmd = target
+                if not self._drive_filtered:
+                    self._target = target
+                self._steering = True
         if wheel_speed is not None:
-            self._wheel_speed_cmd = np.asarray(wheel_speed, dtype=float).copy()
+            self._w_target = [float(w) for w in
+                              (wheel_speed.tolist() if hasattr(wheel_speed, "tolist") else wheel_speed)]
+            if not self._drive_filtered:
+                self._w_cmd = self._w_target
+                if not self._steering:
+                    self._ctrl_drive[:] = self._w_cmd
+
+    def body_point(self, world_point: Sequence[float]) -> np.ndarray:
+        """A world point expressed in the robot frame (for :class:`Push`'s ``point``) [m]."""
+        d = self.data
+        rot = self._rotation()
+        return rot.T @ (np.asarray(_vec3(world_point, (0, 0, 0))) - d.qpos[0:3])
 
     def set_push(self, push: Push | None = None, **kw: Any) -> None:
-        """Set the person's push (see :class:`Push`; keyword arguments build one); None: no push."""
+        """Set the person's push (a :class:`Push`, or its fields as keywords); None: no push.
+        Takes effect from the next physics step."""
         if push is None and kw:
             push = Push(**kw)
-        if push is not None and push.frame not in ("robot", "world"):
-            raise ValueError(f"Push.frame must be 'robot' or 'world', got {push.frame!r}")
-        self._push = push
         if push is not None:
-            f = _vec3(push.force, np.zeros(3))
-            t = _vec3(push.torque, np.zeros(3))
-            p = _vec3(push.point, self._handle_local()) if push.frame == "robot" else \
-                _vec3(push.point, self.data.site_xpos[self.handle_site].copy())
-            self._push_local = (f, t, p)
+            if push.frame not in ("robot", "world"):
+                raise ValueError(f"Push.frame must be 'robot' or 'world', got {push.frame!r}")
+            self._push_f = _vec3(push.force, (0, 0, 0))
+            self._push_t = _vec3(push.torque, (0, 0, 0))
+            self._push_p = _vec3(push.point, self._handle)
+            self._push_arm = [p - c for p, c in zip(self._push_p, self._com_local)]
+            self._push_in_robot = push.frame == "robot"
+            if not (any(self._push_f) or any(self._push_t)):
+                push = None
+        self._push = push
+        if push is None:
+            self.data.xfrc_applied[self.chassis_id] = 0.0
 
-    def _handle_local(self) -> np.ndarray:
-        return self.model.site_pos[self.handle_site].copy()
+    @property
+    def push(self) -> Push | None:
+        return self._push
+
+    def _advance_steer_reference(self) -> list[float]:
+        """The DEA set points over the coming step; returns their speeds v over the step.
+
+        A trapezoidal profile toward the target: speed <= steer_rate_limit, acceleration <=
+        steer_accel_limit, landing on the target. The control is ctrl = ref + (D/K) v. The
+        "discrete" integrator applies the servo's spring and damper at the *end* of the step
+        (the h D + h^2 K of its metric), so there ref is the set point at t + h; with the other
+        integrators the spring acts at the start and ref is the set point at t. Either way the
+        force over the step is the admittance's K (ref - beta) + D (v - beta_dot) with both terms
+        at one instant (a mismatch would add a spurious K v h: 1.6 N m at 2 rad/s)."""
+        h, vmax, a = self.timestep, self._v_max, self._a_max
+        ah = a * h
+        ctrl = [0.0] * 4
+        moving = False
+        ref, ref_dot, target = self._ref, self._ref_dot, self._target
+        for i in range(4):
+            err = target[i] - ref[i]
+            mag = abs(err)
+            v_des = min(vmax, math.sqrt(2.0 * a * mag), mag / h)
+            if err < 0.0:
+                v_des = -v_des
+            v0 = ref_dot[i]
+            v = v0 + min(max(v_des - v0, -ah), ah)
+            if abs(v) * h > mag:  # would pass the target: land on it
+                v = err / h
+                nxt = target[i]
+            else:
+                nxt = ref[i] + v * h
+            ctrl[i] = (nxt if self._implicit_spring else ref[i]) + self._d_over_k * v
+            ref[i], ref_dot[i] = nxt, v
+            moving = moving or v != 0.0 or err != 0.0
+        self._ctrl_dea[:] = ctrl
+        self._steering = moving
+        if not moving:
+            self._drive_dirty = True  # drop the steering-coupling term from the drive set point
+        return ref_dot
 
     def _update_controls(self) -> None:
-        """Per physics step: DEA set points (rate-limited), drive set points, the push."""
+        """Before each physics step: the drive's lag, the DEA set points, the push."""
         d = self.data
-        h = self.timestep
-        # DEA reference: move toward the target at most steer_rate_limit.
-        step = np.clip(self._steer_target - self._steer_ref, -self.sim.steer_rate_limit * h,
-                       self.sim.steer_rate_limit * h)
-        self._steer_ref = self._steer_ref + step
-        self._steer_ref_dot = step / h
-        d.ctrl[0:4] = self._steer_ref + self._d_over_k * self._steer_ref_dot
-        w = self._wheel_speed_cmd
-        if self.sim.steer_coupling_compensation:
-            w = w - self._arm_signed * d.qvel[self._steer_v] / self._radius
-        d.ctrl[4:8] = w
-        # Push: to world, then to the centre of mass for xfrc_applied.
-        xf = d.xfrc_applied[self.chassis_id]
-        if self._push is None:
-            xf[:] = 0.0
-            self._push_world = (np.zeros(3), np.zeros(3), np.zeros(3))
-            return
-        f, t, p = self._push_local
-        if self._push.frame == "robot":
-            rot = d.xmat[self.chassis_id].reshape(3, 3)
-            f, t = rot @ f, rot @ t
-            p = d.xpos[self.chassis_id] + rot @ p
-        com = d.xipos[self.chassis_id]
-        xf[0:3] = f
-        xf[3:6] = t + np.cross(p - com, f)
-        self._push_world = (f, t, p)
+        if self._drive_filtered:
+            alpha = self._drive_alpha
+            self._w_cmd = [w + alpha * (t - w) for w, t in zip(self._w_cmd, self._w_target)]
+            drive = self._w_cmd
+            if self._target != self._target_cmd:
+                # the same lag on the steering targets keeps the set points consistent
+                self._target = [b + alpha * (c - b) if abs(c - b) > 1e-9 else c
+                                for b, c in zip(self._target, self._target_cmd)]
+                self._steering = True
+        else:
+            drive = None
+        if self._steering:
+            v = self._advance_steer_reference()
+            if self.sim.steer_coupling_compensation:
+                # rolling radius: wheel centre to the middle of the tyre's soft penetration
+                # (where MuJoCo measures slip); the floor is z = 0
+                zc = self._z_wheel.tolist()
+                r0 = self._radius
+                drive = [w - s * vi / (0.5 * (z + r0))
+                         for w, s, vi, z in zip(self._w_cmd, self._arm_signed, v, zc)]
+            else:
+                drive = self._w_cmd
+        elif self._drive_dirty:
+            drive = self._w_cmd
+            self._drive_dirty = False
+        if drive is not None:
+            self._ctrl_drive[:] = drive
+        if self._push is not None:
+            # xfrc_applied: force and torque at the chassis's centre of mass, world frame.
+            rot = self._xmat_chassis.tolist()
+            f, t = self._push_f, self._push_t
+            if self._push_in_robot:
+                f, t = _mat_vec(rot, f), _mat_vec(rot, t)
+            arm = _mat_vec(rot, self._push_arm)  # from the CoM to the hand, world
+            self._xfrc_chassis[:] = (
+                f[0], f[1], f[2],
+                t[0] + arm[1] * f[2] - arm[2] * f[1],
+                t[1] + arm[2] * f[0] - arm[0] * f[2],
+                t[2] + arm[0] * f[1] - arm[1] * f[0])
 
     def step(self, n: int = 1) -> None:
-        """Advance n physics steps (each refreshes the DEA references and the push)."""
+        """Advance n physics steps (each refreshes the set points and the push)."""
         mj, m, d = self._mj, self.model, self.data
         for _ in range(n):
             self._update_controls()
@@ -254,96 +408,123 @@ class Platform:
 
     # ---------------------------------------------------------------------------- sensing
 
-    def _next_noise(self) -> np.ndarray:
-        if self._noise_k >= len(self._noise):
-            self._noise = self.rng.normal(0.0, 1.0, size=(_NOISE_BLOCK, 4))
-            self._noise_k = 0
-        row = self._noise[self._noise_k]
-        self._noise_k += 1
-        return row
+    def _torque_list(self) -> list[float]:
+        if not self._implicit_spring:
+            return self.data.actuator_force[0:4].tolist()
+        ctrl = self._ctrl_dea.tolist()
+        q = self._q_steer.tolist()
+        qd = self._v_steer.tolist()
+        out = [k * c + b[0] + b[1] * x + b[2] * v
+               for k, c, b, x, v in zip(self._dea_k, ctrl, self._dea_b, q, qd)]
+        for i, (lo, hi) in enumerate(self._dea_lim):
+            if not lo <= out[i] <= hi:
+                out[i] = min(max(out[i], lo), hi)
+        return out
 
     def steer_actuator_torque(self) -> np.ndarray:
-        """Exact torque of each DEA on its wheel about +z [N m] (no sensor bias or noise)."""
-        return self.data.actuator_force[0:4].copy()
+        """Exact torque of each DEA on its wheel about +z over the last step [N m] (no bias or
+        noise).
+
+        With the "discrete" integrator that is the servo law at the post-step state,
+        K (ctrl - beta) - D beta_dot with beta, beta_dot after the step: the integrator applies
+        the spring and damper implicitly, and this is the torque that changed the wheel's
+        momentum. (``actuator_force`` holds the law at the pre-step state; it differs by the
+        step's K d(beta) + D d(beta_dot), e.g. 1.6 N m while steering at 2 rad/s.) With the other
+        integrators: MuJoCo's ``actuator_force``."""
+        return np.array(self._torque_list())
+
+    def _sensed_torque(self) -> list[float]:
+        torque = self._torque_list()
+        if self._noise_std > 0.0:
+            if self._noise_k >= len(self._noise):
+                self._noise = self.rng.normal(0.0, self._noise_std, size=(_NOISE_BLOCK, 4)).tolist()
+                self._noise_k = 0
+            n = self._noise[self._noise_k]
+            self._noise_k += 1
+            return [t + b + e for t, b, e in zip(torque, self._bias, n)]
+        return [t + b for t, b in zip(torque, self._bias)]
+
+    def sense(self) -> tuple[list[float], list[float], list[float]]:
+        """(steer_torque, steer_angle, wheel_speed) as lists of four: one sensor sample (the
+        torque with its bias and the next noise draw)."""
+        return self._sensed_torque(), self._q_steer.tolist(), self._v_spin.tolist()
 
     def read_frame(self, frame: Any = None):
         """The wheel states as a ``forceguide.Frame`` (filled in place when given)."""
-        from forceguide import _core
-
-        d = self.data
-        torque = d.actuator_force[0:4] + self._bias
-        if self._noise_std > 0.0:
-            torque = torque + self._noise_std * self._next_noise()
+        torque, angle, speed = self.sense()
         if frame is None:
-            return _core.Frame(torque, d.qpos[self._steer_q], d.qvel[self._spin_v])
+            from forceguide import _core
+
+            return _core.Frame(torque, angle, speed)
         frame.steer_torque = torque
-        frame.steer_angle = d.qpos[self._steer_q]
-        frame.wheel_speed = d.qvel[self._spin_v]
+        frame.steer_angle = angle
+        frame.wheel_speed = speed
         return frame
 
     def read_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(steer_torque, steer_angle, wheel_speed) as arrays, with the same noise as read_frame."""
-        d = self.data
-        torque = d.actuator_force[0:4] + self._bias
-        if self._noise_std > 0.0:
-            torque = torque + self._noise_std * self._next_noise()
-        return torque, d.qpos[self._steer_q].copy(), d.qvel[self._spin_v].copy()
+        """(steer_torque, steer_angle, wheel_speed) arrays, as read_frame (same noise stream)."""
+        torque, angle, speed = self.sense()
+        return np.array(torque), np.array(angle), np.array(speed)
 
     def steer_angles(self) -> np.ndarray:
-        return self.data.qpos[self._steer_q].copy()
+        return np.array(self._q_steer.tolist())
 
     def steer_reference(self) -> np.ndarray:
-        """The DEAs' current (rate-limited) set points [rad]."""
-        return self._steer_ref.copy()
+        """The DEAs' current (profiled) set points [rad]."""
+        return np.array(self._ref)
 
     def wheel_speeds(self) -> np.ndarray:
-        return self.data.qvel[self._spin_v].copy()
+        return np.array(self._v_spin.tolist())
 
-    def true_wrench(self) -> np.ndarray:
+    def true_wrench(self) -> tuple[float, float, float]:
         """The applied wrench reduced to P, in the robot frame: (fx, fy, tz) [N, N, N m].
 
-        Exact: from the force, couple and point being applied (as of the last physics step),
-        with the chassis's orientation of that step -- the ground truth of the thesis's 6-DOF
-        sensor on the handle pole."""
+        Exact, from the push being applied (never from a sensor): the ground truth of the
+        thesis's six-axis sensor on the handle pole. A world-frame push is rotated with the
+        orientation the next physics step uses."""
         if self._push is None:
-            return np.zeros(3)
-        d = self.data
-        f, t, p = self._push_world
-        rot = d.xmat[self.chassis_id].reshape(3, 3)
-        r = rot.T @ (p - d.xpos[self.chassis_id])
-        fb, tb = rot.T @ f, rot.T @ t
-        return np.array([fb[0], fb[1], tb[2] + r[0] * fb[1] - r[1] * fb[0]])
+            return (0.0, 0.0, 0.0)
+        f, t, p = self._push_f, self._push_t, self._push_p
+        if not self._push_in_robot:
+            rot = self._xmat_chassis.tolist()
+            f, t = _mat_t_vec(rot, f), _mat_t_vec(rot, t)
+        return (f[0], f[1], t[2] + p[0] * f[1] - p[1] * f[0])
+
+    def _rotation(self) -> np.ndarray:
+        """Chassis orientation of the current state (from qpos; xmat is one step older)."""
+        rot = np.empty(9)
+        self._mj.mju_quat2Mat(rot, self.data.qpos[3:7])
+        return rot.reshape(3, 3)
 
     def pose(self) -> np.ndarray:
         """(x, y, yaw) of P in the world [m, m, rad]."""
         q = self.data.qpos
         w, x, y, z = q[3:7]
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-        return np.array([q[0], q[1], yaw])
+        return np.array([q[0], q[1], math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))])
 
     def twist(self) -> np.ndarray:
-        """Measured (true) twist of P in the robot frame: (vx, vy, wz) [m/s, m/s, rad/s]."""
-        d = self.data
-        # Free joint: qvel[0:3] linear velocity of the body origin (P) in the world, qvel[3:6]
-        # angular velocity in the body frame.
-        rot = d.xmat[self.chassis_id].reshape(3, 3)
-        v = rot.T @ d.qvel[0:3]
-        return np.array([v[0], v[1], d.qvel[5]])
+        """True twist of P in the robot frame: (vx, vy, wz) [m/s, m/s, rad/s]."""
+        # Free joint: qvel[0:3] is the linear velocity of the body origin (P) in the world,
+        # qvel[3:6] the angular velocity in the body frame. R^T v with R from the quaternion.
+        w, x, y, z = self.data.qpos[3:7].tolist()
+        vx, vy, vz, _, _, wz = self.data.qvel[0:6].tolist()
+        bx = (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y + w * z) * vy + 2 * (x * z - w * y) * vz
+        by = 2 * (x * y - w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z + w * x) * vz
+        return np.array([bx, by, wz])
 
     def world_velocity(self) -> np.ndarray:
-        """(vx, vy) of P in the world and the yaw rate."""
+        """(vx, vy) of P in the world and the yaw rate [m/s, m/s, rad/s]."""
         d = self.data
-        rot = d.xmat[self.chassis_id].reshape(3, 3)
-        w = rot @ d.qvel[3:6]
+        w = self._rotation() @ d.qvel[3:6]
         return np.array([d.qvel[0], d.qvel[1], w[2]])
 
     def contact_points(self) -> np.ndarray:
-        """Ground contact B_i of each wheel in the robot frame (x, y) [m]: the contact sites."""
+        """Ground contact B_i of each wheel in the robot frame (x, y) [m] (the contact sites,
+        as of the last forward pass)."""
         d = self.data
         rot = d.xmat[self.chassis_id].reshape(3, 3)
         out = np.empty((4, 2))
-        for i in range(4):
-            site = self.model.site(f"contact{i}").id
+        for i, site in enumerate(self._contact_sites):
             out[i] = (rot.T @ (d.site_xpos[site] - d.xpos[self.chassis_id]))[0:2]
         return out
 
@@ -352,11 +533,19 @@ class Platform:
     def in_collision(self) -> bool:
         """True if any robot geom touches any obstacle geom (MuJoCo contacts, never a map)."""
         d = self.data
-        if d.ncon == 0 or self.obstacle_geoms.size == 0:
+        n = d.ncon
+        if n == 0 or self.obstacle_geoms.size == 0:
             return False
-        g = d.contact.geom[: d.ncon]
-        return bool(np.any(self._is_robot[g[:, 0]] & self._is_obstacle[g[:, 1]]) or
-                    np.any(self._is_robot[g[:, 1]] & self._is_obstacle[g[:, 0]]))
+        contact = d.contact
+        g1, g2 = contact.geom1[:n].tolist(), contact.geom2[:n].tolist()
+        floor = self._floor
+        # By the collision filter every contact is tyre-floor or robot-obstacle: look closer
+        # only at contacts that do not involve the floor.
+        for a, b in zip(g1, g2):
+            if a != floor and b != floor and ((self._is_robot[a] and self._is_obstacle[b]) or
+                                              (self._is_robot[b] and self._is_obstacle[a])):
+                return True
+        return False
 
     def obstacle_contacts(self) -> list[Contact]:
         """Every current contact between a robot geom and an obstacle."""
@@ -373,8 +562,8 @@ class Platform:
         return out
 
     def clearance(self, distmax: float = 10.0) -> float:
-        """Smallest signed distance between any robot geom and any obstacle [m] (mj_geomDistance;
-        negative = penetration; ``distmax`` if nothing is nearer)."""
+        """Smallest signed distance between any robot geom and any obstacle [m]
+        (``mj_geomDistance``; negative = penetration; ``distmax`` if nothing is nearer)."""
         mj, m, d = self._mj, self.model, self.data
         best = float(distmax)
         for a in self.robot_geoms:
@@ -384,12 +573,10 @@ class Platform:
 
     # ---------------------------------------------------------------------------- helpers
 
-    def robot_geom_group(self) -> int:
-        return GROUP_ROBOT
-
-    def settle(self, seconds: float = 0.2) -> None:
-        """Let the platform come to rest on its wheels (no push, zero wheel speed)."""
+    def settle(self, seconds: float = 0.3) -> None:
+        """Let the platform come to rest on its wheels: steps with no push (the push is
+        restored afterwards) and the current set points."""
         push = self._push
-        self._push = None
+        self.set_push(None)
         self.step(max(1, int(round(seconds / self.timestep))))
         self.set_push(push)

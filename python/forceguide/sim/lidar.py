@@ -1,0 +1,96 @@
+"""The forward-facing planar laser, cast with MuJoCo's batched ray function ``mj_multiRay``.
+
+Beams are spread evenly over the field of view, from -fov/2 (right) to +fov/2 (left), in the
+plane of the ``laser`` site (the chassis's x-y plane at the mounting height), counter-clockwise
+like a ROS ``LaserScan`` (angle_min = -fov/2, angle_increment = fov/(beams-1)).
+
+Only geoms of the obstacle group (0) are seen -- walls and obstacles added at generation time --
+so the robot's own chassis, pole and wheels (group 1) never shadow the scan, whatever the
+mounting; the floor (group 2) is seen only with ``LaserParams.see_floor``.
+
+A ray that hits nothing within ``range_max`` returns +inf (REP-117: "no return within range");
+a hit nearer than ``range_min`` returns ``range_min``. Gaussian noise (``noise_std`` +
+``noise_rel`` x range) from the laser's own seeded ``numpy.random.Generator`` is added to hits
+only, then clipped to [range_min, range_max].
+
+MuJoCo 4's signature (note ``normal`` before ``nray``)::
+
+    mj_multiRay(m, d, pnt, vec, geomgroup, flg_static, bodyexclude, geomid, dist, normal, nray, cutoff)
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .model import GROUP_FLOOR, GROUP_OBSTACLE, LaserParams
+
+__all__ = ["Laser"]
+
+
+class Laser:
+    """A laser scanner on a :class:`~forceguide.sim.platform.Platform` (or any model with a
+    ``laser`` site and ``chassis`` body). ``seed`` seeds the range noise."""
+
+    def __init__(self, platform, params: LaserParams | None = None, *, seed: int = 0,
+                 site: str = "laser"):
+        import mujoco
+
+        self._mj = mujoco
+        self.platform = platform
+        self.model, self.data = platform.model, platform.data
+        self.params = params or platform.sim.laser
+        self.params.validate()
+        p = self.params
+        self.site_id = self.model.site(site).id
+        n = p.beams
+        fov = math.radians(p.fov_deg)
+        self.angle_min = -fov / 2
+        self.angle_max = fov / 2
+        self.angle_increment = fov / (n - 1) if n > 1 else 0.0
+        self.angles = self.angle_min + self.angle_increment * np.arange(n)
+        # Directions in the site's frame (x forward, y left).
+        self._local = np.stack([np.cos(self.angles), np.sin(self.angles), np.zeros(n)], axis=1)
+        self._vec = np.empty(3 * n)
+        self._dist = np.empty(n)
+        self._geomid = np.empty(n, dtype=np.int32)
+        groups = np.zeros(6, dtype=np.uint8)
+        groups[GROUP_OBSTACLE] = 1
+        if p.see_floor:
+            groups[GROUP_FLOOR] = 1
+        self._groups = groups
+        self.period = 1.0 / p.rate_hz
+        self.rng = np.random.default_rng(seed)
+
+    def cast(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact distances along every beam (-1: no hit within range_max) and the geom hit."""
+        d = self.data
+        rot = d.site_xmat[self.site_id].reshape(3, 3)
+        self._vec[:] = (self._local @ rot.T).ravel()
+        self._mj.mj_multiRay(self.model, d, d.site_xpos[self.site_id], self._vec, self._groups, 1,
+                             -1, self._geomid, self._dist, None, self.params.beams,
+                             self.params.range_max)
+        return self._dist, self._geomid
+
+    def scan(self, noise: bool = True) -> np.ndarray:
+        """One scan: ranges [m], +inf where nothing is within range_max (a new array)."""
+        p = self.params
+        dist, _ = self.cast()
+        hit = (dist >= 0.0) & (dist <= p.range_max)
+        out = np.full(p.beams, np.inf)
+        r = dist[hit]
+        if noise and (p.noise_std > 0.0 or p.noise_rel > 0.0):
+            sigma = p.noise_std + p.noise_rel * r
+            r = r + sigma * self.rng.standard_normal(r.size)
+        out[hit] = np.clip(r, p.range_min, p.range_max)
+        return out
+
+    def points(self, ranges: np.ndarray) -> np.ndarray:
+        """(x, y) of the finite returns in the laser's frame [m] (N, 2)."""
+        ok = np.isfinite(ranges)
+        return np.stack([ranges[ok] * np.cos(self.angles[ok]), ranges[ok] * np.sin(self.angles[ok])],
+                        axis=1)
+
+    def pose_in_robot(self) -> np.ndarray:
+        """The laser's (x, y, z) in the robot frame [m] (its axes are the robot's)."""
+        return self.model.site_pos[self.site_id].copy()

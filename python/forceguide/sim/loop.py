@@ -1,0 +1,312 @@
+"""The closed loop: a person pushes the simulated platform, the real ``Controller`` drives it.
+
+Rates (defaults): control and DEA/encoder sampling 1 kHz -- the rate the estimator's filters
+were designed for (``estimator.sample_rate_hz``); physics ``SimParams.timestep`` = 1 ms, i.e. one
+MuJoCo step per tick (a smaller step divides the tick: 0.5 ms -> 2 steps, the Controller's set
+points and the push held over the tick while the platform's set-point lag, DEA profile and the
+push's direction are refreshed every step); laser 10 Hz (``LaserParams.rate_hz``).
+
+One tick at t = k * dt:
+
+1. the person is asked for its push at t (``person(t, loop) -> Push | None``; returning the
+   same object as before costs nothing, a new one is converted once);
+2. if a scan is due, the laser casts one (``on_scan(t, ranges, loop)`` gets it) and the
+   robot-obstacle clearance is measured;
+3. the wheel states are sampled into the ``Frame`` (torque = DEA torque over the last step +
+   bias + noise);
+4. ``Controller.step(frame, dt)`` (or ``step_with_wrench`` with the true wrench, see
+   ``wrench_source``) -> ``Command``; its ``WheelCommand`` goes to the platform;
+5. the row of the log is written: everything is "at t" -- the state sampled at t, the command
+   computed from it, and the push applied from t to t + dt (``wrench_true``);
+6. the physics advances by dt.
+
+So the estimate at t can only react to pushes before t: a step push shows at least one tick of
+delay, which is part of the measured delay, not an artefact to subtract.
+
+Determinism: MuJoCo is deterministic; all randomness comes from one ``numpy.random.SeedSequence``
+(seed) spawned into the torque noise, the laser noise and the person's generator.
+
+Speed (this machine, one core): the bare model 114k steps/s, ``Platform.step`` 97k steps/s,
+the closed loop with the Controller and a 10 Hz laser 30x real time (:func:`measure_speed`).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from .lidar import Laser
+from .model import SimParams
+from .platform import Platform, Push
+
+__all__ = ["SimLoop", "SimLog", "ConstantPush", "measure_speed"]
+
+# Scalar columns of the per-tick log, in order.
+_COLS = (
+    "t",
+    "x", "y", "yaw",                      # pose of P in the world
+    "vx", "vy", "wz",                     # true twist, robot frame
+    "fx_true", "fy_true", "tz_true",      # applied wrench at P, robot frame
+    "fx_est", "fy_est", "tz_est",         # the controller's estimate
+    "mode",
+    "cmd_vx", "cmd_vy", "cmd_wz",         # the safe twist sent to the platform
+    "user_vx", "user_vy", "user_wz",      # MotionAssistance's twist
+    "odo_vx", "odo_vy", "odo_wz",         # the controller's odometry
+    "status", "faults", "collision",
+)
+_WHEEL_COLS = ("steer_torque", "steer_angle", "wheel_speed", "cmd_steer", "cmd_wheel_speed")
+
+
+@dataclass
+class SimLog:
+    """Time series of a run, as numpy arrays (one row per control tick)."""
+
+    t: np.ndarray
+    pose: np.ndarray            #: (N, 3) x, y, yaw [m, m, rad]
+    twist: np.ndarray           #: (N, 3) true vx, vy, wz, robot frame
+    wrench_true: np.ndarray     #: (N, 3) fx, fy, tz applied, at P, robot frame
+    wrench_est: np.ndarray      #: (N, 3) Controller's F'_APP, T'_APP
+    mode: np.ndarray            #: (N,) 1, 2, 3
+    cmd_twist: np.ndarray       #: (N, 3)
+    user_twist: np.ndarray      #: (N, 3)
+    odometry: np.ndarray        #: (N, 3)
+    status: np.ndarray          #: (N,) Controller status bits
+    faults: np.ndarray          #: (N,) Controller fault bits
+    collision: np.ndarray       #: (N,) bool: a robot geom touches an obstacle
+    steer_torque: np.ndarray    #: (N, 4) as sensed (noise, bias) [N m]
+    steer_angle: np.ndarray     #: (N, 4) [rad]
+    wheel_speed: np.ndarray     #: (N, 4) [rad/s]
+    cmd_steer: np.ndarray       #: (N, 4)
+    cmd_wheel_speed: np.ndarray  #: (N, 4)
+    scan_t: np.ndarray          #: (M,) times of the laser scans
+    scans: np.ndarray | None    #: (M, beams) ranges, if kept
+    clearance: np.ndarray       #: (M,) robot-obstacle distance at each scan time (inf: no obstacles)
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        out = {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
+        return out
+
+    def save_npz(self, path) -> None:
+        np.savez_compressed(path, **self.as_dict())
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+class ConstantPush:
+    """A person who pushes with a constant :class:`Push` from ``start`` to ``stop`` [s]."""
+
+    def __init__(self, push: Push, start: float = 0.0, stop: float = math.inf):
+        self.push, self.start, self.stop = push, start, stop
+
+    def __call__(self, t: float, loop: "SimLoop") -> Push | None:
+        return self.push if self.start <= t < self.stop else None
+
+
+class SimLoop:
+    """Platform + Controller + laser + person, stepped at the control rate.
+
+    ``config``: a ``forceguide.Config`` (or ``ControllerParams``, or None for the defaults),
+    used for both the platform's model and the controller -- one source of geometry.
+    ``person``: ``callable(t, loop) -> Push | None`` (optionally with ``reset(rng)``).
+    ``on_scan``: ``callable(t, ranges, loop)`` at every scan (a planner hooks in here).
+    ``controller``: defaults to ``forceguide.Controller(config)``; anything with
+    ``step(frame, dt) -> Command`` and ``reset()``.
+    ``laser``: False for none (faster when no obstacle matters). ``keep_scans``: log every scan.
+    ``wrench_source``: "estimate" (the Controller estimates the push from the steering torques,
+    as in real use) or "truth" (``Controller.step_with_wrench`` with the applied wrench at P, the
+    thesis's six-axis-sensor runs of section 4.6.1; the log's wrench_est still holds the
+    estimate).
+    """
+
+    def __init__(self, config: Any = None, *, sim: SimParams | None = None, obstacles=(),
+                 person: Callable[[float, "SimLoop"], Push | None] | None = None,
+                 controller: Any = None, seed: int = 0, pose=(0.0, 0.0, 0.0),
+                 control_rate_hz: float = 1000.0, laser: bool = True, keep_scans: bool = False,
+                 on_scan: Callable[[float, np.ndarray, "SimLoop"], None] | None = None,
+                 platform: Platform | None = None, wrench_source: str = "estimate"):
+        import forceguide as fg
+
+        if wrench_source not in ("estimate", "truth"):
+            raise ValueError(f"wrench_source must be 'estimate' or 'truth', got {wrench_source!r}")
+        self.wrench_source = wrench_source
+
+        if config is None:
+            config = fg.load_config()
+        self.config = config
+        seeds = np.random.SeedSequence(seed).spawn(3)
+        self.seed = seed
+        self.platform = platform or Platform(config, sim, obstacles, pose=pose,
+                                             seed=int(seeds[0].generate_state(1)[0]))
+        if platform is not None:
+            self.platform.reset(seed=int(seeds[0].generate_state(1)[0]))
+        self.controller = controller if controller is not None else fg.Controller(config)
+        self.dt = 1.0 / control_rate_hz
+        substeps = self.dt / self.platform.timestep
+        self.substeps = int(round(substeps))
+        if self.substeps < 1 or abs(substeps - self.substeps) > 1e-6:
+            raise ValueError(f"the control period {self.dt} s must be a whole number of physics "
+                             f"steps ({self.platform.timestep} s)")
+        self.laser = Laser(self.platform, seed=int(seeds[1].generate_state(1)[0])) if laser else None
+        self.keep_scans = keep_scans
+        self.on_scan = on_scan
+        self.person = person
+        self.person_rng = np.random.default_rng(seeds[2])
+        if person is not None and hasattr(person, "reset"):
+            person.reset(self.person_rng)
+        self.frame = fg.Frame()
+        self.command = None
+        self.last_scan: np.ndarray | None = None
+        self.t = 0.0
+        self.tick = 0
+        self._next_scan = 0.0
+
+    # ------------------------------------------------------------------------------- run
+
+    def run(self, duration: float, stop: Callable[["SimLoop"], bool] | None = None) -> SimLog:
+        """Run for ``duration`` seconds of simulated time (or until ``stop(loop)`` is true,
+        checked every tick) from the current state; returns the log of this run."""
+        n = int(round(duration / self.dt))
+        ncol = len(_COLS)
+        rows = np.zeros((n, ncol + 4 * len(_WHEEL_COLS)))
+        laser = self.laser
+        n_scan_max = 0 if laser is None else int(math.ceil(duration / laser.period)) + 1
+        scan_t = np.zeros(n_scan_max)
+        clearance = np.zeros(n_scan_max)
+        scans = np.zeros((n_scan_max, laser.params.beams)) if (laser and self.keep_scans) else None
+        n_scan = 0
+        platform, controller, frame, person = self.platform, self.controller, self.frame, self.person
+        d = platform.data
+        dt, substeps = self.dt, self.substeps
+        has_obstacles = platform.obstacle_geoms.size > 0
+        scan_period = laser.period if laser else math.inf
+        next_scan = self._next_scan if laser else math.inf
+        tick0 = self.tick
+        current_push = platform.push
+        use_truth = self.wrench_source == "truth"
+        truth = _core_wrench()
+        wall0 = time.perf_counter()
+        k = 0
+        for k in range(n):
+            t = (tick0 + k) * dt
+            self.t = t
+            # 1. the person
+            if person is not None:
+                push = person(t, self)
+                if push is not current_push:
+                    platform.set_push(push)
+                    current_push = push
+            # 2. the laser
+            if t + 1e-9 >= next_scan:
+                ranges = laser.scan()
+                self.last_scan = ranges
+                scan_t[n_scan] = t
+                clearance[n_scan] = platform.clearance() if has_obstacles else math.inf
+                if scans is not None:
+                    scans[n_scan] = ranges
+                n_scan += 1
+                next_scan += scan_period
+                self._next_scan = next_scan
+                if self.on_scan is not None:
+                    self.on_scan(t, ranges, self)
+            # 3.-4. sense, control, actuate
+            torque, angle, speed = platform.sense()
+            frame.steer_torque = torque
+            frame.steer_angle = angle
+            frame.wheel_speed = speed
+            if use_truth:
+                wt = platform.true_wrench() if current_push is not None else (0.0, 0.0, 0.0)
+                truth.fx, truth.fy, truth.tz = wt
+                cmd = controller.step_with_wrench(frame, truth, dt)
+            else:
+                cmd = controller.step(frame, dt)
+            self.command = cmd
+            wc = cmd.wheels
+            cmd_steer, cmd_speed = wc.steer_angle.tolist(), wc.wheel_speed.tolist()
+            platform.apply_command(steer_angle=cmd_steer, wheel_speed=cmd_speed)
+            # 5. log
+            q, v = d.qpos, d.qvel
+            # yaw from the quaternion of the state at t (xmat is one step older); the twist in
+            # the robot frame by the heading alone (the platform stays level to ~1e-3 rad)
+            qw, qx, qy, qz = q[3:7].tolist()
+            yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            c, s = math.cos(yaw), math.sin(yaw)
+            vx, vy, _, _, _, wz = v[0:6].tolist()
+            est = cmd.estimate.wrench
+            tw, ut, od = cmd.twist, cmd.user_twist, cmd.odometry
+            wt = platform.true_wrench() if current_push is not None else (0.0, 0.0, 0.0)
+            x, y = q[0:2].tolist()
+            rows[k] = [t, x, y, yaw, c * vx + s * vy, -s * vx + c * vy, wz,
+                       wt[0], wt[1], wt[2], est.fx, est.fy, est.tz, int(cmd.mode),
+                       tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
+                       cmd.status, cmd.faults,
+                       has_obstacles and platform.in_collision()] + torque + angle + speed \
+                + cmd_steer + cmd_speed
+            # 6. physics
+            platform.step(substeps)
+            if stop is not None and stop(self):
+                k += 1
+                break
+        else:
+            k = n
+        wall = time.perf_counter() - wall0
+        self.tick = tick0 + k
+        self.t = self.tick * dt
+        rows = rows[:k]
+        wheels = rows[:, ncol:].reshape(k, len(_WHEEL_COLS), 4).transpose(1, 0, 2)
+        sim_time = k * dt
+        log = SimLog(
+            t=rows[:, 0].copy(), pose=rows[:, 1:4].copy(), twist=rows[:, 4:7].copy(),
+            wrench_true=rows[:, 7:10].copy(), wrench_est=rows[:, 10:13].copy(),
+            mode=rows[:, 13].astype(np.int8), cmd_twist=rows[:, 14:17].copy(),
+            user_twist=rows[:, 17:20].copy(), odometry=rows[:, 20:23].copy(),
+            status=rows[:, 23].astype(np.uint32), faults=rows[:, 24].astype(np.uint32),
+            collision=rows[:, 25].astype(bool),
+            steer_torque=wheels[0].copy(), steer_angle=wheels[1].copy(),
+            wheel_speed=wheels[2].copy(), cmd_steer=wheels[3].copy(),
+            cmd_wheel_speed=wheels[4].copy(),
+            scan_t=scan_t[:n_scan].copy(), scans=None if scans is None else scans[:n_scan].copy(),
+            clearance=clearance[:n_scan].copy(),
+            meta={"dt": dt, "physics_timestep": platform.timestep, "substeps": substeps,
+                  "seed": self.seed, "sim_time": sim_time, "wall_time": wall,
+                  "wrench_source": self.wrench_source,
+                  "real_time_factor": sim_time / wall if wall > 0 else math.inf,
+                  "laser_rate_hz": None if laser is None else laser.params.rate_hz,
+                  "beams": None if laser is None else laser.params.beams},
+        )
+        return log
+
+
+def _core_wrench():
+    from forceguide import _core
+
+    return _core.Wrench()
+
+
+def measure_speed(seconds: float = 5.0, *, with_laser: bool = True, obstacles=()) -> dict[str, float]:
+    """Figures for the report: bare MuJoCo steps/s of the platform model, Platform.step steps/s,
+    and the closed loop's real-time factor under a constant 10 N push at the handle."""
+    import mujoco
+
+    from .model import build_model
+
+    m, _ = build_model()
+    d = mujoco.MjData(m)
+    n = 20000
+    w0 = time.perf_counter()
+    mujoco.mj_step(m, d, n)
+    bare = n / (time.perf_counter() - w0)
+    p = Platform()
+    w0 = time.perf_counter()
+    p.step(n)
+    platform_sps = n / (time.perf_counter() - w0)
+    loop = SimLoop(person=ConstantPush(Push(force=(10.0, 0.0, 0.0))), laser=with_laser,
+                   obstacles=obstacles)
+    log = loop.run(seconds)
+    return {"bare_steps_per_s": bare, "platform_steps_per_s": platform_sps,
+            "closed_loop_real_time_factor": log.meta["real_time_factor"],
+            "closed_loop_ticks_per_s": len(log) / log.meta["wall_time"]}
