@@ -6,7 +6,6 @@ import json
 import os
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import pytest
@@ -114,21 +113,28 @@ def test_demo_finds_the_recording_from_the_repository(tmp_path, monkeypatch):
     assert result.exit_code == 0, result.output
 
 
-def test_bench_without_a_bench_module_is_a_usage_error(monkeypatch):
-    monkeypatch.setattr(cli.importlib.util, "find_spec", lambda name: None)
-    result = invoke("bench")
-    assert result.exit_code == 2 and "not yet" in result.stderr
-
-
 def test_bench_prints_what_the_bench_module_returns(monkeypatch):
-    fake = types.ModuleType("forceguide.bench")
-    fake.run = lambda json_output: {"controller": {"tick_ns": 812.5}, "ticks": 10}
-    monkeypatch.setitem(sys.modules, "forceguide.bench", fake)
-    monkeypatch.setattr(cli.importlib.util, "find_spec", lambda name: True)
+    import forceguide.bench
+
+    monkeypatch.setattr(forceguide.bench, "run",
+                        lambda json_output: {"controller": {"tick_ns": 812.5}, "ticks": 10})
     as_json = invoke("bench", "--json")
     assert as_json.exit_code == 0 and json.loads(as_json.stdout)["controller"]["tick_ns"] == 812.5
     text = invoke("bench")
     assert "controller.tick_ns: 812.5" in text.stdout and "ticks: 10" in text.stdout
+
+
+def test_sim_rejects_unknown_scenarios_and_layouts_with_status_2():
+    assert invoke("sim", "nope").exit_code == 2
+    result = invoke("sim", "corridor", "--layout", "20")
+    assert result.exit_code == 2 and "20" in result.output
+
+
+def test_sim_rejects_an_invalid_configuration_with_status_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[motion_assistance]\nm_ttf = -1\n")
+    result = invoke("sim", "corridor", "--layout", "0", "--config", str(bad))
+    assert result.exit_code == 2 and "m_ttf" in result.stderr
 
 
 def _command() -> list[str]:
@@ -150,5 +156,5 @@ def test_installed_command_exits_2_on_bad_input_without_traceback(tmp_path):
 def test_installed_command_shows_its_help():
     done = subprocess.run(_command() + ["--help"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0
-    for command in ("config", "replay", "demo", "bench"):
+    for command in ("config", "replay", "demo", "bench", "sim"):
         assert command in done.stdout

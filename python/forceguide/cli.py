@@ -6,6 +6,8 @@
     forceguide replay IN.csv --out OUT.csv [--config FILE] [--allow-nonfinite]
     forceguide demo [--out DIR] [--recording FILE] [--config FILE]
     forceguide bench [--json]
+    forceguide sim push-test|path|corridor [--seed N] [--out DIR] [--json] [--video FILE]
+    forceguide sim corridor [--layout K | --all [--seeds N]] [--no-shared-control]
 
 Bad input (a configuration or recording error, a missing file) prints one message on stderr
 naming the problem and exits with status 2, without a traceback.
@@ -15,7 +17,6 @@ from __future__ import annotations
 
 import functools
 import importlib
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -184,15 +185,99 @@ def demo_command(out_dir: str, recording: str | None, config_path: str | None) -
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @user_errors
 def bench_command(as_json: bool) -> None:
-    """Run the benchmarks (forceguide.bench.run)."""
-    if importlib.util.find_spec("forceguide.bench") is None:
-        raise click.UsageError("not yet: forceguide.bench is not written")
-    results = importlib.import_module("forceguide.bench").run(json_output=as_json)
+    """Benchmarks: ns per control tick in C++ and through Python (figures, not pass/fail)."""
+    from forceguide import bench
+
+    results = bench.run(json_output=as_json)
     if as_json:
         click.echo(json.dumps(results, indent=2, default=str))
     else:
         for key, value in _flatten(results or {}):
             click.echo(f"{key}: {value:.6g}" if isinstance(value, float) else f"{key}: {value}")
+
+
+# --------------------------------------------------------------------------------------- sim
+
+
+@main.group("sim")
+def sim_group() -> None:
+    """Closed-loop simulations of the thesis's trials: AZIMUT-3 in MuJoCo, pushed by people."""
+
+
+def scenario_options(command):
+    """Options every scenario takes."""
+    for option in reversed([
+        click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+                     help="Run folder (default: runs/<scenario>)."),
+        click.option("--seed", type=int, default=0, show_default=True,
+                     help="Seed of every random draw: same seed, same run."),
+        click.option("--json", "as_json", is_flag=True, help="Print summary.json to stdout."),
+        click.option("--video", type=click.Path(dir_okay=False), default=None,
+                     help="Also render the run as an animation (.gif, or .mp4 with ffmpeg)."),
+        CONFIG_OPTION,
+    ]):
+        command = option(command)
+    return command
+
+
+def _run_scenario(module: str, scenario: str, out_dir, seed, as_json, video, config_path, **options):
+    from forceguide.experiments import runs
+
+    cfg = load_config(config_path)
+    run = importlib.import_module(f"forceguide.experiments.{module}").run
+    try:
+        result = run(runs.run_dir(out_dir, scenario), config=cfg, seed=seed,
+                     video=Path(video) if video else None, progress=not as_json, **options)
+    except ValueError as exc:  # a scenario's own option check (e.g. an impossible duration)
+        raise InputError(str(exc)) from exc
+    if as_json:
+        click.echo(json.dumps(runs.jsonable(result.summary), indent=2))
+    else:
+        click.echo(result.text)
+        click.echo(f"wrote {result.out_dir}")
+
+
+@sim_group.command("push-test")
+@scenario_options
+@user_errors
+def sim_push_test(out_dir, seed, as_json, video, config_path) -> None:
+    """Estimator vs ground truth under scripted pushes (thesis fig. 4.13)."""
+    _run_scenario("push_test", "push-test", out_dir, seed, as_json, video, config_path)
+
+
+@sim_group.command("path")
+@scenario_options
+@user_errors
+def sim_path(out_dir, seed, as_json, video, config_path) -> None:
+    """The 5 m path, with the estimated and with the true wrench (thesis section 4.6.1)."""
+    _run_scenario("path_following", "path", out_dir, seed, as_json, video, config_path)
+
+
+@sim_group.command("corridor")
+@scenario_options
+@click.option("--layout", type=click.IntRange(0, 19), default=None,
+              help="Obstacle layout 0..19 (3 of 6 positions); default: drawn from --seed.")
+@click.option("--all", "all_layouts", is_flag=True, help="Run the 20 layouts and print a table.")
+@click.option("--seeds", type=click.IntRange(min=1), default=1, show_default=True,
+              help="With --all: seeds per layout.")
+@click.option("--no-shared-control", "no_shared_control", is_flag=True,
+              help="Ablation: no obstacle avoidance.")
+@user_errors
+def sim_corridor(out_dir, seed, as_json, video, config_path, layout, all_layouts, seeds,
+                 no_shared_control) -> None:
+    """The blindfolded obstacle course (thesis section 4.6.2, fig. 4.17)."""
+    if all_layouts:
+        from forceguide.experiments import corridor, runs
+
+        if layout is not None or video:
+            raise InputError("--all runs every layout: it takes neither --layout nor --video")
+        result = corridor.run_all(runs.run_dir(out_dir, "corridor-all"), config=load_config(config_path),
+                                  seeds=seeds, shared_control=not no_shared_control,
+                                  progress=not as_json)
+        click.echo(json.dumps(runs.jsonable(result.summary), indent=2) if as_json else result.text)
+        return
+    _run_scenario("corridor", "corridor", out_dir, seed, as_json, video, config_path,
+                  layout=layout, shared_control=not no_shared_control)
 
 
 def _flatten(tree: dict, prefix: str = ""):

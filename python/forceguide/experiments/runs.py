@@ -1,0 +1,113 @@
+"""Run folders: what every scenario writes, written so that nothing is ever half-written.
+
+A run folder holds ``summary.json`` (the metrics), ``timeseries.npz`` (every logged signal)
+and ``timeseries.csv`` (the main columns, for a spreadsheet), and the scenario's PNG figures.
+Each file is written to a temporary name in the same folder and renamed into place.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import tempfile
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+__all__ = ["ScenarioResult", "run_dir", "atomic_path", "write_json", "write_log", "jsonable",
+           "DEFAULT_RUNS"]
+
+DEFAULT_RUNS = Path("runs")
+
+
+@dataclass
+class ScenarioResult:
+    """What a scenario returns: its JSON summary, a few human lines, and where it wrote."""
+
+    name: str
+    summary: dict[str, Any]
+    lines: list[str] = field(default_factory=list)
+    out_dir: Path | None = None
+
+    @property
+    def text(self) -> str:
+        return "\n".join(self.lines)
+
+
+def run_dir(out: str | Path | None, scenario: str) -> Path:
+    """The run folder: ``out`` if given, else ``runs/<scenario>``; created if missing."""
+    path = Path(out) if out is not None else DEFAULT_RUNS / scenario
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary path beside ``path``, renamed onto it only if the block succeeds."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def jsonable(value: Any) -> Any:
+    """numpy scalars and arrays to plain Python; non-finite floats to None (strict JSON)."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, (np.bool_,)):
+        return bool(value)
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def write_json(path: str | Path, obj: Any) -> Path:
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(jsonable(obj), indent=2, allow_nan=False) + "\n")
+    return Path(path)
+
+
+def write_log(out_dir: Path, log: Any, name: str = "timeseries") -> tuple[Path, Path]:
+    """A SimLog as ``<name>.npz`` (everything) and ``<name>.csv`` (the per-tick scalars and
+    per-wheel columns)."""
+    arrays = {k: v for k, v in log.as_dict().items() if isinstance(v, np.ndarray)}
+    npz = out_dir / f"{name}.npz"
+    with atomic_path(npz) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+    n = len(log.t)
+    header, columns = [], []
+    for key, value in arrays.items():
+        if value.shape[:1] != (n,) or value.ndim > 2:
+            continue  # scans and other per-scan series stay in the npz
+        if value.ndim == 1:
+            header.append(key)
+            columns.append(value.reshape(n, 1))
+        else:
+            header += [f"{key}_{j}" for j in range(value.shape[1])]
+            columns.append(value)
+    table = np.hstack([c.astype(float) for c in columns])
+    path = out_dir / f"{name}.csv"
+    with atomic_path(path) as tmp:
+        with open(tmp, "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(header)
+            writer.writerows(np.round(table, 9).tolist())
+    return npz, path
