@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "validation.hpp"
 
@@ -22,6 +23,9 @@ void ControllerParams::validate() const {
   push_intent.validate();
   kinematics.validate();
   supervisor.validate();
+  occupancy_map.validate();
+  local_planner.validate();
+  shared_control.validate();
   options.validate();
 }
 
@@ -38,7 +42,9 @@ Controller::Controller(const ControllerParams& params)
       motion_assistance_(params.motion_assistance),
       push_intent_(params.push_intent),
       kinematics_(params.geometry, params.kinematics),
-      supervisor_(params.geometry, params.supervisor) {
+      supervisor_(params.geometry, params.supervisor),
+      map_(params.occupancy_map),
+      shared_(params.occupancy_map, params.local_planner, params.shared_control) {
   params_.validate();
   reset();
 }
@@ -47,6 +53,11 @@ void Controller::reset() {
   estimator_.reset();
   mode_selector_.reset();
   motion_assistance_.reset();
+  map_.reset();
+  shared_.reset();
+  clock_ = 0.0;
+  last_scan_time_ = 0.0;
+  has_scan_ = false;
   command_ = Command{};
   command_.mode = mode_selector_.mode();
   command_.wheels.steer_angle = supervisor_.default_steer(command_.mode);
@@ -90,6 +101,19 @@ const Command& Controller::step_with_wrench(const Frame& frame, const Wrench& wr
   return tick(frame, dt, &wrench);
 }
 
+const ScanStats& Controller::update_scan(const ScanView& scan) {
+  const ScanStats& stats = map_.update(scan, clock_);
+  if (stats.accepted) {
+    last_scan_time_ = clock_;
+    has_scan_ = true;
+  }
+  return stats;
+}
+
+double Controller::scan_age() const {
+  return has_scan_ ? clock_ - last_scan_time_ : std::numeric_limits<double>::infinity();
+}
+
 const Command& Controller::tick(const Frame& frame, double dt, const Wrench* external) {
   std::uint32_t faults = check(frame, dt);
   if (external != nullptr &&
@@ -97,9 +121,11 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
     faults |= kFaultWrench;
   if (faults != kFaultNone) {
     estimator_.skip(dt);
+    if (!(faults & kFaultDt)) clock_ += dt;
     safe_stop(faults);
     return command_;
   }
+  clock_ += dt;
   Command& c = command_;
   c.faults = kFaultNone;
   c.status = kStatusNone;
@@ -107,6 +133,7 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   c.wrench = external != nullptr ? *external : c.estimate.wrench;
   const Wrench& wrench = c.wrench;
   c.odometry = kinematics_.to_twist(frame.steer_angle, frame.wheel_speed);
+  if (has_scan_) map_.move(c.odometry, dt);  // the map follows the measured motion
   const bool standstill = at_standstill(c.odometry);
   if (standstill) c.status |= kStatusStandstill;
 
@@ -118,6 +145,11 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   push_intent_.compute(wrench, c.goal);
 
   c.twist = supervisor_.constrain(c.mode, c.user_twist);
+  c.scan_age = scan_age();
+  const SharedControlOutput& shared = shared_.step(c.mode, c.twist, c.goal, map_, c.scan_age, dt);
+  c.twist = shared.twist;
+  c.shared = shared.flags;
+  c.plan = shared.plan;
   if (supervisor_.is_zero(c.twist)) {  // annex B: hold the mode's default wheel orientation
     c.twist = {};
     c.wheels.steer_angle = supervisor_.default_steer(c.mode);

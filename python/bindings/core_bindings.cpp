@@ -8,6 +8,8 @@
 #include <nanobind/stl/array.h>
 #include <nanobind/stl/string.h>
 
+#include <vector>
+
 #include <cmath>
 #include <string>
 
@@ -354,6 +356,49 @@ void bind_params(nb::module_& m) {
       .def_rw("mode2_min_turn_radius", &fg::SupervisorParams::mode2_min_turn_radius)
       .def_rw("zero_speed", &fg::SupervisorParams::zero_speed)
       .def("validate", &fg::SupervisorParams::validate);
+  nb::class_<fg::OccupancyMapParams>(m, "OccupancyMapParams")
+      .def(nb::init<>())
+      .def_rw("resolution", &fg::OccupancyMapParams::resolution)
+      .def_rw("size", &fg::OccupancyMapParams::size)
+      .def_rw("median_window", &fg::OccupancyMapParams::median_window)
+      .def_rw("max_range", &fg::OccupancyMapParams::max_range)
+      .def_rw("min_range", &fg::OccupancyMapParams::min_range)
+      .def_rw("memory_time", &fg::OccupancyMapParams::memory_time)
+      .def_prop_rw("laser_x", [](const fg::OccupancyMapParams& p) { return p.laser_position.x; },
+                   [](fg::OccupancyMapParams& p, double v) { p.laser_position.x = v; })
+      .def_prop_rw("laser_y", [](const fg::OccupancyMapParams& p) { return p.laser_position.y; },
+                   [](fg::OccupancyMapParams& p, double v) { p.laser_position.y = v; })
+      .def_rw("laser_yaw", &fg::OccupancyMapParams::laser_yaw)
+      .def_rw("footprint_half_x", &fg::OccupancyMapParams::footprint_half_x)
+      .def_rw("footprint_half_y", &fg::OccupancyMapParams::footprint_half_y)
+      .def_rw("max_beams", &fg::OccupancyMapParams::max_beams)
+      .def("validate", &fg::OccupancyMapParams::validate);
+  nb::class_<fg::LocalPlannerParams>(m, "LocalPlannerParams")
+      .def(nb::init<>())
+      .def_rw("v_samples", &fg::LocalPlannerParams::v_samples)
+      .def_rw("w_samples", &fg::LocalPlannerParams::w_samples)
+      .def_rw("horizon", &fg::LocalPlannerParams::horizon)
+      .def_rw("sim_dt", &fg::LocalPlannerParams::sim_dt)
+      .def_rw("accel", &fg::LocalPlannerParams::accel)
+      .def_rw("yaw_accel", &fg::LocalPlannerParams::yaw_accel)
+      .def_rw("window_time", &fg::LocalPlannerParams::window_time)
+      .def_rw("w_correction", &fg::LocalPlannerParams::w_correction)
+      .def_rw("min_turn_radius", &fg::LocalPlannerParams::min_turn_radius)
+      .def_rw("time_to_collision", &fg::LocalPlannerParams::time_to_collision)
+      .def_rw("safety_margin", &fg::LocalPlannerParams::safety_margin)
+      .def_rw("c_d_goal", &fg::LocalPlannerParams::c_d_goal)
+      .def_rw("c_d_path", &fg::LocalPlannerParams::c_d_path)
+      .def_rw("c_speed", &fg::LocalPlannerParams::c_speed)
+      .def("validate", &fg::LocalPlannerParams::validate);
+  nb::class_<fg::SharedControlParams>(m, "SharedControlParams")
+      .def(nb::init<>())
+      .def_rw("enabled", &fg::SharedControlParams::enabled)
+      .def_rw("scan_timeout", &fg::SharedControlParams::scan_timeout)
+      .def_rw("planner_period", &fg::SharedControlParams::planner_period)
+      .def_rw("unseen_speed", &fg::SharedControlParams::unseen_speed)
+      .def_rw("unseen_yaw_rate", &fg::SharedControlParams::unseen_yaw_rate)
+      .def_rw("min_speed", &fg::SharedControlParams::min_speed)
+      .def("validate", &fg::SharedControlParams::validate);
   nb::class_<fg::ControllerOptions>(m, "ControllerOptions")
       .def(nb::init<>())
       .def_rw("standstill_speed", &fg::ControllerOptions::standstill_speed)
@@ -369,6 +414,9 @@ void bind_params(nb::module_& m) {
       .def_rw("push_intent", &fg::ControllerParams::push_intent)
       .def_rw("kinematics", &fg::ControllerParams::kinematics)
       .def_rw("supervisor", &fg::ControllerParams::supervisor)
+      .def_rw("occupancy_map", &fg::ControllerParams::occupancy_map)
+      .def_rw("local_planner", &fg::ControllerParams::local_planner)
+      .def_rw("shared_control", &fg::ControllerParams::shared_control)
       .def_rw("options", &fg::ControllerParams::options)
       .def("validate", &fg::ControllerParams::validate);
 }
@@ -524,6 +572,81 @@ void bind_components(nb::module_& m) {
       .def_prop_ro("params", &fg::Supervisor::params);
 }
 
+/// A ScanView over a 1-D float64 array, checked for shape; the array must outlive the call.
+fg::ScanView scan_view(const InputVector& ranges, std::vector<double>& buffer, double angle_min,
+                       double angle_max, double angle_increment) {
+  fg::ScanView scan;
+  scan.count = ranges.shape(0);
+  if (ranges.stride(0) == 1) {
+    scan.ranges = ranges.data();
+  } else {  // a strided view: copy (outside any control loop's hot path)
+    buffer.resize(scan.count);
+    for (size_t i = 0; i < scan.count; ++i) buffer[i] = ranges.data()[i * ranges.stride(0)];
+    scan.ranges = buffer.data();
+  }
+  scan.angle_min = angle_min;
+  scan.angle_max = angle_max;
+  scan.angle_increment = angle_increment;
+  return scan;
+}
+
+void bind_shared_control(nb::module_& m) {
+  nb::enum_<fg::CellState>(m, "CellState")
+      .value("UNKNOWN", fg::CellState::kUnknown)
+      .value("FREE", fg::CellState::kFree)
+      .value("OCCUPIED", fg::CellState::kOccupied);
+  nb::class_<fg::ScanStats>(m, "ScanStats", "Beams of the last scan: valid, invalid (ignored), returns.")
+      .def_ro("beams", &fg::ScanStats::beams)
+      .def_ro("valid", &fg::ScanStats::valid)
+      .def_ro("invalid", &fg::ScanStats::invalid)
+      .def_ro("returns", &fg::ScanStats::returns)
+      .def_ro("accepted", &fg::ScanStats::accepted)
+      .def_prop_ro("rejected_because", [](const fg::ScanStats& s) { return std::string(s.rejected_because); });
+  nb::class_<fg::OccupancyMap>(m, "OccupancyMap", "Robot-centred local grid from the laser (section 4.5.5).")
+      .def(nb::init<const fg::OccupancyMapParams&>(), "params"_a)
+      .def("update",
+           [](fg::OccupancyMap& map, const InputVector& ranges, double angle_min, double angle_max,
+              double angle_increment, double time) {
+             std::vector<double> buffer;
+             return map.update(scan_view(ranges, buffer, angle_min, angle_max, angle_increment), time);
+           },
+           "ranges"_a, "angle_min"_a, "angle_max"_a, "angle_increment"_a, "time"_a,
+           nb::rv_policy::reference_internal)
+      .def("move", &fg::OccupancyMap::move, "twist"_a, "dt"_a)
+      .def("reset", &fg::OccupancyMap::reset)
+      .def("clearance", &fg::OccupancyMap::clearance, "x"_a, "y"_a)
+      .def_prop_ro("cells_per_side", &fg::OccupancyMap::cells_per_side)
+      .def_prop_ro("origin", &fg::OccupancyMap::origin)
+      .def_prop_ro("grid", [](const fg::OccupancyMap& map) {
+        const size_t n = static_cast<size_t>(map.cells_per_side());
+        auto* data = new std::uint8_t[n * n];
+        for (size_t k = 0; k < n * n; ++k) data[k] = static_cast<std::uint8_t>(map.cells()[k]);
+        nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<std::uint8_t*>(p); });
+        return nb::ndarray<nb::numpy, std::uint8_t, nb::ndim<2>>(data, {n, n}, owner);
+      }, "(n, n) uint8 array indexed [iy, ix]: 0 unknown, 1 free, 2 occupied (a copy).")
+      .def_prop_ro("last_stats", &fg::OccupancyMap::last_stats)
+      .def_prop_ro("params", &fg::OccupancyMap::params);
+
+  nb::class_<fg::Plan>(m, "Plan")
+      .def_ro("twist", &fg::Plan::twist)
+      .def_ro("found", &fg::Plan::found)
+      .def_ro("evaluated", &fg::Plan::evaluated)
+      .def_ro("admissible", &fg::Plan::admissible)
+      .def_ro("cost", &fg::Plan::cost)
+      .def_ro("time_free", &fg::Plan::time_free);
+  nb::class_<fg::LocalPlanner>(m, "LocalPlanner", "DWA with the cost of eq. 4.22.")
+      .def(nb::init<const fg::OccupancyMapParams&, const fg::LocalPlannerParams&>(), "footprint"_a, "params"_a)
+      .def("plan", &fg::LocalPlanner::plan, "map"_a, "current"_a, "user"_a, "goal"_a)
+      .def("collides", &fg::LocalPlanner::collides, "map"_a, "x"_a, "y"_a, "yaw"_a)
+      .def("time_free", &fg::LocalPlanner::time_free, "map"_a, "v"_a, "w"_a)
+      .def_prop_ro("params", &fg::LocalPlanner::params);
+  m.def("distance_to_arc", &fg::distance_to_arc, "x"_a, "y"_a, "curvature"_a, "length"_a);
+  m.attr("SHARED_PLANNER") = static_cast<std::uint32_t>(fg::kSharedPlanner);
+  m.attr("SHARED_LIMITED") = static_cast<std::uint32_t>(fg::kSharedLimited);
+  m.attr("SHARED_BLOCKED") = static_cast<std::uint32_t>(fg::kSharedBlocked);
+  m.attr("SHARED_STALE_SCAN") = static_cast<std::uint32_t>(fg::kSharedStaleScan);
+}
+
 void bind_controller(nb::module_& m) {
   m.attr("FAULT_STEER_TORQUE") = static_cast<std::uint32_t>(fg::kFaultSteerTorque);
   m.attr("FAULT_STEER_ANGLE") = static_cast<std::uint32_t>(fg::kFaultSteerAngle);
@@ -545,6 +668,9 @@ void bind_controller(nb::module_& m) {
       .def_ro("wrench", &fg::Command::wrench, "The wrench that drove the tick [N, N, N m].")
       .def_ro("odometry", &fg::Command::odometry)
       .def_ro("goal", &fg::Command::goal)
+      .def_ro("shared", &fg::Command::shared, "SHARED_* flags of SharedControl.")
+      .def_ro("plan", &fg::Command::plan)
+      .def_ro("scan_age", &fg::Command::scan_age)
       .def_ro("faults", &fg::Command::faults)
       .def_ro("status", &fg::Command::status);
 
@@ -568,6 +694,16 @@ void bind_controller(nb::module_& m) {
            "steer_torque"_a, "steer_angle"_a, "wheel_speed"_a, "dt"_a, nb::rv_policy::reference_internal)
       .def("run", &run_controller, "t"_a, "steer_torque"_a, "steer_angle"_a, "wheel_speed"_a,
            "dt0"_a = nb::none(), "Runs N samples (t (N,), others (N, 4)) -> dict of numpy arrays.")
+      .def("update_scan",
+           [](fg::Controller& c, const InputVector& ranges, double angle_min, double angle_max,
+              double angle_increment) {
+             std::vector<double> buffer;
+             return c.update_scan(scan_view(ranges, buffer, angle_min, angle_max, angle_increment));
+           },
+           "ranges"_a, "angle_min"_a, "angle_max"_a, "angle_increment"_a, nb::rv_policy::reference_internal,
+           "A laser scan taken now [m, rad] (as sensor_msgs/LaserScan): updates the occupancy map.")
+      .def_prop_ro("occupancy_map", &fg::Controller::occupancy_map)
+      .def_prop_ro("clock", &fg::Controller::clock)
       .def("reset", &fg::Controller::reset)
       .def_prop_ro("last", &fg::Controller::last)
       .def_prop_ro("params", &fg::Controller::params);
@@ -583,6 +719,7 @@ NB_MODULE(_core, m) {
   bind_params(m);
   bind_filters(m);
   bind_components(m);
+  bind_shared_control(m);
   bind_controller(m);
   m.def("bench_controller_ns", &fg::bench::median_step_ns, "params"_a, "ticks"_a = 5000, "repeats"_a = 41,
         "Median time of one Controller.step in C++ [ns] over `repeats` passes of `ticks` ticks.");

@@ -1,15 +1,20 @@
 // Controller: the facade that the simulator, the ROS nodes and the replay all drive.
 // One tick: WrenchEstimator -> ModeSelector -> MotionAssistance -> PushIntent -> Supervisor ->
-// Kinematics. It never reads a clock, a file or a global, and never allocates in step().
+// SharedControl (OccupancyMap + LocalPlanner, fed by update_scan) -> Kinematics. It never reads
+// a clock, a file or a global, and never allocates in step() or update_scan(): its clock is the
+// sum of the dt it is given.
 #pragma once
 
 #include <cstdint>
 
 #include "forceguide/geometry.hpp"
 #include "forceguide/kinematics.hpp"
+#include "forceguide/local_planner.hpp"
 #include "forceguide/mode_selector.hpp"
 #include "forceguide/motion_assistance.hpp"
+#include "forceguide/occupancy_map.hpp"
 #include "forceguide/push_intent.hpp"
+#include "forceguide/shared_control.hpp"
 #include "forceguide/supervisor.hpp"
 #include "forceguide/wrench_estimator.hpp"
 
@@ -50,6 +55,9 @@ struct ControllerParams {
   PushIntentParams push_intent{};
   KinematicsParams kinematics{};
   SupervisorParams supervisor{};
+  OccupancyMapParams occupancy_map{};
+  LocalPlannerParams local_planner{};
+  SharedControlParams shared_control{};
   ControllerOptions options{};
 
   void validate() const;
@@ -65,6 +73,9 @@ struct Command {
   Wrench wrench{};      ///< the wrench that drove the tick: the estimate, or the external one
   Twist odometry{};     ///< measured twist from the wheel states
   PushGoal goal{};
+  std::uint32_t shared = kSharedNone;  ///< SharedControlFlag bits
+  Plan plan{};          ///< the LocalPlanner's last plan (Mode 1 forward)
+  double scan_age = 0.0;  ///< time since the last accepted scan [s] (infinite: none yet)
   std::uint32_t faults = kFaultNone;
   std::uint32_t status = kStatusNone;
 };
@@ -82,6 +93,9 @@ class Controller {
   /// The estimator still runs, so Command::estimate stays available for comparison. A
   /// non-finite wrench is a kFaultWrench.
   const Command& step_with_wrench(const Frame& frame, const Wrench& wrench, double dt);
+  /// A laser scan taken now (between two steps): updates the occupancy map at the current
+  /// pose. Invalid beams are ignored and counted; a rejected scan blanks the map.
+  const ScanStats& update_scan(const ScanView& scan);
   void reset();
 
   const Command& last() const { return command_; }
@@ -91,12 +105,16 @@ class Controller {
   const MotionAssistance& motion_assistance() const { return motion_assistance_; }
   const Kinematics& kinematics() const { return kinematics_; }
   const Supervisor& supervisor() const { return supervisor_; }
+  const OccupancyMap& occupancy_map() const { return map_; }
+  const SharedControl& shared_control() const { return shared_; }
+  double clock() const { return clock_; }
 
  private:
   const Command& tick(const Frame& frame, double dt, const Wrench* external);
   std::uint32_t check(const Frame& frame, double dt) const;
   void safe_stop(std::uint32_t faults);
   bool at_standstill(const Twist& measured) const;
+  double scan_age() const;
 
   ControllerParams params_;
   WrenchEstimator estimator_;
@@ -105,6 +123,11 @@ class Controller {
   PushIntent push_intent_;
   Kinematics kinematics_;
   Supervisor supervisor_;
+  OccupancyMap map_;
+  SharedControl shared_;
+  double clock_ = 0.0;
+  double last_scan_time_ = 0.0;
+  bool has_scan_ = false;
   Command command_{};
 };
 

@@ -1,0 +1,132 @@
+// OccupancyMap (thesis section 4.5.5, fig. 4.10): a robot-centred local grid built from the
+// laser scan, with a memory of obstacles that have left the field of view.
+//
+// Each scan: a median filter over neighbouring beams, then every cell of the robot-frame grid
+// is classified against the beam that covers its bearing (a precomputed polar table, so there
+// is no ray casting): nearer than the beam's return -> free, at the return -> occupied, beyond it
+// or outside the field of view -> unknown. Obstacles are also written into a world-fixed memory
+// (odometry frame) and re-projected into the grid while they are younger than memory_time, so an
+// obstacle beside or behind the robot is not forgotten. Cells under the robot's own footprint
+// are free (it stands there). A distance field to the nearest blocking cell is the planner's
+// collision check. Blocking: occupied, or unknown inside the laser's field of view (a shadow
+// behind an obstacle, beyond the range, an invalid beam: the laser could have seen it and did
+// not). Outside the field of view only remembered obstacles block; SharedControl keeps the
+// motion that leads there slow. After a rejected scan every unknown cell blocks.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "forceguide/types.hpp"
+
+namespace forceguide {
+
+enum class CellState : std::uint8_t { kUnknown = 0, kFree = 1, kOccupied = 2 };
+
+struct OccupancyMapParams {
+  double resolution = 0.1;      ///< cell size [m] (thesis: 10 cm).
+  double size = 6.4;            ///< side of the square grid centred on P [m] (not given).
+  int median_window = 5;        ///< beams in the median filter, odd (not given).
+  double max_range = 5.6;       ///< laser range: a return at or beyond it, or +inf, is "no obstacle" [m].
+  double min_range = 0.02;      ///< returns below this are invalid [m].
+  double memory_time = 5.0;     ///< obstacles are remembered this long after last seen [s] (not given).
+  Vec2 laser_position{0.25, 0.0};  ///< laser origin in the robot frame [m].
+  double laser_yaw = 0.0;          ///< laser heading in the robot frame [rad].
+  double footprint_half_x = 0.32;  ///< robot footprint, chassis plus wheels at any steering angle [m].
+  double footprint_half_y = 0.32;
+  std::size_t max_beams = 2048;    ///< capacity of a scan (buffers allocated once).
+  double clearance_cap = 0.6;      ///< clearance() is exact up to this [m] (the footprint check needs ~0.4).
+
+  void validate() const;
+};
+
+/// One laser scan, as sensor_msgs/LaserScan has it. `ranges` is borrowed for the call.
+struct ScanView {
+  const double* ranges = nullptr;
+  std::size_t count = 0;
+  double angle_min = 0.0;        ///< bearing of beam 0 in the laser frame [rad]
+  double angle_max = 0.0;        ///< bearing of the last beam [rad]
+  double angle_increment = 0.0;  ///< [rad]
+};
+
+struct ScanStats {
+  std::size_t beams = 0;
+  std::size_t valid = 0;      ///< finite returns within [min_range, max_range), or +inf
+  std::size_t invalid = 0;    ///< NaN, -inf, negative, zero, below min_range
+  std::size_t returns = 0;    ///< valid beams that hit an obstacle
+  bool accepted = false;      ///< false: the scan was rejected as a whole (empty, geometry)
+  const char* rejected_because = "";  ///< why, when not accepted
+};
+
+class OccupancyMap {
+ public:
+  explicit OccupancyMap(const OccupancyMapParams& params);
+
+  /// Moves the robot in the odometry frame by a twist over dt (integrated exactly for constant
+  /// twist). The grid is rebuilt only by update(); the memory follows the pose.
+  void move(const Twist& twist, double dt);
+  /// Classifies the grid from a scan taken at the current pose; `time` is the controller's clock
+  /// [s]. Invalid beams are ignored and counted; a scan with no valid beam leaves every cell
+  /// outside the footprint unknown.
+  const ScanStats& update(const ScanView& scan, double time);
+  /// Forgets everything (pose, memory, grid).
+  void reset();
+
+  CellState cell(int ix, int iy) const { return grid_[index(ix, iy)]; }
+  /// Distance from a robot-frame point to the nearest blocking cell [m] (0 inside one, and 0
+  /// outside the grid), less half a cell's diagonal: conservative but for the query point's own
+  /// offset within its cell (at most resolution/sqrt(2), which the planner's margin covers).
+  /// Exact up to clearance_cap; beyond, about clearance_cap is returned.
+  double clearance(double x, double y) const;
+  bool in_footprint(double x, double y, double margin) const;
+
+  int cells_per_side() const { return n_; }
+  /// Robot-frame coordinates of cell (0, 0)'s corner [m].
+  double origin() const { return -0.5 * n_ * params_.resolution; }
+  const std::vector<CellState>& cells() const { return grid_; }
+  const ScanStats& last_stats() const { return stats_; }
+  const OccupancyMapParams& params() const { return params_; }
+  /// Pose of the robot in the map's odometry frame (x, y, yaw).
+  Vec2 odom_position() const { return {pose_x_, pose_y_}; }
+  double odom_yaw() const { return pose_yaw_; }
+
+ private:
+  std::size_t index(int ix, int iy) const { return static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(ix); }
+  void median_filter(const ScanView& scan);
+  void rebuild_polar_table(const ScanView& scan);
+  void remember(const ScanView& scan, double time);
+  void project_memory(double time);
+  void mark_footprint_free();
+  void compute_distance_field();
+
+  OccupancyMapParams params_;
+  int n_ = 0;
+  // Polar table of the grid for the current scan geometry: beam index (-1 outside the field of
+  // view) and range from the laser of each cell.
+  std::vector<int> cell_beam_;
+  std::vector<float> cell_range_;
+  std::vector<std::uint8_t> in_view_;  // 1 where a beam covers the cell
+  ScanView table_geometry_{};
+  std::vector<double> beam_cos_, beam_sin_;   // beam directions in the robot frame
+  std::vector<std::size_t> footprint_cells_;  // cells under the robot
+  // Buffers.
+  std::vector<double> clean_;     // valid beams clamped to max_range, NaN if invalid
+  std::vector<double> filtered_;  // clean_ after the median filter
+  std::vector<float> free_below_, occupied_below_;  // per beam: cell range limits of free / occupied
+  std::vector<CellState> grid_;
+  std::vector<float> distance_;  // [cells] to the nearest blocking cell
+  bool fov_valid_ = false;       // the polar table is that of an accepted scan
+  int cap_cells_ = 0;            // distances are exact up to this many cells
+  std::vector<float> row_buffer_, best_buffer_;
+  // World memory of obstacles: a rolling window of last-seen times in the odometry frame.
+  int memory_n_ = 0;
+  std::vector<double> memory_seen_;
+  std::vector<std::int32_t> memory_cx_, memory_cy_;  // world cell of each memory slot
+  std::vector<std::size_t> memory_list_;             // slots holding an obstacle
+  std::vector<std::uint8_t> memory_listed_;
+  double pose_x_ = 0.0, pose_y_ = 0.0, pose_yaw_ = 0.0;
+  ScanStats stats_{};
+};
+
+}  // namespace forceguide

@@ -1,0 +1,343 @@
+#include "forceguide/occupancy_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+
+// Median of m values (m <= 31): a sorting network for the usual 5, nth_element otherwise.
+double median(double* w, int m) {
+  if (m == 5) {
+    auto order = [w](int a, int b) {
+      if (w[b] < w[a]) std::swap(w[a], w[b]);
+    };
+    order(0, 1); order(3, 4); order(0, 3); order(1, 4); order(1, 2); order(2, 3); order(1, 2);
+    return w[2];
+  }
+  std::nth_element(w, w + m / 2, w + m);
+  return w[m / 2];
+}
+
+bool is_no_return(double range, double max_range) { return range >= max_range; }  // +inf included
+}  // namespace
+
+void OccupancyMapParams::validate() const {
+  detail::require_positive(resolution, "OccupancyMapParams.resolution");
+  detail::require_positive(size, "OccupancyMapParams.size");
+  if (size / resolution > 1000.0) detail::fail("OccupancyMapParams.size", "at most 1000 cells per side", size);
+  if (median_window < 1 || median_window % 2 == 0 || median_window > 31)
+    detail::fail("OccupancyMapParams.median_window", "an odd number of beams in [1, 31]", median_window);
+  detail::require_positive(max_range, "OccupancyMapParams.max_range");
+  detail::require_non_negative(min_range, "OccupancyMapParams.min_range");
+  if (!(min_range < max_range)) detail::fail("OccupancyMapParams.min_range", "below max_range", min_range);
+  detail::require_non_negative(memory_time, "OccupancyMapParams.memory_time");
+  detail::require_positive(clearance_cap, "OccupancyMapParams.clearance_cap");
+  if (clearance_cap > 0.5 * size) detail::fail("OccupancyMapParams.clearance_cap", "at most size / 2", clearance_cap);
+  detail::require_finite(laser_position.x, "OccupancyMapParams.laser_position.x");
+  detail::require_finite(laser_position.y, "OccupancyMapParams.laser_position.y");
+  detail::require_finite(laser_yaw, "OccupancyMapParams.laser_yaw");
+  detail::require_positive(footprint_half_x, "OccupancyMapParams.footprint_half_x");
+  detail::require_positive(footprint_half_y, "OccupancyMapParams.footprint_half_y");
+  if (max_beams < 1 || max_beams > 100000)
+    detail::fail("OccupancyMapParams.max_beams", "in [1, 100000]", static_cast<double>(max_beams));
+}
+
+OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
+  params_.validate();
+  n_ = static_cast<int>(std::ceil(params_.size / params_.resolution - 1e-9));
+  cap_cells_ = static_cast<int>(std::ceil(params_.clearance_cap / params_.resolution));
+  row_buffer_.assign(static_cast<std::size_t>(n_ + 2 * cap_cells_), 0.0f);  // the pads stay 0: blocking
+  best_buffer_.assign(static_cast<std::size_t>(n_), 0.0f);
+  const auto cells = static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_);
+  in_view_.assign(cells, 0);
+  cell_beam_.assign(cells, -1);
+  cell_range_.assign(cells, 0.0f);
+  filtered_.assign(params_.max_beams, 0.0);
+  clean_.assign(params_.max_beams, 0.0);
+  free_below_.assign(params_.max_beams, -1.0f);
+  occupied_below_.assign(params_.max_beams, -1.0f);
+  grid_.assign(cells, CellState::kUnknown);
+  distance_.assign(cells, 0.0f);
+  memory_n_ = n_;
+  memory_seen_.assign(cells, -std::numeric_limits<double>::infinity());
+  memory_cx_.assign(cells, 0);
+  memory_cy_.assign(cells, 0);
+  memory_list_.reserve(cells);
+  memory_listed_.assign(cells, 0);
+  beam_cos_.assign(params_.max_beams, 1.0);
+  beam_sin_.assign(params_.max_beams, 0.0);
+  const double res = params_.resolution, o = origin();
+  for (int iy = 0; iy < n_; ++iy)
+    for (int ix = 0; ix < n_; ++ix)
+      if (in_footprint(o + (ix + 0.5) * res, o + (iy + 0.5) * res, 0.0)) footprint_cells_.push_back(index(ix, iy));
+  reset();
+}
+
+void OccupancyMap::reset() {
+  pose_x_ = pose_y_ = pose_yaw_ = 0.0;
+  std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
+  std::fill(memory_seen_.begin(), memory_seen_.end(), -std::numeric_limits<double>::infinity());
+  std::fill(memory_listed_.begin(), memory_listed_.end(), 0);
+  memory_list_.clear();
+  table_geometry_ = {};
+  fov_valid_ = false;
+  stats_ = {};
+  mark_footprint_free();
+  compute_distance_field();
+}
+
+void OccupancyMap::move(const Twist& twist, double dt) {
+  // Exact integration of a constant twist over dt (an arc), in the odometry frame.
+  const double dtheta = twist.wz * dt;
+  double fx = dt, fy = 0.0;  // (sin(dth)/wz, (1-cos(dth))/wz) scaled, well conditioned
+  if (std::abs(dtheta) > 1e-9) {
+    fx = std::sin(dtheta) / twist.wz;
+    fy = (1.0 - std::cos(dtheta)) / twist.wz;
+  }
+  const double dx = twist.vx * fx - twist.vy * fy;
+  const double dy = twist.vx * fy + twist.vy * fx;
+  const double c = std::cos(pose_yaw_), s = std::sin(pose_yaw_);
+  pose_x_ += c * dx - s * dy;
+  pose_y_ += s * dx + c * dy;
+  pose_yaw_ = std::remainder(pose_yaw_ + dtheta, 2.0 * kPi);
+}
+
+void OccupancyMap::median_filter(const ScanView& scan) {
+  // clean_: every valid beam clamped to max_range (no return = max_range), NaN if invalid.
+  const int half = params_.median_window / 2;
+  const int count = static_cast<int>(scan.count);
+  double window[31];
+  for (int b = 0; b < count; ++b) {
+    if (std::isnan(clean_[static_cast<std::size_t>(b)])) {  // an invalid beam stays invalid
+      filtered_[static_cast<std::size_t>(b)] = clean_[static_cast<std::size_t>(b)];
+      continue;
+    }
+    int m = 0;
+    for (int j = std::max(0, b - half); j <= std::min(count - 1, b + half); ++j) {
+      const double r = clean_[static_cast<std::size_t>(j)];
+      if (!std::isnan(r)) window[m++] = r;
+    }
+    filtered_[static_cast<std::size_t>(b)] = median(window, m);
+  }
+}
+
+void OccupancyMap::rebuild_polar_table(const ScanView& scan) {
+  const double res = params_.resolution, o = origin();
+  const double c = std::cos(-params_.laser_yaw), s = std::sin(-params_.laser_yaw);
+  for (int iy = 0; iy < n_; ++iy) {
+    for (int ix = 0; ix < n_; ++ix) {
+      const double x = o + (ix + 0.5) * res - params_.laser_position.x;
+      const double y = o + (iy + 0.5) * res - params_.laser_position.y;
+      const double lx = c * x - s * y, ly = s * x + c * y;
+      const double beam = std::round((std::atan2(ly, lx) - scan.angle_min) / scan.angle_increment);
+      const std::size_t k = index(ix, iy);
+      cell_beam_[k] = (beam >= 0.0 && beam < static_cast<double>(scan.count)) ? static_cast<int>(beam) : -1;
+      in_view_[k] = cell_beam_[k] >= 0 ? 1 : 0;
+      cell_range_[k] = static_cast<float>(std::hypot(lx, ly));
+    }
+  }
+  for (std::size_t b = 0; b < scan.count; ++b) {  // beam directions in the robot frame
+    const double bearing = params_.laser_yaw + scan.angle_min + static_cast<double>(b) * scan.angle_increment;
+    beam_cos_[b] = std::cos(bearing);
+    beam_sin_[b] = std::sin(bearing);
+  }
+  table_geometry_ = scan;
+}
+
+const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
+  stats_ = {};
+  stats_.beams = scan.count;
+  auto reject = [this](const char* why) -> const ScanStats& {
+    stats_.accepted = false;
+    fov_valid_ = false;  // every unknown cell blocks
+    stats_.rejected_because = why;
+    std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
+    mark_footprint_free();
+    compute_distance_field();
+    return stats_;
+  };
+  if (scan.count == 0 || scan.ranges == nullptr) return reject("empty scan");
+  if (scan.count > params_.max_beams) return reject("more beams than OccupancyMapParams.max_beams");
+  if (!(std::isfinite(scan.angle_min) && std::isfinite(scan.angle_increment) && scan.angle_increment > 0.0))
+    return reject("angle_min and angle_increment must be finite, the increment > 0");
+  const double expected = (scan.angle_max - scan.angle_min) / scan.angle_increment + 1.0;
+  if (!(std::abs(expected - static_cast<double>(scan.count)) < 1.0 + 1e-6))
+    return reject("the beam count does not match angle_min, angle_max and angle_increment");
+
+  for (std::size_t b = 0; b < scan.count; ++b) {
+    const double r = scan.ranges[b];
+    const bool no_return = r == std::numeric_limits<double>::infinity() || (std::isfinite(r) && r >= params_.max_range);
+    const bool hit = std::isfinite(r) && r >= params_.min_range && r < params_.max_range;
+    if (hit || no_return) {
+      ++stats_.valid;
+      if (hit) ++stats_.returns;
+      clean_[b] = hit ? r : params_.max_range;
+    } else {
+      ++stats_.invalid;
+      clean_[b] = std::numeric_limits<double>::quiet_NaN();
+    }
+  }
+  if (stats_.valid == 0) return reject("no valid beam");
+  stats_.accepted = true;
+  fov_valid_ = true;
+  median_filter(scan);
+  if (scan.count != table_geometry_.count || scan.angle_min != table_geometry_.angle_min ||
+      scan.angle_increment != table_geometry_.angle_increment)
+    rebuild_polar_table(scan);
+
+  // Per beam, the ranges that bound its free and occupied cells (NaN: nothing known).
+  const float half_cell = static_cast<float>(0.5 * params_.resolution);
+  for (std::size_t b = 0; b < scan.count; ++b) {
+    const double r = filtered_[b];
+    free_below_[b] = std::isnan(r) ? -1.0f : static_cast<float>(r) - half_cell;
+    occupied_below_[b] = (std::isnan(r) || is_no_return(r, params_.max_range)) ? -1.0f : static_cast<float>(r) + half_cell;
+  }
+  for (std::size_t k = 0; k < grid_.size(); ++k) {
+    const int beam = cell_beam_[k];
+    CellState state = CellState::kUnknown;
+    if (beam >= 0) {
+      const float range = cell_range_[k];
+      const auto b = static_cast<std::size_t>(beam);
+      state = range < free_below_[b] ? CellState::kFree
+              : range <= occupied_below_[b] ? CellState::kOccupied : CellState::kUnknown;
+    }
+    grid_[k] = state;
+  }
+  remember(scan, time);
+  project_memory(time);
+  mark_footprint_free();
+  compute_distance_field();
+  return stats_;
+}
+
+void OccupancyMap::remember(const ScanView& scan, double time) {
+  // Every return: occupied in this grid, and remembered in the odometry frame.
+  const double inv = 1.0 / params_.resolution, o = origin();
+  const double cp = std::cos(pose_yaw_), sp = std::sin(pose_yaw_);
+  const double lx = params_.laser_position.x, ly = params_.laser_position.y;
+  const auto m = static_cast<std::int32_t>(memory_n_);
+  std::int32_t last_cx = std::numeric_limits<std::int32_t>::min(), last_cy = last_cx;
+  for (std::size_t b = 0; b < scan.count; ++b) {
+    const double r = filtered_[b];
+    if (!(r < params_.max_range)) continue;  // NaN (invalid) or no return
+    const double x = lx + r * beam_cos_[b], y = ly + r * beam_sin_[b];  // robot frame
+    const auto ix = static_cast<int>(std::floor((x - o) * inv)), iy = static_cast<int>(std::floor((y - o) * inv));
+    if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) grid_[index(ix, iy)] = CellState::kOccupied;
+    const auto cx = static_cast<std::int32_t>(std::floor((pose_x_ + cp * x - sp * y) * inv));  // odometry frame
+    const auto cy = static_cast<std::int32_t>(std::floor((pose_y_ + sp * x + cp * y) * inv));
+    if (cx == last_cx && cy == last_cy) continue;  // neighbouring beams often end in one cell
+    last_cx = cx;
+    last_cy = cy;
+    const std::size_t slot = static_cast<std::size_t>(((cy % m) + m) % m) * static_cast<std::size_t>(m) +
+                             static_cast<std::size_t>(((cx % m) + m) % m);
+    memory_cx_[slot] = cx;
+    memory_cy_[slot] = cy;
+    memory_seen_[slot] = time;
+    if (!memory_listed_[slot]) {
+      memory_listed_[slot] = 1;
+      memory_list_.push_back(slot);  // capacity reserved: the list never exceeds the slots
+    }
+  }
+}
+
+void OccupancyMap::project_memory(double time) {
+  // Remembered obstacles go where the scan says nothing (unknown cells): the scan's own evidence
+  // wins, and a remembered obstacle the scan now sees through is forgotten (it has moved).
+  const double res = params_.resolution, o = origin();
+  const double cp = std::cos(pose_yaw_), sp = std::sin(pose_yaw_);
+  for (std::size_t j = 0; j < memory_list_.size();) {
+    const std::size_t slot = memory_list_[j];
+    bool keep = time - memory_seen_[slot] <= params_.memory_time;
+    if (keep) {
+      const double wx = (memory_cx_[slot] + 0.5) * res - pose_x_, wy = (memory_cy_[slot] + 0.5) * res - pose_y_;
+      const double x = cp * wx + sp * wy, y = -sp * wx + cp * wy;
+      const int ix = static_cast<int>(std::floor((x - o) / res)), iy = static_cast<int>(std::floor((y - o) / res));
+      if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) {
+        CellState& cell = grid_[index(ix, iy)];
+        if (cell == CellState::kFree) keep = false;
+        else cell = CellState::kOccupied;
+      }
+    }
+    if (keep) {
+      ++j;
+    } else {
+      memory_listed_[slot] = 0;
+      memory_seen_[slot] = -std::numeric_limits<double>::infinity();
+      memory_list_[j] = memory_list_.back();
+      memory_list_.pop_back();
+    }
+  }
+}
+
+bool OccupancyMap::in_footprint(double x, double y, double margin) const {
+  return std::abs(x) <= params_.footprint_half_x + margin && std::abs(y) <= params_.footprint_half_y + margin;
+}
+
+void OccupancyMap::mark_footprint_free() {
+  for (std::size_t k : footprint_cells_) grid_[k] = CellState::kFree;
+}
+
+void OccupancyMap::compute_distance_field() {
+  // Distance in cells to the nearest blocking cell, exact up to the cap (a footprint check needs
+  // no more): columns by two sweeps, then rows by the separable minimum over |dx| <= cap of
+  // dx^2 + column^2. Outside the grid counts as blocking, by starting every sweep at 0. Each
+  // loop runs along a row so that the compiler vectorises it.
+  const auto n = static_cast<std::size_t>(n_);
+  const int cap = cap_cells_;
+  const float beyond = static_cast<float>((cap + 1) * (cap + 1));
+  const std::uint8_t unknown_blocks_everywhere = fov_valid_ ? 0 : 1;
+  float* __restrict gap = best_buffer_.data();
+  float* __restrict dist = distance_.data();
+  const CellState* __restrict grid = grid_.data();
+  const std::uint8_t* __restrict in_view = in_view_.data();
+  std::fill(gap, gap + n, 0.0f);
+  for (std::size_t iy = 0; iy < n; ++iy) {
+    for (std::size_t ix = 0; ix < n; ++ix) {
+      const std::size_t k = iy * n + ix;
+      const bool blocking = grid[k] == CellState::kOccupied ||
+                            (grid[k] == CellState::kUnknown && (in_view[k] | unknown_blocks_everywhere));
+      gap[ix] = blocking ? 0.0f : gap[ix] + 1.0f;
+      dist[k] = gap[ix];
+    }
+  }
+  std::fill(gap, gap + n, 0.0f);
+  for (std::size_t iy = n; iy-- > 0;) {
+    for (std::size_t ix = 0; ix < n; ++ix) {
+      const std::size_t k = iy * n + ix;
+      gap[ix] = dist[k] == 0.0f ? 0.0f : gap[ix] + 1.0f;
+      const float d = std::min(std::min(dist[k], gap[ix]), static_cast<float>(cap + 1));
+      dist[k] = d * d;
+    }
+  }
+  float* __restrict padded = row_buffer_.data();  // cap blocking cells on each side of the row
+  float* __restrict best = best_buffer_.data();
+  for (std::size_t iy = 0; iy < n; ++iy) {
+    float* __restrict row = dist + iy * n;
+    for (std::size_t ix = 0; ix < n; ++ix) best[ix] = padded[cap + ix] = row[ix];
+    for (int dx = 1; dx <= cap; ++dx) {
+      const auto dx2 = static_cast<float>(dx * dx);
+      const float* __restrict left = padded + cap - dx;
+      const float* __restrict right = padded + cap + dx;
+      for (std::size_t ix = 0; ix < n; ++ix) best[ix] = std::min(best[ix], dx2 + std::min(left[ix], right[ix]));
+    }
+    for (std::size_t ix = 0; ix < n; ++ix) row[ix] = std::sqrt(std::min(best[ix], beyond));
+  }
+}
+
+double OccupancyMap::clearance(double x, double y) const {
+  const double res = params_.resolution, o = origin();
+  const int ix = static_cast<int>(std::floor((x - o) / res)), iy = static_cast<int>(std::floor((y - o) / res));
+  if (ix < 0 || iy < 0 || ix >= n_ || iy >= n_) return 0.0;
+  // Centre-to-centre distance less half a cell's diagonal (the blocking cell's extent); the
+  // query point's own offset within its cell is left to the planner's safety margin.
+  return std::max(0.0, static_cast<double>(distance_[index(ix, iy)]) * res - res * 0.7071067811865476);
+}
+
+}  // namespace forceguide

@@ -1,0 +1,131 @@
+#include "forceguide/shared_control.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+void SharedControlParams::validate() const {
+  detail::require_positive(scan_timeout, "SharedControlParams.scan_timeout");
+  detail::require_positive(planner_period, "SharedControlParams.planner_period");
+  detail::require_non_negative(unseen_speed, "SharedControlParams.unseen_speed");
+  detail::require_non_negative(unseen_yaw_rate, "SharedControlParams.unseen_yaw_rate");
+  detail::require_non_negative(min_speed, "SharedControlParams.min_speed");
+}
+
+SharedControl::SharedControl(const OccupancyMapParams& map, const LocalPlannerParams& planner,
+                             const SharedControlParams& params)
+    : params_(params), planner_(map, planner) {
+  params_.validate();
+}
+
+void SharedControl::reset() {
+  out_ = {};
+  executing_ = {};
+  since_plan_ = 0.0;
+  has_plan_ = false;
+}
+
+namespace {
+double limit(double value, double bound, std::uint32_t& flags) {
+  if (std::abs(value) <= bound) return value;
+  flags |= kSharedLimited;
+  return std::copysign(bound, value);
+}
+}  // namespace
+
+Twist SharedControl::forward(const Twist& user, const PushGoal& goal, const OccupancyMap& map, double dt) {
+  // Re-plan every planner_period; in between hold the plan, but never faster than the user.
+  since_plan_ += dt;
+  if (!has_plan_ || since_plan_ >= params_.planner_period) {
+    out_.plan = planner_.plan(map, executing_, user, goal);
+    since_plan_ = 0.0;
+    has_plan_ = true;
+  }
+  out_.flags |= kSharedPlanner;
+  Twist twist = out_.plan.twist;
+  if (!out_.plan.found || twist.vx < params_.min_speed) {
+    out_.flags |= kSharedBlocked;
+    return {};
+  }
+  if (twist.vx > user.vx) {  // the user slowed since the plan: follow them down
+    const double scale = std::max(0.0, user.vx) / twist.vx;
+    twist.vx *= scale;
+    twist.wz *= scale;
+  }
+  if (twist.vx < user.vx - 1e-9 || std::abs(twist.wz - user.wz) > 1e-9) out_.flags |= kSharedLimited;
+  return twist;
+}
+
+namespace {
+// Time until the footprint, moving at constant `twist` from the current pose, first touches a
+// blocking cell, up to the planner's horizon [s].
+double time_free(const LocalPlanner& planner, const OccupancyMap& map, const Twist& twist) {
+  const LocalPlannerParams& p = planner.params();
+  const int steps = static_cast<int>(std::ceil(p.horizon / p.sim_dt - 1e-9));
+  for (int k = 1; k <= steps; ++k) {
+    const double t = std::min(k * p.sim_dt, p.horizon), yaw = twist.wz * t;
+    double x = twist.vx * t, y = twist.vy * t;
+    if (std::abs(yaw) > 1e-9) {  // exact for a constant twist
+      const double s = std::sin(yaw), c1 = 1.0 - std::cos(yaw);
+      x = (twist.vx * s - twist.vy * c1) / twist.wz;
+      y = (twist.vx * c1 + twist.vy * s) / twist.wz;
+    }
+    if (planner.collides(map, x, y, yaw)) return (k - 1) * p.sim_dt;
+  }
+  return p.horizon;
+}
+}  // namespace
+
+Twist SharedControl::checked_user(Mode mode, const Twist& user, const OccupancyMap& map) {
+  const LocalPlannerParams& p = planner_.params();
+  Twist twist = user;
+  if (mode == Mode::kForward && twist.vx < 0.0) {  // backward: toward what the laser cannot see
+    twist.vx = limit(twist.vx, params_.unseen_speed, out_.flags);
+    twist.wz = limit(twist.wz, std::abs(twist.vx) / p.min_turn_radius, out_.flags);
+  }
+  if (mode == Mode::kRotation)  // in place, the rear corners sweep unseen space
+    twist.wz = limit(twist.wz, params_.unseen_yaw_rate, out_.flags);
+  // Time-to-collision scaling along the motion: what is seen or remembered slows it smoothly.
+  const double t_free = time_free(planner_, map, twist);
+  if (t_free < p.horizon && t_free < p.time_to_collision) {
+    const double scale = t_free / p.time_to_collision;
+    twist = {twist.vx * scale, twist.vy * scale, twist.wz * scale};
+    out_.flags |= kSharedLimited;
+    if (std::hypot(twist.vx, twist.vy) < params_.min_speed && std::abs(twist.wz) < params_.min_speed) {
+      twist = {};
+      out_.flags |= kSharedBlocked;
+    }
+  }
+  return twist;
+}
+
+const SharedControlOutput& SharedControl::step(Mode mode, const Twist& user, const PushGoal& goal,
+                                               const OccupancyMap& map, double scan_age, double dt) {
+  out_.flags = kSharedNone;
+  if (!params_.enabled) {
+    out_.twist = user;
+    executing_ = user;
+    return out_;
+  }
+  Twist twist;
+  if (!(scan_age <= params_.scan_timeout)) {
+    // No recent scan: nothing ahead can be proven free. Only a slow retreat remains.
+    out_.flags |= kSharedStaleScan;
+    twist = {mode == Mode::kForward ? std::clamp(user.vx, -params_.unseen_speed, 0.0) : 0.0, 0.0, 0.0};
+    if (twist.vx != user.vx || user.vy != 0.0 || user.wz != 0.0) out_.flags |= kSharedLimited;
+    has_plan_ = false;
+  } else if (mode == Mode::kForward && user.vx > 0.0) {
+    twist = forward(user, goal, map, dt);
+  } else {
+    twist = checked_user(mode, user, map);
+    has_plan_ = false;
+  }
+  out_.twist = twist;
+  executing_ = twist;
+  return out_;
+}
+
+}  // namespace forceguide
