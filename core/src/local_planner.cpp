@@ -32,14 +32,17 @@ LocalPlanner::LocalPlanner(const OccupancyMapParams& footprint, const LocalPlann
     : params_(params) {
   footprint.validate();
   params_.validate();
-  // Four circles, one per quadrant of the footprint rectangle, each through the rectangle's
-  // centre and its corner: their union covers the rectangle.
-  const double hx = 0.5 * footprint.footprint_half_x, hy = 0.5 * footprint.footprint_half_y;
-  circles_[0] = {hx, hy};
-  circles_[1] = {-hx, hy};
-  circles_[2] = {-hx, -hy};
-  circles_[3] = {hx, -hy};
-  circle_radius_ = std::hypot(hx, hy);
+  // Nine circles, one per cell of a 3 x 3 division of the footprint rectangle, each through its
+  // cell's corners: their union covers the rectangle and bulges out by at most 0.05 m. Two more
+  // circles about P decide most poses with one look-up: the circumscribed one (all clear) and
+  // the inscribed one (certainly touching).
+  const double hx = footprint.footprint_half_x, hy = footprint.footprint_half_y;
+  int k = 0;
+  for (int i = -1; i <= 1; ++i)
+    for (int j = -1; j <= 1; ++j) circles_[k++] = {i * 2.0 * hx / 3.0, j * 2.0 * hy / 3.0};
+  circle_radius_ = std::hypot(hx / 3.0, hy / 3.0);
+  outer_radius_ = std::hypot(hx, hy);
+  inner_radius_ = std::min(hx, hy);
 }
 
 bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double yaw) const {
@@ -47,7 +50,11 @@ bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double 
 }
 
 bool LocalPlanner::collides_at(const OccupancyMap& map, double x, double y, double c, double s) const {
-  const double needed = circle_radius_ + params_.safety_margin;
+  const double margin = params_.safety_margin;
+  const double around = map.clearance(x, y);
+  if (around >= outer_radius_ + margin) return false;
+  if (around < inner_radius_ + margin) return true;
+  const double needed = circle_radius_ + margin;
   for (const Vec2& p : circles_)
     if (map.clearance(x + c * p.x - s * p.y, y + s * p.x + c * p.y) < needed) return true;
   return false;
@@ -93,6 +100,18 @@ double LocalPlanner::time_free(const OccupancyMap& map, double v, double w) cons
     if (collides_at(map, arc.x(), arc.y(), arc.cos(), arc.sin())) return (k - 1) * params_.sim_dt;
   }
   return steps * params_.sim_dt;
+}
+
+double LocalPlanner::free_distance(const OccupancyMap& map, double curvature, double reach) const {
+  // Along the arc in steps of a quarter cell: fine enough that the speed derived from it is smooth.
+  const double step = 0.25 * map.params().resolution;
+  ArcWalker arc(1.0, curvature, step);
+  for (double travelled = 0.0; travelled < reach;) {
+    arc.next();
+    if (collides_at(map, arc.x(), arc.y(), arc.cos(), arc.sin())) return travelled;
+    travelled += step;
+  }
+  return reach;
 }
 
 double distance_to_arc(double x, double y, double curvature, double length) {
@@ -166,7 +185,23 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
       }
     }
   }
-  if (!best.found) best.twist = {};
+  if (!best.found) {
+    best.twist = {};
+    return best;
+  }
+  // The sampled speeds are a grid; along the chosen curvature, take the fastest speed in the
+  // window that keeps the time to collision and the braking distance (continuous, so that the
+  // approach to an obstacle is a smooth slowdown rather than a staircase).
+  if (best.twist.vx > 0.0) {
+    const double curvature = best.twist.wz / best.twist.vx;
+    const double reach = v_hi * p.horizon;
+    const double d_free = free_distance(map, curvature, reach);
+    double v = v_hi;
+    if (d_free < reach) v = std::min(v, std::min(d_free / std::max(p.time_to_collision, 1e-9),
+                                                 std::sqrt(2.0 * p.accel * d_free)));
+    v = std::max(v, best.twist.vx);  // never below the admissible sample
+    best.twist = {v, 0.0, curvature * v};
+  }
   return best;
 }
 

@@ -82,6 +82,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
 
 void OccupancyMap::reset() {
   pose_x_ = pose_y_ = pose_yaw_ = 0.0;
+  reset_scan_frame();
   std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
   std::fill(memory_seen_.begin(), memory_seen_.end(), -std::numeric_limits<double>::infinity());
   std::fill(memory_listed_.begin(), memory_listed_.end(), 0);
@@ -107,6 +108,21 @@ void OccupancyMap::move(const Twist& twist, double dt) {
   pose_x_ += c * dx - s * dy;
   pose_y_ += s * dx + c * dy;
   pose_yaw_ = std::remainder(pose_yaw_ + dtheta, 2.0 * kPi);
+  // The grid stays in the robot frame of its scan: compose the motion into the transform that
+  // takes a point of the current robot frame there.
+  const double cd = std::cos(dtheta), sd = std::sin(dtheta);
+  const double tx = to_scan_c_ * dx - to_scan_s_ * dy + to_scan_x_;
+  const double ty = to_scan_s_ * dx + to_scan_c_ * dy + to_scan_y_;
+  const double c2 = to_scan_c_ * cd - to_scan_s_ * sd, s2 = to_scan_s_ * cd + to_scan_c_ * sd;
+  to_scan_x_ = tx;
+  to_scan_y_ = ty;
+  to_scan_c_ = c2;
+  to_scan_s_ = s2;
+}
+
+void OccupancyMap::reset_scan_frame() {
+  to_scan_x_ = to_scan_y_ = to_scan_s_ = 0.0;
+  to_scan_c_ = 1.0;
 }
 
 void OccupancyMap::median_filter(const ScanView& scan) {
@@ -153,6 +169,7 @@ void OccupancyMap::rebuild_polar_table(const ScanView& scan) {
 
 const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
   stats_ = {};
+  reset_scan_frame();  // the grid is rebuilt in the robot frame of now
   stats_.beams = scan.count;
   auto reject = [this](const char* why) -> const ScanStats& {
     stats_.accepted = false;
@@ -331,13 +348,22 @@ void OccupancyMap::compute_distance_field() {
   }
 }
 
-double OccupancyMap::clearance(double x, double y) const {
-  const double res = params_.resolution, o = origin();
-  const int ix = static_cast<int>(std::floor((x - o) / res)), iy = static_cast<int>(std::floor((y - o) / res));
-  if (ix < 0 || iy < 0 || ix >= n_ || iy >= n_) return 0.0;
-  // Centre-to-centre distance less half a cell's diagonal (the blocking cell's extent); the
-  // query point's own offset within its cell is left to the planner's safety margin.
-  return std::max(0.0, static_cast<double>(distance_[index(ix, iy)]) * res - res * 0.7071067811865476);
+double OccupancyMap::clearance(double x_now, double y_now) const {
+  const double inv = 1.0 / params_.resolution, o = origin();
+  const double x = to_scan_c_ * x_now - to_scan_s_ * y_now + to_scan_x_;
+  const double y = to_scan_s_ * x_now + to_scan_c_ * y_now + to_scan_y_;
+  // Bilinear between the four nearest cell centres: continuous, so that speeds derived from it
+  // are smooth. Less half a cell's diagonal, the blocking cell's own extent; what interpolation
+  // may add (at most about resolution/sqrt(2)) is for the planner's safety margin to cover.
+  const double gx = (x - o) * inv - 0.5, gy = (y - o) * inv - 0.5;
+  const double fx = std::floor(gx), fy = std::floor(gy);
+  const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
+  if (ix < 0 || iy < 0 || ix + 1 >= n_ || iy + 1 >= n_) return 0.0;
+  const double ux = gx - fx, uy = gy - fy;
+  const std::size_t k = index(ix, iy), up = static_cast<std::size_t>(n_);
+  const double d = (1.0 - uy) * ((1.0 - ux) * distance_[k] + ux * distance_[k + 1]) +
+                   uy * ((1.0 - ux) * distance_[k + up] + ux * distance_[k + up + 1]);
+  return std::max(0.0, (d - 0.7071067811865476) * params_.resolution);
 }
 
 }  // namespace forceguide

@@ -639,6 +639,7 @@ void bind_shared_control(nb::module_& m) {
       .def("plan", &fg::LocalPlanner::plan, "map"_a, "current"_a, "user"_a, "goal"_a)
       .def("collides", &fg::LocalPlanner::collides, "map"_a, "x"_a, "y"_a, "yaw"_a)
       .def("time_free", &fg::LocalPlanner::time_free, "map"_a, "v"_a, "w"_a)
+      .def("free_distance", &fg::LocalPlanner::free_distance, "map"_a, "curvature"_a, "reach"_a)
       .def_prop_ro("params", &fg::LocalPlanner::params);
   m.def("distance_to_arc", &fg::distance_to_arc, "x"_a, "y"_a, "curvature"_a, "length"_a);
   m.attr("SHARED_PLANNER") = static_cast<std::uint32_t>(fg::kSharedPlanner);

@@ -59,6 +59,8 @@ class LocalPlanner {
   bool collides(const OccupancyMap& map, double x, double y, double yaw) const;
   /// Time along the arc (v, w) until the footprint first collides, up to the horizon [s].
   double time_free(const OccupancyMap& map, double v, double w) const;
+  /// Distance along the arc of `curvature` until the footprint first collides, up to `reach` [m].
+  double free_distance(const OccupancyMap& map, double curvature, double reach) const;
 
   const LocalPlannerParams& params() const { return params_; }
 
@@ -66,9 +68,10 @@ class LocalPlanner {
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
 
   LocalPlannerParams params_;
-  // The footprint rectangle as four covering circles (centres in the robot frame, one radius).
-  Vec2 circles_[4];
-  double circle_radius_ = 0.0;
+  // The footprint rectangle as nine covering circles (centres in the robot frame, one radius),
+  // and its circumscribed and inscribed circles about P.
+  Vec2 circles_[9];
+  double circle_radius_ = 0.0, outer_radius_ = 0.0, inner_radius_ = 0.0;
 };
 
 /// Distance from a robot-frame point to the push path: the arc from P of curvature k and length L.

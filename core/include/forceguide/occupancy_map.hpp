@@ -73,9 +73,11 @@ class OccupancyMap {
   /// Forgets everything (pose, memory, grid).
   void reset();
 
+  /// The grid is in the robot frame at the last scan (cells() and cell() too).
   CellState cell(int ix, int iy) const { return grid_[index(ix, iy)]; }
-  /// Distance from a robot-frame point to the nearest blocking cell [m] (0 inside one, and 0
-  /// outside the grid), less half a cell's diagonal: conservative but for the query point's own
+  /// Distance from a point of the robot frame *now* to the nearest blocking cell [m] (0 inside
+  /// one, and 0 outside the grid), less half a cell's diagonal; the motion since the scan (from
+  /// move()) is accounted for. Conservative conservative but for the query point's own
   /// offset within its cell (at most resolution/sqrt(2), which the planner's margin covers).
   /// Exact up to clearance_cap; beyond, about clearance_cap is returned.
   double clearance(double x, double y) const;
@@ -99,6 +101,7 @@ class OccupancyMap {
   void project_memory(double time);
   void mark_footprint_free();
   void compute_distance_field();
+  void reset_scan_frame();
 
   OccupancyMapParams params_;
   int n_ = 0;
@@ -126,6 +129,8 @@ class OccupancyMap {
   std::vector<std::size_t> memory_list_;             // slots holding an obstacle
   std::vector<std::uint8_t> memory_listed_;
   double pose_x_ = 0.0, pose_y_ = 0.0, pose_yaw_ = 0.0;
+  // From the robot frame now to the robot frame of the last scan (rotation c, s; translation).
+  double to_scan_c_ = 1.0, to_scan_s_ = 0.0, to_scan_x_ = 0.0, to_scan_y_ = 0.0;
   ScanStats stats_{};
 };
 

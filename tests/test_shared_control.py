@@ -1,0 +1,90 @@
+"""Secured shared control (section 4.5.5, fig. 4.9) in a flat world with an exact laser."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import forceguide as fg
+from flatland import cast, clearance, drive, footprint_overlaps
+
+WALL = [(2.0, -3.0, 2.0, 3.0)]
+
+
+def test_pushed_straight_at_a_wall_it_slows_and_stops_in_front_without_a_sideways_dodge():
+    rows = drive(WALL, push=10.0, seconds=10.0)
+    t, x, y, yaw, v = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4]
+    assert not any(footprint_overlaps(p, WALL) for p in rows[:, 1:4])
+    assert v.max() > 0.45                          # it went at the user's speed while far
+    assert v[-1] < 0.03                            # and ends stopped (or creeping to a stop)
+    assert np.all(np.abs(y) < 0.01) and np.all(np.abs(yaw) < 0.01)  # no dodge
+    gap = clearance(rows[-1, 1:4], WALL)
+    assert 0.0 < gap < 0.5                         # in front of the wall, not far from it
+    # A smooth approach, not a last-moment stop: the speed follows the time-to-collision bound
+    # d / T (T = 1.5 s) down, one map cell (0.1 m / 1.5 s = 0.067 m/s) of quantisation at most.
+    d_front = 2.0 - (x + 0.32)
+    ttc = fg.LocalPlannerParams().time_to_collision
+    assert np.all(np.diff(v) > -0.1)
+    for d in (0.8, 0.6, 0.4):
+        k = np.argmin(np.abs(d_front - d))
+        assert v[k] < 0.5 and v[k] == pytest.approx(d / ttc, abs=0.15)
+
+
+def door(offset: float, width: float = 1.2):
+    """A wall at x = 2.5 with a door of `width` centred at y = offset."""
+    lo, hi = offset - width / 2, offset + width / 2
+    return [(2.5, -3.0, 2.5, lo), (2.5, hi, 2.5, 3.0)]
+
+
+def test_pushed_toward_a_doorway_with_its_edge_in_the_path_it_corrects_slightly_and_passes():
+    segments = door(offset=0.32)  # the straight line (footprint |y| <= 0.32) clips the lower jamb by 4 cm
+    hits_without = drive(segments, push=8.0, seconds=9.0, params=fg.ControllerParams())  # ablation
+    assert any(footprint_overlaps(p, segments) for p in hits_without[:, 1:4])
+    rows = drive(segments, push=8.0, seconds=9.0)
+    assert not any(footprint_overlaps(p, segments) for p in rows[:, 1:4])
+    x, y, yaw = rows[:, 1], rows[:, 2], rows[:, 3]
+    assert x[-1] > 3.0                                   # through the door
+    at_door = np.argmin(np.abs(x - 2.5))
+    assert 0.04 < y[at_door] < 0.5                       # shifted toward the opening ...
+    assert np.abs(yaw[: at_door + 1]).max() < 0.35       # ... by a small correction (< 20 deg)
+
+
+def test_a_stale_or_missing_scan_stops_forward_motion():
+    rows = drive([], push=10.0, seconds=3.0, scan_every=None)  # never a scan
+    assert np.all(rows[:, 4] == 0.0) and np.all(rows[:, 6].astype(int) & fg.SHARED_STALE_SCAN)
+    rows = drive([], push=10.0, seconds=4.0, scan_every=2500)  # one scan at t = 0 and 2.5 s only
+    t, v = rows[:, 0], rows[:, 4]
+    assert v[(t > 0.2) & (t < 0.5)].max() > 0       # moving while the scan is fresh
+    assert np.all(v[(t > 0.6) & (t < 2.5)] == 0.0)   # stopped once older than 0.5 s
+
+
+@pytest.mark.parametrize("bad", [math.nan, -1.0, 0.0, -math.inf])
+def test_invalid_beams_are_ignored_and_counted(bad):
+    ctl = fg.Controller()
+    ranges, a0, a1, inc = cast((0, 0, 0), WALL)
+    ranges[100:150] = bad
+    stats = ctl.update_scan(ranges, a0, a1, inc)
+    assert stats.accepted and stats.invalid == 50 and stats.valid == len(ranges) - 50
+
+
+@pytest.mark.parametrize("ranges,why", [
+    (np.array([]), "empty"),
+    (np.full(683, math.nan), "no valid beam"),
+    (np.full(600, 2.0), "beam count"),
+])
+def test_an_empty_wholly_invalid_or_inconsistent_scan_is_rejected_and_blocks(ranges, why):
+    ctl = fg.Controller()
+    stats = ctl.update_scan(ranges, -FOV2, FOV2, 2 * FOV2 / 682)
+    assert not stats.accepted and why in stats.rejected_because
+    assert ctl.occupancy_map.clearance(1.0, 0.0) == 0.0  # unknown is never free
+
+
+FOV2 = math.radians(120.0)
+
+
+def test_backward_motion_is_limited_to_the_unseen_speed():
+    params = fg.ControllerParams()
+    params.shared_control.enabled = True
+    rows = drive([], push=-20.0, seconds=4.0, params=params)
+    assert rows[:, 4].min() == pytest.approx(-params.shared_control.unseen_speed, rel=1e-6)
