@@ -31,7 +31,12 @@ __all__ = ["Segment", "ScriptedPush", "PathFollower", "PathFollowerParams", "Bli
 class Segment:
     """One scripted push: ``shape`` "step" (constant), "ramp" (0 to full over the segment),
     "impulse" (a half-sine of the segment's duration); ``force`` (fx, fy) [N] and ``torque`` tz
-    [N m] in the robot frame, at ``point`` (robot frame, None = the handle above P)."""
+    [N m] in the robot frame, at ``point`` (robot frame, None = the handle above P).
+
+    ``rise`` [s] (default 0: ideal edges) gives a step a raised-cosine onset and release of that
+    duration, and a ramp a raised-cosine release: a person's hand builds up and lets go of a force
+    over ~0.1-0.2 s, it cannot apply an ideal step (whose edges also excite the chassis's ~15 Hz
+    mode on the DEA springs). An impulse is smooth already and ignores it."""
 
     start: float
     stop: float
@@ -39,41 +44,96 @@ class Segment:
     torque: float = 0.0
     point: tuple[float, float, float] | None = None
     shape: str = "step"
+    rise: float = 0.0
 
     def __post_init__(self):
         if self.shape not in ("step", "ramp", "impulse"):
             raise ValueError(f"Segment.shape must be step, ramp or impulse, not {self.shape!r}")
+        if not (math.isfinite(self.start) and math.isfinite(self.stop)):
+            raise ValueError(f"Segment start and stop must be finite, got {self.start}, {self.stop}")
         if not self.stop > self.start:
             raise ValueError(f"Segment.stop ({self.stop}) must be after start ({self.start})")
+        if not (math.isfinite(self.rise) and self.rise >= 0.0):
+            raise ValueError(f"Segment.rise must be a finite number >= 0 s, got {self.rise}")
+        edges = 2.0 if self.shape == "step" else 1.0
+        if self.shape != "impulse" and edges * self.rise > self.stop - self.start + 1e-12:
+            raise ValueError(f"Segment.rise ({self.rise} s) does not fit in a {self.shape} of "
+                             f"{self.stop - self.start:g} s")
+        values = (*self.force, self.torque, *(self.point or ()))
+        if len(self.force) != 2 or not all(math.isfinite(float(v)) for v in values):
+            raise ValueError("Segment force must be (fx, fy) and force, torque, point finite")
+
+    @property
+    def pushes(self) -> bool:
+        """True if the segment applies a force (a pure couple has no point)."""
+        return any(float(f) != 0.0 for f in self.force)
 
     def scale(self, t: float) -> float:
         u = (t - self.start) / (self.stop - self.start)
-        if self.shape == "ramp":
-            return u
         if self.shape == "impulse":
             return math.sin(math.pi * u)
+        k = u if self.shape == "ramp" else 1.0
+        if self.rise > 0.0:
+            if self.shape == "step":
+                k *= _smooth_edge((t - self.start) / self.rise)
+            k *= _smooth_edge((self.stop - t) / self.rise)
+        return k
+
+
+def _smooth_edge(x: float) -> float:
+    """0 -> 1 along a raised cosine for x in [0, 1]; 0 before, 1 after."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
         return 1.0
+    return 0.5 - 0.5 * math.cos(math.pi * x)
 
 
 class ScriptedPush:
-    """A sequence of non-overlapping :class:`Segment` s; nothing between them."""
+    """A script of :class:`Segment` s; nothing outside them.
+
+    Segments may overlap: their forces and torques add (e.g. a torque step while a forward push
+    goes on). Overlapping segments that both apply a force must apply it at the same point (one
+    hand); a pure torque (force (0, 0)) is a couple and combines with any."""
 
     def __init__(self, segments: Sequence[Segment]):
         self.segments = sorted(segments, key=lambda s: s.start)
-        for a, b in zip(self.segments, self.segments[1:]):
-            if b.start < a.stop:
-                raise ValueError(f"scripted segments overlap at t = {b.start} s")
+        for i, a in enumerate(self.segments):
+            for b in self.segments[i + 1:]:
+                if b.start >= a.stop:
+                    break
+                if a.pushes and b.pushes and a.point != b.point:
+                    raise ValueError(f"scripted segments pushing at different points overlap at "
+                                     f"t = {b.start} s ({a.point} and {b.point})")
+        self._last: Push | None = None
+        self._last_key: tuple | None = None
 
     def reset(self, rng: np.random.Generator) -> None:  # deterministic: nothing to draw
-        pass
+        self._last, self._last_key = None, None
 
     def __call__(self, t: float, loop) -> Push | None:
+        fx = fy = tz = 0.0
+        point = None
+        active = False
         for seg in self.segments:
-            if seg.start <= t < seg.stop:
+            if seg.start > t:
+                break
+            if t < seg.stop:
                 k = seg.scale(t)
-                return Push(force=(k * seg.force[0], k * seg.force[1], 0.0),
-                            torque=(0.0, 0.0, k * seg.torque), point=seg.point)
-        return None
+                fx += k * seg.force[0]
+                fy += k * seg.force[1]
+                tz += k * seg.torque
+                if seg.pushes:
+                    point = seg.point
+                active = True
+        if not active:
+            self._last, self._last_key = None, None
+            return None
+        key = (fx, fy, tz, point)
+        if key != self._last_key:  # the same object while nothing changes: no per-tick update
+            self._last_key = key
+            self._last = Push(force=(fx, fy, 0.0), torque=(0.0, 0.0, tz), point=point)
+        return self._last
 
     @property
     def duration(self) -> float:
@@ -100,33 +160,66 @@ class ReferencePath:
         s = min(max(s, 0.0), self.length)
         return np.array([np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1])])
 
-    def project(self, p: Sequence[float]) -> tuple[float, float]:
-        """(arc length of the nearest point, distance to the path) for a point p."""
-        a, seg = self.points[:-1], np.diff(self.points, axis=0)
-        rel = np.asarray(p[:2]) - a
-        u = np.clip(np.sum(rel * seg, axis=1) / np.maximum(self.lengths ** 2, 1e-18), 0.0, 1.0)
+    def project(self, p: Sequence[float], near: float | None = None,
+                window: float = 1.0) -> tuple[float, float]:
+        """(arc length of the nearest point, distance to the path) for a point p. With ``near``
+        (an arc length) only the stretch [near - window, near + window] is searched: a
+        follower's progress cannot jump to another part of the path that passes close by."""
+        lo, hi = 0, len(self.lengths)
+        if near is not None:
+            lo = max(0, int(np.searchsorted(self.s, near - window, side="right")) - 1)
+            hi = max(lo + 1, min(hi, int(np.searchsorted(self.s, near + window, side="left")) + 1))
+        a = self.points[lo:hi]
+        seg = self.points[lo + 1:hi + 1] - a
+        lengths = self.lengths[lo:hi]
+        rel = np.asarray(p[:2], dtype=float) - a
+        u = np.clip(np.sum(rel * seg, axis=1) / np.maximum(lengths ** 2, 1e-18), 0.0, 1.0)
         nearest = a + u[:, None] * seg
-        d = np.hypot(*(nearest - np.asarray(p[:2])).T)
+        d = np.hypot(*(nearest - np.asarray(p[:2], dtype=float)).T)
         k = int(np.argmin(d))
-        return float(self.s[k] + u[k] * self.lengths[k]), float(d[k])
+        return float(self.s[lo + k] + u[k] * lengths[k]), float(d[k])
+
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """Distance of each point (N, 2) to the polyline [m] (the nearest point of any segment)."""
+        pts = np.asarray(points, dtype=float)[:, :2]
+        a, seg = self.points[:-1], np.diff(self.points, axis=0)
+        out = np.empty(len(pts))
+        for i in range(0, len(pts), 512):  # (512 x segments) blocks: bounded memory
+            rel = pts[i:i + 512, None, :] - a[None]
+            u = np.clip(np.sum(rel * seg[None], axis=2) / np.maximum(self.lengths ** 2, 1e-18), 0.0, 1.0)
+            d = np.hypot(*(rel - u[..., None] * seg[None]).transpose(2, 0, 1))
+            out[i:i + 512] = d.min(axis=1)
+        return out
 
 
-def s_path(spacing: float = 0.01) -> ReferencePath:
+def s_path(spacing: float = 0.01, *, radius: float = 1.25, lead: float = 0.6,
+           length: float = 5.0) -> ReferencePath:
     """The 5 m reference path of the path-following trial (the thesis's shape is not given):
-    1.2 m straight, a 90 deg left turn of radius 1.2 m, a 90 deg right turn of radius 1.2 m,
-    and a straight to 5 m in all. Radii well above the Mode-1 minimum (0.5 m)."""
-    r, straight = 1.2, 1.2
-    arc = 0.5 * math.pi * r
-    tail = 5.0 - straight - 2 * arc
-    pts = [np.array([0.0, 0.0]), np.array([straight, 0.0])]
-    for a in np.arange(spacing / r, 0.5 * math.pi + 1e-12, spacing / r):  # left, centre (straight, r)
-        pts.append(np.array([straight + r * math.sin(a), r - r * math.cos(a)]))
-    cx, cy = straight + 2 * r, r  # right turn, heading +y -> +x, centre to the right of the heading
-    for a in np.arange(spacing / r, 0.5 * math.pi + 1e-12, spacing / r):
-        pts.append(np.array([cx - r * math.cos(a), cy + r * math.sin(a)]))
-    end = pts[-1]
-    pts.append(end + np.array([tail, 0.0]))
-    return ReferencePath(np.array(pts))
+    from the origin along +x, a ``lead`` straight, a 90 deg left turn of ``radius``, a 90 deg
+    right turn of ``radius`` (an S), and a straight to ``length`` in all. Defaults: 1 m, two
+    turns of 1 m radius (twice the Mode-1 minimum turning radius, 0.5 m), a final straight of
+    0.86 m on which the person straightens the platform and stops; it ends at (3.86, 2.0) heading
+    +x. The turns are exact arcs sampled every ``spacing`` (at 1 cm their chords make the
+    polyline 1.3e-5 m shorter than ``length``); the tangent is continuous at every junction."""
+    if not (spacing > 0.0 and radius > 0.0 and lead >= 0.0):
+        raise ValueError(f"s_path needs spacing > 0, radius > 0 and lead >= 0 "
+                         f"(got {spacing}, {radius}, {lead})")
+    tail = length - lead - math.pi * radius
+    if tail < 0.0:
+        raise ValueError(f"s_path: a {lead} m lead and two quarter turns of {radius} m exceed "
+                         f"{length} m")
+    n = max(2, int(math.ceil(0.5 * math.pi * radius / spacing)))
+    a = np.linspace(0.0, 0.5 * math.pi, n + 1)[1:]
+    left = np.column_stack([lead + radius * np.sin(a), radius - radius * np.cos(a)])
+    # right turn, heading +y -> +x: centre to the right of the heading, at (lead + 2r, r)
+    right = np.column_stack([lead + 2 * radius - radius * np.cos(a), radius + radius * np.sin(a)])
+    pts = [np.array([[0.0, 0.0]])]
+    if lead > 0.0:
+        pts.append(np.array([[lead, 0.0]]))
+    pts += [left, right]
+    if tail > 0.0:
+        pts.append(right[-1:] + np.array([[tail, 0.0]]))
+    return ReferencePath(np.vstack(pts))
 
 
 # --------------------------------------------------------------------------- path follower
@@ -134,33 +227,91 @@ def s_path(spacing: float = 0.01) -> ReferencePath:
 
 @dataclass(frozen=True)
 class PathFollowerParams:
-    """A person walking a path behind the handle. Seeded draws perturb speed and gains."""
+    """A person walking a path behind the handle. Seeded draws perturb speed and gains.
 
-    speed: float = 0.35            #: walking speed wanted along the path [m/s]
+    Defaults tuned (seeds 0-4, both wrench sources) so that the 5 m :func:`s_path` takes ~20-30
+    s, as the thesis's participants took (26.5 s and 23 s on average), and the platform stays
+    within ~0.15 m of the line. Why these values:
+
+    * ``speed`` 0.3 m/s and ``turn_yaw_rate`` 0.2 rad/s: on the 1 m bends the person slows to
+      0.2 m/s. A steady yaw rate w takes a torque D_RTF w = 30 w N m (table 4.2), and in Mode 1
+      the wheels sense only about half of a torque in this simulator (the rest is carried by
+      tyre friction), so 0.2 rad/s needs ~6 N m with the six-axis sensor's wrench and ~12 N m
+      with the estimate: within ``max_torque``.
+    * The torque is a feed-forward D_RTF * w_wanted (the platform's rotational damping learnt by
+      feel, as ``feedforward_damping`` is for the force), a small proportional term on the yaw
+      rate error and a slow integral (``k_yaw_int``): a person adapts within seconds to a
+      platform that turns less than expected. Gains of the order of D_RTF with the reaction
+      delay oscillate; this torque stays smooth.
+    * ``smoothing``: the arm answers a decision along a first-order lag of 0.2 s, on top of the
+      0.15 s reaction delay: the person's force and torque have no steps (fast yaw changes fool
+      the torque estimate, see ``sim/model.py``).
+    * ``min_force`` -5 N: a person holds a platform back by pulling on the handle.
+    """
+
+    speed: float = 0.3             #: walking speed wanted on straight parts [m/s]
+    turn_yaw_rate: float = 0.15    #: slows in bends so that they need at most this yaw rate [rad/s]
+    preview: float = 0.8           #: how far ahead along the path the person looks for bends [m]
     lookahead: float = 0.6         #: pure-pursuit look-ahead distance [m]
     k_speed: float = 40.0          #: push per speed error [N/(m/s)]
-    k_yaw: float = 40.0            #: torque per yaw-rate error [N m/(rad/s)]
-    max_force: float = 25.0        #: the person's force limit [N]
-    max_torque: float = 8.0        #: the person's torque limit [N m]
+    k_speed_int: float = 15.0      #: push per integrated speed error (adaptation) [N/m]
+    k_yaw: float = 10.0            #: torque per yaw-rate error [N m/(rad/s)]
+    k_yaw_int: float = 10.0        #: torque per integrated yaw-rate error (adaptation) [N m/rad]
+    max_force: float = 25.0        #: the person's push limit [N]
+    min_force: float = -6.0        #: the person's pull limit (holding back) [N]
+    max_torque: float = 15.0       #: the person's torque limit [N m]
     reaction_delay: float = 0.15   #: between seeing and pushing [s]
+    smoothing: float = 0.2         #: time constant of the arm's response to a decision [s]
+    decision_rate_hz: float = 100.0  #: how often the person re-decides (looks) [Hz]
     tremor_force: float = 0.8      #: RMS of the force tremor [N]
     tremor_torque: float = 0.2     #: RMS of the torque tremor [N m]
     tremor_hz: float = 6.0         #: centre of the physiological tremor band [Hz]
     stop_distance: float = 0.25    #: lets go when the end is this close [m]
+    approach: float = 0.6          #: slows down over this distance before letting go [m]
+    approach_speed: float = 0.15   #: ... to this speed [m/s]
+    start_accel: float = 0.2       #: the wanted speed grows from 0 at this rate at the start [m/s^2]
     variability: float = 0.1       #: relative seeded spread of speed and gains
+
+    def validate(self) -> None:
+        for name in ("speed", "turn_yaw_rate", "lookahead", "max_force", "max_torque",
+                     "decision_rate_hz", "tremor_hz", "start_accel"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"PathFollowerParams.{name} must be > 0, got {value!r}")
+        for name in ("preview", "k_speed", "k_speed_int", "k_yaw", "k_yaw_int", "reaction_delay",
+                     "smoothing", "tremor_force", "tremor_torque", "stop_distance", "approach",
+                     "approach_speed"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"PathFollowerParams.{name} must be >= 0, got {value!r}")
+        if not (math.isfinite(self.min_force) and self.min_force <= 0.0):
+            raise ValueError(f"PathFollowerParams.min_force must be <= 0, got {self.min_force!r}")
+        if not (0.0 <= self.variability < 1.0):
+            raise ValueError(f"PathFollowerParams.variability must be in [0, 1), got {self.variability!r}")
 
 
 class PathFollower:
-    """Pushes along a :class:`ReferencePath`: a speed loop on the forward force (with the
-    platform's damping as feed-forward learnt by feel: a steady push of D*v) and a pure-pursuit
-    yaw-rate loop on the torque; both delayed by the reaction time, plus tremor."""
+    """Pushes along a :class:`ReferencePath` from behind the handle (no lateral force).
+
+    Every 1/``decision_rate_hz`` s the person looks: where P is on the path (projected near
+    the progress made so far, so that a cut corner never skips a stretch), the speed wanted
+    (``speed``, less before a bend), a pure-pursuit yaw rate toward the point ``lookahead``
+    ahead. The force is a speed loop with the platform's damping as feed-forward (a steady push
+    of D_TTF v, learnt by feel); the torque a feed-forward D_RTF w plus a proportional and a slow
+    integral yaw-rate loop. Decisions act after ``reaction_delay`` through a first-order lag
+    (``smoothing``), plus tremor. Near the end the person lets go (``done_at``: when the hands
+    are off)."""
 
     def __init__(self, path: ReferencePath | None = None, params: PathFollowerParams | None = None,
-                 feedforward_damping: float = 9.0):
+                 feedforward_damping: float = 9.0, feedforward_yaw_damping: float = 30.0):
         self.path = path or s_path()
         self.params = params or PathFollowerParams()
+        self.params.validate()
         self.feedforward_damping = feedforward_damping
+        self.feedforward_yaw_damping = feedforward_yaw_damping
         self.done_at: float | None = None
+        self._curvature = _vertex_curvature(self.path)
+        self.reset(np.random.default_rng(0))
 
     def reset(self, rng: np.random.Generator) -> None:
         p = self.params
@@ -168,43 +319,109 @@ class PathFollower:
         self.speed, self.k_speed, self.k_yaw = p.speed * spread(), p.k_speed * spread(), p.k_yaw * spread()
         self.phase = rng.uniform(0, 2 * math.pi, size=4)
         self.freq = p.tremor_hz * (1.0 + 0.2 * rng.uniform(-1.0, 1.0, size=4))
-        self.pending: deque[tuple[float, float, float]] = deque()
-        self.held = (0.0, 0.0)  # the decision being acted on, reaction_delay after it was made
+        #: decisions (time they act, (fx, tz) or None = let go), reaction_delay after being made
+        self.pending: deque[tuple[float, tuple[float, float] | None]] = deque()
+        self.held: tuple[float, float] | None = (0.0, 0.0)
+        self.contact = False       # hands on the handle (from the first decision acted on)
+        self.fx = self.tz = 0.0    # the arm's output, before tremor
+        self.yaw_integral = 0.0
+        self.speed_integral = 0.0
+        self.next_decision = 0.0
+        self.decision_time = 0.0  # time since the first decision [s]
+        self.last_t: float | None = None
         self.done_at = None
         self.progress = 0.0
+        self.wanted_speed = self.speed
+        self.wanted_yaw_rate = 0.0
 
-    def _intent(self, loop) -> tuple[float, float]:
-        """The push the person decides on now, from what they see: (fx [N], tz [N m])."""
+    def _intent(self, loop, dt: float) -> tuple[float, float] | None:
+        """The push the person decides on now, from what they see: (fx [N], tz [N m]), or None
+        to let go."""
         p = self.params
-        x, y, yaw = loop.platform.pose()
-        vx, _, wz = loop.platform.twist()
-        s, _ = self.path.project((x, y))
+        x, y, yaw = loop.platform.pose().tolist()
+        vx, _, wz = loop.platform.twist().tolist()
+        s, _ = self.path.project((x, y), near=self.progress, window=max(1.0, 2 * p.lookahead))
         self.progress = max(self.progress, s)
         if self.path.length - self.progress < p.stop_distance:
-            return 0.0, 0.0
-        target = self.path.at(self.progress + p.lookahead)
+            return None
+        ahead = (self.path.s >= self.progress) & (self.path.s <= self.progress + p.preview)
+        kappa = float(np.max(np.abs(self._curvature[ahead]))) if np.any(ahead) else 0.0
+        v_wanted = min(self.speed, p.turn_yaw_rate / kappa) if kappa > 0.0 else self.speed
+        v_wanted = min(v_wanted, p.start_accel * self.decision_time)  # sets off gently
+        to_go = self.path.length - self.progress - p.stop_distance
+        if p.approach > 0.0 and to_go < p.approach:  # slows down to stop at the end
+            v_wanted = min(v_wanted, p.approach_speed + (v_wanted - p.approach_speed) * to_go / p.approach)
+        self.wanted_speed = v_wanted
+        target = self._ahead(self.progress + p.lookahead)
         dx, dy = target[0] - x, target[1] - y
         alpha = math.atan2(dy, dx) - yaw
         alpha = math.atan2(math.sin(alpha), math.cos(alpha))
         curvature = 2.0 * math.sin(alpha) / max(math.hypot(dx, dy), 1e-6)
-        force = self.feedforward_damping * self.speed + self.k_speed * (self.speed - vx)
-        torque = self.k_yaw * (max(vx, 0.05) * curvature - wz)
-        return float(np.clip(force, 0.0, p.max_force)), float(np.clip(torque, -p.max_torque, p.max_torque))
+        w_wanted = max(vx, 0.05) * curvature
+        self.wanted_yaw_rate = w_wanted
+        force = self.feedforward_damping * v_wanted + self.k_speed * (v_wanted - vx)
+        if p.k_speed_int > 0.0 and vx > 0.05:  # adapts once the platform rolls
+            limit = p.max_force / p.k_speed_int
+            self.speed_integral = min(max(self.speed_integral + (v_wanted - vx) * dt, -limit), limit)
+            force += p.k_speed_int * self.speed_integral
+        error = w_wanted - wz
+        torque = self.feedforward_yaw_damping * w_wanted + self.k_yaw * error
+        if p.k_yaw_int > 0.0:  # integrate, but never beyond what the torque limit can use
+            limit = p.max_torque / p.k_yaw_int
+            self.yaw_integral = min(max(self.yaw_integral + error * dt, -limit), limit)
+            torque += p.k_yaw_int * self.yaw_integral
+        return (min(max(force, p.min_force), p.max_force),
+                min(max(torque, -p.max_torque), p.max_torque))
+
+    def _ahead(self, s: float) -> np.ndarray:
+        """The path's point at arc length s, continued straight beyond the end (so that the
+        pursuit point does not collapse onto the end point as the platform nears it)."""
+        if s <= self.path.length:
+            return self.path.at(s)
+        end, before = self.path.points[-1], self.path.points[-2]
+        tangent = (end - before) / max(float(np.hypot(*(end - before))), 1e-12)
+        return end + (s - self.path.length) * tangent
 
     def __call__(self, t: float, loop) -> Push | None:
         p = self.params
-        self.pending.append((t + p.reaction_delay, *self._intent(loop)))
-        while self.pending and self.pending[0][0] <= t:
-            self.held = self.pending.popleft()[1:]
-        fx, tz = self.held
-        if fx == 0.0 and tz == 0.0:
-            if self.progress > 0.5 * self.path.length and self.done_at is None:
-                self.done_at = t
+        if self.done_at is not None:
+            return None
+        dt = 0.0 if self.last_t is None else t - self.last_t
+        self.last_t = t
+        if t + 1e-12 >= self.next_decision:
+            period = 1.0 / p.decision_rate_hz
+            self.pending.append((t + p.reaction_delay, self._intent(loop, period)))
+            self.next_decision += period
+            self.decision_time += period
+        while self.pending and self.pending[0][0] <= t + 1e-12:
+            self.held = self.pending.popleft()[1]
+            self.contact = True
+        if not self.contact:
+            return None
+        target = (0.0, 0.0) if self.held is None else self.held
+        a = 1.0 if p.smoothing <= 0.0 else -math.expm1(-dt / p.smoothing)
+        self.fx += a * (target[0] - self.fx)
+        self.tz += a * (target[1] - self.tz)
+        if self.held is None and (abs(self.fx) < 0.1 and abs(self.tz) < 0.05 or p.smoothing <= 0.0):
+            self.done_at = t  # hands off
             return None
         w = 2 * math.pi * self.freq * t + self.phase
         tremor_f = p.tremor_force * math.sqrt(2.0) * 0.5 * (math.sin(w[0]) + math.sin(w[1]))
         tremor_t = p.tremor_torque * math.sqrt(2.0) * 0.5 * (math.sin(w[2]) + math.sin(w[3]))
-        return Push(force=(max(fx + tremor_f, 0.0), 0.0, 0.0), torque=(0.0, 0.0, tz + tremor_t))
+        fx = min(max(self.fx + tremor_f, p.min_force), p.max_force)
+        return Push(force=(fx, 0.0, 0.0), torque=(0.0, 0.0, self.tz + tremor_t))
+
+
+def _vertex_curvature(path: ReferencePath) -> np.ndarray:
+    """|curvature| [1/m] at each vertex of a polyline: the turn of the heading over the mean of
+    the adjacent segments' lengths (0 at the ends)."""
+    seg = np.diff(path.points, axis=0)
+    heading = np.arctan2(seg[:, 1], seg[:, 0])
+    turn = np.angle(np.exp(1j * np.diff(heading)))
+    out = np.zeros(len(path.points))
+    if len(turn):
+        out[1:-1] = turn / np.maximum(0.5 * (path.lengths[:-1] + path.lengths[1:]), 1e-9)
+    return out
 
 
 # ------------------------------------------------------------------------------ blindfolded
@@ -220,7 +437,8 @@ class BlindfoldedParams:
     yaw_torque_tau: float = 1.0  #: its correlation time [s]
     start: float = 0.5           #: starts pushing at [s]
     give_up_after: float = 3.0   #: stops pushing after being held still this long [s]
-    still_speed: float = 0.03    #: below this forward speed the platform is "held still" [m/s]
+    still_speed: float = 0.03    #: below this planar speed of P the platform is "held still" [m/s]
+    still_yaw_rate: float = 0.05  #: ... and below this yaw rate [rad/s] (turning in place is moving)
 
 
 class BlindfoldedPusher:
@@ -247,7 +465,9 @@ class BlindfoldedPusher:
         # Ornstein-Uhlenbeck: exact discretisation, stationary RMS yaw_torque_rms.
         a = math.exp(-dt / p.yaw_torque_tau)
         self.torque = a * self.torque + p.yaw_torque_rms * math.sqrt(1 - a * a) * float(self.rng.normal())
-        if loop.platform.twist()[0] < p.still_speed and t > p.start + 1.0:
+        vx, vy, wz = loop.platform.twist().tolist()
+        held = math.hypot(vx, vy) < p.still_speed and abs(wz) < p.still_yaw_rate
+        if held and t > p.start + 1.0:
             self.still_since = t if self.still_since is None else self.still_since
             if t - self.still_since >= p.give_up_after:
                 self.gave_up_at = t
