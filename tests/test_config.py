@@ -34,6 +34,10 @@ TABLE_4_2 = {
     "motion_assistance.v_max": 0.5,    # Vymax
     "push_intent.c_rho_g": 5,          # C_rho_g
     "push_intent.c_gamma_g": 3,        # C_gamma_g
+    "local_planner.c_d_goal": 0.8,     # C_d_goal
+    "local_planner.c_d_path": 0.6,     # C_d_path
+    "local_planner.c_speed": 0.1,      # C_speed
+    "occupancy_map.resolution": 0.1,   # 10 cm (section 4.6.2)
 }
 
 
@@ -73,7 +77,7 @@ def test_torque_cutoff_is_the_thesis_normalised_cutoff():
 def test_every_parameter_has_unit_source_and_reason():
     for p in SCHEMA:
         assert p.unit and p.reason, p.name
-        assert p.source in {"table 4.2", "table 4.2, corrected", "thesis 4.5.1", "chosen"}, p.name
+        assert p.source in {"table 4.2", "table 4.2, corrected", "thesis 4.5.1", "thesis 4.6.2", "chosen"}, p.name
 
 
 def _fields(struct) -> dict:
@@ -176,6 +180,39 @@ INVALID = [
     ("controller", "standstill_yaw_rate", "-1", "must be > 0"),
     ("controller", "steer_tolerance_deg", "0", "inside (0, 180]"),
     ("controller", "steer_tolerance_deg", "[20, 20, 20, 20]", "expected a number"),
+    ("occupancy_map", "resolution", "0", "must be > 0"),
+    ("occupancy_map", "size", "-1", "must be > 0"),
+    ("occupancy_map", "median_window", "4", "odd"),
+    ("occupancy_map", "median_window", "5.0", "expected a whole number"),
+    ("occupancy_map", "max_range", "0", "must be > 0"),
+    ("occupancy_map", "min_range", "-0.1", "must be >= 0"),
+    ("occupancy_map", "memory_time", "-1", "must be >= 0"),
+    ("occupancy_map", "laser_x", "nan", "must be finite"),
+    ("occupancy_map", "laser_y", '"left"', "expected a number"),
+    ("occupancy_map", "laser_yaw_deg", "inf", "must be finite"),
+    ("occupancy_map", "footprint_half_x", "0", "must be > 0"),
+    ("occupancy_map", "footprint_half_y", "-0.3", "must be > 0"),
+    ("occupancy_map", "clearance_cap", "0", "must be > 0"),
+    ("local_planner", "v_samples", "1", "in [2, 200]"),
+    ("local_planner", "w_samples", "0", "in [1, 201]"),
+    ("local_planner", "horizon", "0", "must be > 0"),
+    ("local_planner", "sim_dt", "-0.1", "must be > 0"),
+    ("local_planner", "accel", "0", "must be > 0"),
+    ("local_planner", "yaw_accel", "0", "must be > 0"),
+    ("local_planner", "window_time", "0", "must be > 0"),
+    ("local_planner", "w_correction", "-0.5", "must be >= 0"),
+    ("local_planner", "min_turn_radius", "0", "must be > 0"),
+    ("local_planner", "time_to_collision", "-1", "must be >= 0"),
+    ("local_planner", "safety_margin", "-0.01", "must be >= 0"),
+    ("local_planner", "c_d_goal", "-0.8", "must be >= 0"),
+    ("local_planner", "c_d_path", "-0.6", "must be >= 0"),
+    ("local_planner", "c_speed", "-0.1", "must be >= 0"),
+    ("shared_control", "enabled", "1", "expected true or false"),
+    ("shared_control", "scan_timeout", "0", "must be > 0"),
+    ("shared_control", "planner_period", "0", "must be > 0"),
+    ("shared_control", "unseen_speed", "-0.15", "must be >= 0"),
+    ("shared_control", "unseen_yaw_rate", "-0.3", "must be >= 0"),
+    ("shared_control", "min_speed", "-0.02", "must be >= 0"),
 ]
 
 

@@ -372,6 +372,7 @@ void bind_params(nb::module_& m) {
       .def_rw("footprint_half_x", &fg::OccupancyMapParams::footprint_half_x)
       .def_rw("footprint_half_y", &fg::OccupancyMapParams::footprint_half_y)
       .def_rw("max_beams", &fg::OccupancyMapParams::max_beams)
+      .def_rw("clearance_cap", &fg::OccupancyMapParams::clearance_cap)
       .def("validate", &fg::OccupancyMapParams::validate);
   nb::class_<fg::LocalPlannerParams>(m, "LocalPlannerParams")
       .def(nb::init<>())

@@ -95,6 +95,18 @@ def _number_or_four(value: Any) -> tuple[float, ...]:
     return (_number(value),) * 4
 
 
+def _integer(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise _Invalid(f"expected a whole number, got {_describe(value)}")
+    return int(value)
+
+
+def _boolean(value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise _Invalid(f"expected true or false, got {_describe(value)}")
+    return value
+
+
 def _text(value: Any) -> str:
     if not isinstance(value, str):
         raise _Invalid(f"expected a string, got {_describe(value)}")
@@ -106,6 +118,8 @@ KINDS: Mapping[str, Callable[[Any], Any]] = MappingProxyType({
     "4 numbers": _four_numbers,
     "4 signs": _four_signs,
     "number or 4 numbers": _number_or_four,
+    "integer": _integer,
+    "boolean": _boolean,
     "string": _text,
 })
 
@@ -306,6 +320,77 @@ SCHEMA: tuple[Param, ...] = (
        check=positive),
     _p("supervisor", "mode2_min_turn_radius", 0.5, "m", "chosen",
        "Mode 2 keeps the ICR on the longitudinal axis at |x| >= this", check=positive),
+    # occupancy_map (section 4.5.5, fig. 4.10)
+    _p("occupancy_map", "resolution", 0.1, "m", "thesis 4.6.2", "cell size of the local map",
+       check=positive),
+    _p("occupancy_map", "size", 6.4, "m", "chosen",
+       "side of the robot-centred grid: the planner's reach (about 1.5 m) and nearby memory",
+       check=positive),
+    _p("occupancy_map", "median_window", 5, "beams", "chosen",
+       "median filter over neighbouring beams (odd): removes single-beam outliers",
+       kind="integer", check=_check("odd, in [1, 31]", lambda v: v % 2 == 1 and 1 <= v <= 31)),
+    _p("occupancy_map", "max_range", 5.6, "m", "chosen",
+       "laser range (Hokuyo URG-04LX): a return at or beyond it means no obstacle",
+       check=positive),
+    _p("occupancy_map", "min_range", 0.02, "m", "chosen", "shorter returns are invalid",
+       check=non_negative),
+    _p("occupancy_map", "memory_time", 5.0, "s", "chosen",
+       "obstacles are remembered this long after they leave the field of view", check=non_negative),
+    _p("occupancy_map", "laser_x", 0.27, "m", "chosen",
+       "laser origin ahead of P: 2 cm ahead of the 0.25 m chassis front, as the simulator mounts it",
+       check=anything),
+    _p("occupancy_map", "laser_y", 0.0, "m", "chosen", "laser origin left of P", check=anything),
+    _p("occupancy_map", "laser_yaw_deg", 0.0, "deg", "chosen", "laser heading (0: forward)",
+       check=anything, core="laser_yaw", to_core=_RAD),
+    _p("occupancy_map", "footprint_half_x", 0.32, "m", "chosen",
+       "half length of the footprint: chassis and wheels at any steering angle", check=positive),
+    _p("occupancy_map", "footprint_half_y", 0.32, "m", "chosen",
+       "half width of the footprint: contacts 0.27 m out, plus the wheel's half width and radius",
+       check=positive),
+    _p("occupancy_map", "clearance_cap", 0.6, "m", "chosen",
+       "clearances are exact up to this (the footprint check needs about 0.45 m)", check=positive),
+    # local_planner (section 4.5.5, eq. 4.22)
+    _p("local_planner", "v_samples", 20, "-", "chosen", "translational speeds sampled (20 x 31 = 620 arcs)",
+       kind="integer", check=_check("in [2, 200]", lambda v: 2 <= v <= 200)),
+    _p("local_planner", "w_samples", 31, "-", "chosen", "rotational speeds sampled",
+       kind="integer", check=_check("in [1, 201]", lambda v: 1 <= v <= 201)),
+    _p("local_planner", "horizon", 2.0, "s", "chosen", "roll-out time of each arc", check=positive),
+    _p("local_planner", "sim_dt", 0.1, "s", "chosen", "between rolled-out poses", check=positive),
+    _p("local_planner", "accel", 1.0, "m/s^2", "chosen", "acceleration and braking limit",
+       check=positive),
+    _p("local_planner", "yaw_accel", 2.0, "rad/s^2", "chosen", "rotational acceleration limit",
+       check=positive),
+    _p("local_planner", "window_time", 0.25, "s", "chosen",
+       "the dynamic window spans this much acceleration around the current speed", check=positive),
+    _p("local_planner", "w_correction", 0.5, "rad/s", "chosen",
+       "rotation the planner may add to the user's, to steer around an edge", check=non_negative),
+    _p("local_planner", "min_turn_radius", 0.5, "m", "chosen",
+       "Mode 1 turning-radius limit, as supervisor.mode1_min_turn_radius", check=positive),
+    _p("local_planner", "time_to_collision", 1.5, "s", "chosen",
+       "an arc must stay free this long: the approach to an obstacle slows smoothly",
+       check=non_negative),
+    _p("local_planner", "safety_margin", 0.08, "m", "chosen",
+       "footprint inflation; covers the map's interpolation error (resolution / sqrt 2)",
+       check=non_negative),
+    _p("local_planner", "c_d_goal", 0.8, "-", "table 4.2", "weight of the distance to the goal (eq. 4.22)",
+       check=non_negative),
+    _p("local_planner", "c_d_path", 0.6, "-", "table 4.2", "weight of the distance to the path (eq. 4.22)",
+       check=non_negative),
+    _p("local_planner", "c_speed", 0.1, "-", "table 4.2", "weight of 1/(V_x + 1) (eq. 4.22)",
+       check=non_negative),
+    # shared_control (annex B)
+    _p("shared_control", "enabled", False, "-", "chosen",
+       "obstacle avoidance on: needs a laser (the simulator's corridor and the ROS graph turn it on)",
+       kind="boolean", check=anything),
+    _p("shared_control", "scan_timeout", 0.5, "s", "chosen",
+       "an older scan is stale: forward motion stops", check=positive),
+    _p("shared_control", "planner_period", 0.05, "s", "chosen", "re-planning interval", check=positive),
+    _p("shared_control", "unseen_speed", 0.15, "m/s", "chosen",
+       "speed limit toward space the forward laser cannot see (backward)", check=non_negative),
+    _p("shared_control", "unseen_yaw_rate", 0.3, "rad/s", "chosen",
+       "yaw-rate limit in place (the rear corners sweep unseen space)", check=non_negative),
+    _p("shared_control", "min_speed", 0.02, "m/s", "chosen",
+       "below this the planner's command becomes a stop", check=non_negative),
     # controller (the core's ControllerOptions)
     _p("controller", "standstill_speed", 0.02, "m/s", "chosen",
        "measured and commanded speed below which the platform is at a standstill",
@@ -328,6 +413,9 @@ SECTIONS: Mapping[str, str] = MappingProxyType({
     "push_intent": "push_intent",
     "kinematics": "kinematics",
     "supervisor": "supervisor",
+    "occupancy_map": "occupancy_map",
+    "local_planner": "local_planner",
+    "shared_control": "shared_control",
     "controller": "options",
 })
 
@@ -336,7 +424,9 @@ _CORE_STRUCTS: Mapping[str, str] = MappingProxyType({
     "geometry": "Geometry", "estimator": "WrenchEstimatorParams",
     "mode_selector": "ModeSelectorParams", "motion_assistance": "MotionAssistanceParams",
     "push_intent": "PushIntentParams", "kinematics": "KinematicsParams",
-    "supervisor": "SupervisorParams", "controller": "ControllerOptions",
+    "supervisor": "SupervisorParams", "occupancy_map": "OccupancyMapParams",
+    "local_planner": "LocalPlannerParams", "shared_control": "SharedControlParams",
+    "controller": "ControllerOptions",
 })
 
 #: "section.key" -> its Param.
@@ -572,6 +662,8 @@ def _suggest(word: str, options) -> str:
 
 def format_value(value: Any) -> str:
     """A value as the docs and messages show it (floats to 6 significant digits)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
     if isinstance(value, (tuple, list)):
         return "[" + ", ".join(format_value(v) for v in value) + "]"
     if isinstance(value, float):
@@ -582,6 +674,8 @@ def format_value(value: Any) -> str:
 
 
 def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
     if isinstance(value, (tuple, list)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     if isinstance(value, float):

@@ -31,7 +31,7 @@ struct OccupancyMapParams {
   double max_range = 5.6;       ///< laser range: a return at or beyond it, or +inf, is "no obstacle" [m].
   double min_range = 0.02;      ///< returns below this are invalid [m].
   double memory_time = 5.0;     ///< obstacles are remembered this long after last seen [s] (not given).
-  Vec2 laser_position{0.25, 0.0};  ///< laser origin in the robot frame [m].
+  Vec2 laser_position{0.27, 0.0};  ///< laser origin in the robot frame [m] (2 cm ahead of the chassis).
   double laser_yaw = 0.0;          ///< laser heading in the robot frame [rad].
   double footprint_half_x = 0.32;  ///< robot footprint, chassis plus wheels at any steering angle [m].
   double footprint_half_y = 0.32;
