@@ -37,7 +37,6 @@ TABLE_4_2 = {
     "local_planner.c_d_goal": 0.8,     # C_d_goal
     "local_planner.c_d_path": 0.6,     # C_d_path
     "local_planner.c_speed": 0.1,      # C_speed
-    "occupancy_map.resolution": 0.1,   # 10 cm (section 4.6.2)
 }
 
 
