@@ -178,6 +178,7 @@ INVALID = [
     ("controller", "standstill_speed", "0", "must be > 0"),
     ("controller", "standstill_yaw_rate", "-1", "must be > 0"),
     ("controller", "steer_tolerance_deg", "0", "inside (0, 180]"),
+    ("controller", "steering_rate_limit", "0", "must be > 0"),
     ("controller", "steer_tolerance_deg", "[20, 20, 20, 20]", "expected a number"),
     ("occupancy_map", "resolution", "0", "must be > 0"),
     ("occupancy_map", "size", "-1", "must be > 0"),

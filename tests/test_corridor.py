@@ -28,13 +28,13 @@ CENTRE_FREE = 4      # positions (0, 2, 3): both centre positions free
 @pytest.fixture(scope="module")
 def collided(tmp_path_factory):
     out = tmp_path_factory.mktemp("corridor_collided")
-    return corridor.run(out, seed=0, layout=CENTRE_BLOCKED, time_limit=8.0)
+    return corridor.run(out, seed=0, layout=CENTRE_BLOCKED, time_limit=8.0, shared_control=False)
 
 
 @pytest.fixture(scope="module")
 def reached(tmp_path_factory):
     out = tmp_path_factory.mktemp("corridor_reached")
-    return corridor.run(out, seed=0, layout=CENTRE_FREE, time_limit=15.0)
+    return corridor.run(out, seed=0, layout=CENTRE_FREE, time_limit=15.0, shared_control=False)
 
 
 # ------------------------------------------------------------------------------ layouts
@@ -97,7 +97,7 @@ def test_straight_push_into_a_centre_obstacle_collides(collided):
     assert s["min_clearance"] <= 0.0 + 1e-6
     # the run stopped at the contact
     assert s["sim"]["sim_time"] == pytest.approx(s["time"], abs=0.01)
-    assert s["shared_control"] == "unavailable"
+    assert s["shared_control"] == "off"
     assert "collided" in collided.lines[0]
 
 
@@ -115,7 +115,7 @@ def test_straight_push_down_a_free_centre_lane_reaches_the_end(reached):
 
 def test_pusher_gives_up_when_held_still():
     # a push below the estimator's dead zone: the platform never moves
-    result = corridor.simulate(seed=0, layout=CENTRE_FREE,
+    result = corridor.simulate(seed=0, layout=CENTRE_FREE, shared_control=False,
                                pusher={"force": 0.5, "force_spread": 0.0}, time_limit=10.0)
     s = result.summary
     assert s["outcome"] == "stopped" and s["stop_reason"] == "gave_up"
@@ -124,13 +124,23 @@ def test_pusher_gives_up_when_held_still():
     assert s["distance_travelled"] < 0.01
 
 
+def test_shared_control_prevents_the_collision_the_ablation_makes(collided):
+    """The layout the straight push drives into an obstacle: with the core's shared control the
+    platform never touches anything (MuJoCo contacts) and stops short of the obstacle."""
+    s = corridor.simulate(seed=0, layout=CENTRE_BLOCKED, time_limit=8.0).summary
+    assert collided.summary["outcome"] == "collided"
+    assert s["shared_control"] == "on"
+    assert s["outcome"] != "collided" and s["collision"] is None
+    assert s["min_clearance"] > 0.05
+
+
 def test_time_limit_stops():
     s = corridor.simulate(seed=0, layout=CENTRE_FREE, time_limit=1.5).summary
     assert s["outcome"] == "stopped" and s["stop_reason"] == "time_limit" and s["time"] == 1.5
 
 
 def test_same_seed_same_run(collided):
-    again = corridor.simulate(seed=0, layout=CENTRE_BLOCKED, time_limit=8.0).summary
+    again = corridor.simulate(seed=0, layout=CENTRE_BLOCKED, time_limit=8.0, shared_control=False).summary
     first = collided.summary
     for key in ("outcome", "time", "min_clearance", "final_pose", "collision", "pusher"):
         assert again[key] == first[key], key
@@ -175,7 +185,8 @@ class _CountingPlanner:
 
 
 def test_shared_control_flag_and_planner_hook():
-    assert corridor.simulate(layout=0, time_limit=0.1).summary["shared_control"] == "unavailable"
+    default = corridor.simulate(layout=0, time_limit=0.1).summary
+    assert default["shared_control"] == "on" and "SharedControl" in default["planner"]
     assert corridor.simulate(layout=0, time_limit=0.1,
                              shared_control=False).summary["shared_control"] == "off"
     planner = _CountingPlanner()

@@ -13,6 +13,7 @@ void ControllerOptions::validate() const {
   detail::require_positive(standstill_yaw_rate, "ControllerOptions.standstill_yaw_rate");
   if (!(steer_tolerance > 0.0 && steer_tolerance <= 3.14159265358979323846))
     detail::fail("ControllerOptions.steer_tolerance", "in (0, pi]", steer_tolerance);
+  detail::require_positive(steering_rate_limit, "ControllerOptions.steering_rate_limit");
 }
 
 void ControllerParams::validate() const {
@@ -58,6 +59,8 @@ void Controller::reset() {
   clock_ = 0.0;
   last_scan_time_ = 0.0;
   has_scan_ = false;
+  has_previous_steer_ = false;
+  held_wrench_ = {};
   command_ = Command{};
   command_.mode = mode_selector_.mode();
   command_.wheels.steer_angle = supervisor_.default_steer(command_.mode);
@@ -130,7 +133,20 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   c.faults = kFaultNone;
   c.status = kStatusNone;
   c.estimate = estimator_.step(frame, dt);
-  c.wrench = external != nullptr ? *external : c.estimate.wrench;
+  // The statics of eqs. 4.5-4.17 hold for wheels at rest about their steering axes; while one
+  // turns fast its torque is the steering's own, so the last quasi-static wrench is held.
+  double steering_rate = 0.0;
+  if (has_previous_steer_)
+    for (std::size_t i = 0; i < kNumWheels; ++i)
+      steering_rate = std::max(steering_rate, std::abs(angle_difference(frame.steer_angle[i], previous_steer_[i])) / dt);
+  previous_steer_ = frame.steer_angle;
+  has_previous_steer_ = true;
+  if (steering_rate > params_.options.steering_rate_limit) {
+    c.status |= kStatusSteering;
+  } else {
+    held_wrench_ = c.estimate.wrench;
+  }
+  c.wrench = external != nullptr ? *external : held_wrench_;
   const Wrench& wrench = c.wrench;
   c.odometry = kinematics_.to_twist(frame.steer_angle, frame.wheel_speed);
   if (has_scan_) map_.move(c.odometry, dt);  // the map follows the measured motion
@@ -140,6 +156,7 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   const Mode previous_mode = c.mode;
   c.mode = mode_selector_.step(wrench, standstill, dt);
   if (c.mode != previous_mode) motion_assistance_.reset();
+  const double held_speed = motion_assistance_.speed(), held_yaw_rate = motion_assistance_.yaw_rate();
   c.user_twist = motion_assistance_.step(c.mode, wrench, dt);
   if (motion_assistance_.saturated()) c.status |= kStatusSaturated;
   push_intent_.compute(wrench, c.goal);
@@ -159,14 +176,15 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   }
 
   // Moving while a wheel is still far from its set point would drag it sideways: hold the
-  // motion (and the virtual velocity) until the wheels have turned.
+  // motion, and the virtual velocity where it was (neither lost nor built up meanwhile), until
+  // the wheels have turned.
   double misalignment = 0.0;
   for (std::size_t i = 0; i < kNumWheels; ++i)
     misalignment = std::max(misalignment,
                             std::abs(angle_difference(frame.steer_angle[i], c.wheels.steer_angle[i])));
   if (misalignment > params_.options.steer_tolerance) {
     c.status |= kStatusAligning;
-    motion_assistance_.reset();
+    motion_assistance_.set_state(held_speed, held_yaw_rate);
     c.twist = {};
     c.wheels.wheel_speed = {};
   }

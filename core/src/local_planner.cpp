@@ -8,6 +8,10 @@
 
 namespace forceguide {
 
+namespace {
+constexpr double kTieBreak = 0.01;  // cost per rad/s away from the user's rotation
+}  // namespace
+
 void LocalPlannerParams::validate() const {
   if (v_samples < 2 || v_samples > 200) detail::fail("LocalPlannerParams.v_samples", "in [2, 200]", v_samples);
   if (w_samples < 1 || w_samples > 201) detail::fail("LocalPlannerParams.w_samples", "in [1, 201]", w_samples);
@@ -176,7 +180,11 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
       ++best.admissible;
       const Vec2 end{arc.x(), arc.y()};
       const double d_goal = std::hypot(end.x - goal.point.x, end.y - goal.point.y);
-      const double cost = p.c_d_goal * d_goal + p.c_d_path * path_sum / steps + p.c_speed / (v + 1.0);  // eq. 4.22
+      // Eq. 4.22, plus a tie-break the thesis does not need to state: among arcs that score
+      // alike (at low speed they all end near P), the one closest to the user's own rotation, so
+      // that the wheels are not swung from one extreme curvature to the other.
+      const double cost = p.c_d_goal * d_goal + p.c_d_path * path_sum / steps + p.c_speed / (v + 1.0) +
+                          kTieBreak * std::abs(w - user.wz);
       if (cost < best.cost) {
         best.cost = cost;
         best.twist = {v, 0.0, w};
@@ -200,6 +208,7 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
     if (d_free < reach) v = std::min(v, std::min(d_free / std::max(p.time_to_collision, 1e-9),
                                                  std::sqrt(2.0 * p.accel * d_free)));
     v = std::max(v, best.twist.vx);  // never below the admissible sample
+    best.limited = v < v_hi - 1e-9;
     best.twist = {v, 0.0, curvature * v};
   }
   return best;

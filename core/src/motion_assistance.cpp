@@ -34,6 +34,11 @@ void MotionAssistance::reset() {
   saturated_ = false;
 }
 
+void MotionAssistance::set_state(double speed, double yaw_rate) {
+  speed_ = speed;
+  yaw_rate_ = yaw_rate;
+}
+
 namespace {
 double saturate(double value, double limit, bool& saturated) {
   if (std::abs(value) <= limit) return value;

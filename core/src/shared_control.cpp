@@ -46,7 +46,9 @@ Twist SharedControl::forward(const Twist& user, const PushGoal& goal, const Occu
   }
   out_.flags |= kSharedPlanner;
   Twist twist = out_.plan.twist;
-  if (!out_.plan.found || twist.vx < params_.min_speed) {
+  // Blocked: no admissible arc, or obstacles hold the speed below min_speed (a gentle push that
+  // is itself slower than min_speed is not a block: the platform is just starting).
+  if (!out_.plan.found || (out_.plan.limited && twist.vx < params_.min_speed)) {
     out_.flags |= kSharedBlocked;
     return {};
   }

@@ -405,6 +405,7 @@ void bind_params(nb::module_& m) {
       .def_rw("standstill_speed", &fg::ControllerOptions::standstill_speed)
       .def_rw("standstill_yaw_rate", &fg::ControllerOptions::standstill_yaw_rate)
       .def_rw("steer_tolerance", &fg::ControllerOptions::steer_tolerance)
+      .def_rw("steering_rate_limit", &fg::ControllerOptions::steering_rate_limit)
       .def("validate", &fg::ControllerOptions::validate);
   nb::class_<fg::ControllerParams>(m, "ControllerParams", "All parameters of the Controller; defaults = thesis table 4.2.")
       .def(nb::init<>())
@@ -634,7 +635,8 @@ void bind_shared_control(nb::module_& m) {
       .def_ro("evaluated", &fg::Plan::evaluated)
       .def_ro("admissible", &fg::Plan::admissible)
       .def_ro("cost", &fg::Plan::cost)
-      .def_ro("time_free", &fg::Plan::time_free);
+      .def_ro("time_free", &fg::Plan::time_free)
+      .def_ro("limited", &fg::Plan::limited);
   nb::class_<fg::LocalPlanner>(m, "LocalPlanner", "DWA with the cost of eq. 4.22.")
       .def(nb::init<const fg::OccupancyMapParams&, const fg::LocalPlannerParams&>(), "footprint"_a, "params"_a)
       .def("plan", &fg::LocalPlanner::plan, "map"_a, "current"_a, "user"_a, "goal"_a)
@@ -658,6 +660,7 @@ void bind_controller(nb::module_& m) {
   m.attr("STATUS_STANDSTILL") = static_cast<std::uint32_t>(fg::kStatusStandstill);
   m.attr("STATUS_ALIGNING") = static_cast<std::uint32_t>(fg::kStatusAligning);
   m.attr("STATUS_SATURATED") = static_cast<std::uint32_t>(fg::kStatusSaturated);
+  m.attr("STATUS_STEERING") = static_cast<std::uint32_t>(fg::kStatusSteering);
 
   nb::class_<fg::Command>(m, "Command",
                           "What one tick produces. Returned by reference: valid until the next step().")

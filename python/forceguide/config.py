@@ -398,6 +398,8 @@ SCHEMA: tuple[Param, ...] = (
     _p("controller", "standstill_yaw_rate", 0.05, "rad/s", "chosen",
        "measured and commanded yaw rate below which the platform is at a standstill",
        check=positive),
+    _p("controller", "steering_rate_limit", 0.3, "rad/s", "chosen",
+       "while a wheel steers faster, its torque is not a push: the wrench is held", check=positive),
     _p("controller", "steer_tolerance_deg", 20.0, "deg", "chosen",
        "motion is held while a wheel is farther than this from its set point",
        check=half_open(0.0, 180.0), core="steer_tolerance", to_core=_RAD),

@@ -36,6 +36,7 @@ enum Status : std::uint32_t {
   kStatusStandstill = 1u << 0,  ///< measured and commanded motion below the standstill limits
   kStatusAligning = 1u << 1,    ///< wheels still turning to their set points: motion held
   kStatusSaturated = 1u << 2,   ///< MotionAssistance at a speed limit
+  kStatusSteering = 1u << 3,    ///< wheels steering fast: the wrench is held (not re-estimated)
 };
 
 struct ControllerOptions {
@@ -43,6 +44,9 @@ struct ControllerOptions {
   double standstill_yaw_rate = 0.05;  ///< [rad/s] (thesis: not given).
   /// Motion is held while a wheel is farther than this from its set point [rad] (not given).
   double steer_tolerance = 0.3490658503988659;  // 20 deg
+  /// While a wheel steers faster than this, its DEA torque is mostly the steering itself, not a
+  /// push: the wrench that drives the tick is held at its last quasi-static value [rad/s].
+  double steering_rate_limit = 0.3;
 
   void validate() const;
 };
@@ -128,6 +132,9 @@ class Controller {
   double clock_ = 0.0;
   double last_scan_time_ = 0.0;
   bool has_scan_ = false;
+  WheelArray previous_steer_{};
+  bool has_previous_steer_ = false;
+  Wrench held_wrench_{};
   Command command_{};
 };
 

@@ -44,6 +44,7 @@ struct Plan {
   int admissible = 0;          ///< arcs kept
   double cost = 0.0;           ///< of the best arc
   double time_free = 0.0;      ///< of the best arc: until its first collision, or the horizon [s]
+  bool limited = false;        ///< obstacles hold the speed below the window's top
 };
 
 class LocalPlanner {

@@ -28,6 +28,9 @@ class MotionAssistance {
   /// that a long push does not wind up.
   Twist step(Mode mode, const Wrench& wrench, double dt);
   void reset();
+  /// Sets the state (speed along the mode's axis [m/s], yaw rate [rad/s]), e.g. to undo a step
+  /// whose motion was held back.
+  void set_state(double speed, double yaw_rate);
 
   double speed() const { return speed_; }          ///< along the mode's axis [m/s]
   double yaw_rate() const { return yaw_rate_; }    ///< [rad/s]

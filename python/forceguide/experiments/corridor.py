@@ -200,10 +200,31 @@ class CorridorLayout:
 # --------------------------------------------------------------------------------- planner
 
 
+class CoreSharedControl:
+    """The core's shared control in the loop: a Controller with ``shared_control.enabled`` (its
+    OccupancyMap, LocalPlanner and arbitration), fed every laser scan. Nothing is re-implemented
+    here: the scan goes to ``Controller.update_scan`` as a ROS node would pass a LaserScan."""
+
+    name = "forceguide.SharedControl (OccupancyMap + LocalPlanner DWA)"
+
+    def __init__(self, config: Any = None):
+        import forceguide as fg
+
+        params = (config or fg.load_config()).to_params()
+        shared = params.shared_control
+        shared.enabled = True
+        params.shared_control = shared
+        self.controller = fg.Controller(params)
+
+    def on_scan(self, t: float, ranges, loop) -> None:
+        laser = loop.laser
+        self.controller.update_scan(ranges, laser.angle_min, laser.angle_max, laser.angle_increment)
+
+
 def default_planner(config: Any = None):
     """The shared-control planner used when ``shared_control=True`` and no ``planner`` option
-    is given. None: not implemented yet (the shared-control issue returns its planner here)."""
-    return None
+    is given: the core's (see :class:`CoreSharedControl`)."""
+    return CoreSharedControl(config)
 
 
 # ------------------------------------------------------------------------------ the monitor

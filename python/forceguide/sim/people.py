@@ -156,6 +156,20 @@ class ReferencePath:
     def length(self) -> float:
         return float(self.s[-1])
 
+    @property
+    def curvature(self) -> np.ndarray:
+        """Signed curvature [1/m] at each vertex: the heading's turn over the mean length of the
+        two adjacent segments (0 at the ends; left turns positive)."""
+        if getattr(self, "_curvature", None) is None:
+            seg = np.diff(self.points, axis=0)
+            heading = np.arctan2(seg[:, 1], seg[:, 0])
+            turn = np.angle(np.exp(1j * np.diff(heading)))
+            out = np.zeros(len(self.points))
+            if len(turn):
+                out[1:-1] = turn / np.maximum(0.5 * (self.lengths[:-1] + self.lengths[1:]), 1e-9)
+            self._curvature = out
+        return self._curvature
+
     def at(self, s: float) -> np.ndarray:
         s = min(max(s, 0.0), self.length)
         return np.array([np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1])])
@@ -196,11 +210,13 @@ def s_path(spacing: float = 0.01, *, radius: float = 1.25, lead: float = 0.6,
            length: float = 5.0) -> ReferencePath:
     """The 5 m reference path of the path-following trial (the thesis's shape is not given):
     from the origin along +x, a ``lead`` straight, a 90 deg left turn of ``radius``, a 90 deg
-    right turn of ``radius`` (an S), and a straight to ``length`` in all. Defaults: 1 m, two
-    turns of 1 m radius (twice the Mode-1 minimum turning radius, 0.5 m), a final straight of
-    0.86 m on which the person straightens the platform and stops; it ends at (3.86, 2.0) heading
-    +x. The turns are exact arcs sampled every ``spacing`` (at 1 cm their chords make the
-    polyline 1.3e-5 m shorter than ``length``); the tangent is continuous at every junction."""
+    right turn of ``radius`` (an S), and a straight to ``length`` in all. Defaults: 0.6 m, two
+    turns of 1.25 m radius (2.5 times the Mode-1 minimum turning radius, 0.5 m), a final
+    straight of 0.47 m; it ends at (3.57, 2.5) heading +x. (With 1 m bends the estimate-driven
+    platform stalls at the inflection in this simulator: the torque it needs is twice what is
+    sensed, see :class:`PathFollowerParams`.) The turns are exact arcs sampled every ``spacing``
+    (at 1 cm their chords make the polyline 1e-5 m shorter than ``length``); the tangent is
+    continuous at every junction."""
     if not (spacing > 0.0 and radius > 0.0 and lead >= 0.0):
         raise ValueError(f"s_path needs spacing > 0, radius > 0 and lead >= 0 "
                          f"(got {spacing}, {radius}, {lead})")
@@ -229,24 +245,29 @@ def s_path(spacing: float = 0.01, *, radius: float = 1.25, lead: float = 0.6,
 class PathFollowerParams:
     """A person walking a path behind the handle. Seeded draws perturb speed and gains.
 
-    Defaults tuned (seeds 0-4, both wrench sources) so that the 5 m :func:`s_path` takes ~20-30
-    s, as the thesis's participants took (26.5 s and 23 s on average), and the platform stays
-    within ~0.15 m of the line. Why these values:
+    Defaults tuned on the default :func:`s_path` (seeds 0-4, both wrench sources of the path
+    scenario): 28-31 s from start to stop (the thesis's participants: 26.5 s and 23 s on
+    average), P within 0.05 m of the line with the applied wrench and 0.14 m with the estimate.
+    Why these values:
 
-    * ``speed`` 0.3 m/s and ``turn_yaw_rate`` 0.2 rad/s: on the 1 m bends the person slows to
-      0.2 m/s. A steady yaw rate w takes a torque D_RTF w = 30 w N m (table 4.2), and in Mode 1
-      the wheels sense only about half of a torque in this simulator (the rest is carried by
-      tyre friction), so 0.2 rad/s needs ~6 N m with the six-axis sensor's wrench and ~12 N m
-      with the estimate: within ``max_torque``.
+    * ``speed`` 0.3 m/s, ``turn_yaw_rate`` 0.15 rad/s: the person slows to 0.19 m/s in the
+      1.25 m bends. A steady yaw rate w takes a torque D_RTF w = 30 w N m (table 4.2), and in
+      Mode 1 the wheels sense only about half of a torque in this simulator (tyre friction
+      carries the rest), so a bend takes ~5 N m when the six-axis sensor's wrench drives the
+      platform and ~10-15 N m when the estimate does: ``max_torque`` 15 N m.
+    * A torque applied while the wheels are steered for a bend also reads as a forward force
+      (about +0.3-0.5 N per N m here: the unsensed axle forces of the steered wheels project on
+      x), so with the estimate the platform speeds up in bends: the person holds it back, hence
+      ``min_force`` -6 N (a pull on the handle) and the slow integral ``k_speed_int``.
     * The torque is a feed-forward D_RTF * w_wanted (the platform's rotational damping learnt by
       feel, as ``feedforward_damping`` is for the force), a small proportional term on the yaw
       rate error and a slow integral (``k_yaw_int``): a person adapts within seconds to a
-      platform that turns less than expected. Gains of the order of D_RTF with the reaction
-      delay oscillate; this torque stays smooth.
+      platform that turns less than expected. Proportional gains of the order of D_RTF
+      oscillate with the reaction delay; this torque stays smooth.
     * ``smoothing``: the arm answers a decision along a first-order lag of 0.2 s, on top of the
-      0.15 s reaction delay: the person's force and torque have no steps (fast yaw changes fool
-      the torque estimate, see ``sim/model.py``).
-    * ``min_force`` -5 N: a person holds a platform back by pulling on the handle.
+      0.15 s ``reaction_delay``: force and torque have no steps (fast yaw changes fool the torque
+      estimate, see ``sim/model.py``). ``start_accel`` sets off gently, ``approach`` slows down
+      before letting go ``stop_distance`` before the end, so that the platform coasts to the end.
     """
 
     speed: float = 0.3             #: walking speed wanted on straight parts [m/s]
@@ -310,7 +331,6 @@ class PathFollower:
         self.feedforward_damping = feedforward_damping
         self.feedforward_yaw_damping = feedforward_yaw_damping
         self.done_at: float | None = None
-        self._curvature = _vertex_curvature(self.path)
         self.reset(np.random.default_rng(0))
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -345,7 +365,7 @@ class PathFollower:
         if self.path.length - self.progress < p.stop_distance:
             return None
         ahead = (self.path.s >= self.progress) & (self.path.s <= self.progress + p.preview)
-        kappa = float(np.max(np.abs(self._curvature[ahead]))) if np.any(ahead) else 0.0
+        kappa = float(np.max(np.abs(self.path.curvature[ahead]))) if np.any(ahead) else 0.0
         v_wanted = min(self.speed, p.turn_yaw_rate / kappa) if kappa > 0.0 else self.speed
         v_wanted = min(v_wanted, p.start_accel * self.decision_time)  # sets off gently
         to_go = self.path.length - self.progress - p.stop_distance
@@ -410,18 +430,6 @@ class PathFollower:
         tremor_t = p.tremor_torque * math.sqrt(2.0) * 0.5 * (math.sin(w[2]) + math.sin(w[3]))
         fx = min(max(self.fx + tremor_f, p.min_force), p.max_force)
         return Push(force=(fx, 0.0, 0.0), torque=(0.0, 0.0, self.tz + tremor_t))
-
-
-def _vertex_curvature(path: ReferencePath) -> np.ndarray:
-    """|curvature| [1/m] at each vertex of a polyline: the turn of the heading over the mean of
-    the adjacent segments' lengths (0 at the ends)."""
-    seg = np.diff(path.points, axis=0)
-    heading = np.arctan2(seg[:, 1], seg[:, 0])
-    turn = np.angle(np.exp(1j * np.diff(heading)))
-    out = np.zeros(len(path.points))
-    if len(turn):
-        out[1:-1] = turn / np.maximum(0.5 * (path.lengths[:-1] + path.lengths[1:]), 1e-9)
-    return out
 
 
 # ------------------------------------------------------------------------------ blindfolded
