@@ -525,7 +525,7 @@ void bind_components(nb::module_& m) {
           path.data()[2 * j + 1] = g.path[j].y;
         }
         return path;
-      }, "(n, 2) array of path points [m] (a copy).");
+      }, nb::rv_policy::move, "(n, 2) array of path points [m] (a copy).");
   nb::class_<fg::PushIntent>(m, "PushIntent", "Push intent (section 4.5.4, eqs. 4.20-4.21).")
       .def(nb::init<const fg::PushIntentParams&>(), "params"_a)
       .def("compute",
@@ -593,7 +593,7 @@ fg::ScanView scan_view(const InputVector& ranges, std::vector<double>& buffer, d
 }
 
 void bind_shared_control(nb::module_& m) {
-  nb::enum_<fg::CellState>(m, "CellState")
+  nb::enum_<fg::CellState>(m, "CellState", nb::is_arithmetic())
       .value("UNKNOWN", fg::CellState::kUnknown)
       .value("FREE", fg::CellState::kFree)
       .value("OCCUPIED", fg::CellState::kOccupied);
@@ -625,8 +625,18 @@ void bind_shared_control(nb::module_& m) {
         for (size_t k = 0; k < n * n; ++k) data[k] = static_cast<std::uint8_t>(map.cells()[k]);
         nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<std::uint8_t*>(p); });
         return nb::ndarray<nb::numpy, std::uint8_t, nb::ndim<2>>(data, {n, n}, owner);
-      }, "(n, n) uint8 array indexed [iy, ix]: 0 unknown, 1 free, 2 occupied (a copy).")
+      }, nb::rv_policy::move, "(n, n) uint8 array indexed [iy, ix]: 0 unknown, 1 free, 2 occupied (a copy).")
       .def_prop_ro("last_stats", &fg::OccupancyMap::last_stats)
+      .def_prop_ro("scan_frame", [](const fg::OccupancyMap& map) {
+        const auto t = map.to_scan();
+        return nb::make_tuple(t[0], t[1], t[2], t[3]);
+      }, "(cos, sin, x, y): from the robot frame now to the robot frame of the last scan.")
+      .def_prop_ro("distance_field", [](const fg::OccupancyMap& map) {
+        const size_t n = static_cast<size_t>(map.cells_per_side());
+        Matrix out = new_array<Matrix>({n, n});
+        for (size_t k = 0; k < n * n; ++k) out.data()[k] = map.distance_cells()[k];
+        return out;
+      }, nb::rv_policy::move, "(n, n) distances [cells] from each cell centre to the nearest blocking cell (a copy).")
       .def_prop_ro("params", &fg::OccupancyMap::params);
 
   nb::class_<fg::Plan>(m, "Plan")
@@ -728,6 +738,13 @@ NB_MODULE(_core, m) {
   bind_controller(m);
   m.def("bench_controller_ns", &fg::bench::median_step_ns, "params"_a, "ticks"_a = 5000, "repeats"_a = 41,
         "Median time of one Controller.step in C++ [ns] over `repeats` passes of `ticks` ticks.");
+  m.def("bench_map_update_ns", &fg::bench::median_map_update_ns, "beams"_a = 1081, "repeats"_a = 201,
+        "Median time of one OccupancyMap.update from a corridor scan [ns].");
+  m.def("bench_plan_ns", [](size_t repeats) {
+          int evaluated = 0;
+          const double ns = fg::bench::median_plan_ns(repeats, &evaluated);
+          return nb::make_tuple(ns, evaluated);
+        }, "repeats"_a = 101, "Median time of one LocalPlanner.plan [ns] and the arcs it evaluates.");
   m.def("bench_frames",
         [](const fg::ControllerParams& p, size_t count, double dt) {
           Matrix out = new_array<Matrix>({count, 12});

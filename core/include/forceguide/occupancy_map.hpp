@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstddef>
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -88,6 +89,8 @@ class OccupancyMap {
   double origin() const { return -0.5 * n_ * params_.resolution; }
   const std::vector<CellState>& cells() const { return grid_; }
   const ScanStats& last_stats() const { return stats_; }
+  const std::vector<float>& distance_cells() const { return distance_; }
+  std::array<double, 4> to_scan() const { return {to_scan_c_, to_scan_s_, to_scan_x_, to_scan_y_}; }
   const OccupancyMapParams& params() const { return params_; }
   /// Pose of the robot in the map's odometry frame (x, y, yaw).
   Vec2 odom_position() const { return {pose_x_, pose_y_}; }
