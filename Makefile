@@ -9,8 +9,11 @@ CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 
 .PHONY: demo test test-cpp test-cpp-sanitize test-python bench install system-deps clean
 
+# The main job: the thesis's obstacle course in closed-loop simulation, with shared control and
+# without (the ablation), figures and an animation in runs/demo/.
 demo: install
-	$(VENV)/bin/forceguide demo
+	$(VENV)/bin/forceguide sim corridor --layout 1 --seed 0 --out runs/demo/shared-control --video runs/demo/shared-control/corridor.gif
+	$(VENV)/bin/forceguide sim corridor --layout 1 --seed 0 --no-shared-control --out runs/demo/no-shared-control
 
 test: test-cpp test-cpp-sanitize test-python
 

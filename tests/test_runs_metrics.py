@@ -43,3 +43,13 @@ def test_a_failed_write_leaves_the_previous_file_and_no_temporary(tmp_path):
             raise RuntimeError("interrupted")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
+def test_written_files_are_readable_like_any_other(tmp_path):
+    import os
+    import stat
+
+    path = runs.write_json(tmp_path / "s.json", {"a": 1})
+    mask = os.umask(0)
+    os.umask(mask)
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask
