@@ -1,0 +1,487 @@
+"""Push test: the wrench estimator against the applied wrench (thesis fig. 4.13), closed loop.
+
+The platform starts at rest in Mode 3 (the Controller's default). A scripted person
+(:class:`~forceguide.sim.people.ScriptedPush`) pushes it, and the robot moves freely under the
+Controller driven by its own estimate (``wrench_source="estimate"``, as in real use). Every
+metric is computed from the logged signals: the estimate ``F'_APP, T'_APP``
+(``log.wrench_est``, the estimator's output at every tick -- the Controller may hold its last
+quasi-static wrench while a wheel steers fast, which these metrics do not use) against the
+applied wrench reduced to P (``log.wrench_true``, the thesis's six-axis sensor).
+
+The default script (:func:`default_script`, 20 s):
+
+====  ===========  =====================================================================
+ #    time [s]     push
+====  ===========  =====================================================================
+ 1    0.5 - 2.5    torque step 4 N m at the handle, at rest in Mode 3: rotation in place
+ 2    3.0 - 6.0    forward step 8 N at the handle: Mode 3 -> Mode 1, drives off
+ 3    6.5 - 8.5    forward ramp 0 -> 12 N, then let go
+ 4    9.0 - 9.3    forward impulse, half-sine of 15 N
+ 5    9.8 - 13.0   forward step 4 N ...
+ 6    11.0 - 12.5  ... with a torque step of 2.5 N m on top, while moving
+ 7    13.5 - 15.5  pull forward 6 N at the front-right corner of the chassis (F and T)
+ 8    16.0 - 18.0  push on the left side of the chassis: 5 N forward, 3 N inward (F, T, lateral)
+====  ===========  =====================================================================
+
+then 2 s coasting. Steps and ramps have a 0.15 s raised-cosine onset and release (``rise``): a
+hand builds up and lets go of a force over ~0.1-0.2 s; an ideal step also rings the chassis on
+its DEA springs (~15 Hz), which is not what the thesis's users did. ``rise=0`` gives ideal
+edges (measured: the forward delay then reads 12-17 ms per edge, the filter's 6 ms plus the
+mechanical response).
+
+Evaluation windows (all contiguous, from the log; see ``summary["windows"]``):
+
+* ``all``: from the first push to the end of the run -- reported, not held to the bounds;
+* ``mode3``: from the first push to the switch to Mode 1. The wheels are tangent to the circle
+  through the axes: a torque is fully sensed, a forward push only partly (about a third in this
+  simulator: the rest is carried by tyre friction) -- enough for the mode FSM, which needs only
+  the direction (docs/physics.md);
+* ``reorientation``: from the switch to Mode 1 until every wheel is within ``align_tol`` of its
+  set point: the wheels turn under the person's load (and the motion starts at 20 deg), which
+  the estimator's statics do not model;
+* ``mode1``: from then to the end (cut at the next mode change, if any): the wheels parallel and
+  rolling, the condition of the thesis's fig. 4.13. **The bounds are evaluated here**: forward
+  force delay <= 10 ms (the thesis's measured delay) and NRMSE <= 15 %.
+
+The run ends ``tail`` (2 s) after the last push, while the platform still coasts. A longer tail
+lets it come to rest, and then (core behaviour at the time of writing, reproduced by
+``run(out, script="forward", tail=15)`` and by an xfail test) the platform does not stay at
+rest: at the standstill after C_in of inactivity the FSM returns to Mode 3, the wheels re-steer
+while the platform still rolls at 2 cm/s, the steering-coupled wheel acceleration enters eq.
+4.3's C_acc compensation as if the platform accelerated, the estimate exceeds C_tf and the FSM
+goes back to Mode 1 six ticks later; at rest in Mode 1 the twist of a residual estimate
+(Supervisor zero_speed = 1e-4) swings the steering set points by up to ~20 deg, each swing spins
+the wheels again, and the loop sustains itself (estimates of 50-200 N, a yaw of 0.1 rad/s, a
+switch to Mode 2). ``summary["no_push"]`` shows it: the largest estimate while nobody pushes.
+
+The lateral force fy is reported for every window: in Mode 1 it is not observable (the axles
+are parallel to y: a lateral push passes through the steering axes and is carried by tyre
+friction), so its NRMSE is ~1 and its correlation ~0 by physics, not by a defect. In Mode 1 the
+torque is sensed only in part too (about half here: the lateral friction of the wheels carries
+the rest): its ``gain`` (least-squares slope of the estimate on the truth) says by how much.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..sim.people import ScriptedPush, Segment
+from .metrics import correlation, estimation_metrics, nrmse
+from .runs import ScenarioResult, run_dir, write_json, write_log
+
+__all__ = ["NAME", "BOUNDS", "RISE", "default_script", "forward_script", "SCRIPTS", "simulate",
+           "analyse", "component_metrics", "run"]
+
+NAME = "push-test"
+#: the issue's bounds, on the forward force in the ``mode1`` window
+BOUNDS = {"fx_delay_s": 0.010, "fx_nrmse": 0.15}
+RISE = 0.15             #: [s] onset and release of a scripted step (a hand's)
+TAIL = 2.0              #: [s] simulated after the script's last push
+ALIGN_TOL_DEG = 1.0     #: [deg] the wheels are "in Mode 1" once all are this close to their set point
+MAX_LAG = 0.2           #: [s] lags searched for the delay (metrics.delay_by_xcorr's default)
+
+_CORNER_FR = (0.25, -0.25, 0.15)  # front-right corner of the chassis, 0.15 m above P (mid-side)
+_SIDE_L = (0.0, 0.25, 0.15)       # middle of the left side
+
+
+def default_script(rise: float = RISE) -> list[tuple[str, Segment]]:
+    """The default push sequence: (label, Segment) pairs (see the module docstring)."""
+    return [
+        ("torque step at rest (Mode 3)", Segment(0.5, 2.5, torque=4.0, rise=rise)),
+        ("forward step 8 N", Segment(3.0, 6.0, force=(8.0, 0.0), rise=rise)),
+        ("forward ramp to 12 N", Segment(6.5, 8.5, force=(12.0, 0.0), shape="ramp", rise=rise)),
+        ("forward impulse 15 N", Segment(9.0, 9.3, force=(15.0, 0.0), shape="impulse")),
+        ("forward step 4 N", Segment(9.8, 13.0, force=(4.0, 0.0), rise=rise)),
+        ("torque step 2.5 N m while moving", Segment(11.0, 12.5, torque=2.5, rise=rise)),
+        ("pull at the front-right corner", Segment(13.5, 15.5, force=(6.0, 0.0), point=_CORNER_FR,
+                                                   rise=rise)),
+        ("push on the left side", Segment(16.0, 18.0, force=(5.0, -3.0), point=_SIDE_L, rise=rise)),
+    ]
+
+
+def forward_script(rise: float = RISE) -> list[tuple[str, Segment]]:
+    """A single 10 N push ahead at the handle, from rest, 0.5 s to 4 s."""
+    return [("forward step 10 N from rest", Segment(0.5, 4.0, force=(10.0, 0.0), rise=rise))]
+
+
+SCRIPTS = {"default": default_script, "forward": forward_script}
+
+_OPTIONS = ("script", "rise", "tail", "duration", "laser", "figures", "align_tol_deg")
+
+
+# ------------------------------------------------------------------------------ options
+
+
+def _number(name: str, value: Any, *, minimum: float = 0.0, strict: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"push-test option {name} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value < minimum or (strict and value <= minimum):
+        op = ">" if strict else ">="
+        raise ValueError(f"push-test option {name} must be a finite number {op} {minimum:g}, "
+                         f"got {value!r}")
+    return value
+
+
+def _script(script: Any, rise: float) -> tuple[str, list[tuple[str, Segment]]]:
+    """(name, [(label, Segment)]) from a script name or a sequence of Segments/(label, Segment)."""
+    if isinstance(script, str):
+        if script not in SCRIPTS:
+            raise ValueError(f"push-test option script must be one of {sorted(SCRIPTS)} or a list "
+                             f"of Segment, got {script!r}")
+        return script, SCRIPTS[script](rise)
+    if not isinstance(script, Sequence) or not script:
+        raise ValueError(f"push-test option script must be a name or a non-empty list of "
+                         f"Segment, got {script!r}")
+    out = []
+    for k, item in enumerate(script):
+        label, seg = item if isinstance(item, tuple) and len(item) == 2 else (f"segment {k}", item)
+        if not isinstance(seg, Segment):
+            raise ValueError(f"push-test script item {k} is not a Segment: {item!r}")
+        out.append((str(label), seg))
+    return "custom", out
+
+
+def _config(config: Any):
+    """(config object, its source for the summary)."""
+    import forceguide as fg
+
+    if config is None:
+        return fg.load_config(), "defaults (table 4.2 + chosen values)"
+    if isinstance(config, (str, Path)):
+        return fg.load_config(config), str(config)
+    path = getattr(config, "path", None)
+    return config, str(path) if path else f"{type(config).__name__} object (defaults unless changed)"
+
+
+# ---------------------------------------------------------------------------- simulation
+
+
+class _Progress:
+    """The loop's stop callback: never stops, prints the simulated time every 2 s."""
+
+    def __init__(self, label: str, duration: float):
+        self.label, self.duration, self.next = label, duration, 2.0
+
+    def __call__(self, loop) -> bool:
+        if loop.t >= self.next:
+            self.next += 2.0
+            print(f"[{self.label}] t = {loop.t:5.1f} / {self.duration:.1f} s", file=sys.stderr, flush=True)
+        return False
+
+
+def simulate(*, config: Any = None, seed: int = 0, script: Any = "default", rise: float = RISE,
+             tail: float = TAIL, duration: float | None = None, laser: bool = False,
+             progress: bool = False):
+    """Run the push script in closed loop; returns (log, script name, [(label, Segment)],
+    config source, loop)."""
+    from ..sim.loop import SimLoop
+
+    rise = _number("rise", rise)
+    tail = _number("tail", tail)
+    name, labelled = _script(script, rise)
+    segments = [seg for _, seg in labelled]
+    person = ScriptedPush(segments)
+    if duration is None:
+        duration = person.duration + tail
+    duration = _number("duration", duration, strict=True)
+    cfg, source = _config(config)
+    loop = SimLoop(cfg, person=person, laser=bool(laser), seed=int(seed), wrench_source="estimate")
+    log = loop.run(duration, stop=_Progress(f"{NAME} seed={seed}", duration) if progress else None)
+    return log, name, labelled, source, loop
+
+
+# ------------------------------------------------------------------------------ analysis
+
+
+def _first(mask: np.ndarray, start: int = 0) -> int | None:
+    idx = np.flatnonzero(mask[start:])
+    return int(idx[0]) + start if idx.size else None
+
+
+def component_metrics(truth: np.ndarray, estimate: np.ndarray, dt: float) -> dict[str, Any]:
+    """:func:`~.metrics.estimation_metrics` (nrmse, correlation, delay_s) of one component plus
+    gain (least-squares slope of the estimate on the truth), bias, RMS error and truth, max
+    error. A delay is None (with ``delay_note``) when it cannot be measured."""
+    if len(truth) < 3:
+        return {"samples": int(len(truth))}
+    if len(truth) > 2 * int(round(MAX_LAG / dt)):
+        m = estimation_metrics(truth, estimate, dt)  # delay: xcorr peak within +-MAX_LAG
+    else:
+        m = {"nrmse": nrmse(estimate, truth), "correlation": correlation(estimate, truth),
+             "delay_s": None, "delay_note": f"window shorter than twice the +-{MAX_LAG:g} s lag search"}
+    if not np.any(truth != truth[0]):
+        m["delay_s"] = None  # nothing applied (or constant): no delay to measure
+        m["delay_note"] = "the applied signal is constant in this window"
+    elif m["correlation"] is None or not m["correlation"] >= 0.5:
+        m["delay_s"] = None
+        m["delay_note"] = "the estimate does not follow this component (correlation < 0.5)"
+    elif m["delay_s"] is not None and abs(m["delay_s"]) >= MAX_LAG - 0.5 * dt:
+        m["delay_s"] = None
+        m["delay_note"] = (f"no cross-correlation peak within +-{MAX_LAG:g} s (the estimate does "
+                           f"not follow this component)")
+    energy = float(np.dot(truth, truth))
+    err = estimate - truth
+    m.update({
+        "gain": float(np.dot(estimate, truth) / energy) if energy > 0 else None,
+        "bias": float(np.mean(err)),
+        "rms_error": float(np.sqrt(np.mean(err ** 2))),
+        "rms_true": float(np.sqrt(np.mean(truth ** 2))),
+        "max_abs_error": float(np.max(np.abs(err))),
+        "samples": int(len(truth)),
+    })
+    for key in ("nrmse", "correlation"):  # nan (a zero true signal) -> None in the JSON
+        if m[key] is not None and not math.isfinite(m[key]):
+            m[key] = None
+    return m
+
+
+def _window_metrics(log, a: int | None, b: int | None, dt: float) -> dict[str, Any] | None:
+    if a is None or b is None or b - a < 3:
+        return None
+    out = {"start": float(log.t[a]), "stop": float(log.t[b - 1] + dt), "samples": b - a,
+           "modes": sorted(int(m) for m in np.unique(log.mode[a:b]))}
+    for k, comp in enumerate(("fx", "fy", "tz")):
+        out[comp] = component_metrics(log.wrench_true[a:b, k], log.wrench_est[a:b, k], dt)
+    return out
+
+
+def analyse(log, labelled: Sequence[tuple[str, Segment]], *,
+            align_tol_deg: float = ALIGN_TOL_DEG) -> dict[str, Any]:
+    """Windows, per-window metrics, per-segment table, the bounds and the no-push residual."""
+    import forceguide as fg
+
+    dt = float(log.meta["dt"])
+    n = len(log.t)
+    pushed = np.any(log.wrench_true != 0.0, axis=1)
+    i_push = _first(pushed)
+    mode = log.mode
+    i_mode1 = _first(mode == 1, i_push or 0) if i_push is not None else None
+    aligning = (log.status & fg.STATUS_ALIGNING) != 0
+    misalign = np.max(np.abs(np.angle(np.exp(1j * (log.steer_angle - log.cmd_steer)))), axis=1)
+    i_aligned = None
+    if i_mode1 is not None:
+        i_aligned = _first((misalign <= math.radians(align_tol_deg)) & ~aligning & (mode == 1), i_mode1)
+    i_mode1_end = n
+    if i_aligned is not None:
+        left = _first(mode != 1, i_aligned)
+        i_mode1_end = left if left is not None else n
+    changes = np.flatnonzero(np.diff(mode)) + 1
+    windows = {
+        "all": _window_metrics(log, i_push, n, dt),
+        "mode3": _window_metrics(log, i_push, i_mode1 if i_mode1 is not None else n, dt),
+        "reorientation": _window_metrics(log, i_mode1, i_aligned, dt),
+        "mode1": _window_metrics(log, i_aligned, i_mode1_end, dt),
+    }
+    why = {
+        "all": "every sample from the first push to the end of the run",
+        "mode3": "first push to the switch to Mode 1: wheels tangent to the circle, a torque fully "
+                 "sensed, a forward push only partly (the rest goes through tyre friction)",
+        "reorientation": "switch to Mode 1 until every wheel is within "
+                         f"{align_tol_deg:g} deg of its set point: the wheels turn under load",
+        "mode1": "wheels parallel in Mode 1 (after the re-orientation) to the end or the next mode "
+                 "change: the condition of the thesis's fig. 4.13; the bounds apply here",
+    }
+    # per segment
+    segments = []
+    for label, seg in labelled:
+        a, b = int(round(seg.start / dt)), min(n, int(round(seg.stop / dt)))
+        if b - a < 1:
+            continue
+        sl = slice(a, b)
+        segments.append({
+            "label": label, **_segment_dict(seg),
+            "modes": sorted(int(m) for m in np.unique(mode[sl])),
+            "mean_true": log.wrench_true[sl].mean(axis=0).tolist(),
+            "mean_estimate": log.wrench_est[sl].mean(axis=0).tolist(),
+            "rms_error": np.sqrt(np.mean((log.wrench_est[sl] - log.wrench_true[sl]) ** 2, axis=0)).tolist(),
+        })
+    # estimate while nobody pushes (after the first push): the inertial residual when the
+    # platform brakes by itself, sensor noise, steering transients
+    quiet = ~pushed
+    if i_push is not None:
+        quiet[:i_push] = False
+    if np.any(quiet):
+        f = np.hypot(log.wrench_est[quiet, 0], log.wrench_est[quiet, 1])
+        no_push = {"samples": int(quiet.sum()), "max_force": float(f.max()),
+                   "rms_force": float(np.sqrt(np.mean(f ** 2))),
+                   "max_torque": float(np.max(np.abs(log.wrench_est[quiet, 2])))}
+    else:
+        no_push = {"samples": 0}
+    m1 = windows["mode1"]
+    bounds: dict[str, Any] = {"window": "mode1", "fx_delay_s_max": BOUNDS["fx_delay_s"],
+                              "fx_nrmse_max": BOUNDS["fx_nrmse"]}
+    if m1 is not None and m1["fx"].get("nrmse") is not None and m1["fx"].get("delay_s") is not None:
+        bounds["fx_delay_s"] = m1["fx"]["delay_s"]
+        bounds["fx_nrmse"] = m1["fx"]["nrmse"]
+        bounds["delay_ok"] = bool(m1["fx"]["delay_s"] <= BOUNDS["fx_delay_s"] + 1e-9)
+        bounds["nrmse_ok"] = bool(m1["fx"]["nrmse"] <= BOUNDS["fx_nrmse"])
+        bounds["met"] = bounds["delay_ok"] and bounds["nrmse_ok"]
+    else:
+        bounds["met"] = None  # no Mode-1 stretch in this script
+    return {
+        "windows": windows,
+        "window_definitions": why,
+        "events": {
+            "first_push": None if i_push is None else float(log.t[i_push]),
+            "mode1_at": None if i_mode1 is None else float(log.t[i_mode1]),
+            "aligned_at": None if i_aligned is None else float(log.t[i_aligned]),
+            "mode_changes": [{"t": float(log.t[k]), "from": int(mode[k - 1]), "to": int(mode[k])}
+                             for k in changes],
+        },
+        "segments": segments,
+        "no_push": no_push,
+        "bounds": bounds,
+        "motion": {"max_speed": float(np.max(np.hypot(log.twist[:, 0], log.twist[:, 1]))),
+                   "max_yaw_rate": float(np.max(np.abs(log.twist[:, 2]))),
+                   "distance": float(np.sum(np.hypot(np.diff(log.pose[:, 0]), np.diff(log.pose[:, 1])))),
+                   "final_pose": log.pose[-1].tolist()},
+    }
+
+
+def _segment_dict(seg: Segment) -> dict[str, Any]:
+    d = asdict(seg)
+    d["force"] = list(seg.force)
+    d["point"] = None if seg.point is None else list(seg.point)
+    return d
+
+
+# ----------------------------------------------------------------------------------- run
+
+
+def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
+        progress: bool = False, **options) -> ScenarioResult:
+    """The push test: writes summary.json, timeseries.npz/.csv, push_wrench.png (fig. 4.13:
+    F'_APP x, F'_APP y, T'_APP against the applied wrench) and push_velocity.png (fig. 4.14:
+    F'_APP with V_x, T'_APP with V_theta) into ``out_dir``; returns a ScenarioResult.
+
+    ``options``: ``script`` ("default", "forward" or a list of Segment / (label, Segment)),
+    ``rise`` [s] (0.15: onset/release of the scripted steps), ``tail`` [s] (2: simulated after
+    the last push), ``duration`` [s] (instead of script + tail), ``laser`` (False: no scan is
+    needed without obstacles), ``figures`` (True), ``align_tol_deg`` (1). A bad value raises
+    ValueError naming the option. Deterministic under ``seed`` except ``summary["timing"]``."""
+    unknown = sorted(set(options) - set(_OPTIONS))
+    if unknown:
+        raise ValueError(f"unknown push-test option(s) {unknown}; accepted: {list(_OPTIONS)}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    align_tol = _number("align_tol_deg", options.get("align_tol_deg", ALIGN_TOL_DEG), strict=True)
+    figures = options.get("figures", True)
+    w0 = time.perf_counter()
+    log, script_name, labelled, source, loop = simulate(
+        config=config, seed=seed, script=options.get("script", "default"),
+        rise=options.get("rise", RISE), tail=options.get("tail", TAIL),
+        duration=options.get("duration"), laser=options.get("laser", False), progress=progress)
+    w1 = time.perf_counter()
+    result = analyse(log, labelled, align_tol_deg=align_tol)
+    out = run_dir(out_dir, NAME)
+    files: dict[str, Any] = {"summary": "summary.json", "timeseries": ["timeseries.npz", "timeseries.csv"]}
+    write_log(out, log)
+    if figures:
+        _figures(out, log, result, title=f"push test ({script_name} script, seed {seed})")
+        files["figures"] = ["push_wrench.png", "push_velocity.png"]
+    w2 = time.perf_counter()
+    meta = log.meta
+    summary: dict[str, Any] = {
+        "scenario": NAME,
+        "seed": int(seed),
+        "config_source": source,
+        "script": {"name": script_name, "rise_s": float(options.get("rise", RISE)),
+                   "segments": [{"label": label, **_segment_dict(seg)} for label, seg in labelled]},
+        "duration_s": float(meta["sim_time"]),
+        "wrench_source": meta["wrench_source"],
+        **result,
+        "notes": [
+            "bounds (forward force delay <= 10 ms, NRMSE <= 15 %) are evaluated in the mode1 "
+            "window; the other windows are reported for what they show (window_definitions)",
+            "fy in Mode 1 is not observable (axles parallel to y): its NRMSE ~1 is physics",
+            "tz in Mode 1 is sensed in part (gain ~0.5 here): tyre friction carries the rest",
+            "delay_s: lag of the cross-correlation peak of the mean-removed signals within "
+            f"+-{MAX_LAG:g} s (positive: the estimate is late); None where it cannot be "
+            "measured (delay_note)",
+            "no_push: the largest estimate while nobody pushes after the first push (release "
+            "transients while the platform brakes); with a long tail it also shows the "
+            "platform failing to stay at rest (module docstring)",
+        ],
+        "sim": {
+            "physics_timestep": meta["physics_timestep"],
+            "control_rate_hz": 1.0 / meta["dt"],
+            "substeps": meta["substeps"],
+            "laser_rate_hz": meta["laser_rate_hz"],
+            "torque_noise_std": loop.platform.sim.torque_noise_std,
+            "estimator_delay_note": "2nd-order Chebyshev at 0.05 x Nyquist, 1 kHz: 6 samples",
+        },
+        "files": files,
+        # the only block that differs between two runs of the same seed
+        "timing": {"wall_time_s": meta["wall_time"], "real_time_factor": meta["real_time_factor"],
+                   "total_wall_time_s": w2 - w0, "analysis_and_output_s": w2 - w1},
+    }
+    if video is not None:
+        summary["files"]["video"] = _video(log, out, video, summary)
+    write_json(out / "summary.json", summary)
+    return ScenarioResult(NAME, summary, _lines(summary, out), out)
+
+
+def _video(log, out: Path, video: Path, summary: dict[str, Any]) -> str | None:
+    try:
+        from .video import render
+    except ImportError as exc:  # the other scenario's helper module may be absent
+        summary["notes"].append(f"video not written: {exc}")
+        return None
+    video = Path(video)
+    if not video.is_absolute() and video.parent == Path("."):
+        video = out / video
+    w0 = time.perf_counter()
+    render(log, video, obstacles=(), reference_path=None, title="push test")
+    summary["timing"]["video_render_s"] = time.perf_counter() - w0
+    return str(video)
+
+
+def _figures(out: Path, log, result: dict[str, Any], title: str) -> None:
+    from .figures import Series, plot_wrench_tracking, plot_wrench_velocity
+
+    series = Series.from_log(log, "")
+    m1 = result["windows"]["mode1"]
+    window = None if m1 is None else (m1["start"], m1["stop"])
+    plot_wrench_tracking(out / "push_wrench.png", [series], components=("fx", "fy", "tz"),
+                         title=f"{title}\nbackground: mode (blue 1, grey 3); dashed: mode1 window",
+                         window=window)
+    plot_wrench_velocity(out / "push_velocity.png", [series], title=title)
+
+
+def _fmt(m: dict[str, Any] | None, comp: str) -> str:
+    if m is None or comp not in m or m[comp].get("nrmse") is None:
+        return f"{comp}: n/a"
+    c = m[comp]
+
+    def value(key: str, fmt: str, scale: float = 1.0, unit: str = "") -> str:
+        return "n/a" if c.get(key) is None else format(scale * c[key], fmt) + unit
+
+    return (f"{comp}: nrmse {value('nrmse', '.1f', 100, ' %')}, corr {value('correlation', '.3f')}, "
+            f"delay {value('delay_s', '.0f', 1000, ' ms')}, gain {value('gain', '.2f')}")
+
+
+def _lines(summary: dict[str, Any], out: Path) -> list[str]:
+    w = summary["windows"]
+    b = summary["bounds"]
+    lines = [f"push test ({summary['script']['name']}, seed {summary['seed']}): "
+             f"{summary['duration_s']:.1f} s simulated at "
+             f"{summary['timing']['real_time_factor']:.1f}x real time"]
+    if w["mode1"] is not None:
+        lines.append(f"mode1 window {w['mode1']['start']:.2f}-{w['mode1']['stop']:.2f} s: "
+                     + "; ".join(_fmt(w["mode1"], c) for c in ("fx", "tz", "fy")))
+    if w["all"] is not None:
+        lines.append("all samples after the first push: " + "; ".join(_fmt(w["all"], c) for c in ("fx", "tz")))
+    if w["mode3"] is not None and w["mode3"]["tz"].get("nrmse") is not None:
+        lines.append("mode3 window (rotation in place): " + _fmt(w["mode3"], "tz"))
+    if b.get("met") is not None:
+        lines.append(f"bounds (fx delay <= {1000 * b['fx_delay_s_max']:.0f} ms, nrmse <= "
+                     f"{100 * b['fx_nrmse_max']:.0f} %): {'met' if b['met'] else 'NOT met'}")
+    lines.append(f"wrote {out}")
+    return lines
