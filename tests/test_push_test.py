@@ -98,12 +98,9 @@ def test_a_push_ahead_from_rest_is_estimated_forward_then_close_to_the_truth(tmp
     assert np.max(log["twist"][window, 0]) < 0.4  # still slow: it has just set off
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "core: at the standstill the FSM's return to Mode 3 re-steers the offset wheels; their "
-    "steering-coupled spin enters eq. 4.3 (C_acc * wheel acceleration) as a platform "
-    "acceleration, the estimate exceeds C_tf and the FSM goes back to Mode 1; at rest the "
-    "residual twist (Supervisor zero_speed 1e-4) keeps swinging the steering set points, which "
-    "sustains the loop. Remove this marker when the core keeps the platform at rest."))
+# Found by this test: a return to Mode 3 at the standstill re-steered the offset wheels, whose
+# steering-coupled spin entered eq. 4.3 as platform acceleration. Fixed in the core (the coupled
+# spin is removed from the acceleration; a zero-twist deadband holds the wheels at rest).
 def test_left_alone_after_a_push_the_platform_stays_at_rest(tmp_path):
     r = push_test.run(tmp_path, seed=0, script="forward", tail=12.0, figures=False)
     log = np.load(tmp_path / "timeseries.npz")

@@ -41,6 +41,9 @@ double rolling_force_from_torque(const WheelGeometry& wheel, double torque) {
   return torque / (wheel.arm_side * wheel.arm);
 }
 
+// Smallest signed change between two angles [rad].
+double angle_step(double now, double before) { return std::remainder(now - before, 2.0 * 3.14159265358979323846); }
+
 // Eq. 4.4: a dead zone (not a shift) against the harmonic drive's residual torques.
 double dead_zone(double torque, double threshold) {
   return std::abs(torque) > threshold ? torque : 0.0;
@@ -76,6 +79,8 @@ void WrenchEstimator::reset() {
     accel_filter_[i].reset();
   }
   previous_speed_ = {};
+  previous_steer_ = {};
+  previous_rolling_ = {};
   has_previous_speed_ = false;
   skipped_time_ = 0.0;
   estimate_ = {};
@@ -90,8 +95,14 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
     const double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
-    const double raw_accel =
-        has_previous_speed_ ? (frame.wheel_speed[i] - previous_speed_[i]) / speed_dt : 0.0;
+    // The wheel's rolling speed that moves the platform: steering an offset wheel also spins it
+    // (its contact moves by -arm_side * L_arm * beta_dot along u), which accelerates nothing
+    // and must not enter eq. 4.3 as the platform's inertia.
+    const double rolling = frame.wheel_speed[i] + wheel.arm_side * wheel.arm *
+        (has_previous_speed_ ? angle_step(frame.steer_angle[i], previous_steer_[i]) / speed_dt : 0.0) /
+        geometry_.wheel_radius;
+    const double raw_accel = has_previous_speed_ ? (rolling - previous_rolling_[i]) / speed_dt : 0.0;
+    previous_rolling_[i] = rolling;
     const double accel = accel_filter_[i].step(raw_accel);
     // Eq. 4.3. The thesis's C_acc carries the arm's side: accelerating the platform makes the
     // ground push the wheel along its rolling direction, a torque arm_side * L_arm * f_i.
@@ -103,6 +114,7 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
     estimate_.rolling_force[i] = rolling_force_from_torque(wheel, net);
   }
   previous_speed_ = frame.wheel_speed;
+  previous_steer_ = frame.steer_angle;
   has_previous_speed_ = true;
   skipped_time_ = 0.0;
   estimate_.wrench = wrench_from_rolling_forces(geometry_, estimate_.rolling_force, frame.steer_angle);

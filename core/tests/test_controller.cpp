@@ -93,8 +93,9 @@ struct Robot {
   Geometry g;
   double c_acc;
   WheelArray steer;
-  WheelArray speed{};
+  WheelArray speed{};           // the part of the wheel speed that moves the platform
   WheelArray previous_speed{};
+  WheelArray coupling{};        // spin from steering: an offset contact rolls as it swings
 
   Robot(const ControllerParams& p, const WheelArray& initial_steer)
       : g(p.geometry), c_acc(p.estimator.c_acc), steer(initial_steer) {}
@@ -108,13 +109,17 @@ struct Robot {
       f.steer_torque[i] = side * g.wheels[i].arm * roll[i] + side * c_acc * accel;
     }
     f.steer_angle = steer;
-    f.wheel_speed = speed;
+    for (std::size_t i = 0; i < kNumWheels; ++i) f.wheel_speed[i] = speed[i] + coupling[i];
     return f;
   }
   // The wheels reach their commanded speed within a tick unless it takes more than
   // accel_limit [rad/s^2] (a real platform cannot brake at 25 g).
   double accel_limit = std::numeric_limits<double>::infinity();
   void follow(const Command& c) {
+    for (std::size_t i = 0; i < kNumWheels; ++i)  // contact velocity -arm_side*L_arm*beta_dot along u
+      coupling[i] = -g.wheels[i].arm_side * g.wheels[i].arm *
+                    std::remainder(c.wheels.steer_angle[i] - steer[i], 2.0 * 3.14159265358979323846) /
+                    (kDt * g.wheel_radius);
     steer = c.wheels.steer_angle;
     previous_speed = speed;
     for (std::size_t i = 0; i < kNumWheels; ++i) {

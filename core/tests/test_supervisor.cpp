@@ -108,11 +108,12 @@ TEST(Supervisor, ConstrainedIcrInTheAllowedRegion) {
 
 // is_zero: below zero_speed in both translation and rotation.
 TEST(Supervisor, IsZero) {
-  const Supervisor s(forceguide::azimut3_geometry(), params());  // zero_speed = 1e-4
+  const Supervisor s(forceguide::azimut3_geometry(), params());
+  const double z = params().zero_speed;
   EXPECT_TRUE(s.is_zero({}));
-  EXPECT_TRUE(s.is_zero({5e-5, -5e-5, 5e-5}));
-  EXPECT_FALSE(s.is_zero({2e-4, 0.0, 0.0}));
-  EXPECT_FALSE(s.is_zero({0.0, 0.0, -2e-4}));
+  EXPECT_TRUE(s.is_zero({0.5 * z, -0.5 * z, 0.5 * z}));
+  EXPECT_FALSE(s.is_zero({2 * z, 0.0, 0.0}));
+  EXPECT_FALSE(s.is_zero({0.0, 0.0, -2 * z}));
 }
 
 // Default orientations: Mode 1 all along x (0), Mode 2 all along y (+-pi/2), Mode 3 tangent to

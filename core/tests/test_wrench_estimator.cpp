@@ -435,3 +435,26 @@ TEST(WrenchEstimator, InvalidParamsThrowNamingTheField) {
   WrenchEstimatorParams ok;
   EXPECT_NO_THROW(ok.validate());
 }
+
+// Steering an offset wheel rolls its contact around the axis: a wheel spinning exactly with that
+// coupling (-arm_side * L_arm * beta_dot / r) accelerates no platform, so eq. 4.3 sees no
+// acceleration even though the steering rate and the spin change.
+TEST(WrenchEstimator, SteeringCoupledSpinIsNotPlatformAcceleration) {
+  const Geometry g = forceguide::azimut3_geometry();
+  WrenchEstimator est(g, WrenchEstimatorParams{});
+  const double dt = 1e-3;
+  for (int n = 0; n < 400; ++n) {
+    const double t = n * dt, rate = 2.0 * std::sin(6.0 * t);  // steering back and forth
+    WheelArray beta{}, spin{};
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      beta[i] = (1.0 - std::cos(6.0 * t)) / 3.0;  // the integral of rate
+      spin[i] = -g.wheels[i].arm_side * g.wheels[i].arm * rate / g.wheel_radius;
+    }
+    const WrenchEstimate e = est.step(frame_of({}, beta, spin), dt);
+    // Uncorrected, the spin's derivative would read up to 12 L_arm / r = 13.5 rad/s^2; what is
+    // left is the finite difference's half-sample offset (< 1 %), once past the first samples
+    // (the first difference has no predecessor).
+    if (n < 30) continue;
+    for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(e.wheel_accel[i], 0.0, 0.135) << n;
+  }
+}

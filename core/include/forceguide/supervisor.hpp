@@ -14,7 +14,10 @@ struct SupervisorParams {
   double mode1_min_turn_radius = 0.5;
   /// Mode 2: the ICR on the longitudinal axis at |x| >= this [m] (thesis: not given).
   double mode2_min_turn_radius = 0.5;
-  double zero_speed = 1e-4;      ///< |v| [m/s] and |wz| [rad/s] below which the twist is zero.
+  /// |v| [m/s] and |wz| [rad/s] below which the twist is zero and the wheels hold the mode's
+  /// default orientation: a deadband, so that a vanishing twist cannot swing the steering
+  /// set points (the ICR of a tiny twist can lie anywhere) (not given).
+  double zero_speed = 0.005;
 
   void validate() const;
 };

@@ -65,6 +65,8 @@ class WrenchEstimator {
   std::array<Biquad, kNumWheels> torque_filter_{};
   std::array<Biquad, kNumWheels> accel_filter_{};
   WheelArray previous_speed_{};
+  WheelArray previous_steer_{};
+  WheelArray previous_rolling_{};  ///< wheel speed less the steering-coupled spin [rad/s]
   bool has_previous_speed_ = false;
   double skipped_time_ = 0.0;  ///< time of rejected samples since previous_speed_ [s]
   WrenchEstimate estimate_{};

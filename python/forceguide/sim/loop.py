@@ -32,6 +32,7 @@ the closed loop with the Controller and a 10 Hz laser 30x real time (:func:`meas
 from __future__ import annotations
 
 import math
+import struct
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -170,9 +171,17 @@ class SimLoop:
     def run(self, duration: float, stop: Callable[["SimLoop"], bool] | None = None) -> SimLog:
         """Run for ``duration`` seconds of simulated time (or until ``stop(loop)`` is true,
         checked every tick) from the current state; returns the log of this run."""
+        import mujoco
+
         n = int(round(duration / self.dt))
         ncol = len(_COLS)
-        rows = np.zeros((n, ncol + 4 * len(_WHEEL_COLS)))
+        width = ncol + 4 * len(_WHEEL_COLS)
+        rows = np.zeros((n, width))
+        # one row per tick written straight into ``rows``'s memory: struct.pack_into converts
+        # the Python numbers to float64 exactly as a numpy row assignment does, at half the cost
+        pack_row = struct.Struct(f"{width}d").pack_into
+        row_buffer = memoryview(rows).cast("B") if n else None
+        row_bytes = 8 * width
         laser = self.laser
         n_scan_max = 0 if laser is None else int(math.ceil(duration / laser.period)) + 1
         scan_t = np.zeros(n_scan_max)
@@ -181,6 +190,16 @@ class SimLoop:
         n_scan = 0
         platform, controller, frame, person = self.platform, self.controller, self.frame, self.person
         d = platform.data
+        m = platform.model
+        mj_step = mujoco.mj_step
+        update_controls = platform._update_controls
+        sense = platform.sense
+        command = platform._command
+        true_wrench = platform.true_wrench
+        in_collision = platform.in_collision
+        set_push = platform.set_push
+        on_scan = self.on_scan
+        qpos, qvel = d.qpos, d.qvel
         dt, substeps = self.dt, self.substeps
         has_obstacles = platform.obstacle_geoms.size > 0
         scan_period = laser.period if laser else math.inf
@@ -188,7 +207,16 @@ class SimLoop:
         tick0 = self.tick
         current_push = platform.push
         use_truth = self.wrench_source == "truth"
+        step = controller.step_with_wrench if use_truth else controller.step
         truth = _core_wrench()
+        core_command = type(truth).__module__  # the core's Command is read through cached views
+        command_type = None
+        last_cmd = None
+        no_push = (0.0, 0.0, 0.0)
+        wt = true_wrench() if current_push is not None else no_push
+        atan2, cos, sin = math.atan2, math.cos, math.sin
+        # the state at the start: does the robot touch an obstacle? (then after every step)
+        self.collision = collided = has_obstacles and in_collision()
         wall0 = time.perf_counter()
         k = 0
         for k in range(n):
@@ -198,8 +226,11 @@ class SimLoop:
             if person is not None:
                 push = person(t, self)
                 if push is not current_push:
-                    platform.set_push(push)
+                    set_push(push)
                     current_push = push
+                wt = true_wrench() if current_push is not None else no_push
+            elif current_push is not None and not platform._push_in_robot:
+                wt = true_wrench()  # a world-frame push turns with the robot
             # 2. the laser
             if t + 1e-9 >= next_scan:
                 ranges = laser.scan()
@@ -211,49 +242,63 @@ class SimLoop:
                 n_scan += 1
                 next_scan += scan_period
                 self._next_scan = next_scan
-                if self.on_scan is not None:
-                    self.on_scan(t, ranges, self)
+                if on_scan is not None:
+                    on_scan(t, ranges, self)
             # 3.-4. sense, control, actuate
-            torque, angle, speed = platform.sense()
+            torque, angle, speed = sense()
             frame.steer_torque = torque
             frame.steer_angle = angle
             frame.wheel_speed = speed
             if use_truth:
-                wt = platform.true_wrench() if current_push is not None else (0.0, 0.0, 0.0)
                 truth.fx, truth.fy, truth.tz = wt
-                cmd = controller.step_with_wrench(frame, truth, dt)
+                cmd = step(frame, truth, dt)
             else:
-                cmd = controller.step(frame, dt)
+                cmd = step(frame, dt)
             self.command = cmd
-            wc = cmd.wheels
-            cmd_steer, cmd_speed = wc.steer_angle.tolist(), wc.wheel_speed.tolist()
-            platform.apply_command(steer_angle=cmd_steer, wheel_speed=cmd_speed)
+            if cmd is not last_cmd:
+                # The core's Controller returns its own Command, overwritten in place by every
+                # step: its fields (and the numpy views on its wheel arrays) are read through
+                # objects fetched once. Anything else is read afresh every tick.
+                last_cmd = cmd
+                command_type = type(cmd)
+                if command_type.__module__ == core_command and command_type.__name__ == "Command":
+                    wc = cmd.wheels
+                    steer_view, speed_view = wc.steer_angle, wc.wheel_speed
+                    est, tw, ut, od = cmd.estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
+                else:
+                    last_cmd = None
+            if last_cmd is None:
+                wc = cmd.wheels
+                steer_view, speed_view = wc.steer_angle, wc.wheel_speed
+                est, tw, ut, od = cmd.estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
+            cmd_steer, cmd_speed = steer_view.tolist(), speed_view.tolist()
+            command(cmd_steer, cmd_speed)
             # 5. log
-            q, v = d.qpos, d.qvel
             # yaw from the quaternion of the state at t (xmat is one step older); the twist in
             # the robot frame by the heading alone (the platform stays level to ~1e-3 rad)
-            qw, qx, qy, qz = q[3:7].tolist()
-            yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-            c, s = math.cos(yaw), math.sin(yaw)
-            vx, vy, _, _, _, wz = v[0:6].tolist()
-            est = cmd.estimate.wrench
-            tw, ut, od = cmd.twist, cmd.user_twist, cmd.odometry
-            wt = platform.true_wrench() if current_push is not None else (0.0, 0.0, 0.0)
-            x, y = q[0:2].tolist()
-            rows[k] = [t, x, y, yaw, c * vx + s * vy, -s * vx + c * vy, wz,
-                       wt[0], wt[1], wt[2], est.fx, est.fy, est.tz, int(cmd.mode),
-                       tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
-                       cmd.status, cmd.faults,
-                       has_obstacles and platform.in_collision()] + torque + angle + speed \
-                + cmd_steer + cmd_speed
+            x, y, _, qw, qx, qy, qz = qpos[0:7].tolist()
+            yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+            c, s = cos(yaw), sin(yaw)
+            vx, vy, _, _, _, wz = qvel[0:6].tolist()
+            pack_row(row_buffer, k * row_bytes,
+                     t, x, y, yaw, c * vx + s * vy, -s * vx + c * vy, wz,
+                     wt[0], wt[1], wt[2], est.fx, est.fy, est.tz, int(cmd.mode),
+                     tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
+                     cmd.status, cmd.faults, collided,
+                     *torque, *angle, *speed, *cmd_steer, *cmd_speed)
             # 6. physics
-            platform.step(substeps)
+            for _ in range(substeps):
+                update_controls()
+                mj_step(m, d)
+            if has_obstacles:
+                self.collision = collided = in_collision()
             if stop is not None and stop(self):
                 k += 1
                 break
         else:
             k = n
         wall = time.perf_counter() - wall0
+        del row_buffer  # release the export of rows's memory
         self.tick = tick0 + k
         self.t = self.tick * dt
         rows = rows[:k]

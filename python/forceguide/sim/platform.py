@@ -42,6 +42,8 @@ from .model import Obstacle, PlatformSpec, SimParams, build_mjcf, obstacle_names
 __all__ = ["Platform", "Push", "Contact"]
 
 _NOISE_BLOCK = 4096  # torque-noise rows drawn per refill: the same sequence, fewer calls
+_isfinite = math.isfinite
+_sqrt = math.sqrt
 
 
 @dataclass(frozen=True)
@@ -73,9 +75,15 @@ class Contact:
 def _vec3(v: Sequence[float] | None, default: Sequence[float]) -> list[float]:
     if v is None:
         return [float(x) for x in default]
-    if type(v) in (tuple, list) and len(v) in (2, 3):  # the per-tick path: no numpy
-        out = [float(x) for x in v] + ([0.0] if len(v) == 2 else [])
-        if all(math.isfinite(x) for x in out):
+    if type(v) is tuple or type(v) is list:  # the per-tick path: no numpy
+        n = len(v)
+        if n == 3:
+            out = [float(v[0]), float(v[1]), float(v[2])]
+        elif n == 2:
+            out = [float(v[0]), float(v[1]), 0.0]
+        else:
+            out = None
+        if out is not None and _isfinite(out[0]) and _isfinite(out[1]) and _isfinite(out[2]):
             return out
     a = np.asarray(v, dtype=float).ravel()
     if a.size == 2:
@@ -83,6 +91,14 @@ def _vec3(v: Sequence[float] | None, default: Sequence[float]) -> list[float]:
     if a.size != 3 or not np.all(np.isfinite(a)):
         raise ValueError(f"expected a finite 2- or 3-vector, got {v!r}")
     return a.tolist()
+
+
+def _four(v: Any, name: str) -> list:
+    """Four per-wheel values as a list (numpy arrays through tolist)."""
+    out = v.tolist() if hasattr(v, "tolist") else list(v)
+    if len(out) != 4:
+        raise ValueError(f"{name}: expected 4 values (one per wheel), got {len(out)}")
+    return out
 
 
 class _Gather:
@@ -148,6 +164,8 @@ class Platform:
         self.p_site = m.site("P").id
         self._com_local = m.body_ipos[self.chassis_id].tolist()  # chassis CoM, robot frame
         self._handle = m.site_pos[self.handle_site].tolist()     # default push point
+        # the default push point's arm from the CoM, as set_push computes it for a given point
+        self._handle_arm = [p - c for p, c in zip(self._handle, self._com_local)]
         self._contact_sites = [m.site(f"contact{i}").id for i in range(4)]
         self._wheel_bodies = np.array([m.body(f"wheel{i}").id for i in range(4)])
         # Per-wheel constants, from the same spec as the model.
@@ -160,6 +178,10 @@ class Platform:
         self._dea_k = m.actuator_gainprm[0:4, 0].tolist()
         self._dea_b = m.actuator_biasprm[0:4, 0:3].tolist()
         self._dea_lim = m.actuator_forcerange[0:4].tolist()
+        # the same numbers, column by column, for the per-step code
+        self._dea_b0, self._dea_b1, self._dea_b2 = (list(col) for col in zip(*self._dea_b))
+        self._dea_lo = [lim[0] for lim in self._dea_lim]
+        self._dea_hi = [lim[1] for lim in self._dea_lim]
         h = self.timestep
         self._v_max, self._a_max = s.steer_rate_limit, s.steer_accel_limit
         tau = s.setpoint_time_constant
@@ -186,6 +208,9 @@ class Platform:
         self._ctrl_drive = d.ctrl[4:8]
         self._xmat_chassis = d.xmat[self.chassis_id]
         self._xfrc_chassis = d.xfrc_applied[self.chassis_id]
+        self._quat = d.qpos[3:7]
+        self._qvel6 = d.qvel[0:6]
+        self._act_force4 = d.actuator_force[0:4]
         self._bias = [float(b) for b in s.torque_bias]
         self._noise_std = float(s.torque_noise_std)
         self._initial_pose = tuple(float(v) for v in pose)
@@ -274,21 +299,36 @@ class Platform:
         if wheels is not None:
             steer_angle, wheel_speed = wheels.steer_angle, wheels.wheel_speed
         if steer_angle is not None:
-            target = [min(max(b, lo), hi) for b, lo, hi in
-                      zip(steer_angle.tolist() if hasattr(steer_angle, "tolist") else steer_angle,
-                          self._steer_lo, self._steer_hi)]
+            steer_angle = _four(steer_angle, "steer_angle")
+        if wheel_speed is not None:
+            wheel_speed = [float(w) for w in _four(wheel_speed, "wheel_speed")]
+        self._command(steer_angle, wheel_speed)
+
+    def _command(self, steer: list[float] | None, speed: list[float] | None) -> None:
+        """apply_command's work, on lists of four floats (the loop's per-tick path)."""
+        if steer is not None:
+            # min(max(b, lo), hi), written out (the same result, NaN included)
+            lo, hi = self._steer_lo, self._steer_hi
+            b0, b1, b2, b3 = steer
+            l0, l1, l2, l3 = lo
+            h0, h1, h2, h3 = hi
+            b0 = l0 if l0 > b0 else b0
+            b1 = l1 if l1 > b1 else b1
+            b2 = l2 if l2 > b2 else b2
+            b3 = l3 if l3 > b3 else b3
+            target = [h0 if h0 < b0 else b0, h1 if h1 < b1 else b1,
+                      h2 if h2 < b2 else b2, h3 if h3 < b3 else b3]
             if target != self._target_cmd:
                 self._target_cmd = target
                 if not self._drive_filtered:
                     self._target = target
                 self._steering = True
-        if wheel_speed is not None:
-            self._w_target = [float(w) for w in
-                              (wheel_speed.tolist() if hasattr(wheel_speed, "tolist") else wheel_speed)]
+        if speed is not None:
+            self._w_target = speed
             if not self._drive_filtered:
-                self._w_cmd = self._w_target
+                self._w_cmd = speed
                 if not self._steering:
-                    self._ctrl_drive[:] = self._w_cmd
+                    self._ctrl_drive[:] = speed
 
     def body_point(self, world_point: Sequence[float]) -> np.ndarray:
         """A world point expressed in the robot frame (for :class:`Push`'s ``point``) [m]."""
@@ -304,12 +344,18 @@ class Platform:
         if push is not None:
             if push.frame not in ("robot", "world"):
                 raise ValueError(f"Push.frame must be 'robot' or 'world', got {push.frame!r}")
-            self._push_f = _vec3(push.force, (0, 0, 0))
-            self._push_t = _vec3(push.torque, (0, 0, 0))
-            self._push_p = _vec3(push.point, self._handle)
-            self._push_arm = [p - c for p, c in zip(self._push_p, self._com_local)]
-            self._push_in_robot = push.frame == "robot"
-            if not (any(self._push_f) or any(self._push_t)):
+            f = self._push_f = _vec3(push.force, (0, 0, 0))
+            t = self._push_t = _vec3(push.torque, (0, 0, 0))
+            if push.point is None:  # the handle: its arm is computed once
+                p = self._push_p = self._handle
+                self._push_arm = self._handle_arm
+            else:
+                p = self._push_p = _vec3(push.point, self._handle)
+                self._push_arm = [p - c for p, c in zip(p, self._com_local)]
+            self._push_in_robot = in_robot = push.frame == "robot"
+            # a robot-frame push's wrench at P does not depend on the state: once per push
+            self._push_wrench = (f[0], f[1], t[2] + p[0] * f[1] - p[1] * f[0]) if in_robot else None
+            if not (f[0] or f[1] or f[2] or t[0] or t[1] or t[2]):
                 push = None
         self._push = push
         if push is None:
@@ -331,25 +377,45 @@ class Platform:
         at one instant (a mismatch would add a spurious K v h: 1.6 N m at 2 rad/s)."""
         h, vmax, a = self.timestep, self._v_max, self._a_max
         ah = a * h
+        nah = -ah
+        a2 = 2.0 * a
+        dk = self._d_over_k
+        implicit = self._implicit_spring
         ctrl = [0.0] * 4
         moving = False
         ref, ref_dot, target = self._ref, self._ref_dot, self._target
-        for i in range(4):
-            err = target[i] - ref[i]
+        # min(...) and max(...) below are written out as comparisons (the same results)
+        for i in (0, 1, 2, 3):
+            r = ref[i]
+            tg = target[i]
+            err = tg - r
             mag = abs(err)
-            v_des = min(vmax, math.sqrt(2.0 * a * mag), mag / h)
+            v_des = vmax
+            x = _sqrt(a2 * mag)
+            if x < v_des:
+                v_des = x
+            x = mag / h
+            if x < v_des:
+                v_des = x
             if err < 0.0:
                 v_des = -v_des
             v0 = ref_dot[i]
-            v = v0 + min(max(v_des - v0, -ah), ah)
+            x = v_des - v0
+            if nah > x:
+                x = nah
+            if ah < x:
+                x = ah
+            v = v0 + x
             if abs(v) * h > mag:  # would pass the target: land on it
                 v = err / h
-                nxt = target[i]
+                nxt = tg
             else:
-                nxt = ref[i] + v * h
-            ctrl[i] = (nxt if self._implicit_spring else ref[i]) + self._d_over_k * v
-            ref[i], ref_dot[i] = nxt, v
-            moving = moving or v != 0.0 or err != 0.0
+                nxt = r + v * h
+            ctrl[i] = (nxt if implicit else r) + dk * v
+            ref[i] = nxt
+            ref_dot[i] = v
+            if not moving and (v != 0.0 or err != 0.0):
+                moving = True
         self._ctrl_dea[:] = ctrl
         self._steering = moving
         if not moving:
@@ -358,11 +424,12 @@ class Platform:
 
     def _update_controls(self) -> None:
         """Before each physics step: the drive's lag, the DEA set points, the push."""
-        d = self.data
         if self._drive_filtered:
             alpha = self._drive_alpha
-            self._w_cmd = [w + alpha * (t - w) for w, t in zip(self._w_cmd, self._w_target)]
-            drive = self._w_cmd
+            w0, w1, w2, w3 = self._w_cmd
+            t0, t1, t2, t3 = self._w_target
+            self._w_cmd = drive = [w0 + alpha * (t0 - w0), w1 + alpha * (t1 - w1),
+                                   w2 + alpha * (t2 - w2), w3 + alpha * (t3 - w3)]
             if self._target != self._target_cmd:
                 # the same lag on the steering targets keeps the set points consistent
                 self._target = [b + alpha * (c - b) if abs(c - b) > 1e-9 else c
@@ -375,10 +442,12 @@ class Platform:
             if self.sim.steer_coupling_compensation:
                 # rolling radius: wheel centre to the middle of the tyre's soft penetration
                 # (where MuJoCo measures slip); the floor is z = 0
-                zc = self._z_wheel.tolist()
+                z0, z1, z2, z3 = self._z_wheel.tolist()
                 r0 = self._radius
-                drive = [w - s * vi / (0.5 * (z + r0))
-                         for w, s, vi, z in zip(self._w_cmd, self._arm_signed, v, zc)]
+                w0, w1, w2, w3 = self._w_cmd
+                s0, s1, s2, s3 = self._arm_signed
+                drive = [w0 - s0 * v[0] / (0.5 * (z0 + r0)), w1 - s1 * v[1] / (0.5 * (z1 + r0)),
+                         w2 - s2 * v[2] / (0.5 * (z2 + r0)), w3 - s3 * v[3] / (0.5 * (z3 + r0))]
             else:
                 drive = self._w_cmd
         elif self._drive_dirty:
@@ -388,37 +457,48 @@ class Platform:
             self._ctrl_drive[:] = drive
         if self._push is not None:
             # xfrc_applied: force and torque at the chassis's centre of mass, world frame.
-            rot = self._xmat_chassis.tolist()
-            f, t = self._push_f, self._push_t
-            if self._push_in_robot:
-                f, t = _mat_vec(rot, f), _mat_vec(rot, t)
-            arm = _mat_vec(rot, self._push_arm)  # from the CoM to the hand, world
+            r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._xmat_chassis.tolist()
+            fx, fy, fz = self._push_f
+            tx, ty, tz = self._push_t
+            if self._push_in_robot:  # R f, R t (as _mat_vec)
+                fx, fy, fz = (r0 * fx + r1 * fy + r2 * fz, r3 * fx + r4 * fy + r5 * fz,
+                              r6 * fx + r7 * fy + r8 * fz)
+                tx, ty, tz = (r0 * tx + r1 * ty + r2 * tz, r3 * tx + r4 * ty + r5 * tz,
+                              r6 * tx + r7 * ty + r8 * tz)
+            ax, ay, az = self._push_arm  # from the CoM to the hand, world: R arm
+            ax, ay, az = (r0 * ax + r1 * ay + r2 * az, r3 * ax + r4 * ay + r5 * az,
+                          r6 * ax + r7 * ay + r8 * az)
             self._xfrc_chassis[:] = (
-                f[0], f[1], f[2],
-                t[0] + arm[1] * f[2] - arm[2] * f[1],
-                t[1] + arm[2] * f[0] - arm[0] * f[2],
-                t[2] + arm[0] * f[1] - arm[1] * f[0])
+                fx, fy, fz,
+                tx + ay * fz - az * fy,
+                ty + az * fx - ax * fz,
+                tz + ax * fy - ay * fx)
 
     def step(self, n: int = 1) -> None:
         """Advance n physics steps (each refreshes the set points and the push)."""
-        mj, m, d = self._mj, self.model, self.data
+        mj_step, m, d, update = self._mj.mj_step, self.model, self.data, self._update_controls
         for _ in range(n):
-            self._update_controls()
-            mj.mj_step(m, d)
+            update()
+            mj_step(m, d)
 
     # ---------------------------------------------------------------------------- sensing
 
     def _torque_list(self) -> list[float]:
         if not self._implicit_spring:
-            return self.data.actuator_force[0:4].tolist()
-        ctrl = self._ctrl_dea.tolist()
-        q = self._q_steer.tolist()
-        qd = self._v_steer.tolist()
-        out = [k * c + b[0] + b[1] * x + b[2] * v
-               for k, c, b, x, v in zip(self._dea_k, ctrl, self._dea_b, q, qd)]
-        for i, (lo, hi) in enumerate(self._dea_lim):
-            if not lo <= out[i] <= hi:
-                out[i] = min(max(out[i], lo), hi)
+            return self._act_force4.tolist()
+        c0, c1, c2, c3 = self._ctrl_dea.tolist()
+        q0, q1, q2, q3 = self._q_steer.tolist()
+        v0, v1, v2, v3 = self._v_steer.tolist()
+        k, b0, b1, b2 = self._dea_k, self._dea_b0, self._dea_b1, self._dea_b2
+        out = [k[0] * c0 + b0[0] + b1[0] * q0 + b2[0] * v0,
+               k[1] * c1 + b0[1] + b1[1] * q1 + b2[1] * v1,
+               k[2] * c2 + b0[2] + b1[2] * q2 + b2[2] * v2,
+               k[3] * c3 + b0[3] + b1[3] * q3 + b2[3] * v3]
+        lo, hi = self._dea_lo, self._dea_hi
+        for i in (0, 1, 2, 3):
+            x = out[i]
+            if not lo[i] <= x <= hi[i]:
+                out[i] = min(max(x, lo[i]), hi[i])
         return out
 
     def steer_actuator_torque(self) -> np.ndarray:
@@ -434,15 +514,17 @@ class Platform:
         return np.array(self._torque_list())
 
     def _sensed_torque(self) -> list[float]:
-        torque = self._torque_list()
+        t0, t1, t2, t3 = self._torque_list()
+        b = self._bias
         if self._noise_std > 0.0:
-            if self._noise_k >= len(self._noise):
+            k = self._noise_k
+            if k >= len(self._noise):
                 self._noise = self.rng.normal(0.0, self._noise_std, size=(_NOISE_BLOCK, 4)).tolist()
-                self._noise_k = 0
-            n = self._noise[self._noise_k]
-            self._noise_k += 1
-            return [t + b + e for t, b, e in zip(torque, self._bias, n)]
-        return [t + b for t, b in zip(torque, self._bias)]
+                k = 0
+            e = self._noise[k]
+            self._noise_k = k + 1
+            return [t0 + b[0] + e[0], t1 + b[1] + e[1], t2 + b[2] + e[2], t3 + b[3] + e[3]]
+        return [t0 + b[0], t1 + b[1], t2 + b[2], t3 + b[3]]
 
     def sense(self) -> tuple[list[float], list[float], list[float]]:
         """(steer_torque, steer_angle, wheel_speed) as lists of four: one sensor sample (the
@@ -484,10 +566,11 @@ class Platform:
         orientation the next physics step uses."""
         if self._push is None:
             return (0.0, 0.0, 0.0)
+        if self._push_wrench is not None:  # a robot-frame push: computed by set_push
+            return self._push_wrench
         f, t, p = self._push_f, self._push_t, self._push_p
-        if not self._push_in_robot:
-            rot = self._xmat_chassis.tolist()
-            f, t = _mat_t_vec(rot, f), _mat_t_vec(rot, t)
+        rot = self._xmat_chassis.tolist()
+        f, t = _mat_t_vec(rot, f), _mat_t_vec(rot, t)
         return (f[0], f[1], t[2] + p[0] * f[1] - p[1] * f[0])
 
     def _rotation(self) -> np.ndarray:
@@ -506,11 +589,11 @@ class Platform:
         """True twist of P in the robot frame: (vx, vy, wz) [m/s, m/s, rad/s]."""
         # Free joint: qvel[0:3] is the linear velocity of the body origin (P) in the world,
         # qvel[3:6] the angular velocity in the body frame. R^T v with R from the quaternion.
-        w, x, y, z = self.data.qpos[3:7].tolist()
-        vx, vy, vz, _, _, wz = self.data.qvel[0:6].tolist()
+        w, x, y, z = self._quat.tolist()
+        vx, vy, vz, _, _, wz = self._qvel6.tolist()
         bx = (1 - 2 * (y * y + z * z)) * vx + 2 * (x * y + w * z) * vy + 2 * (x * z - w * y) * vz
         by = 2 * (x * y - w * z) * vx + (1 - 2 * (x * x + z * z)) * vy + 2 * (y * z + w * x) * vz
-        return np.array([bx, by, wz])
+        return np.array((bx, by, wz))
 
     def world_velocity(self) -> np.ndarray:
         """(vx, vy) of P in the world and the yaw rate [m/s, m/s, rad/s]."""
@@ -537,13 +620,17 @@ class Platform:
         if n == 0 or self.obstacle_geoms.size == 0:
             return False
         contact = d.contact
-        g1, g2 = contact.geom1[:n].tolist(), contact.geom2[:n].tolist()
+        g1 = contact.geom1.tolist()
         floor = self._floor
         # By the collision filter every contact is tyre-floor or robot-obstacle: look closer
-        # only at contacts that do not involve the floor.
+        # only at contacts that do not involve the floor (usually none: geom2 is not even read).
+        if g1.count(floor) == n:
+            return False
+        g2 = contact.geom2.tolist()
+        is_robot, is_obstacle = self._is_robot, self._is_obstacle
         for a, b in zip(g1, g2):
-            if a != floor and b != floor and ((self._is_robot[a] and self._is_obstacle[b]) or
-                                              (self._is_robot[b] and self._is_obstacle[a])):
+            if a != floor and b != floor and ((is_robot[a] and is_obstacle[b]) or
+                                              (is_robot[b] and is_obstacle[a])):
                 return True
         return False
 
