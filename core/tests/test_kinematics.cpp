@@ -5,6 +5,8 @@
 // ICR (-vy/wz, vx/wz). Expectations below come from these facts, with B_i computed here.
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -59,15 +61,7 @@ void expect_rolls_without_slip(const Geometry& g, const Twist& t, const WheelCom
   }
 }
 
-template <class F>
-void expect_invalid(F&& make, const std::string& field) {
-  try {
-    make();
-    ADD_FAILURE() << "no exception; expected one naming " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using forceguide::testing::expect_invalid;
 
 }  // namespace
 

@@ -4,6 +4,8 @@
 // re-orient (section 4.4).
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -28,15 +30,7 @@ ModeSelectorParams params() {
   return p;
 }
 
-template <class F>
-void expect_invalid(F&& make, const std::string& field) {
-  try {
-    make();
-    ADD_FAILURE() << "no exception; expected one naming " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using forceguide::testing::expect_invalid;
 
 }  // namespace
 

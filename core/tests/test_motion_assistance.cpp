@@ -4,6 +4,8 @@
 // zero-order hold those are exact at every sample, whatever dt.
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -31,15 +33,7 @@ double closed_form(double F, double M, double D, double t) {
   return D == 0.0 ? F * t / M : F / D * (1.0 - std::exp(-D * t / M));
 }
 
-template <class F>
-void expect_invalid(F&& make, const std::string& field) {
-  try {
-    make();
-    ADD_FAILURE() << "no exception; expected one naming " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using forceguide::testing::expect_invalid;
 
 }  // namespace
 

@@ -5,6 +5,8 @@
 // arc length is rho gamma / sin(gamma). A point at arc length s is (sin(ks)/k, (1 - cos ks)/k).
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -35,15 +37,7 @@ double arc_coordinate(double k, const Vec2& q) {
   return std::atan2(k * q.x, 1.0 - k * q.y) / k;
 }
 
-template <class F>
-void expect_invalid(F&& make, const std::string& field) {
-  try {
-    make();
-    ADD_FAILURE() << "no exception; expected one naming " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using forceguide::testing::expect_invalid;
 
 // Checks every geometric property of a goal and its path against the closed forms.
 void check_goal(const PushIntentParams& p, const Wrench& w) {

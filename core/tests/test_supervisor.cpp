@@ -4,6 +4,8 @@
 // the default wheel orientation of each mode.
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -31,15 +33,7 @@ SupervisorParams params() {
   return p;
 }
 
-template <class F>
-void expect_invalid(F&& make, const std::string& field) {
-  try {
-    make();
-    ADD_FAILURE() << "no exception; expected one naming " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using forceguide::testing::expect_invalid;
 
 }  // namespace
 

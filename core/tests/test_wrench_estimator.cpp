@@ -8,6 +8,8 @@
 // statics, and compare the estimate with the wrench from the chassis statics.
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -71,15 +73,7 @@ Frame frame_of(const WheelArray& tau, const WheelArray& beta, const WheelArray& 
   return f;
 }
 
-template <class F>
-void expect_invalid(F&& make, const std::string& field) {
-  try {
-    make();
-    ADD_FAILURE() << "no exception; expected one naming " << field;
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
-  }
-}
+using forceguide::testing::expect_invalid;
 
 }  // namespace
 
