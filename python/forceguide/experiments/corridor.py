@@ -245,6 +245,7 @@ class _Monitor:
         self.obstacle_ids = [int(g) for g, n in zip(p.obstacle_geoms, names) if not n.startswith("wall")]
         self.wall_ids = [int(g) for g, n in zip(p.obstacle_geoms, names) if n.startswith("wall")]
         self.robot_ids = [int(g) for g in p.robot_geoms]
+        self._qpos = p.data.qpos
         self.every = max(1, int(clearance_every))
         self.count = 0
         self.outcome: str | None = None
@@ -258,11 +259,13 @@ class _Monitor:
         self.sample()
 
     def _distance(self, geoms: Sequence[int]) -> float:
-        mj, m, d = self._mj, self.platform.model, self.platform.data
+        distance, m, d = self._mj.mj_geomDistance, self.platform.model, self.platform.data
         best = 10.0
         for a in self.robot_ids:
             for b in geoms:
-                best = min(best, mj.mj_geomDistance(m, d, a, b, best, None))
+                x = distance(m, d, a, b, best, None)
+                if x < best:  # min(best, x)
+                    best = x
         return best
 
     def sample(self) -> None:
@@ -279,7 +282,8 @@ class _Monitor:
     def __call__(self, loop) -> bool:
         p = self.platform
         self.count += 1
-        if p.in_collision():
+        # the loop has just called p.in_collision() on this state (SimLoop.collision)
+        if loop.collision:
             # The contacts of the step just taken: detected at the state of tick time loop.t.
             self.sample()
             contacts = p.obstacle_contacts()
@@ -297,7 +301,7 @@ class _Monitor:
         if self.count % self.every == 0:
             self.sample()
         t_now = loop.t + loop.dt
-        if float(p.data.qpos[0]) >= self.end_x:
+        if self._qpos.item(0) >= self.end_x:
             self.sample()
             self.outcome, self.t_outcome = "reached_end", t_now
             return True

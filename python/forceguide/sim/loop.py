@@ -26,8 +26,16 @@ delay, which is part of the measured delay, not an artefact to subtract.
 Determinism: MuJoCo is deterministic; all randomness comes from one ``numpy.random.SeedSequence``
 (seed) spawned into the torque noise, the laser noise and the person's generator.
 
-Speed (this machine, one core): the bare model 114k steps/s, ``Platform.step`` 97k steps/s,
-the closed loop with the Controller and a 10 Hz laser 30x real time (:func:`measure_speed`).
+Speed (this machine, one core, best of several runs: its speed varies by up to 1.5x): the bare
+model 115k steps/s, ``Platform.step`` 100k steps/s, the closed loop with the Controller and a
+10 Hz laser 40x real time (:func:`measure_speed`). In the corridor (obstacles, walls, shared
+control) a tick costs ~45-50 us, ~20x: Controller.step with its planner (11-23 us a tick on
+average) and mj_step with the obstacles' contacts (~13 us) take more than half of it, which caps
+the loop at ~35x whatever the Python costs. The per-tick Python is kept to plain floats: cached
+views into MjData and into the core's Command (which the Controller overwrites in place), one
+``struct.pack_into`` per log row, the true wrench of a robot-frame push computed once per push,
+and one collision check per physics state (``SimLoop.collision``, which a ``stop`` callback can
+read instead of checking again).
 """
 from __future__ import annotations
 
@@ -161,6 +169,9 @@ class SimLoop:
             person.reset(self.person_rng)
         self.frame = fg.Frame()
         self.command = None
+        #: whether a robot geom touches an obstacle in the current state (Platform.in_collision,
+        #: refreshed after every tick's physics by run(): a ``stop`` callback may read it)
+        self.collision = False
         self.last_scan: np.ndarray | None = None
         self.t = 0.0
         self.tick = 0
@@ -192,14 +203,20 @@ class SimLoop:
         d = platform.data
         m = platform.model
         mj_step = mujoco.mj_step
+        # the physics step and the actuation inline, unless a subclass replaces them
+        inline_step = type(platform).step is Platform.step
         update_controls = platform._update_controls
         sense = platform.sense
-        command = platform._command
+        if type(platform).apply_command is Platform.apply_command:
+            command = platform._command
+        else:
+            def command(steer, speed):
+                platform.apply_command(steer_angle=steer, wheel_speed=speed)
         true_wrench = platform.true_wrench
         in_collision = platform.in_collision
         set_push = platform.set_push
         on_scan = self.on_scan
-        qpos, qvel = d.qpos, d.qvel
+        q7, v6 = d.qpos[0:7], d.qvel[0:6]  # live views: free joint's position, velocity
         dt, substeps = self.dt, self.substeps
         has_obstacles = platform.obstacle_geoms.size > 0
         scan_period = laser.period if laser else math.inf
@@ -209,11 +226,9 @@ class SimLoop:
         use_truth = self.wrench_source == "truth"
         step = controller.step_with_wrench if use_truth else controller.step
         truth = _core_wrench()
-        core_command = type(truth).__module__  # the core's Command is read through cached views
-        command_type = None
+        core_command = _core_command_type()  # read through objects fetched once (see below)
         last_cmd = None
         no_push = (0.0, 0.0, 0.0)
-        wt = true_wrench() if current_push is not None else no_push
         atan2, cos, sin = math.atan2, math.cos, math.sin
         # the state at the start: does the robot touch an obstacle? (then after every step)
         self.collision = collided = has_obstacles and in_collision()
@@ -228,9 +243,6 @@ class SimLoop:
                 if push is not current_push:
                     set_push(push)
                     current_push = push
-                wt = true_wrench() if current_push is not None else no_push
-            elif current_push is not None and not platform._push_in_robot:
-                wt = true_wrench()  # a world-frame push turns with the robot
             # 2. the laser
             if t + 1e-9 >= next_scan:
                 ranges = laser.scan()
@@ -244,7 +256,9 @@ class SimLoop:
                 self._next_scan = next_scan
                 if on_scan is not None:
                     on_scan(t, ranges, self)
-            # 3.-4. sense, control, actuate
+            # 3.-4. sense, control, actuate (the true wrench: a robot-frame push's is computed
+            # once by set_push, a world-frame push's turns with the robot)
+            wt = true_wrench() if current_push is not None else no_push
             torque, angle, speed = sense()
             frame.steer_torque = torque
             frame.steer_angle = angle
@@ -260,8 +274,7 @@ class SimLoop:
                 # step: its fields (and the numpy views on its wheel arrays) are read through
                 # objects fetched once. Anything else is read afresh every tick.
                 last_cmd = cmd
-                command_type = type(cmd)
-                if command_type.__module__ == core_command and command_type.__name__ == "Command":
+                if type(cmd) is core_command:
                     wc = cmd.wheels
                     steer_view, speed_view = wc.steer_angle, wc.wheel_speed
                     est, tw, ut, od = cmd.estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
@@ -276,20 +289,23 @@ class SimLoop:
             # 5. log
             # yaw from the quaternion of the state at t (xmat is one step older); the twist in
             # the robot frame by the heading alone (the platform stays level to ~1e-3 rad)
-            x, y, _, qw, qx, qy, qz = qpos[0:7].tolist()
+            x, y, _, qw, qx, qy, qz = q7.tolist()
             yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
             c, s = cos(yaw), sin(yaw)
-            vx, vy, _, _, _, wz = qvel[0:6].tolist()
+            vx, vy, _, _, _, wz = v6.tolist()
             pack_row(row_buffer, k * row_bytes,
                      t, x, y, yaw, c * vx + s * vy, -s * vx + c * vy, wz,
-                     wt[0], wt[1], wt[2], est.fx, est.fy, est.tz, int(cmd.mode),
+                     *wt, est.fx, est.fy, est.tz, int(cmd.mode),
                      tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
                      cmd.status, cmd.faults, collided,
                      *torque, *angle, *speed, *cmd_steer, *cmd_speed)
             # 6. physics
-            for _ in range(substeps):
-                update_controls()
-                mj_step(m, d)
+            if inline_step:
+                for _ in range(substeps):
+                    update_controls()
+                    mj_step(m, d)
+            else:
+                platform.step(substeps)
             if has_obstacles:
                 self.collision = collided = in_collision()
             if stop is not None and stop(self):
@@ -330,6 +346,12 @@ def _core_wrench():
     from forceguide import _core
 
     return _core.Wrench()
+
+
+def _core_command_type():
+    from forceguide import _core
+
+    return _core.Command
 
 
 def measure_speed(seconds: float = 5.0, *, with_laser: bool = True, obstacles=()) -> dict[str, float]:

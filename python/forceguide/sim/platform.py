@@ -32,6 +32,7 @@ faster than numpy, and the whole closed loop must run at >= 20x real time.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass
 from typing import Any, Iterable, Sequence
 
@@ -44,6 +45,9 @@ __all__ = ["Platform", "Push", "Contact"]
 _NOISE_BLOCK = 4096  # torque-noise rows drawn per refill: the same sequence, fewer calls
 _isfinite = math.isfinite
 _sqrt = math.sqrt
+_pack4 = struct.Struct("4d").pack_into
+_pack6 = struct.Struct("6d").pack_into
+_pack8 = struct.Struct("8d").pack_into
 
 
 @dataclass(frozen=True)
@@ -114,13 +118,6 @@ class _Gather:
         return np.asarray(self.array[self.index], dtype=dtype)
 
 
-def _mat_vec(r: Sequence[float], v: Sequence[float]) -> list[float]:
-    """R v for a row-major 3x3 R given as 9 floats."""
-    return [r[0] * v[0] + r[1] * v[1] + r[2] * v[2],
-            r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
-            r[6] * v[0] + r[7] * v[1] + r[8] * v[2]]
-
-
 def _mat_t_vec(r: Sequence[float], v: Sequence[float]) -> list[float]:
     """R^T v."""
     return [r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
@@ -184,6 +181,10 @@ class Platform:
         self._dea_hi = [lim[1] for lim in self._dea_lim]
         h = self.timestep
         self._v_max, self._a_max = s.steer_rate_limit, s.steer_accel_limit
+        # the profile's constants, as _steer_profile uses them: h, v_max, a h, -a h, 2 a, D/K
+        ah = self._a_max * h
+        self._profile_constants = (h, self._v_max, ah, -ah, 2.0 * self._a_max, self._d_over_k,
+                                   self._implicit_spring)
         tau = s.setpoint_time_constant
         self._drive_alpha = 1.0 if tau <= 0.0 else 1.0 - math.exp(-h / tau)
         self._drive_filtered = self._drive_alpha < 1.0
@@ -205,6 +206,11 @@ class Platform:
         self._v_spin = self._view(d.qvel, self._spin_v)
         self._z_wheel = self._view(d.xpos[:, 2], self._wheel_bodies)
         self._ctrl_dea = d.ctrl[0:4]
+        # byte views for struct.pack_into, the cheapest per-step write of a few Python floats
+        # (the same float64 values as a numpy assignment)
+        self._ctrl_bytes = memoryview(d.ctrl[0:8]).cast("B")
+        self._xfrc_bytes = memoryview(d.xfrc_applied[self.chassis_id]).cast("B")
+        self._coupling = bool(s.steer_coupling_compensation)
         self._ctrl_drive = d.ctrl[4:8]
         self._xmat_chassis = d.xmat[self.chassis_id]
         self._xfrc_chassis = d.xfrc_applied[self.chassis_id]
@@ -365,8 +371,9 @@ class Platform:
     def push(self) -> Push | None:
         return self._push
 
-    def _advance_steer_reference(self) -> list[float]:
-        """The DEA set points over the coming step; returns their speeds v over the step.
+    def _steer_profile(self) -> list[float]:
+        """Advances the DEA set points over the coming step (their speeds v over the step in
+        ``_ref_dot``); returns the four DEA controls to write.
 
         A trapezoidal profile toward the target: speed <= steer_rate_limit, acceleration <=
         steer_accel_limit, landing on the target. The control is ctrl = ref + (D/K) v. The
@@ -375,12 +382,7 @@ class Platform:
         integrators the spring acts at the start and ref is the set point at t. Either way the
         force over the step is the admittance's K (ref - beta) + D (v - beta_dot) with both terms
         at one instant (a mismatch would add a spurious K v h: 1.6 N m at 2 rad/s)."""
-        h, vmax, a = self.timestep, self._v_max, self._a_max
-        ah = a * h
-        nah = -ah
-        a2 = 2.0 * a
-        dk = self._d_over_k
-        implicit = self._implicit_spring
+        h, vmax, ah, nah, a2, dk, implicit = self._profile_constants
         ctrl = [0.0] * 4
         moving = False
         ref, ref_dot, target = self._ref, self._ref_dot, self._target
@@ -416,11 +418,10 @@ class Platform:
             ref_dot[i] = v
             if not moving and (v != 0.0 or err != 0.0):
                 moving = True
-        self._ctrl_dea[:] = ctrl
         self._steering = moving
         if not moving:
             self._drive_dirty = True  # drop the steering-coupling term from the drive set point
-        return ref_dot
+        return ctrl
 
     def _update_controls(self) -> None:
         """Before each physics step: the drive's lag, the DEA set points, the push."""
@@ -432,14 +433,20 @@ class Platform:
                                    w2 + alpha * (t2 - w2), w3 + alpha * (t3 - w3)]
             if self._target != self._target_cmd:
                 # the same lag on the steering targets keeps the set points consistent
-                self._target = [b + alpha * (c - b) if abs(c - b) > 1e-9 else c
-                                for b, c in zip(self._target, self._target_cmd)]
+                b0, b1, b2, b3 = self._target
+                c0, c1, c2, c3 = self._target_cmd
+                e0, e1, e2, e3 = c0 - b0, c1 - b1, c2 - b2, c3 - b3
+                self._target = [b0 + alpha * e0 if abs(e0) > 1e-9 else c0,
+                                b1 + alpha * e1 if abs(e1) > 1e-9 else c1,
+                                b2 + alpha * e2 if abs(e2) > 1e-9 else c2,
+                                b3 + alpha * e3 if abs(e3) > 1e-9 else c3]
                 self._steering = True
         else:
             drive = None
         if self._steering:
-            v = self._advance_steer_reference()
-            if self.sim.steer_coupling_compensation:
+            ctrl = self._steer_profile()
+            v = self._ref_dot
+            if self._coupling:
                 # rolling radius: wheel centre to the middle of the tyre's soft penetration
                 # (where MuJoCo measures slip); the floor is z = 0
                 z0, z1, z2, z3 = self._z_wheel.tolist()
@@ -450,17 +457,18 @@ class Platform:
                          w2 - s2 * v[2] / (0.5 * (z2 + r0)), w3 - s3 * v[3] / (0.5 * (z3 + r0))]
             else:
                 drive = self._w_cmd
+            _pack8(self._ctrl_bytes, 0, *ctrl, *drive)  # ctrl[0:4] DEAs, ctrl[4:8] drives
         elif self._drive_dirty:
-            drive = self._w_cmd
+            _pack4(self._ctrl_bytes, 32, *self._w_cmd)
             self._drive_dirty = False
-        if drive is not None:
-            self._ctrl_drive[:] = drive
+        elif drive is not None:
+            _pack4(self._ctrl_bytes, 32, *drive)
         if self._push is not None:
             # xfrc_applied: force and torque at the chassis's centre of mass, world frame.
             r0, r1, r2, r3, r4, r5, r6, r7, r8 = self._xmat_chassis.tolist()
             fx, fy, fz = self._push_f
             tx, ty, tz = self._push_t
-            if self._push_in_robot:  # R f, R t (as _mat_vec)
+            if self._push_in_robot:  # R f, R t
                 fx, fy, fz = (r0 * fx + r1 * fy + r2 * fz, r3 * fx + r4 * fy + r5 * fz,
                               r6 * fx + r7 * fy + r8 * fz)
                 tx, ty, tz = (r0 * tx + r1 * ty + r2 * tz, r3 * tx + r4 * ty + r5 * tz,
@@ -468,11 +476,11 @@ class Platform:
             ax, ay, az = self._push_arm  # from the CoM to the hand, world: R arm
             ax, ay, az = (r0 * ax + r1 * ay + r2 * az, r3 * ax + r4 * ay + r5 * az,
                           r6 * ax + r7 * ay + r8 * az)
-            self._xfrc_chassis[:] = (
-                fx, fy, fz,
-                tx + ay * fz - az * fy,
-                ty + az * fx - ax * fz,
-                tz + ax * fy - ay * fx)
+            _pack6(self._xfrc_bytes, 0,  # = self._xfrc_chassis[:]
+                   fx, fy, fz,
+                   tx + ay * fz - az * fy,
+                   ty + az * fx - ax * fz,
+                   tz + ax * fy - ay * fx)
 
     def step(self, n: int = 1) -> None:
         """Advance n physics steps (each refreshes the set points and the push)."""
@@ -529,7 +537,35 @@ class Platform:
     def sense(self) -> tuple[list[float], list[float], list[float]]:
         """(steer_torque, steer_angle, wheel_speed) as lists of four: one sensor sample (the
         torque with its bias and the next noise draw)."""
-        return self._sensed_torque(), self._q_steer.tolist(), self._v_spin.tolist()
+        angle = self._q_steer.tolist()
+        if not self._implicit_spring:
+            return self._sensed_torque(), angle, self._v_spin.tolist()
+        # _sensed_torque and _torque_list inline (the per-tick path), the same arithmetic
+        q0, q1, q2, q3 = angle
+        c0, c1, c2, c3 = self._ctrl_dea.tolist()
+        v0, v1, v2, v3 = self._v_steer.tolist()
+        k, b0, b1, b2 = self._dea_k, self._dea_b0, self._dea_b1, self._dea_b2
+        t0 = k[0] * c0 + b0[0] + b1[0] * q0 + b2[0] * v0
+        t1 = k[1] * c1 + b0[1] + b1[1] * q1 + b2[1] * v1
+        t2 = k[2] * c2 + b0[2] + b1[2] * q2 + b2[2] * v2
+        t3 = k[3] * c3 + b0[3] + b1[3] * q3 + b2[3] * v3
+        lo, hi = self._dea_lo, self._dea_hi
+        if not (lo[0] <= t0 <= hi[0] and lo[1] <= t1 <= hi[1] and lo[2] <= t2 <= hi[2]
+                and lo[3] <= t3 <= hi[3]):
+            t0, t1, t2, t3 = (min(max(x, lo[i]), hi[i]) if not lo[i] <= x <= hi[i] else x
+                              for i, x in enumerate((t0, t1, t2, t3)))
+        b = self._bias
+        if self._noise_std > 0.0:
+            n = self._noise_k
+            if n >= len(self._noise):
+                self._noise = self.rng.normal(0.0, self._noise_std, size=(_NOISE_BLOCK, 4)).tolist()
+                n = 0
+            e = self._noise[n]
+            self._noise_k = n + 1
+            torque = [t0 + b[0] + e[0], t1 + b[1] + e[1], t2 + b[2] + e[2], t3 + b[3] + e[3]]
+        else:
+            torque = [t0 + b[0], t1 + b[1], t2 + b[2], t3 + b[3]]
+        return torque, angle, self._v_spin.tolist()
 
     def read_frame(self, frame: Any = None):
         """The wheel states as a ``forceguide.Frame`` (filled in place when given)."""
