@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 
 #include "forceguide/types.hpp"
 
@@ -38,14 +39,8 @@ Geometry square_geometry(double l_diag, const WheelArray& alpha, double arm, dou
                          double steer_min, double steer_max);
 
 /// Unit rolling direction u(beta) = (cos beta, sin beta).
-inline Vec2 rolling_direction(double beta);
+inline Vec2 rolling_direction(double beta) { return {std::cos(beta), std::sin(beta)}; }
 /// Ground contact B_i for a steering angle beta.
 Vec2 contact_point(const WheelGeometry& wheel, double beta);
 
-}  // namespace forceguide
-
-#include <cmath>
-
-namespace forceguide {
-inline Vec2 rolling_direction(double beta) { return {std::cos(beta), std::sin(beta)}; }
 }  // namespace forceguide
