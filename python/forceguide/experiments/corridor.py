@@ -529,9 +529,7 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
     write_json(out / "summary.json", summary)
     lines = [_line(summary),
              f"shared control: {summary['shared_control']}; real-time factor "
-             f"{summary['sim']['real_time_factor']:.1f}x; wrote {out}"]
-    if progress:
-        print(lines[0], file=sys.stderr, flush=True)
+             f"{summary['sim']['real_time_factor']:.1f}x"]
     return ScenarioResult(NAME, summary, lines, out)
 
 
