@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 import forceguide as fg
 
@@ -28,3 +29,11 @@ def contact_points(geometry: fg.Geometry, beta: np.ndarray) -> np.ndarray:
 
 def arm_signed(geometry: fg.Geometry) -> np.ndarray:
     return np.array([w.arm_side * w.arm for w in geometry.wheels])
+
+
+def cli_runner() -> CliRunner:
+    """stdout and stderr apart (click 8.1 needs mix_stderr=False; 8.2 always separates them)."""
+    try:
+        return CliRunner(mix_stderr=False)
+    except TypeError:
+        return CliRunner()

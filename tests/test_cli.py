@@ -9,22 +9,13 @@ import sys
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
+from conftest import cli_runner
 
-from forceguide import cli
 from forceguide.cli import main
 from forceguide.config import SECTIONS
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "recording_push_turn_release.csv"
-
-
-def cli_runner() -> CliRunner:
-    """stdout and stderr apart (click 8.1 needs mix_stderr=False; 8.2 always separates them)."""
-    try:
-        return CliRunner(mix_stderr=False)
-    except TypeError:
-        return CliRunner()
 
 
 def invoke(*args: str):

@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
+from conftest import cli_runner
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -38,14 +38,6 @@ TABLE_4_2 = {
     "local_planner.c_d_path": 0.6,     # C_d_path
     "local_planner.c_speed": 0.1,      # C_speed
 }
-
-
-def cli_runner() -> CliRunner:
-    """stdout and stderr apart (click 8.1 needs mix_stderr=False; 8.2 always separates them)."""
-    try:
-        return CliRunner(mix_stderr=False)
-    except TypeError:
-        return CliRunner()
 
 
 def write(tmp_path: Path, text: str, name: str = "cfg.toml") -> Path:

@@ -83,7 +83,7 @@ def test_a_push_ahead_from_rest_is_estimated_forward_then_close_to_the_truth(tmp
     r = push_test.run(tmp_path, seed=1, script="forward", duration=2.5, figures=False)
     s = r.summary
     log = np.load(tmp_path / "timeseries.npz")
-    t, est, true = log["t"], log["wrench_est"], log["wrench_true"]
+    est, true = log["wrench_est"], log["wrench_true"]
     ev = s["events"]
     # Mode 3 (tangent wheels): the push's direction is sensed, biased low -- enough for the FSM
     k = int(round(ev["mode1_at"] / 1e-3))  # the tick whose estimate crossed C_tf = 1.5 N

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
+from conftest import cli_runner
 
 from forceguide import _core
 from forceguide.cli import main
@@ -19,14 +19,6 @@ from forceguide.replay import (INPUT_COLUMNS, OUTPUT_COLUMNS, ReplayError, read_
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "recording_push_turn_release.csv"
-
-
-def cli_runner() -> CliRunner:
-    """stdout and stderr apart (click 8.1 needs mix_stderr=False; 8.2 always separates them)."""
-    try:
-        return CliRunner(mix_stderr=False)
-    except TypeError:
-        return CliRunner()
 
 
 def load_generator():

@@ -14,7 +14,7 @@ WALL = [(2.0, -3.0, 2.0, 3.0)]
 
 def test_pushed_straight_at_a_wall_it_slows_and_stops_in_front_without_a_sideways_dodge():
     rows = drive(WALL, push=10.0, seconds=10.0)
-    t, x, y, yaw, v = rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4]
+    x, y, yaw, v = rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4]
     assert not any(footprint_overlaps(p, WALL) for p in rows[:, 1:4])
     assert v.max() > 0.45                          # it went at the user's speed while far
     assert v[-1] < 0.03                            # and ends stopped (or creeping to a stop)

@@ -37,18 +37,8 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kDt = 1e-3;  // 1 kHz, the rate the cutoff 0.05 is meant for
 const WheelArray kTangent{-kPi / 4.0, kPi / 4.0, -kPi / 4.0, kPi / 4.0};  // Mode 3, by hand
 
-// Applied wrench of rolling forces f at angles beta (chassis statics).
 Wrench wrench_of(const Geometry& g, const WheelArray& f, const WheelArray& beta) {
-  Wrench w;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double c = std::cos(beta[i]), s = std::sin(beta[i]);
-    const double off = g.wheels[i].arm_side * g.wheels[i].arm;
-    const double bx = g.wheels[i].axis.x - off * s, by = g.wheels[i].axis.y + off * c;
-    w.fx -= f[i] * c;
-    w.fy -= f[i] * s;
-    w.tz -= f[i] * (bx * s - by * c);
-  }
-  return w;
+  return forceguide::testing::wrench_balanced_by(g, f, beta);
 }
 
 // Minimum-norm rolling forces balancing `push` at angles beta: f = M^T (M M^T + eps)^-1 w.

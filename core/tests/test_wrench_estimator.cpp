@@ -45,18 +45,8 @@ WheelArray torques_from_rolling(const Geometry& g, const WheelArray& f) {
   return tau;
 }
 
-// Applied wrench from the chassis statics; B_i computed here, not with the library.
 Wrench wrench_from_rolling(const Geometry& g, const WheelArray& f, const WheelArray& beta) {
-  Wrench w;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double c = std::cos(beta[i]), s = std::sin(beta[i]);
-    const double off = g.wheels[i].arm_side * g.wheels[i].arm;
-    const double bx = g.wheels[i].axis.x - off * s, by = g.wheels[i].axis.y + off * c;
-    w.fx -= f[i] * c;
-    w.fy -= f[i] * s;
-    w.tz -= f[i] * (bx * s - by * c);
-  }
-  return w;
+  return forceguide::testing::wrench_balanced_by(g, f, beta);
 }
 
 void expect_wrench_near(const Wrench& got, const Wrench& want, double tol, const std::string& what = "") {

@@ -16,6 +16,7 @@ from ._core import (  # noqa: F401  (re-exported API)
     STATUS_ALIGNING,
     STATUS_SATURATED,
     STATUS_STANDSTILL,
+    STATUS_STEERING,
     SHARED_BLOCKED,
     SHARED_LIMITED,
     SHARED_PLANNER,

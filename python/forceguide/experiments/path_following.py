@@ -43,7 +43,7 @@ import numpy as np
 
 from ..sim.people import PathFollower, PathFollowerParams, ReferencePath, s_path
 from .push_test import _config, _number, component_metrics
-from .runs import ScenarioResult, run_dir, write_json, write_log
+from .runs import ScenarioResult, check_options, check_seed, run_dir, write_json, write_log
 
 __all__ = ["NAME", "THESIS", "SOURCES", "simulate", "analyse_run", "run"]
 
@@ -257,11 +257,8 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
     ``stop_speed`` [m/s] (0.03), ``end_tolerance`` [m] (0.3), ``laser`` (False), ``figures``
     (True). A bad value raises ValueError naming the option. Deterministic under ``seed``
     except ``summary["timing"]``."""
-    unknown = sorted(set(options) - set(_OPTIONS))
-    if unknown:
-        raise ValueError(f"unknown path option(s) {unknown}; accepted: {list(_OPTIONS)}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    check_options("path", options, _OPTIONS)
+    check_seed(seed)
     time_limit = _number("time_limit", options.get("time_limit", TIME_LIMIT), strict=True)
     start_threshold = _number("start_threshold", options.get("start_threshold", START_THRESHOLD), strict=True)
     stop_speed = _number("stop_speed", options.get("stop_speed", STOP_SPEED), strict=True)

@@ -73,7 +73,7 @@ import numpy as np
 
 from ..sim.people import ScriptedPush, Segment
 from .metrics import correlation, estimation_metrics, nrmse
-from .runs import ScenarioResult, run_dir, write_json, write_log
+from .runs import ScenarioResult, check_options, check_seed, run_dir, write_json, write_log
 
 __all__ = ["NAME", "BOUNDS", "RISE", "default_script", "forward_script", "SCRIPTS", "simulate",
            "analyse", "component_metrics", "run"]
@@ -366,11 +366,8 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
     the last push), ``duration`` [s] (instead of script + tail), ``laser`` (False: no scan is
     needed without obstacles), ``figures`` (True), ``align_tol_deg`` (1). A bad value raises
     ValueError naming the option. Deterministic under ``seed`` except ``summary["timing"]``."""
-    unknown = sorted(set(options) - set(_OPTIONS))
-    if unknown:
-        raise ValueError(f"unknown push-test option(s) {unknown}; accepted: {list(_OPTIONS)}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    check_options("push-test", options, _OPTIONS)
+    check_seed(seed)
     align_tol = _number("align_tol_deg", options.get("align_tol_deg", ALIGN_TOL_DEG), strict=True)
     figures = options.get("figures", True)
     w0 = time.perf_counter()

@@ -19,7 +19,7 @@ from typing import Any, Iterator
 import numpy as np
 
 __all__ = ["ScenarioResult", "run_dir", "atomic_path", "write_json", "write_log", "jsonable",
-           "DEFAULT_RUNS"]
+           "check_options", "check_seed", "DEFAULT_RUNS"]
 
 DEFAULT_RUNS = Path("runs")
 
@@ -36,6 +36,20 @@ class ScenarioResult:
     @property
     def text(self) -> str:
         return "\n".join(self.lines)
+
+
+def check_options(scenario: str, options: dict, accepted) -> None:
+    """ValueError naming every option a scenario does not take, and the ones it does."""
+    unknown = sorted(set(options) - set(accepted))
+    if unknown:
+        raise ValueError(f"unknown {scenario} option(s) {unknown}; accepted: {list(accepted)}")
+
+
+def check_seed(seed: Any) -> int:
+    """The seed as an int; ValueError unless it is a non-negative integer."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    return int(seed)
 
 
 def run_dir(out: str | Path | None, scenario: str) -> Path:
