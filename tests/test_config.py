@@ -160,6 +160,7 @@ INVALID = [
     ("push_intent", "c_rho_g", "0", "must be > 0"),
     ("push_intent", "c_gamma_g", "-3", "must be > 0"),
     ("push_intent", "rho_max", "0", "must be > 0"),
+    ("push_intent", "t_deadband", "-0.4", "must be >= 0"),
     ("push_intent", "gamma_max_deg", "120", "inside (0, 90]"),
     ("push_intent", "gamma_max_deg", "0", "inside (0, 90]"),
     ("push_intent", "path_spacing", "0.01", "more than 128 points"),

@@ -134,6 +134,13 @@ def test_shared_control_prevents_the_collision_the_ablation_makes(collided):
     assert s["min_clearance"] > 0.05
 
 
+def test_shared_control_lets_a_free_straight_lane_through():
+    """Avoidance must not block what is free: the centre lane open, the pusher goes through."""
+    s = corridor.simulate(seed=0, layout=CENTRE_FREE, time_limit=15.0).summary
+    assert s["shared_control"] == "on"
+    assert s["outcome"] == "reached_end" and s["collision"] is None
+
+
 def test_time_limit_stops():
     s = corridor.simulate(seed=0, layout=CENTRE_FREE, time_limit=1.5).summary
     assert s["outcome"] == "stopped" and s["stop_reason"] == "time_limit" and s["time"] == 1.5

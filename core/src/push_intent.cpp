@@ -21,6 +21,7 @@ double arc_length_to(double rho, double gamma) {
 void PushIntentParams::validate() const {
   detail::require_finite(c_rho_g, "PushIntentParams.c_rho_g");
   detail::require_finite(c_gamma_g, "PushIntentParams.c_gamma_g");
+  detail::require_non_negative(t_deadband, "PushIntentParams.t_deadband");
   detail::require_positive(rho_max, "PushIntentParams.rho_max");
   if (!(gamma_max > 0.0 && gamma_max <= kHalfPi + 1e-12))
     detail::fail("PushIntentParams.gamma_max", "in (0, pi/2]", gamma_max);
@@ -46,7 +47,8 @@ Vec2 arc_point(double curvature, double s) {
 void PushIntent::compute(const Wrench& wrench, PushGoal& out) const {
   const PushIntentParams& p = params_;
   out.rho = std::clamp(p.c_rho_g * wrench.fx, -p.rho_max, p.rho_max);            // eq. 4.20
-  out.gamma = std::clamp(p.c_gamma_g * wrench.tz, -p.gamma_max, p.gamma_max);    // eq. 4.21
+  const double intent = std::copysign(std::max(0.0, std::abs(wrench.tz) - p.t_deadband), wrench.tz);
+  out.gamma = std::clamp(p.c_gamma_g * intent, -p.gamma_max, p.gamma_max);       // eq. 4.21
   out.point = {out.rho * std::cos(out.gamma), out.rho * std::sin(out.gamma)};
   // The circle through P tangent to the heading and through g (the ICR on the lateral axis,
   // reachable in Mode 1): centre (0, 1/k) with k = 2 sin(gamma) / rho.

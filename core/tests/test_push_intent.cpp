@@ -25,7 +25,10 @@ using forceguide::Wrench;
 
 constexpr double kPi = 3.14159265358979323846;
 
-PushGoal compute(const PushIntentParams& p, const Wrench& w) {
+// Eq. 4.21 as printed (gamma = C_gamma_g * T): the tests of the arc set the torque deadband
+// aside; TorqueDeadband below checks it.
+PushGoal compute(PushIntentParams p, const Wrench& w) {
+  p.t_deadband = 0.0;
   PushGoal g;
   PushIntent(p).compute(w, g);
   return g;
@@ -254,4 +257,19 @@ TEST(PushIntent, InvalidParamsThrowNamingTheField) {
   PushIntentParams fits;
   fits.path_spacing = 0.031;  // ceil(3.927 / 0.031) = 127 points
   EXPECT_NO_THROW(PushIntent{fits});
+}
+
+// Torque below the deadband (the FSM's C_tt) is no intent to turn; beyond it eq. 4.21 applies to
+// the excess, so the goal is continuous in the torque.
+TEST(PushIntent, TorqueDeadband) {
+  PushIntentParams p;  // t_deadband = 0.4 N m
+  PushGoal g;
+  PushIntent(p).compute({1.0, 0.0, 0.39}, g);
+  EXPECT_EQ(g.gamma, 0.0);
+  PushIntent(p).compute({1.0, 0.0, -0.3}, g);
+  EXPECT_EQ(g.gamma, 0.0);
+  PushIntent(p).compute({1.0, 0.0, 0.5}, g);
+  EXPECT_NEAR(g.gamma, p.c_gamma_g * (0.5 - p.t_deadband), 1e-12);
+  PushIntent(p).compute({1.0, 0.0, -0.45}, g);
+  EXPECT_NEAR(g.gamma, -p.c_gamma_g * (0.45 - p.t_deadband), 1e-12);
 }

@@ -341,6 +341,7 @@ void bind_params(nb::module_& m) {
       .def(nb::init<>())
       .def_rw("c_rho_g", &fg::PushIntentParams::c_rho_g)
       .def_rw("c_gamma_g", &fg::PushIntentParams::c_gamma_g)
+      .def_rw("t_deadband", &fg::PushIntentParams::t_deadband)
       .def_rw("rho_max", &fg::PushIntentParams::rho_max)
       .def_rw("gamma_max", &fg::PushIntentParams::gamma_max)
       .def_rw("path_spacing", &fg::PushIntentParams::path_spacing)

@@ -304,6 +304,9 @@ SCHEMA: tuple[Param, ...] = (
        "C_rho_g of eq. 4.20: goal distance per newton of forward force", check=positive),
     _p("push_intent", "c_gamma_g", 3.0, "rad/(N m)", _T42,
        "C_gamma_g of eq. 4.21: goal bearing per newton-metre of torque", check=positive),
+    _p("push_intent", "t_deadband", 0.4, "N m", "chosen",
+       "torque below this is no intent to turn (= mode_selector.c_tt): estimate noise must not "
+       "swing the goal by C_gamma_g = 3 rad per N m", check=non_negative),
     _p("push_intent", "rho_max", 2.5, "m", "chosen",
        "limit of |rho_g|: the goal stays inside the local map", check=positive),
     _p("push_intent", "gamma_max_deg", 90.0, "deg", "chosen",

@@ -14,6 +14,10 @@ inline constexpr std::size_t kMaxPathPoints = 128;
 struct PushIntentParams {
   double c_rho_g = 5.0;       ///< C_rho_g of eq. 4.20 [m/N] (table 4.2).
   double c_gamma_g = 3.0;     ///< C_gamma_g of eq. 4.21 [rad/(N m)] (table 4.2).
+  /// Torque below this is not an intent to turn [N m] (not given; = ModeSelector's C_tt, the
+  /// torque the FSM does not perceive): eq. 4.21 is applied to the torque beyond it, so that
+  /// the estimate's noise cannot swing the goal by C_gamma_g = 3 rad per N m.
+  double t_deadband = 0.4;
   double rho_max = 2.5;       ///< |rho_g| limit [m]: the goal stays inside the local map (not given).
   double gamma_max = 1.5707963267948966;  ///< |gamma_g| limit [rad]: at pi/2 the arc is a half circle.
   double path_spacing = 0.1;  ///< distance between path points along the arc [m] (not given).
