@@ -61,6 +61,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   cell_range_.assign(cells, 0.0f);
   filtered_.assign(params_.max_beams, 0.0);
   clean_.assign(params_.max_beams, 0.0);
+  valid_run_.assign(params_.max_beams, 0);
   free_below_.assign(params_.max_beams, -1.0f);
   occupied_below_.assign(params_.max_beams, -1.0f);
   grid_.assign(cells, CellState::kUnknown);
@@ -136,9 +137,12 @@ void OccupancyMap::median_filter(const ScanView& scan) {
       continue;
     }
     int m = 0;
-    for (int j = std::max(0, b - half); j <= std::min(count - 1, b + half); ++j) {
-      const double r = clean_[static_cast<std::size_t>(j)];
-      if (!std::isnan(r)) window[m++] = r;
+    const int lo = std::max(0, b - half), hi = std::min(count - 1, b + half);
+    for (int j = lo; j <= hi; ++j) window[m++] = clean_[static_cast<std::size_t>(j)];
+    if (valid_run_[static_cast<std::size_t>(hi)] < hi - lo + 1) {  // an invalid beam in the window
+      m = 0;
+      for (int j = lo; j <= hi; ++j)
+        if (!std::isnan(clean_[static_cast<std::size_t>(j)])) window[m++] = clean_[static_cast<std::size_t>(j)];
     }
     filtered_[static_cast<std::size_t>(b)] = median(window, m);
   }
@@ -202,6 +206,10 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
     }
   }
   if (stats_.valid == 0) return reject("no valid beam");
+  for (std::size_t b = 0, run = 0; b < scan.count; ++b) {  // valid beams ending at b, in a row
+    run = std::isnan(clean_[b]) ? 0 : run + 1;
+    valid_run_[b] = static_cast<int>(run);
+  }
   stats_.accepted = true;
   fov_valid_ = true;
   median_filter(scan);
@@ -241,15 +249,19 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
   const double lx = params_.laser_position.x, ly = params_.laser_position.y;
   const auto m = static_cast<std::int32_t>(memory_n_);
   std::int32_t last_cx = std::numeric_limits<std::int32_t>::min(), last_cy = last_cx;
+  int last_ix = std::numeric_limits<int>::min(), last_iy = last_ix;
   for (std::size_t b = 0; b < scan.count; ++b) {
     const double r = filtered_[b];
     if (!(r < params_.max_range)) continue;  // NaN (invalid) or no return
     const double x = lx + r * beam_cos_[b], y = ly + r * beam_sin_[b];  // robot frame
     const auto ix = static_cast<int>(std::floor((x - o) * inv)), iy = static_cast<int>(std::floor((y - o) * inv));
+    if (ix == last_ix && iy == last_iy) continue;  // neighbouring beams often end in one cell
+    last_ix = ix;
+    last_iy = iy;
     if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) grid_[index(ix, iy)] = CellState::kOccupied;
     const auto cx = static_cast<std::int32_t>(std::floor((pose_x_ + cp * x - sp * y) * inv));  // odometry frame
     const auto cy = static_cast<std::int32_t>(std::floor((pose_y_ + sp * x + cp * y) * inv));
-    if (cx == last_cx && cy == last_cy) continue;  // neighbouring beams often end in one cell
+    if (cx == last_cx && cy == last_cy) continue;
     last_cx = cx;
     last_cy = cy;
     const std::size_t slot = static_cast<std::size_t>(((cy % m) + m) % m) * static_cast<std::size_t>(m) +

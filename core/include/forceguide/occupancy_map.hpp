@@ -118,6 +118,7 @@ class OccupancyMap {
   std::vector<std::size_t> footprint_cells_;  // cells under the robot
   // Buffers.
   std::vector<double> clean_;     // valid beams clamped to max_range, NaN if invalid
+  std::vector<int> valid_run_;    // number of consecutive valid beams ending at each beam
   std::vector<double> filtered_;  // clean_ after the median filter
   std::vector<float> free_below_, occupied_below_;  // per beam: cell range limits of free / occupied
   std::vector<CellState> grid_;
