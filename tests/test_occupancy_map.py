@@ -10,7 +10,7 @@ from scipy import ndimage
 import forceguide as fg
 from flatland import cast
 
-WALL = [(2.0, -3.0, 2.0, 3.0)]
+WALL = [(1.6, -3.0, 1.6, 3.0)]
 
 
 def fresh(**changes):
@@ -32,14 +32,15 @@ def test_a_wall_ahead_is_free_before_occupied_at_and_unknown_behind():
     grid = m.grid
     free, occupied, unknown = int(fg.CellState.FREE), int(fg.CellState.OCCUPIED), int(fg.CellState.UNKNOWN)
     assert grid[cell_of(m, 1.0, 0.0)] == free
-    assert grid[cell_of(m, 2.0, 0.0)] == occupied and grid[cell_of(m, 2.02, 0.5)] == occupied
-    assert grid[cell_of(m, 2.6, 0.0)] == unknown            # the wall's shadow
+    for y in (0.0, 0.5):  # the wall's cells: the one its face lies in, on either side of x = 1.6
+        assert occupied in (grid[cell_of(m, 1.55, y)], grid[cell_of(m, 1.65, y)])
+    assert grid[cell_of(m, 2.2, 0.0)] == unknown            # the wall's shadow
     assert grid[cell_of(m, -1.5, 0.0)] == unknown           # behind the robot, out of view
     assert grid[cell_of(m, -0.2, 0.1)] == free              # under the robot: it stands there
     # The clearance ahead is the distance to the wall, conservatively (less half a cell diagonal).
-    for x in (1.0, 1.3, 1.55):
+    for x in (0.7, 1.0, 1.2):
         d = m.clearance(x, 0.0)
-        assert 2.0 - x - 0.16 <= d <= 2.0 - x + 0.01 or d == pytest.approx(p.clearance_cap, abs=0.1)
+        assert 1.6 - x - 0.16 <= d <= 1.6 - x + 0.01 or d == pytest.approx(p.clearance_cap, abs=0.1)
 
 
 def test_the_median_filter_removes_a_single_beam_outlier_like_scipy():

@@ -326,8 +326,9 @@ SCHEMA: tuple[Param, ...] = (
     # occupancy_map (section 4.5.5, fig. 4.10)
     _p("occupancy_map", "resolution", 0.1, "m", "thesis 4.6.2", "cell size of the local map",
        check=positive),
-    _p("occupancy_map", "size", 6.4, "m", "chosen",
-       "side of the robot-centred grid: the planner's reach (about 1.5 m) and nearby memory",
+    _p("occupancy_map", "size", 5.0, "m", "chosen",
+       "side of the robot-centred grid: the planner's reach (about 1 m), the footprint and the "
+       "clearance cap fit with margin; nearby memory",
        check=positive),
     _p("occupancy_map", "median_window", 5, "beams", "chosen",
        "median filter over neighbouring beams (odd): removes single-beam outliers",

@@ -27,7 +27,8 @@ enum class CellState : std::uint8_t { kUnknown = 0, kFree = 1, kOccupied = 2 };
 
 struct OccupancyMapParams {
   double resolution = 0.1;      ///< cell size [m] (thesis: 10 cm).
-  double size = 6.4;            ///< side of the square grid centred on P [m] (not given).
+  double size = 5.0;            ///< side of the square grid centred on P [m] (not given): the
+                                ///< planner reach (~1 m) + footprint + clearance cap, with margin.
   int median_window = 5;        ///< beams in the median filter, odd (not given).
   double max_range = 5.6;       ///< laser range: a return at or beyond it, or +inf, is "no obstacle" [m].
   double min_range = 0.02;      ///< returns below this are invalid [m].
