@@ -65,15 +65,13 @@ using forceguide::testing::expect_invalid;
 
 }  // namespace
 
-// Random twists (fixed seed): every wheel's axle passes through the ICR, its contact moves along
-// its rolling direction at |wheel_speed| * radius, its angle stays in range; and odometry from
-// those wheel states recovers the twist.
-TEST(Kinematics, RandomTwistsRollWithoutSlipAndRoundTrip) {
-  const Geometry g = forceguide::azimut3_geometry();
+// `count` random twists from random current steering angles, with a fixed seed.
+static void check_random_twists(const Geometry& g, unsigned seed, int count, double v_max, double w_max,
+                         double steer_max) {
   const Kinematics kin(g, KinematicsParams{});
-  std::mt19937 rng(42);
-  std::uniform_real_distribution<double> v(-0.6, 0.6), w(-1.5, 1.5), steer(-kPi / 2, kPi / 2);
-  for (int k = 0; k < 500; ++k) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> v(-v_max, v_max), w(-w_max, w_max), steer(-steer_max, steer_max);
+  for (int k = 0; k < count; ++k) {
     const Twist t{v(rng), v(rng), w(rng)};
     WheelArray current;
     for (double& c : current) c = steer(rng);
@@ -86,24 +84,18 @@ TEST(Kinematics, RandomTwistsRollWithoutSlipAndRoundTrip) {
   }
 }
 
+// Random twists (fixed seed): every wheel's axle passes through the ICR, its contact moves along
+// its rolling direction at |wheel_speed| * radius, its angle stays in range; and odometry from
+// those wheel states recovers the twist.
+TEST(Kinematics, RandomTwistsRollWithoutSlipAndRoundTrip) {
+  check_random_twists(forceguide::azimut3_geometry(), 42, 500, 0.6, 1.5, kPi / 2);
+}
+
 // The same on an irregular geometry with a wider steering range and unequal arm sides.
 TEST(Kinematics, RandomTwistsIrregularGeometry) {
   Geometry g = forceguide::square_geometry(0.4, {0.3, 2.0, 3.5, 5.0}, 0.07, 0.1, -2.5, 2.5);
   g.wheels[1].arm_side = -1.0;
-  const Kinematics kin(g, KinematicsParams{});
-  std::mt19937 rng(1234);
-  std::uniform_real_distribution<double> v(-1.0, 1.0), w(-2.0, 2.0), steer(-2.5, 2.5);
-  for (int k = 0; k < 300; ++k) {
-    const Twist t{v(rng), v(rng), w(rng)};
-    WheelArray current;
-    for (double& c : current) c = steer(rng);
-    const WheelCommand cmd = kin.to_wheels(t, current);
-    expect_rolls_without_slip(g, t, cmd, "case " + std::to_string(k));
-    const Twist back = kin.to_twist(cmd.steer_angle, cmd.wheel_speed);
-    EXPECT_NEAR(back.vx, t.vx, 1e-9);
-    EXPECT_NEAR(back.vy, t.vy, 1e-9);
-    EXPECT_NEAR(back.wz, t.wz, 1e-9);
-  }
+  check_random_twists(g, 1234, 300, 1.0, 2.0, 2.5);
 }
 
 // Forward translation: all wheels at 0, speed v / r. Reversing does not swing the wheels round

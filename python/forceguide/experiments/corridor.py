@@ -515,16 +515,12 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
                           title=_title(summary), collision=summary["collision"])
         files["figure"] = "corridor.png"
     if video is not None:
-        from .video import render
+        from .video import render_for_run
 
-        video = Path(video)
-        if not video.is_absolute() and video.parent == Path("."):
-            video = out / video
-        w0 = time.perf_counter()
-        render(result.log, video, obstacles=result.layout.obstacles(), title=_title(summary),
-               spec=result.spec)
+        video, seconds = render_for_run(result.log, out, video, obstacles=result.layout.obstacles(),
+                                        title=_title(summary), spec=result.spec)
         files["video"] = str(video.relative_to(out)) if video.is_relative_to(out) else str(video)
-        summary["sim"]["video_render_time"] = time.perf_counter() - w0
+        summary["sim"]["video_render_time"] = seconds
     summary["files"] = files
     write_json(out / "summary.json", summary)
     lines = [_line(summary),

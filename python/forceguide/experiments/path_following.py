@@ -373,17 +373,13 @@ def _figures(out: Path, logs: dict[str, Any], path: ReferencePath, seed: int) ->
 def _video(log, out: Path, video: Path, path: ReferencePath, summary: dict[str, Any],
            timing: dict[str, Any]) -> str | None:
     try:
-        from .video import render
+        from .video import render_for_run
     except ImportError as exc:
         summary["notes"].append(f"video not written: {exc}")
         return None
-    video = Path(video)
-    if not video.is_absolute() and video.parent == Path("."):
-        video = out / video
-    w0 = time.perf_counter()
-    render(log, video, obstacles=(), reference_path=path,
-           title=f"path following ({log.meta['wrench_source']}), seed {summary['seed']}")
-    timing["video_render_s"] = time.perf_counter() - w0
+    video, timing["video_render_s"] = render_for_run(
+        log, out, video, obstacles=(), reference_path=path,
+        title=f"path following ({log.meta['wrench_source']}), seed {summary['seed']}")
     return str(video)
 
 

@@ -427,16 +427,12 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
 
 def _video(log, out: Path, video: Path, summary: dict[str, Any]) -> str | None:
     try:
-        from .video import render
-    except ImportError as exc:  # the other scenario's helper module may be absent
+        from .video import render_for_run
+    except ImportError as exc:
         summary["notes"].append(f"video not written: {exc}")
         return None
-    video = Path(video)
-    if not video.is_absolute() and video.parent == Path("."):
-        video = out / video
-    w0 = time.perf_counter()
-    render(log, video, obstacles=(), reference_path=None, title="push test")
-    summary["timing"]["video_render_s"] = time.perf_counter() - w0
+    video, summary["timing"]["video_render_s"] = render_for_run(
+        log, out, video, obstacles=(), reference_path=None, title="push test")
     return str(video)
 
 

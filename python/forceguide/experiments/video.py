@@ -492,3 +492,16 @@ def render_3d(log: Any, out_path: str | Path, *, obstacles: Sequence[Any] = (), 
     finally:
         renderer.close()
     return out_path
+
+
+def render_for_run(log: Any, out_dir: Path, video: str | Path, **render_options: Any) -> tuple[Path, float]:
+    """Render a scenario's animation: a bare file name goes into the run folder. Returns the
+    path written and the seconds it took (for the summary)."""
+    import time
+
+    video = Path(video)
+    if not video.is_absolute() and video.parent == Path("."):
+        video = Path(out_dir) / video
+    start = time.perf_counter()
+    render(log, video, **render_options)
+    return video, time.perf_counter() - start
