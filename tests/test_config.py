@@ -68,7 +68,7 @@ def test_torque_cutoff_is_the_thesis_normalised_cutoff():
 def test_every_parameter_has_unit_source_and_reason():
     for p in SCHEMA:
         assert p.unit and p.reason, p.name
-        assert p.source in {"table 4.2", "table 4.2, corrected", "thesis 4.5.1", "thesis 4.6.2", "chosen"}, p.name
+        assert p.source in {"table 4.2", "table 4.2, corrected", "thesis 4.5.1", "thesis 4.6.2", "chosen", "REP-105"}, p.name
 
 
 def _fields(struct) -> dict:
@@ -171,6 +171,15 @@ INVALID = [
     ("controller", "standstill_speed", "0", "must be > 0"),
     ("controller", "standstill_yaw_rate", "-1", "must be > 0"),
     ("controller", "steer_tolerance_deg", "0", "inside (0, 180]"),
+    ("ros", "joint_states_timeout", "0", "must be > 0"),
+    ("ros", "watchdog_rate_hz", "-100", "must be > 0"),
+    ("ros", "scan_delay", "-0.001", "must be >= 0"),
+    ("ros", "telemetry_rate_hz", "-1", "must be >= 0"),
+    ("ros", "goal_rate_hz", "0", "must be > 0"),
+    ("ros", "costmap_rate_hz", "0", "must be > 0"),
+    ("ros", "diagnostics_rate_hz", "0", "must be > 0"),
+    ("ros", "base_frame", '""', "ROS frame id"),
+    ("ros", "odom_frame", '"odom frame"', "ROS frame id"),
     ("controller", "steering_rate_limit", "0", "must be > 0"),
     ("controller", "steer_tolerance_deg", "[20, 20, 20, 20]", "expected a number"),
     ("occupancy_map", "resolution", "0", "must be > 0"),

@@ -4,10 +4,12 @@
     forceguide config docs [--out FILE]               docs/parameters.md from the schema
     forceguide config defaults [--out FILE]           examples/default.toml from the schema
     forceguide replay IN.csv --out OUT.csv [--config FILE] [--allow-nonfinite]
+    forceguide replay --bag DIR --out OUT.csv [--config FILE] [--joint-states-topic T] [--scan-topic T]
     forceguide demo [--out DIR] [--recording FILE] [--config FILE]
     forceguide bench [--json]
-    forceguide sim push-test|path|corridor [--seed N] [--out DIR] [--json] [--video FILE]
+    forceguide sim push-test|path|corridor [--seed N] [--out DIR] [--json] [--video FILE] [--bag DIR]
     forceguide sim corridor [--layout K | --all [--seeds N]] [--no-shared-control]
+    forceguide ros up|sim|params|record ...           ROS 2 (pip install 'forceguide[ros]')
 
 Bad input (a configuration or recording error, a missing file) prints one message on stderr
 naming the problem and exits with status 2, without a traceback.
@@ -140,21 +142,48 @@ def config_defaults(out: str | None) -> None:
 
 
 @main.command("replay")
-@click.argument("in_csv", type=click.Path(dir_okay=False))
+@click.argument("in_csv", type=click.Path(dir_okay=False), required=False)
+@click.option("--bag", "bag_path", type=click.Path(), default=None,
+              help="Replay a rosbag2 bag (folder, .mcap or .db3) instead of a CSV: its "
+                   "/joint_states and /scan.")
 @click.option("--out", "out_csv", type=click.Path(dir_okay=False), required=True,
               help="Output CSV (written atomically).")
-@CONFIG_OPTION
+@click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
+              help="TOML file over the defaults (table 4.2). With --bag, default: the "
+                   "configuration stored in the bag, if any.")
+@click.option("--joint-states-topic", default="/joint_states", show_default=True,
+              help="With --bag: the sensor_msgs/JointState topic (steer_0..3, wheel_0..3).")
+@click.option("--scan-topic", default=None,
+              help="With --bag: the sensor_msgs/LaserScan topic (default: /scan if present).")
 @click.option("--allow-nonfinite", is_flag=True,
               help="Pass NaN/inf wheel values to the controller (it flags the frame and stops) "
-                   "instead of rejecting the file.")
+                   "instead of rejecting the input.")
 @user_errors
-def replay_command(in_csv: str, out_csv: str, config_path: str | None, allow_nonfinite: bool) -> None:
-    """Replay a recording of wheel states (IN_CSV) through the controller."""
-    from forceguide.replay import replay
+def replay_command(in_csv: str | None, bag_path: str | None, out_csv: str, config_path: str | None,
+                   joint_states_topic: str, scan_topic: str | None, allow_nonfinite: bool) -> None:
+    """Replay a recording of wheel states (IN_CSV, or a rosbag2 bag with --bag) through the
+    controller."""
+    if (in_csv is None) == (bag_path is None):
+        raise InputError("give a recording: IN_CSV or --bag DIR (one of them)")
+    if bag_path is None:
+        if joint_states_topic != "/joint_states" or scan_topic is not None:
+            raise InputError("--joint-states-topic and --scan-topic apply to --bag only")
+        from forceguide.replay import replay
 
-    cfg = load_config(config_path)
-    summary = replay(in_csv, out_csv, cfg, allow_nonfinite=allow_nonfinite)
-    click.echo(f"{in_csv} -> {out_csv}: {summary.one_line()}")
+        cfg = load_config(config_path)
+        summary = replay(in_csv, out_csv, cfg, allow_nonfinite=allow_nonfinite)
+        click.echo(f"{in_csv} -> {out_csv}: {summary.one_line()}")
+    else:
+        from forceguide.bag import replay_bag
+
+        done = replay_bag(bag_path, out_csv, load_config(config_path) if config_path else None,
+                          joint_states_topic=joint_states_topic, scan_topic=scan_topic,
+                          allow_nonfinite=allow_nonfinite)
+        cfg, summary = done.config, done.summary
+        click.echo(f"{bag_path} -> {out_csv}: {summary.one_line()}; {done.scans} scans; "
+                   f"configuration: {done.config_source}")
+        for note in done.warnings:
+            click.echo(f"warning: {note}", err=True)
     configured = cfg.estimator.sample_rate_hz
     if math.isfinite(summary.sample_rate_hz) and abs(summary.sample_rate_hz / configured - 1) > 0.1:
         click.echo(f"warning: the recording runs at {summary.sample_rate_hz:.0f} Hz but the filters' "
@@ -214,16 +243,22 @@ def scenario_options(command):
         click.option("--json", "as_json", is_flag=True, help="Print summary.json to stdout."),
         click.option("--video", type=click.Path(dir_okay=False), default=None,
                      help="Also render the run as an animation (.gif, or .mp4 with ffmpeg)."),
+        click.option("--bag", "bag_dir", type=click.Path(file_okay=False), default=None,
+                     help="Also log the run as a rosbag2 bag (MCAP) in this new folder "
+                          "(docs/bags.md); replay it with `forceguide replay --bag`."),
         CONFIG_OPTION,
     ]):
         command = option(command)
     return command
 
 
-def _run_scenario(module: str, scenario: str, out_dir, seed, as_json, video, config_path, **options):
+def _run_scenario(module: str, scenario: str, out_dir, seed, as_json, video, config_path, bag_dir,
+                  **options):
     from forceguide.experiments import runs
 
     cfg = load_config(config_path)
+    if bag_dir is not None:
+        options["bag"] = Path(bag_dir)
     run = importlib.import_module(f"forceguide.experiments.{module}").run
     try:
         result = run(runs.run_dir(out_dir, scenario), config=cfg, seed=seed,
@@ -240,17 +275,18 @@ def _run_scenario(module: str, scenario: str, out_dir, seed, as_json, video, con
 @sim_group.command("push-test")
 @scenario_options
 @user_errors
-def sim_push_test(out_dir, seed, as_json, video, config_path) -> None:
+def sim_push_test(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
     """Estimator vs ground truth under scripted pushes (thesis fig. 4.13)."""
-    _run_scenario("push_test", "push-test", out_dir, seed, as_json, video, config_path)
+    _run_scenario("push_test", "push-test", out_dir, seed, as_json, video, config_path, bag_dir)
 
 
 @sim_group.command("path")
 @scenario_options
 @user_errors
-def sim_path(out_dir, seed, as_json, video, config_path) -> None:
-    """The 5 m path, with the estimated and with the true wrench (thesis section 4.6.1)."""
-    _run_scenario("path_following", "path", out_dir, seed, as_json, video, config_path)
+def sim_path(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
+    """The 5 m path, with the estimated and with the true wrench (thesis section 4.6.1); --bag
+    logs the first run (the estimate's)."""
+    _run_scenario("path_following", "path", out_dir, seed, as_json, video, config_path, bag_dir)
 
 
 @sim_group.command("corridor")
@@ -263,20 +299,20 @@ def sim_path(out_dir, seed, as_json, video, config_path) -> None:
 @click.option("--no-shared-control", "no_shared_control", is_flag=True,
               help="Ablation: no obstacle avoidance.")
 @user_errors
-def sim_corridor(out_dir, seed, as_json, video, config_path, layout, all_layouts, seeds,
+def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, all_layouts, seeds,
                  no_shared_control) -> None:
     """The blindfolded obstacle course (thesis section 4.6.2, fig. 4.17)."""
     if all_layouts:
         from forceguide.experiments import corridor, runs
 
-        if layout is not None or video:
-            raise InputError("--all runs every layout: it takes neither --layout nor --video")
+        if layout is not None or video or bag_dir:
+            raise InputError("--all runs every layout: it takes neither --layout, --video nor --bag")
         result = corridor.run_all(runs.run_dir(out_dir, "corridor-all"), config=load_config(config_path),
                                   seeds=seeds, shared_control=not no_shared_control,
                                   progress=not as_json)
         click.echo(json.dumps(runs.jsonable(result.summary), indent=2) if as_json else result.text)
         return
-    _run_scenario("corridor", "corridor", out_dir, seed, as_json, video, config_path,
+    _run_scenario("corridor", "corridor", out_dir, seed, as_json, video, config_path, bag_dir,
                   layout=layout, shared_control=not no_shared_control)
 
 
@@ -288,6 +324,15 @@ def _flatten(tree: dict, prefix: str = ""):
         else:
             yield f"{prefix}{key}", value
 
+
+def _add_ros_group() -> None:
+    """``forceguide ros ...`` (its commands import rclpy only when they run)."""
+    from forceguide.ros.cli import ros_group
+
+    main.add_command(ros_group)
+
+
+_add_ros_group()
 
 if __name__ == "__main__":
     main()

@@ -37,6 +37,7 @@ __all__ = [
     "ConfigError",
     "PARAMS",
     "Param",
+    "config_from_mapping",
     "default_toml",
     "format_value",
     "load_config",
@@ -163,6 +164,12 @@ def between(low: float, high: float) -> Callable[[Any], None]:
 
 def signs(value: Any) -> None:
     """each +1 or -1"""  # enforced by the "4 signs" kind; here for the docs
+
+
+def frame_name(value: Any) -> None:
+    """a ROS frame id: letters, digits, '_' and '/', not empty"""
+    if not value or not all(c.isalnum() or c in "_/" for c in value):
+        raise _Invalid(f"must be a ROS frame id (letters, digits, '_', '/'), got {value!r}")
 
 
 def one_of(*choices: str) -> Callable[[Any], None]:
@@ -407,6 +414,32 @@ SCHEMA: tuple[Param, ...] = (
     _p("controller", "steer_tolerance_deg", 20.0, "deg", "chosen",
        "motion is held while a wheel is farther than this from its set point",
        check=half_open(0.0, 180.0), core="steer_tolerance", to_core=_RAD),
+    # ros: the ROS 2 graph's own settings (forceguide.ros); never passed to the core.
+    _p("ros", "joint_states_timeout", 0.1, "s", "chosen",
+       "joint_states older than this: the watchdog publishes a zero /cmd_vel and an ERROR",
+       check=positive, core=None),
+    _p("ros", "scan_delay", 0.005, "s", "chosen",
+       "a scan is applied before the first joint state stamped this much later: scans and "
+       "joint states then meet in the order of their stamps, not of their arrival over DDS, "
+       "and a recorded bag replays to the very outputs (the map is this much older)",
+       check=non_negative, core=None),
+    _p("ros", "watchdog_rate_hz", 100.0, "Hz", "chosen",
+       "rate of the watchdog's check: a silent /joint_states is caught within one period",
+       check=positive, core=None),
+    _p("ros", "telemetry_rate_hz", 100.0, "Hz", "chosen",
+       "rate of /user_cmd_vel, /applied_wrench and /mode (0: every control tick); /cmd_vel and "
+       "/wheel_commands go out every tick", check=non_negative, core=None),
+    _p("ros", "goal_rate_hz", 10.0, "Hz", "chosen", "rate of /push_goal and /push_path",
+       check=positive, core=None),
+    _p("ros", "costmap_rate_hz", 2.0, "Hz", "chosen", "rate of /local_costmap", check=positive,
+       core=None),
+    _p("ros", "diagnostics_rate_hz", 1.0, "Hz", "chosen",
+       "rate of /diagnostics (also sent at once when the level changes)", check=positive,
+       core=None),
+    _p("ros", "base_frame", "base_link", "-", "REP-105", "frame of the robot's body (P)",
+       kind="string", check=frame_name, core=None),
+    _p("ros", "odom_frame", "odom", "-", "REP-105", "odometry frame", kind="string",
+       check=frame_name, core=None),
 )
 
 #: Section name -> the core attribute of ControllerParams it fills ("" for config-only ones).
@@ -423,6 +456,7 @@ SECTIONS: Mapping[str, str] = MappingProxyType({
     "local_planner": "local_planner",
     "shared_control": "shared_control",
     "controller": "options",
+    "ros": "",
 })
 
 #: Section -> the name of the core struct it fills, as the core's messages spell it.
@@ -597,6 +631,13 @@ def loads_config(text: str, path: Path | None = None) -> Config:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where}malformed TOML: {exc}") from exc
     return _build(document, path)
+
+
+def config_from_mapping(document: Mapping[str, Any], source: str | None = None) -> Config:
+    """The configuration of a ``{section: {key: value}}`` mapping over the defaults (what a
+    TOML file parses to; the ROS parameters are gathered into one). ``source`` names where the
+    values came from in messages. Raises ConfigError."""
+    return _build(document, Path(source) if source else None)
 
 
 def _build(document: Mapping[str, Any], path: Path | None) -> Config:

@@ -25,8 +25,8 @@ import numpy as np
 
 from forceguide.config import Config, load_config
 
-__all__ = ["INPUT_COLUMNS", "OUTPUT_COLUMNS", "ReplayError", "ReplaySummary", "read_recording",
-           "replay", "run_recording", "summarise", "write_columns"]
+__all__ = ["INPUT_COLUMNS", "OUTPUT_COLUMNS", "ReplayError", "ReplaySummary", "check_output",
+           "read_recording", "replay", "run_recording", "save_result", "summarise", "write_columns"]
 
 WHEEL_SIGNALS = ("steer_torque", "steer_angle", "wheel_speed")
 INPUT_COLUMNS = ("t",) + tuple(f"{s}_{i}" for s in WHEEL_SIGNALS for i in range(4))
@@ -221,21 +221,32 @@ def summarise(result: Mapping[str, np.ndarray]) -> ReplaySummary:
     )
 
 
-def replay(in_csv: str | Path, out_csv: str | Path, config: Config | None = None,
-           allow_nonfinite: bool = False) -> ReplaySummary:
-    """Replay ``in_csv`` through the controller configured by ``config`` (None: defaults) and
-    write ``out_csv``. Raises ReplayError (bad input) or ConfigError; on any failure no output
-    is written and an existing ``out_csv`` is left as it was."""
-    config = config or load_config()
-    in_csv, out_csv = Path(in_csv), Path(out_csv)
-    if out_csv.exists() and in_csv.exists() and out_csv.samefile(in_csv):
+def check_output(out_csv: Path, source: Path | None = None) -> None:
+    """ReplayError if ``out_csv`` cannot take a replay's output (a folder, the input itself)."""
+    if source is not None and out_csv.exists() and source.exists() and out_csv.samefile(source):
         raise ReplayError(f"{out_csv}: the output would overwrite the input recording")
     if out_csv.is_dir():
         raise ReplayError(f"{out_csv}: is a folder; --out takes a file name")
-    recording = read_recording(in_csv, allow_nonfinite)
-    result = run_recording(recording, config)
+
+
+def save_result(result: Mapping[str, np.ndarray], out_csv: Path) -> None:
+    """write_columns, its OSError as a ReplayError."""
     try:
         write_columns(result, out_csv)
     except OSError as exc:
         raise ReplayError(f"cannot write {out_csv}: {exc.strerror or exc}") from exc
+
+
+def replay(in_csv: str | Path, out_csv: str | Path, config: Config | None = None,
+           allow_nonfinite: bool = False) -> ReplaySummary:
+    """Replay ``in_csv`` through the controller configured by ``config`` (None: defaults) and
+    write ``out_csv``. Raises ReplayError (bad input) or ConfigError; on any failure no output
+    is written and an existing ``out_csv`` is left as it was. (A rosbag2 bag:
+    :func:`forceguide.bag.replay_bag`.)"""
+    config = config or load_config()
+    in_csv, out_csv = Path(in_csv), Path(out_csv)
+    check_output(out_csv, in_csv)
+    recording = read_recording(in_csv, allow_nonfinite)
+    result = run_recording(recording, config)
+    save_result(result, out_csv)
     return summarise(result)

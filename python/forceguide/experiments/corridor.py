@@ -83,7 +83,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .runs import ScenarioResult, atomic_path, run_dir, write_json, write_log
+from .runs import ScenarioResult, atomic_path, bag_target, run_dir, write_bag, write_json, write_log
 
 __all__ = [
     "CORRIDOR_WIDTH", "CORRIDOR_LENGTH", "ROWS", "LANES", "OBSTACLE_SIZE", "START_POSE",
@@ -331,6 +331,7 @@ _OPTIONS = {
     "wrench_source": "estimate",       # or "truth" (the six-axis sensor)
     "figure": True,                    # write corridor.png
     "keep_scans": False,               # keep every scan in the log (timeseries.npz)
+    "bag": None,                       # run(): also write the run as a rosbag2 bag (a new folder)
 }
 
 
@@ -497,11 +498,19 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
     ``options`` (all optional): ``time_limit`` [s] (40), ``start_pose`` (x, y, yaw),
     ``pusher`` (BlindfoldedParams or a dict of its fields), ``planner`` (the shared-control
     hook, see the module docstring), ``clearance_rate_hz`` (100), ``laser`` (True), ``sim``
-    (SimParams), ``wrench_source`` ("estimate" | "truth"), ``figure`` (True), ``keep_scans``.
-    Raises ValueError for a layout outside 0..19."""
+    (SimParams), ``wrench_source`` ("estimate" | "truth"), ``figure`` (True), ``keep_scans``,
+    ``bag`` (a new folder: the run as a rosbag2 bag, see forceguide.bag; keeps the scans).
+    Raises ValueError for a layout outside 0..19 or an existing bag folder."""
+    import forceguide as fg
+
     if layout is not None:
         layout_positions(layout)  # validate before any work
     opts = _options(options)
+    bag = bag_target(opts["bag"])
+    if bag is not None:
+        opts["keep_scans"] = True
+        if config is None:
+            config = fg.load_config()  # the bag stores the configuration it ran with
     result = simulate(config=config, seed=seed, layout=layout, shared_control=shared_control,
                       progress=progress, **opts)
     out = run_dir(out_dir, NAME)
@@ -521,6 +530,11 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
                                         title=_title(summary), spec=result.spec)
         files["video"] = str(video.relative_to(out)) if video.is_relative_to(out) else str(video)
         summary["sim"]["video_render_time"] = seconds
+    if bag is not None:
+        files["bag"] = write_bag(bag, result.log, config, scenario=NAME, seed=seed, options={
+            "layout": summary["layout"], "shared_control": shared_control,
+            "time_limit": float(opts["time_limit"]), "start_pose": list(opts["start_pose"]),
+            "wrench_source": opts["wrench_source"]})
     summary["files"] = files
     write_json(out / "summary.json", summary)
     lines = [_line(summary),
@@ -619,6 +633,8 @@ def run_all(out_dir: Path, *, config=None, seeds: int = 1, shared_control: bool 
         raise ValueError(f"seeds must be a positive integer, got {seeds!r}")
     options = dict(options)
     options.pop("figure", None)
+    if options.get("bag") is not None:
+        raise ValueError("run_all writes no per-run files: it takes no bag option")
     _options(options)
     job_config = config
     if workers > 1:

@@ -43,7 +43,8 @@ import numpy as np
 
 from ..sim.people import PathFollower, PathFollowerParams, ReferencePath, s_path
 from .push_test import _config, _number, component_metrics
-from .runs import ScenarioResult, check_options, check_seed, run_dir, write_json, write_log
+from .runs import (ScenarioResult, bag_target, check_options, check_seed, run_dir, write_bag,
+                   write_json, write_log)
 
 __all__ = ["NAME", "THESIS", "SOURCES", "simulate", "analyse_run", "run"]
 
@@ -58,7 +59,7 @@ END_TOLERANCE = 0.3      #: [m] P's final distance to the path's end for "reache
 DEVIATION_STEP = 0.01    #: [s] sampling of the deviation
 
 _OPTIONS = ("time_limit", "sources", "person", "path", "start_threshold", "stop_speed",
-            "end_tolerance", "laser", "figures")
+            "end_tolerance", "laser", "figures", "bag")
 _DEFAULT_PATH = {"radius": 1.25, "lead": 0.6, "length": 5.0}
 
 
@@ -140,14 +141,17 @@ class _Stop:
 
 def simulate(source: str, *, config: Any = None, seed: int = 0, path: ReferencePath | None = None,
              person: PathFollowerParams | None = None, time_limit: float = TIME_LIMIT,
-             stop_speed: float = STOP_SPEED, laser: bool = False, progress: bool = False):
-    """One run with ``wrench_source=source``; returns (log, follower, stopped, loop)."""
+             stop_speed: float = STOP_SPEED, laser: bool = False, progress: bool = False,
+             keep_scans: bool = False):
+    """One run with ``wrench_source=source``; returns (log, follower, stopped, loop).
+    ``keep_scans``: keep the laser's scans in the log (for a bag)."""
     from ..sim.loop import SimLoop
 
     path = path or s_path(**_DEFAULT_PATH)
     follower = PathFollower(path, person or PathFollowerParams())
     cfg, _ = _config(config)
-    loop = SimLoop(cfg, person=follower, laser=bool(laser), seed=int(seed), wrench_source=source)
+    loop = SimLoop(cfg, person=follower, laser=bool(laser), seed=int(seed), wrench_source=source,
+                   keep_scans=bool(keep_scans))
     stop = _Stop(follower, stop_speed, progress, f"{NAME} {source} seed={seed}")
     log = loop.run(time_limit, stop=stop)
     return log, follower, stop.stopped, loop
@@ -255,7 +259,8 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
     ``person`` (PathFollowerParams or a dict of its fields), ``path`` (a ReferencePath or a
     dict of s_path arguments: radius, lead, length, spacing), ``start_threshold`` [N] (1.5),
     ``stop_speed`` [m/s] (0.03), ``end_tolerance`` [m] (0.3), ``laser`` (False), ``figures``
-    (True). A bad value raises ValueError naming the option. Deterministic under ``seed``
+    (True), ``bag`` (a new folder: the first source's run as a rosbag2 bag, see
+    forceguide.bag). A bad value raises ValueError naming the option. Deterministic under ``seed``
     except ``summary["timing"]``."""
     check_options("path", options, _OPTIONS)
     check_seed(seed)
@@ -267,6 +272,7 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
     person = _person(options.get("person"))
     path, path_description = _path(options.get("path"))
     laser = bool(options.get("laser", False))
+    bag = bag_target(options.get("bag"))
     cfg, source_text = _config(config)
 
     w0 = time.perf_counter()
@@ -277,7 +283,8 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
     for src in sources:
         log, follower, stopped, loop = simulate(src, config=cfg, seed=seed, path=path, person=person,
                                                 time_limit=time_limit, stop_speed=stop_speed,
-                                                laser=laser, progress=progress)
+                                                laser=laser, progress=progress,
+                                                keep_scans=bag is not None and src == sources[0])
         runs[src] = analyse_run(log, follower, stopped, loop.platform.pose().tolist(),
                                 start_threshold=start_threshold, end_tolerance=end_tolerance)
         runs[src]["person_draws"] = {"speed": follower.speed, "k_speed": follower.k_speed,
@@ -297,6 +304,10 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
         name = "timeseries" if k == 0 else f"timeseries_{src}"
         write_log(out, logs[src], name=name)
         files["timeseries"][src] = [f"{name}.npz", f"{name}.csv"]
+    if bag is not None:
+        files["bag"] = write_bag(bag, logs[sources[0]], cfg, scenario=NAME, seed=seed, options={
+            "source": sources[0], "time_limit": time_limit, "stop_speed": stop_speed,
+            "laser": laser, "path": path_description})
     if options.get("figures", True):
         files["figures"] = _figures(out, logs, path, seed)
     comparison = _compare(runs)

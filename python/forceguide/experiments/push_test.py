@@ -73,7 +73,8 @@ import numpy as np
 
 from ..sim.people import ScriptedPush, Segment
 from .metrics import correlation, estimation_metrics, nrmse
-from .runs import ScenarioResult, check_options, check_seed, run_dir, write_json, write_log
+from .runs import (ScenarioResult, bag_target, check_options, check_seed, run_dir, write_bag,
+                   write_json, write_log)
 
 __all__ = ["NAME", "BOUNDS", "RISE", "default_script", "forward_script", "SCRIPTS", "simulate",
            "analyse", "component_metrics", "run"]
@@ -112,7 +113,7 @@ def forward_script(rise: float = RISE) -> list[tuple[str, Segment]]:
 
 SCRIPTS = {"default": default_script, "forward": forward_script}
 
-_OPTIONS = ("script", "rise", "tail", "duration", "laser", "figures", "align_tol_deg")
+_OPTIONS = ("script", "rise", "tail", "duration", "laser", "figures", "align_tol_deg", "bag")
 
 
 # ------------------------------------------------------------------------------ options
@@ -178,9 +179,9 @@ class _Progress:
 
 def simulate(*, config: Any = None, seed: int = 0, script: Any = "default", rise: float = RISE,
              tail: float = TAIL, duration: float | None = None, laser: bool = False,
-             progress: bool = False):
+             progress: bool = False, keep_scans: bool = False):
     """Run the push script in closed loop; returns (log, script name, [(label, Segment)],
-    config source, loop)."""
+    config source, loop). ``keep_scans``: keep the laser's scans in the log (for a bag)."""
     from ..sim.loop import SimLoop
 
     rise = _number("rise", rise)
@@ -192,7 +193,8 @@ def simulate(*, config: Any = None, seed: int = 0, script: Any = "default", rise
         duration = person.duration + tail
     duration = _number("duration", duration, strict=True)
     cfg, source = _config(config)
-    loop = SimLoop(cfg, person=person, laser=bool(laser), seed=int(seed), wrench_source="estimate")
+    loop = SimLoop(cfg, person=person, laser=bool(laser), seed=int(seed), wrench_source="estimate",
+                   keep_scans=bool(keep_scans))
     log = loop.run(duration, stop=_Progress(f"{NAME} seed={seed}", duration) if progress else None)
     return log, name, labelled, source, loop
 
@@ -364,17 +366,20 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
     ``options``: ``script`` ("default", "forward" or a list of Segment / (label, Segment)),
     ``rise`` [s] (0.15: onset/release of the scripted steps), ``tail`` [s] (2: simulated after
     the last push), ``duration`` [s] (instead of script + tail), ``laser`` (False: no scan is
-    needed without obstacles), ``figures`` (True), ``align_tol_deg`` (1). A bad value raises
-    ValueError naming the option. Deterministic under ``seed`` except ``summary["timing"]``."""
+    needed without obstacles), ``figures`` (True), ``align_tol_deg`` (1), ``bag`` (a new folder:
+    the run as a rosbag2 bag, see forceguide.bag). A bad value raises ValueError naming the
+    option. Deterministic under ``seed`` except ``summary["timing"]``."""
     check_options("push-test", options, _OPTIONS)
     check_seed(seed)
     align_tol = _number("align_tol_deg", options.get("align_tol_deg", ALIGN_TOL_DEG), strict=True)
     figures = options.get("figures", True)
+    bag = bag_target(options.get("bag"))
     w0 = time.perf_counter()
     log, script_name, labelled, source, loop = simulate(
         config=config, seed=seed, script=options.get("script", "default"),
         rise=options.get("rise", RISE), tail=options.get("tail", TAIL),
-        duration=options.get("duration"), laser=options.get("laser", False), progress=progress)
+        duration=options.get("duration"), laser=options.get("laser", False), progress=progress,
+        keep_scans=bag is not None)
     w1 = time.perf_counter()
     result = analyse(log, labelled, align_tol_deg=align_tol)
     out = run_dir(out_dir, NAME)
@@ -383,6 +388,10 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
     if figures:
         _figures(out, log, result, title=f"push test ({script_name} script, seed {seed})")
         files["figures"] = ["push_wrench.png", "push_velocity.png"]
+    if bag is not None:
+        files["bag"] = write_bag(bag, log, loop.config, scenario=NAME, seed=seed, options={
+            "script": script_name, "rise": options.get("rise", RISE), "tail": options.get("tail", TAIL),
+            "duration": options.get("duration"), "laser": bool(options.get("laser", False))})
     w2 = time.perf_counter()
     meta = log.meta
     summary: dict[str, Any] = {

@@ -19,7 +19,7 @@ from typing import Any, Iterator
 import numpy as np
 
 __all__ = ["ScenarioResult", "run_dir", "atomic_path", "write_json", "write_log", "jsonable",
-           "check_options", "check_seed", "DEFAULT_RUNS"]
+           "check_options", "check_seed", "bag_target", "write_bag", "DEFAULT_RUNS"]
 
 DEFAULT_RUNS = Path("runs")
 
@@ -50,6 +50,26 @@ def check_seed(seed: Any) -> int:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)
+
+
+def bag_target(value: Any) -> Path | None:
+    """A scenario's ``bag`` option: None, or a folder that must not exist yet (checked before
+    the simulation runs; BagError, a ValueError, names it)."""
+    if value is None:
+        return None
+    from forceguide.bag import check_bag_target
+
+    if not isinstance(value, (str, Path)):
+        raise ValueError(f"option bag must be a folder path, got {value!r}")
+    return check_bag_target(value)
+
+
+def write_bag(bag: Path, log: Any, config: Any, *, scenario: str, seed: int,
+              options: dict[str, Any]) -> str:
+    """The run as a rosbag2 bag (:func:`forceguide.bag.write_sim_bag`); returns its path."""
+    from forceguide.bag import write_sim_bag
+
+    return str(write_sim_bag(log, bag, config, scenario=scenario, seed=seed, options=options))
 
 
 def run_dir(out: str | Path | None, scenario: str) -> Path:

@@ -13,6 +13,11 @@ a hit nearer than ``range_min`` returns ``range_min``. Gaussian noise (``noise_s
 ``noise_rel`` x range) from the laser's own seeded ``numpy.random.Generator`` is added to hits
 only, then clipped to [range_min, range_max].
 
+Ranges and the angle fields are float32 values (held in float64), as a ROS ``LaserScan``
+carries them: the controller in the simulation sees exactly what it sees when a rosbag2 log of
+the run is replayed (``forceguide.bag``). ``angle_max`` is angle_min + (beams - 1) x
+angle_increment, rounded to float32 (2e-7 rad short of +fov/2 for the default 683 beams).
+
 MuJoCo 4's signature (note ``normal`` before ``nray``)::
 
     mj_multiRay(m, d, pnt, vec, geomgroup, flg_static, bodyexclude, geomid, dist, normal, nray, cutoff)
@@ -26,6 +31,11 @@ import numpy as np
 from .model import GROUP_FLOOR, GROUP_OBSTACLE, LaserParams
 
 __all__ = ["Laser"]
+
+
+def _f32(x: float) -> float:
+    """The float32 nearest to x, as a Python float."""
+    return float(np.float32(x))
 
 
 class Laser:
@@ -45,10 +55,11 @@ class Laser:
         self.site_id = self.model.site(site).id
         n = p.beams
         fov = math.radians(p.fov_deg)
-        self.angle_min = -fov / 2
-        self.angle_max = fov / 2
-        self.angle_increment = fov / (n - 1) if n > 1 else 0.0
-        self.angles = self.angle_min + self.angle_increment * np.arange(n)
+        # float32 like a real ROS laser's LaserScan, so that a bag replays bit-identically
+        self.angle_min = _f32(-fov / 2)
+        self.angle_increment = _f32(fov / (n - 1)) if n > 1 else 0.0
+        self.angle_max = _f32(self.angle_min + (n - 1) * self.angle_increment)
+        self.angles = self.angle_min + self.angle_increment * np.arange(n)  # as a ROS user computes them
         # Directions in the site's frame (x forward, y left).
         self._local = np.stack([np.cos(self.angles), np.sin(self.angles), np.zeros(n)], axis=1)
         self._vec = np.empty(3 * n)
@@ -83,13 +94,23 @@ class Laser:
             sigma = p.noise_std + p.noise_rel * r
             r = r + sigma * self.rng.standard_normal(r.size)
         out[hit] = np.clip(r, p.range_min, p.range_max)
-        return out
+        # float32 like a real ROS laser's LaserScan.ranges, so that a bag replays bit-identically
+        return out.astype(np.float32).astype(np.float64)
 
     def points(self, ranges: np.ndarray) -> np.ndarray:
         """(x, y) of the finite returns in the laser's frame [m] (N, 2)."""
         ok = np.isfinite(ranges)
         return np.stack([ranges[ok] * np.cos(self.angles[ok]), ranges[ok] * np.sin(self.angles[ok])],
                         axis=1)
+
+    def describe(self) -> dict:
+        """The scan geometry as a ``sensor_msgs/LaserScan`` states it (float32 values), the rate
+        and the mounting (x, y, z in the robot frame [m]; the laser's axes are the robot's)."""
+        p = self.params
+        return {"angle_min": self.angle_min, "angle_max": self.angle_max,
+                "angle_increment": self.angle_increment, "range_min": _f32(p.range_min),
+                "range_max": _f32(p.range_max), "scan_time": self.period, "rate_hz": p.rate_hz,
+                "beams": p.beams, "position": self.pose_in_robot().tolist()}
 
     def pose_in_robot(self) -> np.ndarray:
         """The laser's (x, y, z) in the robot frame [m] (its axes are the robot's)."""

@@ -65,6 +65,8 @@ _COLS = (
     "user_vx", "user_vy", "user_wz",      # MotionAssistance's twist
     "odo_vx", "odo_vy", "odo_wz",         # the controller's odometry
     "status", "faults", "collision",
+    "shared",                             # SharedControl's SHARED_* flags
+    "goal_rho", "goal_gamma",             # PushIntent's goal (nan: the Command has none)
 )
 _WHEEL_COLS = ("steer_torque", "steer_angle", "wheel_speed", "cmd_steer", "cmd_wheel_speed")
 
@@ -93,6 +95,11 @@ class SimLog:
     scan_t: np.ndarray          #: (M,) times of the laser scans
     scans: np.ndarray | None    #: (M, beams) ranges, if kept
     clearance: np.ndarray       #: (M,) robot-obstacle distance at each scan time (inf: no obstacles)
+    shared: np.ndarray | None = None  #: (N,) SharedControl's SHARED_* flags
+    goal: np.ndarray | None = None    #: (N, 2) PushIntent's goal rho [m], gamma [rad] (nan: none)
+    #: (M, n, n) uint8 the controller's occupancy grid right after each scan's on_scan hook
+    #: ([iy, ix], 0 unknown, 1 free, 2 occupied; see meta["map"]), if kept
+    maps: np.ndarray | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, np.ndarray]:
@@ -125,7 +132,9 @@ class SimLoop:
     ``on_scan``: ``callable(t, ranges, loop)`` at every scan (a planner hooks in here).
     ``controller``: defaults to ``forceguide.Controller(config)``; anything with
     ``step(frame, dt) -> Command`` and ``reset()``.
-    ``laser``: False for none (faster when no obstacle matters). ``keep_scans``: log every scan.
+    ``laser``: False for none (faster when no obstacle matters). ``keep_scans``: log every scan
+    and, when there is an ``on_scan`` hook and the controller has an ``occupancy_map``, its grid
+    right after the hook (what a rosbag2 log of the run publishes as /local_costmap).
     ``wrench_source``: "estimate" (the Controller estimates the push from the steering torques,
     as in real use) or "truth" (``Controller.step_with_wrench`` with the applied wrench at P, the
     thesis's six-axis-sensor runs of section 4.6.1; the log's wrench_est still holds the
@@ -198,6 +207,11 @@ class SimLoop:
         scan_t = np.zeros(n_scan_max)
         clearance = np.zeros(n_scan_max)
         scans = np.zeros((n_scan_max, laser.params.beams)) if (laser and self.keep_scans) else None
+        occupancy = getattr(self.controller, "occupancy_map", None)
+        grid_shape = None
+        if scans is not None and self.on_scan is not None and occupancy is not None:
+            grid_shape = np.shape(occupancy.grid)
+        maps = np.zeros((n_scan_max, *grid_shape), dtype=np.uint8) if grid_shape else None
         n_scan = 0
         platform, controller, frame, person = self.platform, self.controller, self.frame, self.person
         d = platform.data
@@ -229,6 +243,7 @@ class SimLoop:
         core_command = _core_command_type()  # read through objects fetched once (see below)
         last_cmd = None
         no_push = (0.0, 0.0, 0.0)
+        no_goal = _NoGoal()
         atan2, cos, sin = math.atan2, math.cos, math.sin
         # the state at the start: does the robot touch an obstacle? (then after every step)
         self.collision = collided = has_obstacles and in_collision()
@@ -256,6 +271,8 @@ class SimLoop:
                 self._next_scan = next_scan
                 if on_scan is not None:
                     on_scan(t, ranges, self)
+                    if maps is not None:
+                        maps[n_scan - 1] = controller.occupancy_map.grid
             # 3.-4. sense, control, actuate (the true wrench: a robot-frame push's is computed
             # once by set_push, a world-frame push's turns with the robot)
             wt = true_wrench() if current_push is not None else no_push
@@ -278,12 +295,17 @@ class SimLoop:
                     wc = cmd.wheels
                     steer_view, speed_view = wc.steer_angle, wc.wheel_speed
                     est, tw, ut, od = cmd.estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
+                    goal = cmd.goal
                 else:
                     last_cmd = None
             if last_cmd is None:
                 wc = cmd.wheels
                 steer_view, speed_view = wc.steer_angle, wc.wheel_speed
                 est, tw, ut, od = cmd.estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
+                goal = getattr(cmd, "goal", no_goal)
+                shared = getattr(cmd, "shared", 0)
+            else:
+                shared = cmd.shared
             cmd_steer, cmd_speed = steer_view.tolist(), speed_view.tolist()
             command(cmd_steer, cmd_speed)
             # 5. log
@@ -297,7 +319,7 @@ class SimLoop:
                      t, x, y, yaw, c * vx + s * vy, -s * vx + c * vy, wz,
                      *wt, est.fx, est.fy, est.tz, int(cmd.mode),
                      tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
-                     cmd.status, cmd.faults, collided,
+                     cmd.status, cmd.faults, collided, shared, goal.rho, goal.gamma,
                      *torque, *angle, *speed, *cmd_steer, *cmd_speed)
             # 6. physics
             if inline_step:
@@ -327,19 +349,45 @@ class SimLoop:
             user_twist=rows[:, 17:20].copy(), odometry=rows[:, 20:23].copy(),
             status=rows[:, 23].astype(np.uint32), faults=rows[:, 24].astype(np.uint32),
             collision=rows[:, 25].astype(bool),
+            shared=rows[:, 26].astype(np.uint32), goal=rows[:, 27:29].copy(),
             steer_torque=wheels[0].copy(), steer_angle=wheels[1].copy(),
             wheel_speed=wheels[2].copy(), cmd_steer=wheels[3].copy(),
             cmd_wheel_speed=wheels[4].copy(),
             scan_t=scan_t[:n_scan].copy(), scans=None if scans is None else scans[:n_scan].copy(),
             clearance=clearance[:n_scan].copy(),
+            maps=None if maps is None else maps[:n_scan].copy(),
             meta={"dt": dt, "physics_timestep": platform.timestep, "substeps": substeps,
                   "seed": self.seed, "sim_time": sim_time, "wall_time": wall,
                   "wrench_source": self.wrench_source,
                   "real_time_factor": sim_time / wall if wall > 0 else math.inf,
                   "laser_rate_hz": None if laser is None else laser.params.rate_hz,
-                  "beams": None if laser is None else laser.params.beams},
+                  "beams": None if laser is None else laser.params.beams,
+                  "laser": None if laser is None else laser.describe(),
+                  "map": None if maps is None else _map_meta(occupancy),
+                  "shared_control_enabled": _shared_control_enabled(controller)},
         )
         return log
+
+
+class _NoGoal:
+    """The goal of a Command that has none."""
+
+    rho = gamma = math.nan
+
+
+def _map_meta(occupancy) -> dict[str, Any]:
+    """Geometry of the occupancy grids kept in the log: cell [iy, ix] spans origin + (ix, iy)
+    x resolution in the robot frame at the scan [m]."""
+    return {"resolution": float(occupancy.params.resolution), "cells": int(occupancy.cells_per_side),
+            "origin": float(occupancy.origin)}
+
+
+def _shared_control_enabled(controller) -> bool | None:
+    """Whether the controller ran with shared control (None: it does not say)."""
+    try:
+        return bool(controller.params.shared_control.enabled)
+    except AttributeError:
+        return None
 
 
 def _core_wrench():

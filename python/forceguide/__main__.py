@@ -1,0 +1,3 @@
+from forceguide.cli import main
+
+main()

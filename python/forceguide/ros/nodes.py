@@ -1,0 +1,356 @@
+"""The thesis's ROS graph (annex B, fig. B.2) as five rclpy nodes around the core's Controller.
+
+=====================  ===========================================  ==============================
+node                   stage of the core (its config sections)      topics
+=====================  ===========================================  ==============================
+user_force_control     WrenchEstimator, ModeSelector,               in /joint_states; out
+                       MotionAssistance, PushIntent                 /user_cmd_vel, /applied_wrench,
+                                                                    /mode, /push_goal, /push_path
+local_avoidance        OccupancyMap, LocalPlanner                   in /scan; out /local_costmap
+shared_control         SharedControl                                out /cmd_vel
+walker_supervisor      Supervisor, the watchdog                     out /diagnostics
+twist_to_icr           Kinematics                                   out /wheel_commands
+=====================  ===========================================  ==============================
+
+They run composed, on one executor in one process, and chained in memory as ros2_control chains
+its controllers: one /joint_states message runs one tick of the core's ``Controller``, which is
+the five stages in order, and each node publishes its own stage's result. The stages share
+state within a tick (the supervisor's wheel alignment holds MotionAssistance's velocity, the last
+safe twist decides the standstill of the next tick), so chaining them through DDS would delay
+that feedback by a message and make a live run differ from its offline replay; in memory, a bag
+of the inputs replays to the very outputs the robot saw (``forceguide replay --bag``).
+
+Nothing here computes: messages are copied into the core's Frame and out of its Command. The
+only decisions are the ROS-side safety rules of the walker_supervisor's watchdog:
+
+* /joint_states older than ``ros.joint_states_timeout`` (0.1 s): a zero /cmd_vel (and zero wheel
+  speeds, the steering held) every watchdog period, and a diagnostics ERROR. When messages come
+  back the Controller restarts from rest (``reset``), as after a power-up.
+* with shared control on, no /scan for ``shared_control.scan_timeout`` (0.5 s): /cmd_vel is zero
+  and diagnostics ERROR, on every tick until scans return (the core itself already stops forward
+  motion on a stale map; this also stops what it lets through, unseen space being unknown).
+* a JointState without the contract's joints, with short arrays, or with NaN, infinite or
+  non-increasing values: zero /cmd_vel, ERROR naming the problem, and the next good message
+  works normally (the core's fault flags do the rest).
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from forceguide.config import Config
+
+from .messages import (JointIndex, JointStateError, fill_costmap, fill_goal, fill_path,
+                       fill_twist, fill_wheel_commands, fill_wrench, ranges_of, set_stamp,
+                       stamp_ns, STEER_JOINTS, WHEEL_JOINTS)
+from .params import NODE_SECTIONS, declare_sections, gather_config
+
+__all__ = ["ForceGuidanceGraph", "NODE_NAMES", "LatencyRecorder"]
+
+NODE_NAMES = ("user_force_control", "local_avoidance", "shared_control", "walker_supervisor",
+              "twist_to_icr")
+
+OK, WARN, ERROR = 0, 1, 2
+
+
+class LatencyRecorder:
+    """The last ``size`` latencies from receiving /joint_states to /cmd_vel published [s]."""
+
+    def __init__(self, size: int = 8192):
+        self.samples = np.zeros(size)
+        self.count = 0
+
+    def add(self, seconds: float) -> None:
+        self.samples[self.count % len(self.samples)] = seconds
+        self.count += 1
+
+    def stats(self) -> dict[str, float]:
+        n = min(self.count, len(self.samples))
+        if n == 0:
+            return {"samples": 0}
+        s = self.samples[:n]
+        return {"samples": int(self.count), "median_ms": float(np.median(s) * 1e3),
+                "p99_ms": float(np.percentile(s, 99) * 1e3), "max_ms": float(s.max() * 1e3)}
+
+
+def _stage_node(name: str, context, config: Config):
+    from rclpy.node import Node
+
+    node = Node(name, context=context)
+    declare_sections(node, NODE_SECTIONS[name], config)
+    return node
+
+
+class ForceGuidanceGraph:
+    """The five annex-B nodes (``nodes``) around one Controller; add them to an executor."""
+
+    def __init__(self, context, config: Config):
+        import forceguide as fg
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
+        from nav_msgs.msg import OccupancyGrid, Path
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState, LaserScan
+        from std_msgs.msg import UInt8
+
+        nodes = {name: _stage_node(name, context, config) for name in NODE_NAMES}
+        ufc, avoidance, shared, supervisor, to_icr = nodes.values()
+        # executor order: a scan and a joint state ready together -> the scan first (it was
+        # taken before: a driver stamps the scan at its start), as in the replay of a bag
+        self.nodes = [avoidance, ufc, shared, supervisor, to_icr]
+        self.config = gather_config(self.nodes)  # the parameters as ROS resolved them
+        self.controller = fg.Controller(self.config)
+        self.frame = fg.Frame()
+        ros = self.config.ros
+        self.base_frame = ros.base_frame
+        self.shared_enabled = bool(self.config.shared_control.enabled)
+        self.joint_timeout = float(ros.joint_states_timeout)
+        self.scan_timeout = float(self.config.shared_control.scan_timeout)
+        self.nominal_dt = 1.0 / float(self.config.estimator.sample_rate_hz)
+        self._telemetry_ns = 0 if ros.telemetry_rate_hz == 0 else int(1e9 / ros.telemetry_rate_hz)
+        self._goal_ns = int(1e9 / ros.goal_rate_hz)
+        self._PoseStamped = PoseStamped
+
+        reliable = QoSProfile(depth=10)
+        self.pub_user = ufc.create_publisher(Twist, "user_cmd_vel", reliable)
+        self.pub_wrench = ufc.create_publisher(WrenchStamped, "applied_wrench", reliable)
+        self.pub_mode = ufc.create_publisher(UInt8, "mode", reliable)
+        self.pub_goal = ufc.create_publisher(PoseStamped, "push_goal", reliable)
+        self.pub_path = ufc.create_publisher(Path, "push_path", reliable)
+        self.pub_costmap = avoidance.create_publisher(OccupancyGrid, "local_costmap", reliable)
+        self.pub_cmd = shared.create_publisher(Twist, "cmd_vel", reliable)
+        self.pub_diag = supervisor.create_publisher(DiagnosticArray, "diagnostics", reliable)
+        self.pub_wheels = to_icr.create_publisher(JointState, "wheel_commands", reliable)
+        # best effort accepts reliable and best-effort publishers alike (drivers use both); a
+        # deeper queue than the sensor-data profile's 5 rides out a burst at 1 kHz
+        sensor = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+        ufc.create_subscription(JointState, "joint_states", self.on_joint_states, sensor)
+        avoidance.create_subscription(LaserScan, "scan", self.on_scan, sensor)
+        supervisor.create_timer(1.0 / ros.watchdog_rate_hz, self.watchdog)
+        supervisor.create_timer(1.0 / ros.diagnostics_rate_hz, self.publish_diagnostics)
+        avoidance.create_timer(1.0 / ros.costmap_rate_hz, self.publish_costmap)
+
+        # messages, filled in place
+        self.msg_cmd, self.msg_user, self.msg_zero = Twist(), Twist(), Twist()
+        self.msg_wrench, self.msg_mode = WrenchStamped(), UInt8()
+        self.msg_goal, self.msg_path = PoseStamped(), Path()
+        self.msg_wheels = JointState()
+        self.msg_wheels.name = list(STEER_JOINTS + WHEEL_JOINTS)
+        self.msg_costmap = OccupancyGrid()
+        self._DiagnosticArray = DiagnosticArray
+
+        self.scans: deque = deque(maxlen=8)  # (stamp, scan) waiting for their tick
+        self.scan_delay_ns = round(float(ros.scan_delay) * 1e9)
+        self.latency = LatencyRecorder()
+        self.stamp_delay = LatencyRecorder()
+        self.index: JointIndex | None = None
+        self.last_stamp: int | None = None
+        self.last_joint_wall: float | None = None  # any /joint_states (for the watchdog)
+        self.last_good_wall: float | None = None   # one the Controller could step on
+        self.last_scan_wall: float | None = None
+        self._last_telemetry = self._last_goal = -(1 << 62)
+        self.ticks = 0
+        self.problem = "waiting for /joint_states"
+        self.level = ERROR
+        self._published_kind: tuple[int, str] | None = None
+
+    # ------------------------------------------------------------------------- inputs
+
+    def on_scan(self, msg) -> None:
+        """Queue the scan; :meth:`_apply_scans` hands it over at the tick its stamp says."""
+        self.scans.append((stamp_ns(msg.header.stamp) or time.time_ns(), ranges_of(msg)))
+
+    def _apply_scans(self, stamp: int) -> None:
+        # ros.scan_delay after its stamp, whatever DDS's arrival order: the replay of a bag
+        # (forceguide.bag.run_bag) follows the same rule, tick for tick
+        scans = self.scans
+        while scans and scans[0][0] + self.scan_delay_ns <= stamp:
+            _, scan = scans.popleft()
+            if self.controller.update_scan(*scan).accepted:
+                self.last_scan_wall = time.monotonic()
+
+    def on_joint_states(self, msg) -> None:
+        t_in = time.perf_counter()
+        now = time.monotonic()
+        try:
+            if self.index is None or tuple(msg.name) != self.index.names:
+                self.index = JointIndex(msg.name)
+            torque, angle, speed = self.index.read(msg)
+        except JointStateError as exc:
+            self.index = None
+            self.last_joint_wall = now  # the driver talks: the fault is its message, not silence
+            self._stop(str(exc), msg.header.stamp)
+            return
+        stamp = stamp_ns(msg.header.stamp) or time.time_ns()  # a driver without stamps
+        if self.last_good_wall is None or now - self.last_good_wall > self.joint_timeout:
+            self.controller.reset()  # first message, or back after a silence: start from rest
+            dt = self.nominal_dt
+        else:
+            dt = (stamp - self.last_stamp) / 1e9  # as the replay: <= 0 is the core's kFaultDt
+        self.last_joint_wall = self.last_good_wall = now
+        self.last_stamp = stamp if self.last_stamp is None else max(stamp, self.last_stamp)
+        self._apply_scans(stamp)
+        frame = self.frame
+        frame.steer_torque, frame.steer_angle, frame.wheel_speed = torque, angle, speed
+        cmd = self.controller.step(frame, dt)
+        self.ticks += 1
+        problem = self._problem(cmd, now)
+        if problem is None:
+            fill_twist(self.msg_cmd, cmd.twist)
+            self.pub_cmd.publish(self.msg_cmd)
+            fill_wheel_commands(self.msg_wheels, cmd.wheels)
+        else:
+            self.pub_cmd.publish(self.msg_zero)
+            self._hold_wheels(cmd.wheels.steer_angle)
+        set_stamp(self.msg_wheels.header, stamp, self.base_frame)
+        self.pub_wheels.publish(self.msg_wheels)
+        self.latency.add(time.perf_counter() - t_in)
+        # a wall-clock stamp (a driver's, or the latency bench's) also gives the delay from the
+        # sender's publish, DDS included: meaningless with a simulated clock, reported apart
+        self.stamp_delay.add((time.time_ns() - stamp) * 1e-9)
+        self._telemetry(cmd, stamp)
+        self._set_level(problem, cmd)
+
+    def _problem(self, cmd, now: float) -> str | None:
+        """Why /cmd_vel must be zero now, or None."""
+        if cmd.faults:
+            return "bad joint_states: " + _fault_names(cmd.faults)
+        if self.shared_enabled:
+            if self.last_scan_wall is None:
+                return "no /scan yet (shared control needs the laser)"
+            age = now - self.last_scan_wall
+            if age > self.scan_timeout:
+                return f"/scan stale: last accepted scan {age * 1e3:.0f} ms ago"
+        return None
+
+    def _hold_wheels(self, steer) -> None:
+        self.msg_wheels.position = list(steer) + [0.0] * 4
+        self.msg_wheels.velocity = [0.0] * 8
+
+    def _stop(self, problem: str, stamp) -> None:
+        self.pub_cmd.publish(self.msg_zero)
+        self._hold_wheels(self.controller.last.wheels.steer_angle)
+        self.msg_wheels.header.stamp = stamp
+        self.pub_wheels.publish(self.msg_wheels)
+        self._set_level(problem, None)
+
+    # ------------------------------------------------------------------------ outputs
+
+    def _telemetry(self, cmd, stamp: int) -> None:
+        if stamp - self._last_telemetry >= self._telemetry_ns:
+            self._last_telemetry = stamp
+            fill_twist(self.msg_user, cmd.user_twist)
+            self.pub_user.publish(self.msg_user)
+            set_stamp(self.msg_wrench.header, stamp, self.base_frame)
+            fill_wrench(self.msg_wrench, cmd.estimate.wrench)
+            self.pub_wrench.publish(self.msg_wrench)
+            self.msg_mode.data = int(cmd.mode)
+            self.pub_mode.publish(self.msg_mode)
+        if stamp - self._last_goal >= self._goal_ns:
+            self._last_goal = stamp
+            set_stamp(self.msg_goal.header, stamp, self.base_frame)
+            fill_goal(self.msg_goal, cmd.goal)
+            self.pub_goal.publish(self.msg_goal)
+            set_stamp(self.msg_path.header, stamp, self.base_frame)
+            fill_path(self.msg_path, cmd.goal, self._PoseStamped)
+            self.pub_path.publish(self.msg_path)
+
+    def publish_costmap(self) -> None:
+        if self.last_stamp is None:
+            return
+        set_stamp(self.msg_costmap.header, self.last_stamp, self.base_frame)
+        fill_costmap(self.msg_costmap, self.controller.occupancy_map)
+        self.pub_costmap.publish(self.msg_costmap)
+
+    def watchdog(self) -> None:
+        if self.last_joint_wall is None:
+            return
+        age = time.monotonic() - self.last_joint_wall
+        if age > self.joint_timeout:
+            self.pub_cmd.publish(self.msg_zero)
+            self._hold_wheels(self.controller.last.wheels.steer_angle)
+            self.pub_wheels.publish(self.msg_wheels)
+            self._set_level(f"/joint_states stale: none for {age * 1e3:.0f} ms", None)
+
+    def _set_level(self, problem: str | None, cmd) -> None:
+        if problem is not None:
+            level = ERROR
+        elif cmd is not None and cmd.shared & _BLOCKED:
+            level, problem = WARN, "shared control: " + _shared_names(cmd.shared)
+        else:
+            level = OK
+        self.level, self.problem = level, problem or "guiding"
+        kind = (level, self.problem.split(":")[0])  # not the changing figures after the colon
+        if kind != self._published_kind:
+            self.publish_diagnostics()
+
+    def diagnostics(self) -> dict[str, Any]:
+        """The walker_supervisor's report: level, message and key values."""
+        cmd = self.controller.last
+        now = time.monotonic()
+        values = {
+            "mode": int(cmd.mode), "faults": _fault_names(cmd.faults) or "none",
+            "shared_control": _shared_names(cmd.shared) or "none",
+            "shared_control_enabled": self.shared_enabled,
+            "joint_states_age_ms": _age_ms(self.last_joint_wall, now),
+            "scan_age_ms": _age_ms(self.last_scan_wall, now),
+            "ticks": self.ticks,
+        }
+        values.update({f"latency_{k}": v for k, v in self.latency.stats().items()})
+        values.update({f"stamp_to_cmd_vel_{k}": v for k, v in self.stamp_delay.stats().items()})
+        return {"level": self.level, "message": self.problem, "values": values}
+
+    def publish_diagnostics(self) -> None:
+        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
+        report = self.diagnostics()
+        status = DiagnosticStatus(level=bytes([report["level"]]), name="forceguide: force guidance",
+                                  message=report["message"], hardware_id="azimut3")
+        status.values = [KeyValue(key=k, value=_text(v)) for k, v in report["values"].items()]
+        array = self._DiagnosticArray()
+        array.header.stamp = self.nodes[3].get_clock().now().to_msg()
+        array.status = [status]
+        self.pub_diag.publish(array)
+        self._published_kind = (report["level"], report["message"].split(":")[0])
+
+    def destroy(self) -> None:
+        for node in self.nodes:
+            node.destroy_node()
+
+
+def _age_ms(then: float | None, now: float) -> float:
+    return math.inf if then is None else (now - then) * 1e3
+
+
+def _text(value: Any) -> str:
+    return f"{value:.3f}" if isinstance(value, float) else str(value)
+
+
+def _fault_names(bits: int) -> str:
+    import forceguide as fg
+
+    names = {fg.FAULT_STEER_TORQUE: "steer_torque not finite", fg.FAULT_STEER_ANGLE:
+             "steer_angle not finite", fg.FAULT_WHEEL_SPEED: "wheel_speed not finite",
+             fg.FAULT_DT: "stamp not increasing", fg.FAULT_WRENCH: "wrench not finite"}
+    return ", ".join(text for bit, text in names.items() if bits & int(bit))
+
+
+def _blocked_flags() -> int:
+    import forceguide as fg
+
+    return int(fg.SHARED_BLOCKED) | int(fg.SHARED_STALE_SCAN)
+
+
+_BLOCKED = _blocked_flags()
+
+
+def _shared_names(bits: int) -> str:
+    import forceguide as fg
+
+    names = {fg.SHARED_PLANNER: "planner", fg.SHARED_LIMITED: "limited",
+             fg.SHARED_BLOCKED: "blocked", fg.SHARED_STALE_SCAN: "stale scan"}
+    return ", ".join(text for bit, text in names.items() if bits & int(bit))

@@ -1,0 +1,246 @@
+"""``azimut_sim``: the MuJoCo platform and a simulated person on ROS 2 topics, in real time.
+
+The simulator's own closed loop (:class:`forceguide.sim.SimLoop`) runs with a stand-in for the
+controller that publishes each tick's wheel states on /joint_states and applies the newest
+/wheel_commands it has received; so the robot on the topics is exactly the one of
+``forceguide sim corridor`` (the corridor, its obstacles and a blindfolded pusher who pushes
+straight ahead and gives up when held still), only paced to the wall clock and driven by
+whatever graph listens. Each episode lasts ``episode_seconds`` (or ends at the corridor's end
+line or a collision); then the world resets and a new person (the next seed) starts.
+
+Out: /joint_states (every 1 ms tick), /scan (10 Hz), /ground_truth_wrench (the applied wrench at
+P, ``truth_rate_hz``), /odom (``odom_rate_hz``; frame odom, child base_link). In:
+/wheel_commands. Stamps are the simulated hardware clock: the wall time of the episode's start
+plus the simulated time, so ticks are exactly 1 ms apart.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+
+__all__ = ["BridgeOptions", "SimBridge"]
+
+
+@dataclass(frozen=True)
+class BridgeOptions:
+    layout: int = 1               #: corridor layout K (0..19)
+    seed: int = 0                 #: seed of the first episode (then +1 per episode)
+    episode_seconds: float = 30.0
+    person: str = "blindfolded"   #: "blindfolded" or "none" (push it yourself: publish nothing)
+    truth_rate_hz: float = 100.0
+    odom_rate_hz: float = 50.0
+    real_time_factor: float = 1.0  #: wall pacing; above 1 runs faster than real time
+
+    def validate(self) -> None:
+        from forceguide.experiments.corridor import layout_positions
+
+        layout_positions(self.layout)
+        if self.person not in ("blindfolded", "none"):
+            raise ValueError(f"person must be 'blindfolded' or 'none', got {self.person!r}")
+        for name in ("episode_seconds", "truth_rate_hz", "odom_rate_hz", "real_time_factor"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a finite positive number, got {value!r}")
+
+
+class _Wheels:
+    def __init__(self, steer, speed):
+        import numpy as np
+
+        self.steer_angle, self.wheel_speed = np.asarray(steer, float), np.asarray(speed, float)
+
+
+class _RemoteCommand:
+    """What SimLoop reads of a Command; the fields the graph computes stay zero here."""
+
+    def __init__(self, steer):
+        import forceguide as fg
+
+        self.wheels = _Wheels(steer, [0.0] * 4)
+        zero = fg.Twist()
+        self.twist = self.user_twist = self.odometry = zero
+        self.estimate = fg.WrenchEstimate()
+        self.mode, self.status, self.faults = 1, 0, 0
+
+
+class _TopicController:
+    """SimLoop's controller: publishes the sampled wheel states, returns the last command."""
+
+    def __init__(self, bridge: "SimBridge"):
+        self.bridge = bridge
+        self.command: _RemoteCommand | None = None
+
+    def reset(self) -> None:
+        self.command = None
+
+    def step(self, frame, dt: float):
+        b = self.bridge
+        if self.command is None:
+            self.command = _RemoteCommand(list(frame.steer_angle))
+        b.publish_state(frame)
+        with b.lock:
+            if b.wheel_command is not None:
+                steer, speed = b.wheel_command
+                self.command.wheels = _Wheels(steer, speed)
+                b.wheel_command = None
+        return self.command
+
+
+class SimBridge:
+    """The ``azimut_sim`` node and its real-time loop (:meth:`run` blocks; :meth:`stop` ends)."""
+
+    def __init__(self, context, config, options: BridgeOptions = BridgeOptions()):
+        from geometry_msgs.msg import WrenchStamped
+        from nav_msgs.msg import Odometry
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile, qos_profile_sensor_data
+        from sensor_msgs.msg import JointState, LaserScan
+
+        from .messages import STEER_JOINTS, WHEEL_JOINTS
+        from .params import declare_sections
+
+        options.validate()
+        self.options, self.config = options, config
+        self.node = Node("azimut_sim", context=context)
+        declare_sections(self.node, ("dea",), config)
+        reliable = QoSProfile(depth=10)
+        self.pub_joints = self.node.create_publisher(JointState, "joint_states", reliable)
+        self.pub_scan = self.node.create_publisher(LaserScan, "scan", qos_profile_sensor_data)
+        self.pub_truth = self.node.create_publisher(WrenchStamped, "ground_truth_wrench", reliable)
+        self.pub_odom = self.node.create_publisher(Odometry, "odom", reliable)
+        self.node.create_subscription(JointState, "wheel_commands", self.on_wheel_commands, reliable)
+        self.msg_joints = JointState()
+        self.msg_joints.name = list(STEER_JOINTS + WHEEL_JOINTS)
+        self.msg_scan, self.msg_truth, self.msg_odom = LaserScan(), WrenchStamped(), Odometry()
+        self.lock = threading.Lock()
+        self.wheel_command: tuple[list[float], list[float]] | None = None
+        self.stopping = threading.Event()
+        self.episodes = 0
+        self.loop = None
+        self._t0_ns = 0
+
+    # ------------------------------------------------------------------------- topics
+
+    def on_wheel_commands(self, msg) -> None:
+        from .messages import JointIndex, JointStateError
+
+        try:
+            index = JointIndex(msg.name)
+            pos, vel = msg.position, msg.velocity
+            steer = [pos[i] for i in index.steer]
+            speed = [vel[i] for i in index.wheel]
+        except (JointStateError, IndexError) as exc:
+            self.node.get_logger().warning(f"ignoring /wheel_commands: {exc}", throttle_duration_sec=1.0)
+            return
+        if all(map(math.isfinite, steer + speed)):
+            with self.lock:
+                self.wheel_command = (steer, speed)
+
+    def _stamp(self):
+        from .messages import set_stamp
+
+        return set_stamp, self._t0_ns + int(round(self.loop.t * 1e9))
+
+    def publish_state(self, frame) -> None:
+        set_stamp, ns = self._stamp()
+        m = self.msg_joints
+        set_stamp(m.header, ns, "base_link")
+        angle, torque = frame.steer_angle.tolist(), frame.steer_torque.tolist()
+        m.position = angle + [0.0] * 4
+        m.effort = torque + [0.0] * 4
+        m.velocity = [0.0] * 4 + frame.wheel_speed.tolist()
+        self.pub_joints.publish(m)
+        tick = self.loop.tick_in_run
+        if tick % self._truth_every == 0:
+            self._publish_truth(ns)
+        if tick % self._odom_every == 0:
+            self._publish_odom(ns)
+
+    def _publish_truth(self, ns: int) -> None:
+        from .messages import set_stamp
+
+        fx, fy, tz = self.loop.platform.true_wrench() if self.loop.platform.push else (0.0, 0.0, 0.0)
+        m = self.msg_truth
+        set_stamp(m.header, ns, "base_link")
+        m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z = fx, fy, tz
+        self.pub_truth.publish(m)
+
+    def _publish_odom(self, ns: int) -> None:
+        from .messages import set_stamp
+
+        platform = self.loop.platform
+        x, y, yaw = platform.pose().tolist()
+        vx, vy, wz = platform.twist().tolist()
+        m = self.msg_odom
+        set_stamp(m.header, ns, "odom")
+        m.child_frame_id = "base_link"
+        p = m.pose.pose
+        p.position.x, p.position.y = x, y
+        p.orientation.z, p.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
+        t = m.twist.twist
+        t.linear.x, t.linear.y, t.angular.z = vx, vy, wz
+        self.pub_odom.publish(m)
+
+    def on_scan(self, t: float, ranges, loop) -> None:
+        from .messages import set_stamp
+
+        laser = loop.laser
+        _, ns = self._stamp()
+        m = self.msg_scan
+        set_stamp(m.header, ns, "laser")
+        m.angle_min, m.angle_max = laser.angle_min, laser.angle_max
+        m.angle_increment = laser.angle_increment
+        m.scan_time = laser.period
+        m.time_increment = 0.0
+        m.range_min, m.range_max = laser.params.range_min, laser.params.range_max
+        m.ranges = ranges.astype("float32").tolist()
+        self.pub_scan.publish(m)
+
+    # --------------------------------------------------------------------------- loop
+
+    def stop(self) -> None:
+        self.stopping.set()
+
+    def _episode_loop(self, seed: int):
+        from forceguide.experiments.corridor import CorridorLayout
+        from forceguide.sim import SimLoop
+        from forceguide.sim.people import BlindfoldedPusher
+
+        corridor = CorridorLayout.of(self.options.layout)
+        person = BlindfoldedPusher() if self.options.person == "blindfolded" else None
+        loop = SimLoop(self.config, obstacles=corridor.obstacles(), person=person,
+                       controller=_TopicController(self), seed=seed, laser=True,
+                       on_scan=self.on_scan)
+        loop.tick_in_run = 0
+        return loop, corridor
+
+    def run(self, max_episodes: int | None = None) -> None:
+        """Run episodes until :meth:`stop` (or ``max_episodes``)."""
+        o = self.options
+        while not self.stopping.is_set() and (max_episodes is None or self.episodes < max_episodes):
+            self.loop, corridor = self._episode_loop(o.seed + self.episodes)
+            self._truth_every = max(1, round(1.0 / (o.truth_rate_hz * self.loop.dt)))
+            self._odom_every = max(1, round(1.0 / (o.odom_rate_hz * self.loop.dt)))
+            self._t0_ns = time.time_ns()
+            self.node.get_logger().info(
+                f"episode {self.episodes}: corridor layout {corridor.index}, seed "
+                f"{o.seed + self.episodes}, person {o.person}")
+            wall0 = time.perf_counter()
+            end_x = corridor.end_x
+            dt, rtf = self.loop.dt, o.real_time_factor
+
+            def pace(loop) -> bool:
+                loop.tick_in_run += 1
+                ahead = wall0 + loop.tick_in_run * dt / rtf - time.perf_counter()
+                if ahead > 0:
+                    time.sleep(ahead)  # releases the GIL: the executor thread takes messages
+                return (self.stopping.is_set() or loop.collision
+                        or loop.platform.pose()[0] > end_x)
+
+            self.loop.run(o.episode_seconds, stop=pace)
+            self.episodes += 1
+
+    def destroy(self) -> None:
+        self.node.destroy_node()

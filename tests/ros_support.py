@@ -1,0 +1,201 @@
+"""Test harness for the ROS 2 graph on real Fast DDS over loopback.
+
+Every process started here (and this one) has ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, its
+own ROS domain (a random one, so that two test runs on one machine do not hear each other) and
+its own log folder.
+"""
+from __future__ import annotations
+
+import math
+import os
+import random
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+import forceguide as fg
+from test_controller import push_torques
+
+JOINTS = [f"steer_{i}" for i in range(4)] + [f"wheel_{i}" for i in range(4)]
+
+
+_DOMAINS = random.Random(os.getpid() ^ time.time_ns()).sample(range(1, 101), 20)
+
+
+def fresh_domain() -> int:
+    """A ROS domain of its own for one graph and its test node (1..100, drawn per test run)."""
+    return _DOMAINS.pop()
+
+
+def ros_environment(tmp: Path) -> dict[str, str]:
+    """The environment of this test process and its children (set before rclpy starts)."""
+    env = {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+        "ROS_DOMAIN_ID": str(fresh_domain()),
+        "ROS_LOG_DIR": str(tmp / "ros-log"),
+        "ROS_HOME": str(tmp / "ros-home"),
+        "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
+    }
+    os.environ.update(env)
+    return dict(os.environ)
+
+
+class Graph:
+    """``forceguide ros up ...`` in a subprocess; ``stop()`` sends SIGTERM and waits."""
+
+    def __init__(self, args: list[str], env: dict[str, str], cwd: Path, ready_line: str):
+        self.process = subprocess.Popen([sys.executable, "-m", "forceguide", "ros", *args],
+                                        env=env, cwd=cwd, stdout=subprocess.PIPE,
+                                        stderr=subprocess.STDOUT, text=True)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+        deadline = time.monotonic() + 30.0
+        while not any(ready_line in line for line in self.lines):
+            if self.process.poll() is not None or time.monotonic() > deadline:
+                self.stop()
+                raise RuntimeError("the graph did not start:\n" + "".join(self.lines))
+            time.sleep(0.05)
+
+    def _read(self) -> None:
+        for line in self.process.stdout:
+            self.lines.append(line)
+
+    def stop(self, timeout: float = 10.0) -> int:
+        if self.process.poll() is None:
+            self.process.terminate()
+        code = self.process.wait(timeout=timeout)
+        self._reader.join(timeout=2.0)
+        return code
+
+    @property
+    def output(self) -> str:
+        return "".join(self.lines)
+
+
+def wall_ranges(distance: float | None, beams: int = 683, fov: float = math.radians(240.0)):
+    """LaserScan fields of a straight wall ``distance`` ahead of the laser (None: open space,
+    every beam returning from 8 m)."""
+    angles = -fov / 2 + np.arange(beams) * fov / (beams - 1)
+    ranges = np.full(beams, 8.0)
+    if distance is not None:
+        ahead = np.cos(angles) > distance / 8.0
+        ranges[ahead] = distance / np.cos(angles[ahead])
+    return ranges.astype(np.float32), float(np.float32(-fov / 2)), float(np.float32(fov / (beams - 1)))
+
+
+class FakeRobot:
+    """A test node: ideal wheels (the measured angles and speeds are the last /wheel_commands)
+    pushed with ``fx`` [N], at 1 kHz, with a 10 Hz laser seeing ``wall`` (None: open space).
+    It records every /cmd_vel and /diagnostics it hears, with the wall time of arrival."""
+
+    def __init__(self, context):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import Twist
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile
+        from sensor_msgs.msg import JointState, LaserScan
+
+        self.node = Node("fake_robot", context=context)
+        self.geometry = fg.load_config().to_params().geometry
+        self.pub_joints = self.node.create_publisher(JointState, "/joint_states", QoSProfile(depth=10))
+        self.pub_scan = self.node.create_publisher(LaserScan, "/scan", QoSProfile(depth=10))
+        self.cmd: list[tuple[float, float, float, float]] = []  # (arrival, vx, vy, wz)
+        self.diagnostics: list[tuple[float, int, str]] = []  # (arrival, level, message)
+        self.node.create_subscription(Twist, "/cmd_vel", self._on_cmd, QoSProfile(depth=1000))
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, QoSProfile(depth=100))
+        self.node.create_subscription(JointState, "/wheel_commands", self._on_wheels, QoSProfile(depth=10))
+        self._JointState, self._LaserScan = JointState, LaserScan
+        self.steer = np.zeros(4)
+        self.speed = np.zeros(4)
+        self.fx = 0.0
+        self.wall: float | None = None
+        self.joints_on = self.scan_on = True
+        self.joint_names = list(JOINTS)
+        self.lock = threading.Lock()
+        self._stop = threading.Event()
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self._spinner = threading.Thread(target=self.executor.spin, daemon=True)
+        self._spinner.start()
+        self._loop = threading.Thread(target=self._run, daemon=True)
+
+    def _on_cmd(self, msg) -> None:
+        self.cmd.append((time.monotonic(), msg.linear.x, msg.linear.y, msg.angular.z))
+
+    def _on_diag(self, msg) -> None:
+        for status in msg.status:
+            self.diagnostics.append((time.monotonic(), status.level[0] if isinstance(status.level, bytes)
+                                     else int(status.level), status.message))
+
+    def _on_wheels(self, msg) -> None:
+        with self.lock:
+            self.steer = np.array(msg.position[:4])
+            self.speed = np.array(msg.velocity[4:8])
+
+    def wait_for_graph(self, timeout: float = 10.0) -> None:
+        deadline = time.monotonic() + timeout
+        while (self.pub_joints.get_subscription_count() == 0
+               or self.pub_scan.get_subscription_count() == 0):
+            assert time.monotonic() < deadline, "the graph's subscriptions never matched"
+            time.sleep(0.05)
+
+    def start(self) -> None:
+        self._loop.start()
+
+    def _run(self) -> None:
+        js = self._JointState()
+        scan = self._LaserScan()
+        t0 = time.monotonic()
+        stamp0 = time.time_ns()
+        k = 0
+        while not self._stop.is_set():
+            k += 1
+            ahead = t0 + k * 1e-3 - time.monotonic()
+            if ahead > 0:
+                time.sleep(ahead)
+            ns = stamp0 + k * 1_000_000
+            if k % 100 == 1 and self.scan_on:
+                ranges, angle_min, increment = wall_ranges(self.wall)
+                scan.header.stamp.sec, scan.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+                scan.header.frame_id = "laser"
+                scan.angle_min, scan.angle_increment = angle_min, increment
+                scan.angle_max = float(np.float32(angle_min + (len(ranges) - 1) * increment))
+                scan.range_min, scan.range_max = 0.05, 30.0
+                scan.ranges = ranges.tolist()
+                self.pub_scan.publish(scan)
+            if not self.joints_on:
+                continue
+            with self.lock:
+                steer, speed = self.steer.copy(), self.speed.copy()
+            torque = push_torques(self.geometry, steer, self.fx)
+            js.header.stamp.sec, js.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            js.name = self.joint_names
+            js.position = steer.tolist() + [0.0] * 4
+            js.effort = torque.tolist() + [0.0] * 4
+            js.velocity = [0.0] * 4 + speed.tolist()
+            self.pub_joints.publish(js)
+
+    def cmd_since(self, t: float) -> np.ndarray:
+        return np.array([c[1:] for c in list(self.cmd) if c[0] >= t]).reshape(-1, 3)
+
+    def wait_until(self, predicate, timeout: float) -> float | None:
+        """Seconds until ``predicate()`` holds (polled every 5 ms), None if it never does."""
+        start = time.monotonic()
+        while time.monotonic() - start < timeout:
+            if predicate():
+                return time.monotonic() - start
+            time.sleep(0.005)
+        return None
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._loop.is_alive():
+            self._loop.join(timeout=2.0)
+        self.executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()

@@ -1,0 +1,234 @@
+"""The ROS 2 graph on real Fast DDS over loopback: the topic contract, the safety stops, the
+watchdog, parameters, and the simulator bridge with a recording replayed offline.
+
+The graph runs in a subprocess (``forceguide ros up``), as a robot runs it; this process is a
+separate ROS 2 participant: a fake robot with ideal wheels, pushed forward.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from ros_support import JOINTS, FakeRobot, Graph, fresh_domain, ros_environment  # noqa: E402
+
+READY = "Ctrl-C or SIGTERM stops."
+ERROR = 2
+PUSH = 20.0  # [N] forward: the virtual damper's steady speed F/D_TTF is far above v_max
+
+
+@pytest.fixture(scope="module")
+def ros_env(tmp_path_factory):
+    return ros_environment(tmp_path_factory.mktemp("ros"))
+
+
+@pytest.fixture(scope="module")
+def context(ros_env):
+    from forceguide.ros import init
+
+    ctx = init([])
+    yield ctx
+    ctx.try_shutdown()
+
+
+@pytest.fixture(scope="module")
+def graph(ros_env, tmp_path_factory):
+    g = Graph(["up"], ros_env, tmp_path_factory.mktemp("graph"), READY)
+    yield g
+    assert g.stop() == 0, g.output
+
+
+@pytest.fixture
+def robot(context, graph):
+    r = FakeRobot(context)
+    r.wait_for_graph()
+    yield r
+    r.close()
+    time.sleep(0.3)  # let the watchdog see the silence before the next test's robot starts
+
+
+def _forward(cmd: np.ndarray) -> bool:
+    return cmd.size > 0 and bool(np.any(cmd[:, 0] > 0.0))
+
+
+def test_a_forward_push_in_open_space_moves_forward_within_2_s(robot, graph):
+    robot.fx = PUSH
+    robot.start()
+    t0 = time.monotonic()
+    took = robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0)
+    assert took is not None, "no forward /cmd_vel within 2 s:\n" + graph.output
+    cmd = robot.cmd_since(t0)
+    assert np.all(np.abs(cmd[:, 1]) < 1e-9)  # Mode 1: straight ahead, no sideways motion
+
+
+def test_a_wall_0_3_m_ahead_stops_forward_motion(robot):
+    robot.fx = PUSH
+    robot.start()
+    t0 = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+    robot.wall = 0.3
+    t_wall = time.monotonic()
+    time.sleep(0.6)  # the next scan (10 Hz) and the map's median filter
+    t_check = time.monotonic()
+    time.sleep(1.0)
+    cmd = robot.cmd_since(t_check)
+    assert len(cmd) > 500, "the graph stopped answering"
+    assert np.max(cmd[:, 0]) <= 0.0, f"forward speed {np.max(cmd[:, 0]):.3f} m/s with a wall 0.3 m ahead"
+    assert t_check - t_wall < 1.0
+
+
+def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):
+    robot.fx = PUSH
+    robot.start()
+    t0 = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+    robot.joints_on = False
+    t_off = time.monotonic()
+    # 100 ms timeout + one 10 ms watchdog period (+ DDS): well within 0.3 s
+    took = robot.wait_until(lambda: any(c[0] > t_off + 0.1 and c[1:] == (0.0, 0.0, 0.0)
+                                        for c in list(robot.cmd)), timeout=1.0)
+    assert took is not None and took < 0.3, f"no zero /cmd_vel after the silence (took {took})"
+    assert robot.wait_until(lambda: any(d[0] > t_off and d[1] == ERROR and "joint_states" in d[2]
+                                        for d in list(robot.diagnostics)), timeout=1.0) is not None
+    later = robot.cmd_since(time.monotonic() + 0.05)
+    time.sleep(0.3)
+    later = robot.cmd_since(time.monotonic() - 0.25)
+    assert later.size and np.all(later == 0.0), "the watchdog must keep the twist zero"
+    robot.joints_on = True
+    t_on = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=2.0) is not None
+
+
+def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
+    robot.fx = PUSH
+    robot.start()
+    t0 = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+    robot.scan_on = False
+    t_off = time.monotonic()
+    took = robot.wait_until(lambda: any(d[0] > t_off and d[1] == ERROR and "scan" in d[2]
+                                        for d in list(robot.diagnostics)), timeout=2.0)
+    assert took is not None and took < 0.5 + 0.1 + 0.1  # timeout + scan period + margin
+    time.sleep(0.1)
+    cmd = robot.cmd_since(time.monotonic() - 0.05)
+    assert cmd.size and np.all(cmd == 0.0)
+    robot.scan_on = True
+    t_on = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=2.0) is not None
+
+
+def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):
+    robot.fx = PUSH
+    robot.joint_names = [n if n != "steer_2" else "steering_2" for n in JOINTS]
+    robot.start()
+    t0 = time.monotonic()
+    assert robot.wait_until(lambda: any(d[0] > t0 and d[1] == ERROR and "steer_2" in d[2]
+                                        for d in list(robot.diagnostics)), timeout=2.0) is not None
+    time.sleep(0.2)
+    cmd = robot.cmd_since(t0)
+    assert cmd.size and np.all(cmd == 0.0)
+    robot.joint_names = list(JOINTS)
+    t_on = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=2.0) is not None
+
+
+@pytest.fixture
+def own_domain(ros_env):
+    """An environment and a context in a ROS domain of their own (away from ``graph``)."""
+    from forceguide.ros import init
+
+    domain = fresh_domain()
+    ctx = init([], domain_id=domain)
+    yield {**ros_env, "ROS_DOMAIN_ID": str(domain)}, ctx
+    ctx.try_shutdown()
+
+
+def test_the_parameters_file_reaches_the_nodes(own_domain, tmp_path):
+    """A YAML with the TOML names sets the nodes' parameters: a lower speed limit caps /cmd_vel."""
+    env, context = own_domain
+    params = tmp_path / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    motion_assistance:\n      v_max: 0.1\n")
+    g = Graph(["up", "--params", str(params)], env, tmp_path, READY)
+    try:
+        r = FakeRobot(context)
+        r.wait_for_graph()
+        r.fx = PUSH
+        r.start()
+        time.sleep(3.0)
+        cmd = r.cmd_since(time.monotonic() - 1.0)
+        r.close()
+        assert cmd.size and 0.05 < np.max(cmd[:, 0]) <= 0.1 + 1e-9
+    finally:
+        assert g.stop() == 0, g.output
+
+
+def test_a_bad_parameters_file_fails_before_starting(ros_env, tmp_path):
+    from click.testing import CliRunner
+
+    from forceguide.cli import main
+
+    params = tmp_path / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    motion_assistance:\n      v_maxx: 0.1\n")
+    result = CliRunner().invoke(main, ["ros", "up", "--params", str(params)])
+    assert result.exit_code == 2
+    assert "motion_assistance.v_maxx" in result.output and "v_max" in result.output
+
+
+def test_sim_graph_record_and_replay(own_domain, tmp_path):
+    """The newcomer's path: ``ros up --sim``, watch /cmd_vel and /applied_wrench from another
+    process, record a bag, replay it offline: the replay gives the wheel commands the graph sent,
+    tick for tick (matched by stamp)."""
+    from click.testing import CliRunner
+    from rosbags.highlevel import AnyReader
+
+    from forceguide.cli import main
+    from forceguide.ros.record import record
+
+    env, _ = own_domain
+    bag = tmp_path / "live_bag"
+    counts = {}
+    recorder = threading.Thread(target=lambda: counts.update(record(
+        bag, ["/joint_states", "/scan", "/cmd_vel", "/applied_wrench", "/wheel_commands",
+              "/ground_truth_wrench", "/odom"],
+        duration=10.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
+    recorder.start()  # first: the bag holds the run from its first message
+    time.sleep(1.0)
+    g = Graph(["up", "--sim", "--layout", "1"], env, tmp_path, READY)
+    try:
+        recorder.join(timeout=30.0)
+    finally:
+        assert g.stop() == 0, g.output
+    assert counts["/joint_states"] > 3000 and counts["/scan"] > 30
+    assert counts["/applied_wrench"] > 300 and counts["/cmd_vel"] > 3000
+    out = tmp_path / "replay.csv"
+    result = CliRunner().invoke(main, ["replay", "--bag", str(bag), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    replayed = np.genfromtxt(out, delimiter=",", names=True)
+    with AnyReader([bag]) as reader:
+        live, first = {}, None
+        for conn, _, raw in reader.messages(connections=[c for c in reader.connections if c.topic
+                                                         in ("/wheel_commands", "/joint_states")]):
+            msg = reader.deserialize(raw, conn.msgtype)
+            stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+            if conn.topic == "/wheel_commands":
+                live[stamp] = np.array(msg.velocity[4:8])
+            elif first is None or stamp < first:
+                first = stamp
+    t_ns = first + np.round(replayed["t"] * 1e9).astype(np.int64)  # replay's t: from the first
+    speeds = np.stack([replayed[f"wheel_speed_cmd_{i}"] for i in range(4)], axis=1)
+    answered = np.array([s in live for s in t_ns])
+    assert answered.mean() > 0.95, "the graph answered too few joint states"
+    # Up to the first joint state the graph did not answer (best effort over DDS may drop one
+    # when this 2-core machine is loaded; the graph then steps the next with a longer dt, and a
+    # replay of the inputs cannot know) the replay is the graph, tick for tick, to the CSV's
+    # 10 digits.
+    first_gap = int(np.argmin(answered)) if not answered.all() else len(t_ns)
+    assert first_gap > 1000
+    same = [np.allclose(speeds[k], live[t_ns[k]], rtol=1e-8, atol=1e-9) for k in range(first_gap)]
+    assert all(same), f"the replay departs from the live run at tick {same.index(False)}"
+    moving = np.mean([np.any(live[s] != 0.0) for s in t_ns[answered]])
+    assert moving > 0.2, "the simulated person never moved the robot"
