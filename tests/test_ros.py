@@ -110,9 +110,10 @@ def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
     assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
     robot.scan_on = False
     t_off = time.monotonic()
-    took = robot.wait_until(lambda: any(d[0] > t_off and d[1] == ERROR and "scan" in d[2]
+    # the last scan is up to 0.1 s old at t_off: stale 0.4 to 0.5 s later (+ delivery)
+    took = robot.wait_until(lambda: any(d[0] > t_off + 0.4 and d[1] == ERROR and "scan" in d[2]
                                         for d in list(robot.diagnostics)), timeout=2.0)
-    assert took is not None and took < 0.5 + 0.1 + 0.1  # timeout + scan period + margin
+    assert took is not None and took < 0.5 + 0.2
     time.sleep(0.1)
     cmd = robot.cmd_since(time.monotonic() - 0.05)
     assert cmd.size and np.all(cmd == 0.0)
@@ -192,8 +193,7 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
     bag = tmp_path / "live_bag"
     counts = {}
     recorder = threading.Thread(target=lambda: counts.update(record(
-        bag, ["/joint_states", "/scan", "/cmd_vel", "/applied_wrench", "/wheel_commands",
-              "/ground_truth_wrench", "/odom"],
+        bag, ["/joint_states", "/scan", "/wheel_commands", "/applied_wrench", "/odom"],
         duration=10.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
     recorder.start()  # first: the bag holds the run from its first message
     time.sleep(1.0)
@@ -202,33 +202,37 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
         recorder.join(timeout=30.0)
     finally:
         assert g.stop() == 0, g.output
-    assert counts["/joint_states"] > 3000 and counts["/scan"] > 30
-    assert counts["/applied_wrench"] > 300 and counts["/cmd_vel"] > 3000
+    # 1 kHz, 10 Hz, 100 Hz and 50 Hz for the ~7 s of the graph's 10 s of recording
+    assert counts["/joint_states"] > 4000 and counts["/scan"] > 40
+    assert counts["/applied_wrench"] > 400 and counts["/odom"] > 200
+    # replay the ticks the graph ran (the stamps its /wheel_commands answer): DDS best effort
+    # may drop an input when this 2-core machine is loaded, and the graph then steps the next
+    # one with a longer dt -- the replay must do the same to be the same run
     out = tmp_path / "replay.csv"
-    result = CliRunner().invoke(main, ["replay", "--bag", str(bag), "--out", str(out)])
+    result = CliRunner().invoke(main, ["replay", "--bag", str(bag), "--out", str(out),
+                                       "--ticks-from", "/wheel_commands"])
     assert result.exit_code == 0, result.output
     replayed = np.genfromtxt(out, delimiter=",", names=True)
     with AnyReader([bag]) as reader:
-        live, first = {}, None
+        live, inputs = {}, set()
         for conn, _, raw in reader.messages(connections=[c for c in reader.connections if c.topic
                                                          in ("/wheel_commands", "/joint_states")]):
             msg = reader.deserialize(raw, conn.msgtype)
             stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
             if conn.topic == "/wheel_commands":
                 live[stamp] = np.array(msg.velocity[4:8])
-            elif first is None or stamp < first:
-                first = stamp
+            else:
+                inputs.add(stamp)
+    answered = sorted(live)
+    # a wheel command whose joint state the recorder lost cannot be replayed: compare up to it
+    lost = [s for s in answered if s not in inputs]
+    end = answered.index(lost[0]) if lost else len(answered)
+    assert end > 2000, "the recorder lost a joint state within 2 s: this machine is overloaded"
+    first = answered[0]
     t_ns = first + np.round(replayed["t"] * 1e9).astype(np.int64)  # replay's t: from the first
+    assert list(t_ns[:end]) == answered[:end]
     speeds = np.stack([replayed[f"wheel_speed_cmd_{i}"] for i in range(4)], axis=1)
-    answered = np.array([s in live for s in t_ns])
-    assert answered.mean() > 0.95, "the graph answered too few joint states"
-    # Up to the first joint state the graph did not answer (best effort over DDS may drop one
-    # when this 2-core machine is loaded; the graph then steps the next with a longer dt, and a
-    # replay of the inputs cannot know) the replay is the graph, tick for tick, to the CSV's
-    # 10 digits.
-    first_gap = int(np.argmin(answered)) if not answered.all() else len(t_ns)
-    assert first_gap > 1000
-    same = [np.allclose(speeds[k], live[t_ns[k]], rtol=1e-8, atol=1e-9) for k in range(first_gap)]
-    assert all(same), f"the replay departs from the live run at tick {same.index(False)}"
-    moving = np.mean([np.any(live[s] != 0.0) for s in t_ns[answered]])
+    same = [np.allclose(speeds[k], live[t_ns[k]], rtol=1e-8, atol=1e-9) for k in range(end)]
+    assert all(same), f"the replay departs from the live run at tick {same.index(False)} of {end}"
+    moving = np.mean([np.any(live[s] != 0.0) for s in answered[:end]])
     assert moving > 0.2, "the simulated person never moved the robot"

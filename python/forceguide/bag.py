@@ -62,7 +62,7 @@ import math
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -561,6 +561,14 @@ class BagRecording:
         """The ``forceguide.*`` custom_data of a simulator bag, without the prefix."""
         return {k[len(CUSTOM_PREFIX):]: v for k, v in self.custom.items() if k.startswith(CUSTOM_PREFIX)}
 
+    def only(self, stamps: np.ndarray) -> "BagRecording":
+        """The recording restricted to the joint states stamped ``stamps`` (scans all kept)."""
+        keep = np.isin(self.stamps, stamps)
+        if not keep.any():
+            raise ReplayError(f"{self.path}: no joint state carries a stamp of the ticks topic")
+        return replace(self, stamps=self.stamps[keep], steer_torque=self.steer_torque[keep],
+                       steer_angle=self.steer_angle[keep], wheel_speed=self.wheel_speed[keep])
+
     @property
     def dt(self) -> np.ndarray:
         """(N,) the controller's dt of each message [s]: stamp differences from integer ns."""
@@ -573,14 +581,20 @@ def _where_stamp(ns: int) -> str:
 
 
 def read_bag(path: str | Path, *, joint_states_topic: str = "/joint_states",
-             scan_topic: str | None = None, allow_nonfinite: bool = False) -> BagRecording:
+             scan_topic: str | None = None, allow_nonfinite: bool = False,
+             ticks_topic: str | None = None) -> BagRecording:
     """Read /joint_states (and /scan) from a rosbag2 folder, .mcap or .db3 file.
 
     ``scan_topic``: None reads "/scan" if the bag has it; a name must exist. Raises ReplayError
     (naming the bag, the topic and the 0-based message index) for anything that cannot be
     replayed: not a bag, a missing topic or joint, a wrong message type, header stamps that do
     not increase, and NaN/inf wheel values (unless ``allow_nonfinite``: then they reach the
-    controller, which flags the tick and stops safely)."""
+    controller, which flags the tick and stops safely).
+
+    ``ticks_topic``: keep only the joint states whose stamp a message of this topic carries --
+    the live controller's ``/wheel_commands`` answer each joint state it stepped on with its
+    stamp, so the replay runs the very ticks it ran (DDS may drop an input under load, and the
+    controller then steps the next one with a longer dt)."""
     from rosbags.rosbag2 import Reader
 
     path = Path(path)
@@ -594,9 +608,27 @@ def read_bag(path: str | Path, *, joint_states_topic: str = "/joint_states",
     except Exception as exc:  # noqa: BLE001 - rosbags raises ReaderError and others on bad files
         raise ReplayError(f"{path}: not a readable rosbag2 bag: {exc}") from None
     try:
-        return _read(reader, path, joint_states_topic, scan_topic, allow_nonfinite)
+        recording = _read(reader, path, joint_states_topic, scan_topic, allow_nonfinite)
+        if ticks_topic is not None:
+            recording = recording.only(_stamps_of(reader, path, ticks_topic))
+        return recording
     finally:
         reader.close()
+
+
+def _stamps_of(reader, path: Path, topic: str) -> np.ndarray:
+    """The header stamps [ns] of every message of ``topic`` (a stamped message type)."""
+    ts = _typestore()
+    wanted = [c for c in reader.connections if c.topic == topic]
+    if not wanted:
+        raise ReplayError(f"{path}: no topic {topic} to take the ticks from")
+    out = []
+    for connection, _, raw in reader.messages(connections=wanted):
+        header = getattr(ts.deserialize_cdr(raw, connection.msgtype), "header", None)
+        if header is None:
+            raise ReplayError(f"{path}: {topic} ({connection.msgtype}) has no header stamps")
+        out.append(int(header.stamp.sec) * _NS + int(header.stamp.nanosec))
+    return np.asarray(out, dtype=np.int64)
 
 
 def _read(reader, path: Path, joint_topic: str, scan_topic: str | None,
@@ -797,7 +829,7 @@ class BagReplay:
 
 def replay_bag(bag: str | Path, out_csv: str | Path, config=None, *,
                joint_states_topic: str = "/joint_states", scan_topic: str | None = None,
-               allow_nonfinite: bool = False) -> BagReplay:
+               allow_nonfinite: bool = False, ticks_topic: str | None = None) -> BagReplay:
     """Replay a rosbag2 bag through the controller and write ``out_csv`` (OUTPUT_COLUMNS).
 
     ``config``: a Config, or None for the one stored in the bag (a simulator bag), else the
@@ -808,7 +840,7 @@ def replay_bag(bag: str | Path, out_csv: str | Path, config=None, *,
     if bag.is_dir() and out_csv.resolve().is_relative_to(bag.resolve()):
         raise ReplayError(f"{out_csv}: is inside the bag {bag}; write the output elsewhere")
     recording = read_bag(bag, joint_states_topic=joint_states_topic, scan_topic=scan_topic,
-                         allow_nonfinite=allow_nonfinite)
+                         allow_nonfinite=allow_nonfinite, ticks_topic=ticks_topic)
     cfg, source, notes = bag_config(recording, config)
     result = run_bag(recording, cfg)
     save_result(result, out_csv)

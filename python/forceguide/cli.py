@@ -155,19 +155,24 @@ def config_defaults(out: str | None) -> None:
               help="With --bag: the sensor_msgs/JointState topic (steer_0..3, wheel_0..3).")
 @click.option("--scan-topic", default=None,
               help="With --bag: the sensor_msgs/LaserScan topic (default: /scan if present).")
+@click.option("--ticks-from", "ticks_topic", default=None,
+              help="With --bag: replay only the joint states a live controller answered (the "
+                   "stamps of its /wheel_commands): the replay then runs its very ticks.")
 @click.option("--allow-nonfinite", is_flag=True,
               help="Pass NaN/inf wheel values to the controller (it flags the frame and stops) "
                    "instead of rejecting the input.")
 @user_errors
 def replay_command(in_csv: str | None, bag_path: str | None, out_csv: str, config_path: str | None,
-                   joint_states_topic: str, scan_topic: str | None, allow_nonfinite: bool) -> None:
+                   joint_states_topic: str, scan_topic: str | None, ticks_topic: str | None,
+                   allow_nonfinite: bool) -> None:
     """Replay a recording of wheel states (IN_CSV, or a rosbag2 bag with --bag) through the
     controller."""
     if (in_csv is None) == (bag_path is None):
         raise InputError("give a recording: IN_CSV or --bag DIR (one of them)")
     if bag_path is None:
-        if joint_states_topic != "/joint_states" or scan_topic is not None:
-            raise InputError("--joint-states-topic and --scan-topic apply to --bag only")
+        if joint_states_topic != "/joint_states" or scan_topic is not None or ticks_topic:
+            raise InputError("--joint-states-topic, --scan-topic and --ticks-from apply to "
+                             "--bag only")
         from forceguide.replay import replay
 
         cfg = load_config(config_path)
@@ -178,7 +183,7 @@ def replay_command(in_csv: str | None, bag_path: str | None, out_csv: str, confi
 
         done = replay_bag(bag_path, out_csv, load_config(config_path) if config_path else None,
                           joint_states_topic=joint_states_topic, scan_topic=scan_topic,
-                          allow_nonfinite=allow_nonfinite)
+                          allow_nonfinite=allow_nonfinite, ticks_topic=ticks_topic)
         cfg, summary = done.config, done.summary
         click.echo(f"{bag_path} -> {out_csv}: {summary.one_line()}; {done.scans} scans; "
                    f"configuration: {done.config_source}")
