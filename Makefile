@@ -26,7 +26,7 @@ $(PY):
 
 # Always reinstalls: pip rebuilds the extension incrementally in build/ (scikit-build-core).
 install: $(PY)
-	$(PY) -m pip install -q --no-build-isolation ".[test]"
+	$(PY) -m pip install -q --no-build-isolation ".[test,ros]"
 
 system-deps:
 	@bash scripts/ensure-system-deps.sh

@@ -236,3 +236,47 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
     assert all(same), f"the replay departs from the live run at tick {same.index(False)} of {end}"
     moving = np.mean([np.any(live[s] != 0.0) for s in answered[:end]])
     assert moving > 0.2, "the simulated person never moved the robot"
+
+
+def test_ctrl_c_stops_the_graph_cleanly(own_domain, tmp_path):
+    import signal
+
+    env, _ = own_domain
+    g = Graph(["up"], env, tmp_path, READY)
+    g.process.send_signal(signal.SIGINT)
+    assert g.process.wait(timeout=10.0) == 0
+    g.stop()
+    assert "forceguide ros up: stopped" in g.output and "Traceback" not in g.output
+
+
+def test_discovery_stays_on_loopback_unless_asked(monkeypatch):
+    from forceguide.ros import discovery_range
+
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
+    assert discovery_range() == "LOCALHOST"  # whatever the environment said
+    monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE")
+    assert discovery_range(allow_network=True) == "SUBNET"  # ROS 2's own default
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")  # (never used to talk here)
+
+
+def test_the_parameters_yaml_has_the_toml_names_and_round_trips(tmp_path):
+    """`forceguide ros params` writes every key of the configuration under its TOML name; the
+    file read back is the configuration it came from."""
+    import yaml
+    from click.testing import CliRunner
+
+    from forceguide.cli import main
+    from forceguide.config import SCHEMA, loads_config
+    from forceguide.ros.params import read_params_file
+
+    toml = tmp_path / "c.toml"
+    toml.write_text("[motion_assistance]\nv_max = 0.4\n[local_planner]\nc_speed = 0.2\n")
+    out = tmp_path / "p.yaml"
+    result = CliRunner().invoke(main, ["ros", "params", "--config", str(toml), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    tree = yaml.safe_load(out.read_text())["/**"]["ros__parameters"]
+    assert {f"{s}.{k}" for s, t in tree.items() for k in t} == {p.name for p in SCHEMA}
+    back = read_params_file(out)
+    assert back.motion_assistance.v_max == 0.4 and back.local_planner.c_speed == 0.2
+    assert back.shared_control.enabled  # the graph's default: a ROS robot has its /scan
+    assert back.to_dict() == loads_config(toml.read_text() + "[shared_control]\nenabled = true\n").to_dict()

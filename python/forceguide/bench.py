@@ -106,7 +106,21 @@ def _corridor_scan(angles: np.ndarray, max_range: float) -> np.ndarray:
     return np.where(r < max_range, r, np.inf)
 
 
-def run(json_output: bool = False) -> dict:
+def ros_figures() -> dict:
+    """Latency of the composed ROS 2 graph, /joint_states -> /cmd_vel (needs forceguide[ros])."""
+    try:
+        import rclpy  # noqa: F401
+    except ImportError:
+        return {"skipped": "rclpy not installed: pip install 'forceguide[ros]'"}
+    from forceguide.ros.latency import measure
+
+    return {"latency": measure()}
+
+
+def run(json_output: bool = False, ros: bool = True) -> dict:
     """All benchmark figures as a dict (the CLI prints it)."""
-    return {"controller": controller_figures(), "shared_control": shared_control_figures(),
-            "ticks": TICKS, "repeats": REPEATS}
+    figures = {"controller": controller_figures(), "shared_control": shared_control_figures(),
+               "ticks": TICKS, "repeats": REPEATS}
+    if ros:
+        figures["ros"] = ros_figures()
+    return figures

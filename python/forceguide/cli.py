@@ -217,12 +217,14 @@ def demo_command(out_dir: str, recording: str | None, config_path: str | None) -
 
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@click.option("--no-ros", is_flag=True, help="Skip the ROS 2 graph's latency (about 10 s).")
 @user_errors
-def bench_command(as_json: bool) -> None:
-    """Benchmarks: ns per control tick in C++ and through Python (figures, not pass/fail)."""
+def bench_command(as_json: bool, no_ros: bool) -> None:
+    """Benchmarks: ns per control tick in C++ and through Python, the planner, and the ROS 2
+    graph's latency (figures, not pass/fail)."""
     from forceguide import bench
 
-    results = bench.run(json_output=as_json)
+    results = bench.run(json_output=as_json, ros=not no_ros)
     if as_json:
         click.echo(json.dumps(results, indent=2, default=str))
     else:

@@ -22,17 +22,19 @@ __all__ = ["resolve_config", "up", "sim"]
 
 
 def resolve_config(config_path: str | Path | None, params_file: str | Path | None) -> Config:
-    """The graph's configuration: the defaults with shared control on, a TOML file over them,
-    a ROS parameters file over that -- validated before anything starts (ConfigError)."""
-    from forceguide.config import config_from_mapping
+    """The graph's configuration: its defaults (:func:`ros_defaults`: shared control on), the
+    keys a TOML file sets over them, a ROS parameters file over that -- validated before
+    anything starts (ConfigError naming the file and the key)."""
+    from forceguide.config import config_from_mapping, tomllib
 
-    base = load_config(config_path) if config_path else None
-    if params_file is not None:
-        return read_params_file(params_file, base)
     values = ros_defaults()
-    if base is not None:
-        for section, table in base.to_dict().items():
-            values.setdefault(section, {}).update(table)
+    if config_path:
+        load_config(config_path)  # its own errors, named after it
+        with open(config_path, "rb") as handle:
+            for section, table in tomllib.load(handle).items():
+                values.setdefault(section, {}).update(table)
+    if params_file is not None:
+        return read_params_file(params_file, values)
     return config_from_mapping(values, str(config_path) if config_path else None)
 
 
@@ -79,7 +81,7 @@ def up(*, config_path=None, params_file=None, with_sim: bool = False, sim_args: 
     with tempfile.TemporaryDirectory(prefix="forceguide-ros-") as workdir:
         context = init(_ros_args(config, params_file, Path(workdir)), allow_network=allow_network)
         stop = threading.Event()
-        stop_on_signals(stop.set)
+        restore_signals = stop_on_signals(stop.set)
         graph = ForceGuidanceGraph(context, config)
         try:
             if with_sim:
@@ -110,6 +112,7 @@ def up(*, config_path=None, params_file=None, with_sim: bool = False, sim_args: 
                     child.wait()
             graph.destroy()
             context.try_shutdown()
+            restore_signals()
             announce("forceguide ros up: stopped")
 
 
@@ -125,7 +128,7 @@ def sim(*, config_path=None, options=None, allow_network: bool = False,
     scope = discovery_range(allow_network)
     context = init([], allow_network=allow_network)
     bridge = SimBridge(context, config, options)
-    stop_on_signals(bridge.stop)
+    restore_signals = stop_on_signals(bridge.stop)
     spinner = threading.Thread(target=_spin, args=(context, [bridge.node], bridge.stopping),
                                daemon=True)
     spinner.start()
@@ -145,5 +148,6 @@ def sim(*, config_path=None, options=None, allow_network: bool = False,
         spinner.join(timeout=2.0)
         bridge.destroy()
         context.try_shutdown()
+        restore_signals()  # the handlers hold the bridge: let it go before the interpreter ends
         announce(f"forceguide ros sim: stopped after {bridge.episodes} episode(s)")
 

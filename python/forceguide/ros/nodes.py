@@ -58,9 +58,10 @@ OK, WARN, ERROR = 0, 1, 2
 
 
 class LatencyRecorder:
-    """The last ``size`` latencies from receiving /joint_states to /cmd_vel published [s]."""
+    """The last ``size`` latencies [s] (at 1 kHz, the last ~4 s: the steady state, not the
+    start-up)."""
 
-    def __init__(self, size: int = 8192):
+    def __init__(self, size: int = 4096):
         self.samples = np.zeros(size)
         self.count = 0
 

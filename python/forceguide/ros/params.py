@@ -51,8 +51,9 @@ def _merge(base: dict[str, dict[str, Any]], over: Mapping[str, Mapping[str, Any]
     return out
 
 
-def read_params_file(path: str | Path, base: Config | None = None) -> Config:
-    """The configuration a ROS parameters file gives (over ``base``, or the graph's defaults).
+def read_params_file(path: str | Path, base: Mapping[str, Mapping[str, Any]] | None = None) -> Config:
+    """The configuration a ROS parameters file gives, over ``base`` (``{section: {key:
+    value}}``, default: the graph's defaults, :func:`ros_defaults`).
 
     Every ``ros__parameters`` block applies (``/**`` and node names alike); an unknown key, a
     wrong type or a value out of range raises ConfigError naming the file and the key."""
@@ -68,7 +69,7 @@ def read_params_file(path: str | Path, base: Config | None = None) -> Config:
     if not isinstance(document, dict):
         raise ConfigError(f"{path}: a ROS parameters file maps node names to "
                           f"{{ros__parameters: ...}}, got {type(document).__name__}")
-    values = _merge(ros_defaults(), base.to_dict()) if base is not None else ros_defaults()
+    values = _merge({}, base) if base is not None else ros_defaults()
     for node, block in document.items():
         if not isinstance(block, dict) or "ros__parameters" not in block:
             raise ConfigError(f"{path}: {node}: expected a 'ros__parameters' mapping")
