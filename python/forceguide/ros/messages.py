@@ -9,15 +9,12 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from forceguide.config import WHEEL_NAMES
+from forceguide.bag import STEER_JOINTS, WHEEL_JOINTS  # the one list of the contract's joints
 
 __all__ = ["STEER_JOINTS", "WHEEL_JOINTS", "JointIndex", "JointStateError", "stamp_ns",
            "set_stamp", "fill_twist", "fill_wrench", "fill_goal", "fill_path", "fill_costmap",
            "fill_wheel_commands", "ranges_of"]
 
-STEER_JOINTS = tuple(f"steer_{i}" for i in range(4))
-WHEEL_JOINTS = tuple(f"wheel_{i}" for i in range(4))
-assert len(WHEEL_NAMES) == 4
 
 
 class JointStateError(ValueError):

@@ -42,6 +42,10 @@ from typing import Any
 
 import numpy as np
 
+from forceguide.bag import DIAGNOSTIC_ERROR as ERROR
+from forceguide.bag import DIAGNOSTIC_OK as OK
+from forceguide.bag import DIAGNOSTIC_WARN as WARN
+from forceguide.bag import diagnostic_summary
 from forceguide.config import Config
 
 from .messages import (JointIndex, JointStateError, fill_costmap, fill_goal, fill_path,
@@ -54,7 +58,6 @@ __all__ = ["ForceGuidanceGraph", "NODE_NAMES", "LatencyRecorder"]
 NODE_NAMES = ("user_force_control", "local_avoidance", "shared_control", "walker_supervisor",
               "twist_to_icr")
 
-OK, WARN, ERROR = 0, 1, 2
 
 
 class LatencyRecorder:
@@ -155,7 +158,7 @@ class ForceGuidanceGraph:
         self.last_scan_wall: float | None = None
         self._last_telemetry = self._last_goal = -(1 << 62)
         self.ticks = 0
-        self.problem = "waiting for /joint_states"
+        self.problem: str | None = "waiting for /joint_states"
         self.level = ERROR
         self._published_kind: tuple[int, str] | None = None
 
@@ -219,7 +222,7 @@ class ForceGuidanceGraph:
     def _problem(self, cmd, now: float) -> str | None:
         """Why /cmd_vel must be zero now, or None."""
         if cmd.faults:
-            return "bad joint_states: " + _fault_names(cmd.faults)
+            return "bad joint_states: " + self._summary(cmd)[1]
         if self.shared_enabled:
             if self.last_scan_wall is None:
                 return "no /scan yet (shared control needs the laser)"
@@ -278,32 +281,36 @@ class ForceGuidanceGraph:
             self._set_level(f"/joint_states stale: none for {age * 1e3:.0f} ms", None)
 
     def _set_level(self, problem: str | None, cmd) -> None:
-        if problem is not None:
-            level = ERROR
-        elif cmd is not None and cmd.shared & _BLOCKED:
-            level, problem = WARN, "shared control: " + _shared_names(cmd.shared)
-        else:
-            level = OK
-        self.level, self.problem = level, problem or "guiding"
-        kind = (level, self.problem.split(":")[0])  # not the changing figures after the colon
-        if kind != self._published_kind:
+        """Note the health of this tick; report at once when its kind changes."""
+        blocked = cmd is not None and bool(cmd.shared & _BLOCKED)
+        self.level = ERROR if problem is not None else WARN if blocked else OK
+        self.problem = problem
+        if self._kind() != self._published_kind:
             self.publish_diagnostics()
 
+    def _kind(self) -> tuple:
+        # the changing figures after a colon ("none for 123 ms") are not a new kind
+        return self.level, None if self.problem is None else self.problem.split(":")[0]
+
+    def _summary(self, cmd) -> tuple[int, str, list[tuple[str, str]]]:
+        return diagnostic_summary(cmd.faults, cmd.status, cmd.shared, cmd.scan_age,
+                                  shared_control=self.shared_enabled,
+                                  scan_timeout=self.scan_timeout, mode=int(cmd.mode))
+
     def diagnostics(self) -> dict[str, Any]:
-        """The walker_supervisor's report: level, message and key values."""
-        cmd = self.controller.last
+        """The walker_supervisor's report: level, message and key values -- the core's health
+        (forceguide.bag.diagnostic_summary, as the simulator's bags log it) and the graph's."""
+        level, message, pairs = self._summary(self.controller.last)
+        if self.problem is not None:
+            level, message = ERROR, self.problem
         now = time.monotonic()
-        values = {
-            "mode": int(cmd.mode), "faults": _fault_names(cmd.faults) or "none",
-            "shared_control": _shared_names(cmd.shared) or "none",
-            "shared_control_enabled": self.shared_enabled,
-            "joint_states_age_ms": _age_ms(self.last_joint_wall, now),
-            "scan_age_ms": _age_ms(self.last_scan_wall, now),
-            "ticks": self.ticks,
-        }
+        values = dict(pairs)
+        values.update({"shared_control_enabled": self.shared_enabled,
+                       "joint_states_age_ms": _age_ms(self.last_joint_wall, now),
+                       "scan_age_ms": _age_ms(self.last_scan_wall, now), "ticks": self.ticks})
         values.update({f"latency_{k}": v for k, v in self.latency.stats().items()})
         values.update({f"stamp_to_cmd_vel_{k}": v for k, v in self.stamp_delay.stats().items()})
-        return {"level": self.level, "message": self.problem, "values": values}
+        return {"level": level, "message": message, "values": values}
 
     def publish_diagnostics(self) -> None:
         from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -316,7 +323,7 @@ class ForceGuidanceGraph:
         array.header.stamp = self.nodes[3].get_clock().now().to_msg()
         array.status = [status]
         self.pub_diag.publish(array)
-        self._published_kind = (report["level"], report["message"].split(":")[0])
+        self._published_kind = self._kind()
 
     def destroy(self) -> None:
         for node in self.nodes:
@@ -331,15 +338,6 @@ def _text(value: Any) -> str:
     return f"{value:.3f}" if isinstance(value, float) else str(value)
 
 
-def _fault_names(bits: int) -> str:
-    import forceguide as fg
-
-    names = {fg.FAULT_STEER_TORQUE: "steer_torque not finite", fg.FAULT_STEER_ANGLE:
-             "steer_angle not finite", fg.FAULT_WHEEL_SPEED: "wheel_speed not finite",
-             fg.FAULT_DT: "stamp not increasing", fg.FAULT_WRENCH: "wrench not finite"}
-    return ", ".join(text for bit, text in names.items() if bits & int(bit))
-
-
 def _blocked_flags() -> int:
     import forceguide as fg
 
@@ -347,11 +345,3 @@ def _blocked_flags() -> int:
 
 
 _BLOCKED = _blocked_flags()
-
-
-def _shared_names(bits: int) -> str:
-    import forceguide as fg
-
-    names = {fg.SHARED_PLANNER: "planner", fg.SHARED_LIMITED: "limited",
-             fg.SHARED_BLOCKED: "blocked", fg.SHARED_STALE_SCAN: "stale scan"}
-    return ", ".join(text for bit, text in names.items() if bits & int(bit))
