@@ -4,6 +4,7 @@
     forceguide ros sim [--layout K] [--seed N] [--person blindfolded|none] [--episode S]
     forceguide ros params [--config FILE] [--out FILE]
     forceguide ros record DIR [--duration S] [--topic T ...]
+    forceguide ros watch [--rate HZ]
 
 DDS discovery stays on loopback (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``) unless
 ``--network`` is given, for a robot's own network.
@@ -135,3 +136,16 @@ def record_command(bag_dir, topics, params_file, config_path, allow_network, dur
 
     record(bag_dir, topics or None, config=resolve_config(config_path, params_file),
            allow_network=allow_network, duration=duration, announce=click.echo)
+
+
+@ros_group.command("watch")
+@click.option("--rate", type=float, default=2.0, show_default=True, help="Lines per second.")
+@NETWORK_OPTION
+@DURATION_OPTION
+@_user_errors
+def watch_command(rate, allow_network, duration) -> None:
+    """Print the graph's /cmd_vel, /applied_wrench, /mode and /diagnostics, as another ROS 2
+    process sees them (no ROS installation needed beyond forceguide[ros])."""
+    from .watch import watch
+
+    watch(rate=rate, allow_network=allow_network, duration=duration, echo=click.echo)
