@@ -26,7 +26,7 @@ $(PY):
 
 # Always reinstalls: pip rebuilds the extension incrementally in build/ (scikit-build-core).
 install: $(PY)
-	$(PY) -m pip install -q --no-build-isolation ".[test,ros]"
+	$(PY) -m pip install -q --no-build-isolation ".[test,ros,ray]"
 
 system-deps:
 	@bash scripts/ensure-system-deps.sh

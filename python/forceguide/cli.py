@@ -9,7 +9,8 @@
     forceguide bench [--json]
     forceguide sim push-test|path|corridor [--seed N] [--out DIR] [--json] [--video FILE] [--bag DIR]
     forceguide sim corridor [--layout K | --all [--seeds N]] [--no-shared-control]
-    forceguide ros up|sim|params|record ...           ROS 2 (pip install 'forceguide[ros]')
+    forceguide ros up|sim|watch|params|record ...     ROS 2 (pip install 'forceguide[ros]')
+    forceguide sweep SPEC.toml [--out DIR] [--backend local|ray] [--workers N] [--dry-run]
 
 Bad input (a configuration or recording error, a missing file) prints one message on stderr
 naming the problem and exits with status 2, without a traceback.
@@ -330,6 +331,50 @@ def _flatten(tree: dict, prefix: str = ""):
             yield from _flatten(value, f"{prefix}{key}.")
         else:
             yield f"{prefix}{key}", value
+
+
+# ------------------------------------------------------------------------------------- sweep
+
+
+@main.command("sweep")
+@click.argument("spec_path", metavar="SPEC.toml", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Output folder (default: runs/sweeps/<name>); rerunning into it skips "
+                   "finished trials.")
+@click.option("--backend", type=click.Choice(["local", "ray"]), default="local", show_default=True,
+              help="local: a process pool on this machine; ray: a Ray cluster.")
+@click.option("--address", default=None,
+              help="With --backend ray: the cluster (e.g. auto, ray://head:10001); default: a "
+                   "local Ray instance on 127.0.0.1.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Parallel trials (default: every core).")
+@click.option("--no-report", is_flag=True, help="Only results.csv, no report.md.")
+@click.option("--dry-run", is_flag=True, help="Check the spec and count the trials; run nothing.")
+@user_errors
+def sweep_command(spec_path, out_dir, backend, address, workers, no_report, dry_run) -> None:
+    """Run a sweep of simulated trials (see examples/sweep.toml and docs/sweeps.md)."""
+    from forceguide.experiments.sweep import SpecError, finished, load_spec, run_sweep, trials
+
+    try:
+        spec = load_spec(spec_path)
+    except SpecError as exc:
+        raise InputError(str(exc)) from exc
+    out = Path(out_dir) if out_dir else Path("runs") / "sweeps" / spec.name
+    if dry_run:
+        todo = trials(spec)
+        done = finished(out, todo) if out.exists() else {}
+        click.echo(f"sweep {spec.name}: {spec.scenario}, {len(todo)} trials "
+                   f"({len(todo) - len(done)} to run, {len(done)} finished in {out})")
+        return
+    try:
+        summary = run_sweep(spec, out, backend=backend, workers=workers, address=address,
+                            report=not no_report)
+    except ValueError as exc:
+        raise InputError(str(exc)) from exc
+    click.echo(summary.one_line())
+    click.echo(f"  results: {out / 'results.csv'}" + ("" if no_report else f"; report: {out / 'report.md'}"))
+    if summary.interrupted:
+        raise SystemExit(130)
 
 
 def _add_ros_group() -> None:

@@ -447,6 +447,9 @@ class BlindfoldedParams:
     give_up_after: float = 3.0   #: stops pushing after being held still this long [s]
     still_speed: float = 0.03    #: below this planar speed of P the platform is "held still" [m/s]
     still_yaw_rate: float = 0.05  #: ... and below this yaw rate [rad/s] (turning in place is moving)
+    #: the hand's lateral offset from the handle pole [m] (+ left): an off-centre push, whose
+    #: force also turns the platform (0: on the pole, above P)
+    push_offset_y: float = 0.0
 
 
 class BlindfoldedPusher:
@@ -482,4 +485,8 @@ class BlindfoldedPusher:
                 return None
         else:
             self.still_since = None
-        return Push(force=(self.force, 0.0, 0.0), torque=(0.0, 0.0, self.torque))
+        point = None
+        if p.push_offset_y:
+            x, y, z = loop.platform.handle_point
+            point = (x, y + p.push_offset_y, z)
+        return Push(force=(self.force, 0.0, 0.0), point=point, torque=(0.0, 0.0, self.torque))

@@ -615,6 +615,11 @@ class Platform:
         self._mj.mju_quat2Mat(rot, self.data.qpos[3:7])
         return rot.reshape(3, 3)
 
+    @property
+    def handle_point(self) -> tuple[float, float, float]:
+        """The default push point, the top of the handle pole, in robot coordinates [m]."""
+        return tuple(self._handle)
+
     def pose(self) -> np.ndarray:
         """(x, y, yaw) of P in the world [m, m, rad]."""
         q = self.data.qpos

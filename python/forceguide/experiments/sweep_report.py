@@ -1,0 +1,723 @@
+"""The results report of a parameter sweep: ``report.md`` and its figures, from ``results.csv``.
+
+Input: a sweep's ``results.csv``, one row per trial, with the columns
+
+* ``trial`` (hex id), ``scenario``, ``seed``, ``status`` ("ok" / anything else = failed),
+  ``error``, ``wall_time`` [s] -- the bookkeeping columns (:data:`NON_METRIC`);
+* one column per swept axis, named after it (``layout``, ``shared_control``,
+  ``motion_assistance.m_ttf``, ``person.force`` ...); numbers, ``true``/``false`` or text;
+* the metric columns: every other column whose non-empty cells are numbers (or ``true``/``false``).
+  An empty cell is "not applicable" (another scenario's metric, a failed trial): NaN, ignored.
+
+Statistics (pure functions, usable on their own):
+
+* rates (``collided``, ``completed``, and any true/false metric): the proportion with the Wilson
+  score interval, :func:`wilson_interval`;
+* continuous metrics: the mean with a Student t interval, :func:`mean_interval`; one sample has
+  no interval (its bounds are NaN, shown as "—"), identical samples a zero-width one;
+* :func:`group_by`: per value of one axis, marginalised over the other axes, scenarios and seeds.
+
+Failed trials never enter a statistic (only rows whose status is "ok" are used), whatever their
+metric cells hold; they are counted and listed.
+
+Output (:func:`write_report`): ``out_dir/report.md`` (plain Markdown) with the PNGs in
+``out_dir/figures/``: the sweep's summary and spec, the overall metrics, one small-multiples
+figure and table per swept axis with at least two values, and the thesis's remark on the
+virtual mass M_TTF / inertia J_RTF (section 4.5.3: a lower value shortens the response but can
+cost stability) as a figure with a sentence computed from the data. Every file is written to a
+temporary name and renamed into place, and ``report.md`` last: an error on the way leaves no
+(new) report.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .runs import atomic_path
+
+__all__ = ["NON_METRIC", "RATE_METRICS", "METRICS", "load_results", "wilson_interval",
+           "mean_interval", "estimate", "group_by", "metric_columns", "is_rate", "ok_mask",
+           "axis_values", "axis_label", "write_report"]
+
+#: bookkeeping columns of results.csv: never a metric, never an axis
+NON_METRIC = ("trial", "scenario", "seed", "status", "error", "wall_time")
+#: columns always read as text (a hex id such as "1e50" must not become a number)
+_TEXT_COLUMNS = ("trial", "scenario", "status", "error")
+#: metrics that are 0/1 per trial: reported as a proportion with a Wilson interval
+RATE_METRICS = ("collided", "completed")
+
+#: known metrics, in report order: (title, unit); rates are shown in %
+METRICS: Mapping[str, tuple[str, str]] = {
+    "collided": ("collision rate", "%"),
+    "completed": ("completion rate", "%"),
+    "time": ("time to the outcome", "s"),
+    "min_clearance": ("minimum clearance", "m"),
+    "est_fx_nrmse": ("force estimation error (NRMSE)", "-"),
+    "est_tz_nrmse": ("torque estimation error (NRMSE)", "-"),
+    "rise_time": ("rise time (63 % of final speed)", "s"),
+    "settling_time": ("settling time", "s"),
+    "overshoot": ("overshoot (fraction)", "-"),
+    "oscillation": ("speed oscillation (std, last 1 s)", "m/s"),
+    "final_speed": ("final speed", "m/s"),
+    "yaw_rise_time": ("yaw rise time (63 %)", "s"),
+    "yaw_oscillation": ("yaw-rate oscillation (std, last 1 s)", "rad/s"),
+    "completion_time": ("path completion time", "s"),
+    "mean_deviation": ("mean deviation from the path", "m"),
+    "max_deviation": ("max deviation from the path", "m"),
+}
+
+#: thesis symbols of the configuration keys a sweep is likely to vary
+_SYMBOLS = {"motion_assistance.m_ttf": "M_TTF", "motion_assistance.j_rtf": "J_RTF",
+            "motion_assistance.d_ttf": "D_TTF", "motion_assistance.d_rtf": "D_RTF",
+            "local_planner.c_speed": "C_speed"}
+#: units of the simulated people's fields (forceguide.sim.people) and of other non-config axes
+_AXIS_UNITS = {"layout": "-", "person.force": "N", "person.force_spread": "-",
+               "person.yaw_torque_rms": "N m", "person.yaw_torque_tau": "s",
+               "person.push_offset_y": "m", "person.reaction_delay": "s", "person.speed": "m/s",
+               "person.smoothing": "s", "person.max_force": "N", "person.max_torque": "N m",
+               "person.tremor_force": "N", "person.tremor_torque": "N m", "person.start": "s",
+               "person.give_up_after": "s", "person.variability": "-"}
+
+#: the thesis's remark: (axis, rise-time metric, oscillation metric, word for the motion)
+_REMARKS = (("motion_assistance.m_ttf", "rise_time", "oscillation", "speed"),
+            ("motion_assistance.j_rtf", "yaw_rise_time", "yaw_oscillation", "yaw rate"))
+
+Results = Mapping[str, np.ndarray]
+Group = tuple[Any, float, float, float, int]
+
+
+# ------------------------------------------------------------------------------ reading
+
+
+def load_results(path: str | Path) -> dict[str, np.ndarray]:
+    """results.csv as columns (in file order), each an array over the trials:
+
+    * ``trial``, ``scenario``, ``status``, ``error``: text (object arrays);
+    * ``true``/``false`` columns: bool, or float 1/0 with NaN if some cells are empty;
+    * numeric columns: float64 with NaN for empty cells (``seed``: int64 when complete);
+    * anything else: text.
+    """
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = next(reader, None)
+        if header is None:
+            raise ValueError(f"{path}: empty file, no header")
+        rows = [r for r in reader if r]
+    for i, row in enumerate(rows):
+        if len(row) != len(header):
+            raise ValueError(f"{path}: row {i + 2} has {len(row)} cells, the header {len(header)}")
+    cells = list(zip(*rows)) if rows else [()] * len(header)
+    return {name: _parse_column(name, list(col)) for name, col in zip(header, cells)}
+
+
+def _parse_column(name: str, cells: list[str]) -> np.ndarray:
+    text = np.array(cells, dtype=object)
+    if name in _TEXT_COLUMNS:
+        return text
+    stripped = [c.strip() for c in cells]
+    filled = [c for c in stripped if c]
+    if not filled:
+        return np.full(len(cells), np.nan)
+    lowered = {c.lower() for c in filled}
+    if lowered <= {"true", "false"}:
+        if len(filled) == len(cells):
+            return np.array([c.lower() == "true" for c in stripped], dtype=bool)
+        return np.array([np.nan if not c else float(c.lower() == "true") for c in stripped])
+    try:
+        values = np.array([float(c) if c else np.nan for c in stripped])
+    except ValueError:
+        return text
+    if name == "seed" and np.all(np.isfinite(values)) and np.all(values == np.round(values)):
+        return values.astype(np.int64)
+    return values
+
+
+def ok_mask(results: Results) -> np.ndarray:
+    """True for the trials whose status is "ok" (all trials if there is no status column)."""
+    n = _length(results)
+    if "status" not in results:
+        return np.ones(n, dtype=bool)
+    return np.array([str(s).strip().lower() == "ok" for s in results["status"]], dtype=bool)
+
+
+def _length(results: Results) -> int:
+    return len(next(iter(results.values()))) if results else 0
+
+
+def _numeric(column: np.ndarray) -> np.ndarray | None:
+    """The column as float (bool as 0/1), or None if it is text."""
+    column = np.asarray(column)
+    if column.dtype == bool or np.issubdtype(column.dtype, np.number):
+        return column.astype(float)
+    return None
+
+
+def metric_columns(results: Results, axes: Sequence[str] = ()) -> list[str]:
+    """The metrics present: numeric or true/false columns that are neither bookkeeping nor an
+    axis, with at least one value among the ok trials; known metrics first, in
+    :data:`METRICS` order, then the others in file order."""
+    ok = ok_mask(results)
+    present = []
+    for name, column in results.items():
+        if name in NON_METRIC or name in axes:
+            continue
+        values = _numeric(column)
+        if values is not None and np.any(np.isfinite(values[ok])):
+            present.append(name)
+    known = [m for m in METRICS if m in present]
+    return known + [m for m in present if m not in METRICS]
+
+
+def is_rate(results: Results, metric: str) -> bool:
+    """Whether a metric is a 0/1 outcome (a rate): the known rates and true/false columns."""
+    return metric in RATE_METRICS or np.asarray(results[metric]).dtype == bool
+
+
+# ------------------------------------------------------------------------------ statistics
+
+
+def _z(confidence: float) -> float:
+    from scipy.stats import norm
+
+    _check_confidence(confidence)
+    return float(norm.ppf(0.5 + confidence / 2.0))
+
+
+def _check_confidence(confidence: float) -> None:
+    if not (0.0 < confidence < 1.0):
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float, float]:
+    """(p, low, high): the proportion k/n and its Wilson score interval (no continuity
+    correction), as scipy's ``binomtest(k, n).proportion_ci(method="wilson")``. With z the
+    normal quantile, low/high = (p + z²/2n ± z sqrt(p(1-p)/n + z²/4n²)) / (1 + z²/n); the bound
+    is exactly 0 at k = 0 and 1 at k = n. n = 0: all NaN."""
+    k, n = int(successes), int(n)
+    if n < 0 or not (0 <= k <= max(n, 0)):
+        raise ValueError(f"need 0 <= successes <= n, got successes={successes!r}, n={n!r}")
+    z = _z(confidence)
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    p = k / n
+    z2 = z * z
+    denom = 1.0 + z2 / n
+    centre = (p + z2 / (2 * n)) / denom
+    half = z * math.sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n)) / denom
+    low = 0.0 if k == 0 else max(0.0, centre - half)
+    high = 1.0 if k == n else min(1.0, centre + half)
+    return p, low, high
+
+
+def mean_interval(values: Iterable[float], confidence: float = 0.95) -> tuple[float, float, float, int]:
+    """(mean, low, high, n) over the finite values (NaN and inf ignored), with the Student t
+    interval mean ± t_{n-1} s/sqrt(n), as ``scipy.stats.t.interval(confidence, n-1, mean, sem)``.
+
+    Decided edge cases: n = 0 gives (nan, nan, nan, 0); n = 1 gives (x, nan, nan, 1), since one
+    sample says nothing about the spread (the report shows "—"); n >= 2 identical values give
+    the zero-width interval (x, x, x, n)."""
+    from scipy.stats import t as student_t
+
+    _check_confidence(confidence)
+    v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return math.nan, math.nan, math.nan, 0
+    mean = float(np.mean(v))
+    if n == 1:
+        return mean, math.nan, math.nan, 1
+    sem = float(np.std(v, ddof=1)) / math.sqrt(n)
+    if sem == 0.0:
+        return mean, mean, mean, n
+    half = float(student_t.ppf(0.5 + confidence / 2.0, n - 1)) * sem
+    return mean, mean - half, mean + half, n
+
+
+def estimate(values: Iterable[float], rate: bool, confidence: float = 0.95) -> tuple[float, float, float, int]:
+    """(estimate, low, high, n) of one sample: a Wilson proportion (values 0/1, nonzero counts
+    as a success) if ``rate``, else a t mean. Non-finite values are ignored."""
+    v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, dtype=float).ravel()
+    if not rate:
+        return mean_interval(v, confidence)
+    v = v[np.isfinite(v)]
+    p, low, high = wilson_interval(int(np.count_nonzero(v)), int(v.size), confidence)
+    return p, low, high, int(v.size)
+
+
+def axis_values(results: Results, axis: str, mask: np.ndarray | None = None) -> list[Any]:
+    """The distinct values of a column (over ``mask``), sorted: booleans false < true, numbers
+    ascending (as int when every value is integral), text in the order it first appears
+    (the sweep's order). Missing values (NaN, empty text) are left out."""
+    column = np.asarray(results[axis])
+    if mask is not None:
+        column = column[mask]
+    if column.dtype == bool:
+        return [v for v in (False, True) if np.any(column == v)]
+    numeric = _numeric(column)
+    if numeric is not None:
+        numeric = numeric[np.isfinite(numeric)]
+        distinct = np.unique(numeric)
+        if np.all(distinct == np.round(distinct)) and np.all(np.abs(distinct) < 2 ** 53):
+            return [int(v) for v in distinct]
+        return [float(v) for v in distinct]
+    return list(dict.fromkeys(str(v) for v in column if str(v).strip()))
+
+
+def _matches(column: np.ndarray, value: Any) -> np.ndarray:
+    column = np.asarray(column)
+    if column.dtype == bool:
+        return column == bool(value)
+    numeric = _numeric(column)
+    if numeric is not None:
+        return numeric == float(value)
+    return np.array([str(v) == value for v in column], dtype=bool)
+
+
+def group_by(results: Results, axis: str, metric: str, *, rate: bool | None = None,
+             confidence: float = 0.95) -> list[Group]:
+    """Per value of ``axis`` (sorted as :func:`axis_values`), the metric over the ok trials
+    with that value, whatever the other axes, scenarios and seeds: a list of
+    (value, estimate, low, high, n). ``rate`` (default :func:`is_rate`) picks the Wilson
+    proportion over the t mean. A value whose trials all lack the metric has n = 0 and NaNs."""
+    if axis not in results:
+        raise KeyError(f"no column {axis!r} in the results")
+    if metric not in results:
+        raise KeyError(f"no column {metric!r} in the results")
+    rate = is_rate(results, metric) if rate is None else rate
+    values = _numeric(results[metric])
+    if values is None:
+        raise ValueError(f"metric {metric!r} is not numeric")
+    ok = ok_mask(results)
+    column = np.asarray(results[axis])
+    groups = []
+    for value in axis_values(results, axis, ok):
+        sel = ok & _matches(column, value)
+        groups.append((value, *estimate(values[sel], rate, confidence)))
+    return groups
+
+
+# ------------------------------------------------------------------------------ formatting
+
+
+def axis_label(axis: str, short: bool = False) -> str:
+    """``motion_assistance.m_ttf (M_TTF) [kg]``; ``short``: ``M_TTF [kg]``."""
+    symbol = _SYMBOLS.get(axis)
+    unit = _axis_unit(axis)
+    name = (symbol or axis) if short else (f"{axis} ({symbol})" if symbol else axis)
+    return f"{name} [{unit}]" if unit else name
+
+
+def _axis_unit(axis: str) -> str:
+    if axis in _AXIS_UNITS:
+        return _AXIS_UNITS[axis]
+    try:
+        from forceguide.config import PARAMS
+    except Exception:  # pragma: no cover - the report does not need the core
+        return ""
+    param = PARAMS.get(axis)
+    return param.unit if param is not None and param.kind == "number" else ""
+
+
+def _metric_title(metric: str) -> str:
+    return METRICS.get(metric, (metric.replace("_", " "), ""))[0]
+
+
+def _metric_unit(results: Results, metric: str) -> str:
+    if is_rate(results, metric):
+        return "%"
+    return METRICS.get(metric, ("", ""))[1]
+
+
+def _scale(results: Results, metric: str) -> float:
+    return 100.0 if is_rate(results, metric) else 1.0
+
+
+def _num(x: float) -> str:
+    """3 significant digits; NaN as an em dash."""
+    if x is None or not math.isfinite(x):
+        return "—"
+    return f"{x:.3g}"
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, (bool, np.bool_)):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def _cell(text: Any) -> str:
+    """Text safe inside a Markdown table cell."""
+    return str(text).replace("\\", "\\\\").replace("|", "\\|").replace("\r", " ").replace("\n", " ")
+
+
+def _stat_cell(est: float, low: float, high: float, n: int, scale: float) -> str:
+    if n == 0:
+        return "— (n 0)"
+    ci = f"[{_num(low * scale)}, {_num(high * scale)}]" if math.isfinite(low) else "[—]"
+    return f"{_num(est * scale)} {ci} (n {n})"
+
+
+def _table(header: Sequence[str], rows: Iterable[Sequence[Any]], align: str | None = None) -> list[str]:
+    align = align or "l" + "r" * (len(header) - 1)
+    marks = {"l": ":--", "r": "--:", "c": ":-:"}
+    lines = ["| " + " | ".join(_cell(h) for h in header) + " |",
+             "|" + "|".join(marks[a] for a in align) + "|"]
+    lines += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "axis"
+
+
+# ------------------------------------------------------------------------------ figures
+
+
+def _figure(rows: int, cols: int, width: float, height: float):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(rows, cols, squeeze=False)
+
+
+def _save(fig, path: Path, dpi: int = 100) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=dpi)
+    return path
+
+
+def _positions(values: Sequence[Any]) -> tuple[np.ndarray, list[str] | None]:
+    """x of each axis value: the number itself, or 0, 1, ... with tick labels for text/bool."""
+    if values and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return np.array(values, dtype=float), None
+    return np.arange(len(values), dtype=float), [_value(v) for v in values]
+
+
+def _errorbar(ax, groups: Sequence[Group], scale: float, **style):
+    """Estimate with its CI as error bars (no bar where the CI is undefined)."""
+    x, ticks = _positions([g[0] for g in groups])
+    est = np.array([g[1] for g in groups], dtype=float) * scale
+    low = np.array([g[2] for g in groups], dtype=float) * scale
+    high = np.array([g[3] for g in groups], dtype=float) * scale
+    yerr = np.vstack([np.nan_to_num(est - low), np.nan_to_num(high - est)])
+    line = ax.errorbar(x, est, yerr=np.clip(yerr, 0.0, None), capsize=3, marker="o", ms=4, lw=1.2,
+                       **style)
+    if ticks is not None:
+        ax.set_xticks(x, ticks)
+        ax.set_xlim(x[0] - 0.5, x[-1] + 0.5)
+    return line
+
+
+def _plot_axis(path: Path, results: Results, axis: str, metrics: Sequence[str],
+               table: Mapping[str, list[Group]]) -> Path:
+    """Small multiples: one panel per metric, the estimate vs the axis value with 95 % CIs."""
+    cols = min(4, len(metrics))
+    rows = math.ceil(len(metrics) / cols)
+    fig, axs = _figure(rows, cols, 3.2 * cols + 0.4, 2.5 * rows + 0.7)
+    for k, metric in enumerate(metrics):
+        ax = axs[k // cols][k % cols]
+        _errorbar(ax, table[metric], _scale(results, metric), color="tab:blue")
+        ax.set_title(_metric_title(metric), fontsize=9)
+        unit = _metric_unit(results, metric)
+        ax.set_ylabel(f"{metric} [{unit}]" if unit else metric, fontsize=8)
+        ax.set_xlabel(axis_label(axis, short=True), fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        if is_rate(results, metric):
+            lo, hi = ax.get_ylim()
+            ax.set_ylim(max(lo, -5.0), min(hi, 105.0))
+    for k in range(len(metrics), rows * cols):
+        axs[k // cols][k % cols].set_visible(False)
+    fig.suptitle(f"Metrics vs {axis_label(axis)}: rate or mean over ok trials, 95 % CI "
+                 f"(other axes and seeds pooled)", fontsize=10)
+    return _save(fig, path)
+
+
+def _plot_remarks(path: Path, results: Results, remarks: Sequence[dict]) -> Path:
+    """Rise time (left axis) and oscillation (right axis) against M_TTF / J_RTF."""
+    fig, axs = _figure(1, len(remarks), 5.4 * len(remarks) + 0.4, 4.0)
+    for ax, r in zip(axs[0], remarks):
+        handles = []
+        if r["rise"] is not None:
+            h = _errorbar(ax, r["rise"], 1.0, color="tab:blue", label=f"{r['rise_metric']} (left)")
+            handles.append(h)
+            ax.set_ylabel(f"{_metric_title(r['rise_metric'])} [s]", color="tab:blue")
+            ax.tick_params(axis="y", labelcolor="tab:blue")
+        ax.set_xlabel(axis_label(r["axis"]))
+        ax.grid(alpha=0.3)
+        if r["osc"] is not None:
+            twin = ax.twinx()
+            h = _errorbar(twin, r["osc"], 1.0, color="tab:red", ls="--",
+                          label=f"{r['osc_metric']} (right)")
+            handles.append(h)
+            twin.set_ylabel(f"{_metric_title(r['osc_metric'])} [{_metric_unit(results, r['osc_metric'])}]",
+                            color="tab:red")
+            twin.tick_params(axis="y", labelcolor="tab:red")
+        ax.legend(handles=handles, loc="upper center", fontsize=8)
+        ax.set_title(f"{r['what'].capitalize()} response vs {r['symbol']} (mean, 95 % CI)", fontsize=10)
+    fig.suptitle("Lower virtual mass / inertia: faster response, but stability? (thesis 4.5.3)",
+                 fontsize=11)
+    return _save(fig, path)
+
+
+# ------------------------------------------------------------------------------ the remark
+
+
+def _ends(groups: list[Group] | None) -> tuple[Group, Group] | None:
+    """The groups at the lowest and highest axis value that have an estimate."""
+    if not groups:
+        return None
+    have = [g for g in groups if g[4] > 0 and math.isfinite(g[1])]
+    return (have[0], have[-1]) if len(have) >= 2 else None
+
+
+def _trend(a: float, b: float) -> str:
+    if _num(a) == _num(b):
+        return "stays at"
+    return "rises from" if b > a else "falls from"
+
+
+def _disjoint(a: Group, b: Group) -> bool | None:
+    if not all(math.isfinite(x) for x in (a[2], a[3], b[2], b[3])):
+        return None
+    return a[3] < b[2] or b[3] < a[2]
+
+
+def _ci_note(a: Group, b: Group) -> str:
+    d = _disjoint(a, b)
+    return "" if d is None else (" (95 % CIs disjoint)" if d else " (95 % CIs overlap)")
+
+
+def _remark_sentence(r: dict, unit: str) -> str:
+    """One sentence on what the data show, from the group means at the lowest and highest
+    value of the axis."""
+    sym, u = r["symbol"], _axis_unit(r["axis"])
+    u = f" {u}" if u and u != "-" else ""
+    parts, verdicts = [], []
+    rise, osc = _ends(r["rise"]), _ends(r["osc"])
+    lo_v = (rise or osc)[0][0]
+    hi_v = (rise or osc)[1][0]
+    if rise:
+        a, b = rise
+        parts.append(f"the mean {r['rise_metric']} {_trend(a[1], b[1])} {_num(a[1])} s at {sym} = "
+                     f"{_value(a[0])}{u} to {_num(b[1])} s at {_value(b[0])}{u}{_ci_note(a, b)}"
+                     if _trend(a[1], b[1]) != "stays at" else
+                     f"the mean {r['rise_metric']} stays at {_num(a[1])} s from {sym} = "
+                     f"{_value(a[0])}{u} to {_value(b[0])}{u}")
+        faster = a[1] < b[1] and _num(a[1]) != _num(b[1])
+        verdicts.append(f"a lower {sym} {'shortens' if faster else 'does not shorten'} the response")
+    if osc:
+        a, b = osc
+        parts.append(f"the mean {r['osc_metric']} {_trend(a[1], b[1])} {_num(a[1])} {unit} at "
+                     f"{_value(a[0])}{u} to {_num(b[1])} {unit} at {_value(b[0])}{u}{_ci_note(a, b)}"
+                     if _trend(a[1], b[1]) != "stays at" else
+                     f"the mean {r['osc_metric']} stays at {_num(a[1])} {unit}")
+        worse = a[1] > b[1] and _num(a[1]) != _num(b[1])
+        verdicts.append("oscillates more (less stable)" if worse else "does not oscillate more")
+    verdict = " and ".join(verdicts)
+    if len(verdicts) == 2:
+        verdict = verdicts[0] + (" but " if "more (" in verdicts[1] else " and ") + verdicts[1]
+    head = f"As {sym} increases from {_value(lo_v)}{u} to {_value(hi_v)}{u}"
+    return f"{head}, " + " and ".join(parts) + f": in these trials {verdict}."
+
+
+def _remarks(results: Results, axes: Sequence[str], metrics: Sequence[str]) -> list[dict]:
+    ok = ok_mask(results)
+    out = []
+    for axis, rise_m, osc_m, what in _REMARKS:
+        if axis not in axes or len(axis_values(results, axis, ok)) < 2:
+            continue
+        rise = group_by(results, axis, rise_m, rate=False) if rise_m in metrics else None
+        osc = group_by(results, axis, osc_m, rate=False) if osc_m in metrics else None
+        if _ends(rise) is None and _ends(osc) is None:
+            continue
+        out.append({"axis": axis, "symbol": _SYMBOLS[axis], "what": what, "rise_metric": rise_m,
+                    "osc_metric": osc_m, "rise": rise if _ends(rise) else None,
+                    "osc": osc if _ends(osc) else None})
+    return out
+
+
+# ------------------------------------------------------------------------------ the report
+
+
+_SUMMARY_KEYS = (  # (label, keys the runner may use, unit)
+    ("trials", ("trials", "n_trials", "total"), ""),
+    ("done", ("done", "n_done", "completed_trials"), ""),
+    ("failed", ("failed", "n_failed"), ""),
+    ("wall time", ("wall_time", "elapsed", "elapsed_s", "wall_time_s"), "s"),
+    ("trials per minute", ("trials_per_minute", "rate_per_minute"), ""),
+    ("workers", ("workers", "n_workers", "jobs"), ""),
+    ("backend", ("backend",), ""),
+)
+
+
+def _summary_lines(results: Results, summary: Mapping | None) -> list[str]:
+    summary = dict(summary or {})
+    n = _length(results)
+    ok = ok_mask(results)
+    n_ok, n_failed = int(ok.sum()), int(n - ok.sum())
+    wall = _numeric(results["wall_time"]) if "wall_time" in results else None
+    got: dict[str, Any] = {}
+    used: set[str] = set()
+    for label, keys, _ in _SUMMARY_KEYS:
+        for key in keys:
+            if key in summary and summary[key] is not None:
+                got[label] = summary[key]
+                used.add(key)
+                break
+    if "trials per minute" not in got:
+        try:
+            done = float(got.get("done", n))
+            elapsed = float(got["wall time"])
+            if elapsed > 0:
+                got["trials per minute"] = round(60.0 * done / elapsed, 2)
+        except (KeyError, TypeError, ValueError):
+            pass
+    rows = []
+    for label, _, unit in _SUMMARY_KEYS:
+        if label in got:
+            v = got[label]
+            text = f"{v:.4g}" if isinstance(v, float) else str(v)
+            rows.append((label, f"{text} {unit}".strip()))
+    rows.append(("trials in results.csv", f"{n} ({n_ok} ok, {n_failed} failed)"))
+    if wall is not None and np.any(np.isfinite(wall)):
+        w = wall[np.isfinite(wall)]
+        rows.append(("trial wall time (sum, mean per trial)", f"{_num(float(w.sum()))} s, {_num(float(w.mean()))} s"))
+    if "scenario" in results and n:
+        counts = {s: int(np.sum(results["scenario"] == s)) for s in dict.fromkeys(results["scenario"])}
+        rows.append(("scenarios", ", ".join(f"{s} ({c})" for s, c in counts.items())))
+    for key, v in summary.items():
+        if key not in used:
+            rows.append((str(key), v if isinstance(v, str) else json.dumps(v, default=str)))
+    return _table(("", "value"), rows, "ll")
+
+
+def _fence(text: str) -> str:
+    longest = max((len(m) for m in re.findall(r"`+", text)), default=0)
+    return "`" * max(3, longest + 1)
+
+
+def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence[str], title: str,
+                 spec_text: str | None = None, summary: Mapping | None = None) -> Path:
+    """Write ``out_dir/report.md`` and ``out_dir/figures/*.png`` from a sweep's results.csv;
+    returns the path of report.md. ``axes``: the swept axes (column names, in the spec's
+    order); ``summary``: the runner's numbers (trials, done, failed, wall_time [s],
+    trials_per_minute, workers, backend; other keys are listed as given); ``spec_text``: the
+    sweep spec, quoted verbatim. ValueError if an axis has no column."""
+    results = load_results(results_csv)
+    axes = list(axes)
+    missing = [a for a in axes if a not in results]
+    if missing:
+        raise ValueError(f"axes {missing} have no column in {results_csv}; columns: {list(results)}")
+    out_dir = Path(out_dir)
+    fig_dir = out_dir / "figures"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+
+    ok = ok_mask(results)
+    metrics = metric_columns(results, axes)
+    values = {m: _numeric(results[m]) for m in metrics}
+    lines = [f"# {title}", ""]
+
+    lines += ["## Sweep", ""] + _summary_lines(results, summary) + [""]
+    if spec_text is not None:
+        fence = _fence(spec_text)
+        lines += ["Spec:", "", fence, spec_text.rstrip("\n"), fence, ""]
+
+    lines += ["## Overall metrics", "",
+              "Over the ok trials of every scenario and axis value (a failed trial enters no "
+              "statistic; an empty cell is \"not applicable\"). Rates: proportion with the Wilson "
+              "score 95 % interval; continuous metrics: mean with the Student t 95 % interval "
+              "(\"—\": undefined, e.g. one trial).", ""]
+    if metrics:
+        rows = []
+        for m in metrics:
+            rate = is_rate(results, m)
+            est, low, high, n = estimate(values[m][ok], rate)
+            s = _scale(results, m)
+            rows.append((f"`{m}`", _metric_title(m), _metric_unit(results, m), _num(est * s),
+                         f"[{_num(low * s)}, {_num(high * s)}]", n,
+                         "rate, Wilson" if rate else "mean, t"))
+        lines += _table(("metric", "what", "unit", "estimate", "95 % CI", "n", "statistic"), rows,
+                        "lllrrrl") + [""]
+        scenarios = axis_values(results, "scenario", ok) if "scenario" in results else []
+        if len(scenarios) > 1:
+            lines += ["By scenario (estimate [95 % CI] (n)):", ""]
+            by = {m: group_by(results, "scenario", m) for m in metrics}
+            rows = [(f"`{m}` [{_metric_unit(results, m)}]",
+                     *(_stat_cell(*g[1:], _scale(results, m)) for g in by[m])) for m in metrics]
+            lines += _table(("metric", *scenarios), rows) + [""]
+    else:
+        lines += ["No metric has a value (no ok trial?).", ""]
+
+    lines += ["## Swept axes", ""]
+    fixed = []
+    for axis in axes:
+        distinct = axis_values(results, axis, ok)
+        if len(distinct) < 2:
+            fixed.append(f"`{axis}` = {', '.join(_value(v) for v in distinct) or '(no ok trial)'}")
+            continue
+        table = {m: group_by(results, axis, m) for m in metrics}
+        lines += [f"### `{axis}`", "", f"{axis_label(axis)}: {len(distinct)} values, "
+                  f"other axes, scenarios and seeds pooled.", ""]
+        if metrics:
+            name = f"axis_{_slug(axis)}.png"
+            _plot_axis(fig_dir / name, results, axis, metrics, table)
+            lines += [f"![metrics vs {axis}](figures/{name})", ""]
+            header = ("metric [unit]", *(f"{_SYMBOLS.get(axis, axis)} = {_value(v)}" for v in distinct))
+            rows = [(f"`{m}` [{_metric_unit(results, m)}]",
+                     *(_stat_cell(*g[1:], _scale(results, m)) for g in table[m])) for m in metrics]
+            lines += _table(header, rows) + [""]
+    if fixed:
+        lines += ["Axes with a single value (no figure): " + "; ".join(fixed) + ".", ""]
+
+    remarks = _remarks(results, axes, metrics)
+    if remarks:
+        name = "response_vs_virtual_mass.png"
+        _plot_remarks(fig_dir / name, results, remarks)
+        lines += ["## Response vs virtual mass and inertia", "",
+                  "The thesis (section 4.5.3): a lower M_TTF (virtual mass) / J_RTF (virtual "
+                  "inertia) shortens the response but can cost stability. What these step trials "
+                  "show (group means over the ok trials, other axes pooled):", ""]
+        for r in remarks:
+            lines += [f"- {_remark_sentence(r, _metric_unit(results, r['osc_metric']))}"]
+        lines += ["", f"![rise time and oscillation vs virtual mass](figures/{name})", ""]
+
+    failed = np.flatnonzero(~ok)
+    lines += ["## Failed trials", ""]
+    if failed.size:
+        cols = [c for c in ("trial", "scenario", "seed", *axes) if c in results]
+        rows = [(*(_value(_py(results[c][i])) for c in cols),
+                 str(results["error"][i]) if "error" in results else "") for i in failed]
+        lines += [f"{failed.size} failed (excluded from every statistic):", ""]
+        lines += _table((*cols, "error"), rows, "l" * (len(cols) + 1)) + [""]
+    else:
+        lines += ["None.", ""]
+
+    report = out_dir / "report.md"
+    with atomic_path(report) as tmp:
+        tmp.write_text("\n".join(lines), encoding="utf-8")
+    return report
+
+
+def _py(v: Any) -> Any:
+    """A numpy scalar as Python (integral floats as int, NaN as empty)."""
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        if not math.isfinite(v):
+            return ""
+        return int(v) if float(v).is_integer() else float(v)
+    return v
