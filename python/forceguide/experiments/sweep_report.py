@@ -482,12 +482,6 @@ def _ends(groups: list[Group] | None) -> tuple[Group, Group] | None:
     return (have[0], have[-1]) if len(have) >= 2 else None
 
 
-def _trend(a: float, b: float) -> str:
-    if _num(a) == _num(b):
-        return "stays at"
-    return "rises from" if b > a else "falls from"
-
-
 def _disjoint(a: Group, b: Group) -> bool | None:
     if not all(math.isfinite(x) for x in (a[2], a[3], b[2], b[3])):
         return None
@@ -499,37 +493,47 @@ def _ci_note(a: Group, b: Group) -> str:
     return "" if d is None else (" (95 % CIs disjoint)" if d else " (95 % CIs overlap)")
 
 
+_SHORT = {"rise_time": "rise time", "oscillation": "speed oscillation",
+          "yaw_rise_time": "yaw rise time", "yaw_oscillation": "yaw-rate oscillation"}
+
+
+def _change(metric: str, ends: tuple[Group, Group], unit: str, sym: str, u: str) -> str:
+    a, b = ends
+    name = _SHORT.get(metric, metric)
+    if _num(a[1]) == _num(b[1]):
+        return (f"the mean {name} stays at {_num(a[1])} {unit} from {sym} = {_value(a[0])}{u} "
+                f"to {sym} = {_value(b[0])}{u}")
+    verb = "rises" if b[1] > a[1] else "falls"
+    return (f"the mean {name} {verb} from {_num(a[1])} {unit} at {sym} = {_value(a[0])}{u} "
+            f"to {_num(b[1])} {unit} at {sym} = {_value(b[0])}{u}{_ci_note(a, b)}")
+
+
 def _remark_sentence(r: dict, unit: str) -> str:
-    """One sentence on what the data show, from the group means at the lowest and highest
-    value of the axis."""
+    """One sentence on what the data show, from the group means at the lowest and the highest
+    value of the axis (no canned claim: the verbs and the verdict follow the numbers)."""
     sym, u = r["symbol"], _axis_unit(r["axis"])
     u = f" {u}" if u and u != "-" else ""
-    parts, verdicts = [], []
     rise, osc = _ends(r["rise"]), _ends(r["osc"])
-    lo_v = (rise or osc)[0][0]
-    hi_v = (rise or osc)[1][0]
+    parts = []
+    faster = worse = None
     if rise:
-        a, b = rise
-        parts.append(f"the mean {r['rise_metric']} {_trend(a[1], b[1])} {_num(a[1])} s at {sym} = "
-                     f"{_value(a[0])}{u} to {_num(b[1])} s at {_value(b[0])}{u}{_ci_note(a, b)}"
-                     if _trend(a[1], b[1]) != "stays at" else
-                     f"the mean {r['rise_metric']} stays at {_num(a[1])} s from {sym} = "
-                     f"{_value(a[0])}{u} to {_value(b[0])}{u}")
-        faster = a[1] < b[1] and _num(a[1]) != _num(b[1])
-        verdicts.append(f"a lower {sym} {'shortens' if faster else 'does not shorten'} the response")
+        parts.append(_change(r["rise_metric"], rise, "s", sym, u))
+        faster = _num(rise[0][1]) != _num(rise[1][1]) and rise[0][1] < rise[1][1]
     if osc:
-        a, b = osc
-        parts.append(f"the mean {r['osc_metric']} {_trend(a[1], b[1])} {_num(a[1])} {unit} at "
-                     f"{_value(a[0])}{u} to {_num(b[1])} {unit} at {_value(b[0])}{u}{_ci_note(a, b)}"
-                     if _trend(a[1], b[1]) != "stays at" else
-                     f"the mean {r['osc_metric']} stays at {_num(a[1])} {unit}")
-        worse = a[1] > b[1] and _num(a[1]) != _num(b[1])
-        verdicts.append("oscillates more (less stable)" if worse else "does not oscillate more")
-    verdict = " and ".join(verdicts)
-    if len(verdicts) == 2:
-        verdict = verdicts[0] + (" but " if "more (" in verdicts[1] else " and ") + verdicts[1]
-    head = f"As {sym} increases from {_value(lo_v)}{u} to {_value(hi_v)}{u}"
-    return f"{head}, " + " and ".join(parts) + f": in these trials {verdict}."
+        parts.append(_change(r["osc_metric"], osc, unit, sym, u))
+        worse = _num(osc[0][1]) != _num(osc[1][1]) and osc[0][1] > osc[1][1]
+    low = f"a lower {sym}"
+    if faster is not None and worse is not None:
+        verdict = {(True, True): f"{low} shortens the response but costs stability (more oscillation)",
+                   (True, False): f"{low} shortens the response without more oscillation",
+                   (False, True): f"{low} does not shorten the response and oscillates more",
+                   (False, False): f"{low} neither shortens the response nor oscillates more"}[(faster, worse)]
+    elif faster is not None:
+        verdict = f"{low} {'shortens' if faster else 'does not shorten'} the response"
+    else:
+        verdict = f"{low} {'oscillates more' if worse else 'does not oscillate more'}"
+    text = "; ".join(parts)
+    return f"{text[0].upper()}{text[1:]}: in these trials {verdict}."
 
 
 def _remarks(results: Results, axes: Sequence[str], metrics: Sequence[str]) -> list[dict]:
