@@ -117,10 +117,41 @@ def ros_figures() -> dict:
     return {"latency": measure()}
 
 
-def run(json_output: bool = False, ros: bool = True) -> dict:
+SWEEP_BENCH_SPEC = """
+[sweep]
+name = "bench"
+scenario = "corridor"
+seeds = 4
+time_limit = 15.0
+[axes]
+layout = [0, 1, 4, 7, 13, 19]
+"""
+
+
+def sweep_figures(worker_counts=(1, 2)) -> dict:
+    """Corridor trials per minute (24 trials of up to 15 s, shared control on) with 1 and 2
+    workers of the local pool, start-up of the workers included: what a sweep of the obstacle
+    course costs on this machine."""
+    import tempfile
+
+    from forceguide.experiments.sweep import parse_spec, run_sweep
+
+    spec = parse_spec(SWEEP_BENCH_SPEC, source="bench")
+    out = {"trials": spec.trial_count, "time_limit_s": spec.time_limit}
+    for workers in worker_counts:
+        with tempfile.TemporaryDirectory(prefix="forceguide-sweep-bench-") as tmp:
+            summary = run_sweep(spec, tmp, workers=workers, progress=False, report=False)
+        out[f"workers_{workers}"] = {"trials_per_minute": summary.trials_per_minute,
+                                     "wall_time_s": summary.wall_time, "failed": summary.failed}
+    return out
+
+
+def run(json_output: bool = False, ros: bool = True, sweep: bool = False) -> dict:
     """All benchmark figures as a dict (the CLI prints it)."""
     figures = {"controller": controller_figures(), "shared_control": shared_control_figures(),
                "ticks": TICKS, "repeats": REPEATS}
     if ros:
         figures["ros"] = ros_figures()
+    if sweep:
+        figures["sweep"] = sweep_figures()
     return figures

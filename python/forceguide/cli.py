@@ -219,13 +219,15 @@ def demo_command(out_dir: str, recording: str | None, config_path: str | None) -
 @main.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @click.option("--no-ros", is_flag=True, help="Skip the ROS 2 graph's latency (about 10 s).")
+@click.option("--sweep", is_flag=True,
+              help="Also the sweeps' throughput: corridor trials per minute, 1 and 2 workers (~1 min).")
 @user_errors
-def bench_command(as_json: bool, no_ros: bool) -> None:
+def bench_command(as_json: bool, no_ros: bool, sweep: bool) -> None:
     """Benchmarks: ns per control tick in C++ and through Python, the planner, and the ROS 2
     graph's latency (figures, not pass/fail)."""
     from forceguide import bench
 
-    results = bench.run(json_output=as_json, ros=not no_ros)
+    results = bench.run(json_output=as_json, ros=not no_ros, sweep=sweep)
     if as_json:
         click.echo(json.dumps(results, indent=2, default=str))
     else:
