@@ -55,6 +55,14 @@ def _forward(cmd: np.ndarray) -> bool:
     return cmd.size > 0 and bool(np.any(cmd[:, 0] > 0.0))
 
 
+def _push_until_moving(robot) -> None:
+    """Start the robot pushed forward in open space; return once /cmd_vel moves it (<= 2 s)."""
+    robot.fx = PUSH
+    robot.start()
+    t0 = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+
+
 def test_a_forward_push_in_open_space_moves_forward_within_2_s(robot, graph):
     robot.fx = PUSH
     robot.start()
@@ -66,10 +74,7 @@ def test_a_forward_push_in_open_space_moves_forward_within_2_s(robot, graph):
 
 
 def test_a_wall_0_3_m_ahead_stops_forward_motion(robot):
-    robot.fx = PUSH
-    robot.start()
-    t0 = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+    _push_until_moving(robot)
     robot.wall = 0.3
     t_wall = time.monotonic()
     time.sleep(0.6)  # the next scan (10 Hz) and the map's median filter
@@ -82,10 +87,7 @@ def test_a_wall_0_3_m_ahead_stops_forward_motion(robot):
 
 
 def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):
-    robot.fx = PUSH
-    robot.start()
-    t0 = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+    _push_until_moving(robot)
     robot.joints_on = False
     t_off = time.monotonic()
     # 100 ms timeout + one 10 ms watchdog period (+ DDS): well within 0.3 s
@@ -94,7 +96,6 @@ def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):
     assert took is not None and took < 0.3, f"no zero /cmd_vel after the silence (took {took})"
     assert robot.wait_until(lambda: any(d[0] > t_off and d[1] == ERROR and "joint_states" in d[2]
                                         for d in list(robot.diagnostics)), timeout=1.0) is not None
-    later = robot.cmd_since(time.monotonic() + 0.05)
     time.sleep(0.3)
     later = robot.cmd_since(time.monotonic() - 0.25)
     assert later.size and np.all(later == 0.0), "the watchdog must keep the twist zero"
@@ -104,10 +105,7 @@ def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):
 
 
 def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
-    robot.fx = PUSH
-    robot.start()
-    t0 = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+    _push_until_moving(robot)
     robot.scan_on = False
     t_off = time.monotonic()
     # the last scan is up to 0.1 s old at t_off: stale 0.4 to 0.5 s later (+ delivery)
