@@ -177,9 +177,22 @@ def _write_csv(path: Path, rows) -> Path:
     return path
 
 
-@pytest.fixture
-def results_csv(tmp_path):
-    return _write_csv(tmp_path / "results.csv", _synthetic_rows())
+@pytest.fixture(scope="module")
+def results_csv(tmp_path_factory):
+    return _write_csv(tmp_path_factory.mktemp("sweep") / "results.csv", _synthetic_rows())
+
+
+@pytest.fixture(scope="module")
+def report(results_csv):
+    """One report of the synthetic sweep, shared by the tests that only read it."""
+    return sr.write_report(results_csv, results_csv.parent / "report", axes=AXES, title="Demo sweep",
+                           spec_text=SPEC, summary={"trials": 192, "done": 192, "failed": 1,
+                                                    "wall_time": 60.0, "workers": 4,
+                                                    "backend": "process", "interrupted": False,
+                                                    "out_dir": str(results_csv.parent.resolve())})
+
+
+SPEC = 'name = "demo"\n[axes]\n"motion_assistance.m_ttf" = [5, 10, 20, 40]\n'
 
 
 def _embedded(text: str) -> list[str]:
@@ -196,21 +209,19 @@ def test_load_results_types(results_csv):
     assert sr.ok_mask(r).sum() == len(r["trial"]) - 1
 
 
-def test_report_names_axes_embeds_existing_pngs_and_states_the_remark(results_csv, tmp_path):
-    out = tmp_path / "report"
-    spec = 'name = "demo"\n[axes]\n"motion_assistance.m_ttf" = [5, 10, 20, 40]\n'
-    report = sr.write_report(results_csv, out, axes=AXES, title="Demo sweep", spec_text=spec,
-                             summary={"trials": 192, "done": 192, "failed": 1, "wall_time": 60.0,
-                                      "workers": 4, "backend": "process"})
+def test_report_names_axes_embeds_existing_pngs_and_states_the_remark(results_csv, report):
+    out = results_csv.parent / "report"
     assert report == out / "report.md"
     text = report.read_text()
     assert text.startswith("# Demo sweep")
     for axis in AXES:
         assert f"`{axis}`" in text
-    assert spec.rstrip() in text
+    assert "```\n" + SPEC + "```" in text
     assert "trials per minute | 192" in text and "backend | process" in text
+    assert "| interrupted | false |" in text
+    assert str(results_csv.parent.resolve()) not in text  # no folder of this machine
     figures = _embedded(text)
-    assert f"figures/axis_motion_assistance.m_ttf.png" in figures
+    assert "figures/axis_motion_assistance.m_ttf.png" in figures
     assert "figures/response_vs_virtual_mass.png" in figures
     assert len(figures) == len(AXES) + 1
     for rel in figures:
@@ -253,9 +264,9 @@ def test_the_verdict_follows_the_data(tmp_path):
     assert "a lower M_TTF does not shorten the response and oscillates more" in text
 
 
-def test_failed_trial_is_counted_excluded_and_listed(results_csv, tmp_path):
+def test_failed_trial_is_counted_excluded_and_listed(report, tmp_path):
     rows = _synthetic_rows()
-    text = sr.write_report(results_csv, tmp_path / "out", axes=AXES, title="t").read_text()
+    text = report.read_text()
     n = len(rows)
     assert f"| trials in results.csv | {n} ({n - 1} ok, 1 failed) |" in text
     failed = text.split("## Failed trials", 1)[1]
@@ -299,7 +310,7 @@ def test_single_valued_and_text_axes_and_missing_axis(tmp_path):
         row["shared_control"] = "true"
         row["planner"] = ("dwa", "none")[k % 2]
     path = _write_csv(tmp_path / "results.csv", rows)
-    text = sr.write_report(path, tmp_path / "out", axes=(*AXES, "shared_control", "planner"),
+    text = sr.write_report(path, tmp_path / "out", axes=("layout", "shared_control", "planner"),
                            title="t").read_text()
     assert "`shared_control` = true" in text
     assert "figures/axis_planner.png" in text and "| metric [unit] | planner = dwa | planner = none |" in text
@@ -312,9 +323,9 @@ def test_single_valued_and_text_axes_and_missing_axis(tmp_path):
 def test_no_remark_without_the_virtual_mass_axis(results_csv, tmp_path):
     text = sr.write_report(results_csv, tmp_path / "out", axes=("layout", "person.force"),
                            title="t").read_text()
-    # m_ttf is not an axis here: its column is then neither an axis nor a metric... it is numeric,
-    # so it shows as a metric; the remark needs the axis
+    # the remark needs M_TTF as an axis (a column not named as an axis is read as a metric)
     assert "response_vs_virtual_mass" not in text
+    assert "| `motion_assistance.m_ttf` |" in text
 
 
 def test_a_thousand_rows_take_under_three_seconds(tmp_path):

@@ -23,10 +23,10 @@ metric cells hold; they are counted and listed.
 Output (:func:`write_report`): ``out_dir/report.md`` (plain Markdown) with the PNGs in
 ``out_dir/figures/``: the sweep's summary and spec, the overall metrics, one small-multiples
 figure and table per swept axis with at least two values, and the thesis's remark on the
-virtual mass M_TTF / inertia J_RTF (section 4.5.3: a lower value shortens the response but can
-cost stability) as a figure with a sentence computed from the data. Every file is written to a
-temporary name and renamed into place, and ``report.md`` last: an error on the way leaves no
-(new) report.
+virtual mass M_TTF / inertia J_RTF (section 4.6.1, on fig. 4.15: lowering them improves the
+response time but can impact stability) as a figure with a sentence computed from the data.
+Every file is written to a temporary name and renamed into place, and ``report.md`` last: an
+error on the way leaves no (new) report.
 """
 from __future__ import annotations
 
@@ -240,7 +240,8 @@ def mean_interval(values: Iterable[float], confidence: float = 0.95) -> tuple[fl
     return mean, mean - half, mean + half, n
 
 
-def estimate(values: Iterable[float], rate: bool, confidence: float = 0.95) -> tuple[float, float, float, int]:
+def estimate(values: Iterable[float], rate: bool,
+             confidence: float = 0.95) -> tuple[float, float, float, int]:
     """(estimate, low, high, n) of one sample: a Wilson proportion (values 0/1, nonzero counts
     as a success) if ``rate``, else a t mean. Non-finite values are ignored."""
     v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, dtype=float).ravel()
@@ -413,10 +414,24 @@ def _errorbar(ax, groups: Sequence[Group], scale: float, **style):
     yerr = np.vstack([np.nan_to_num(est - low), np.nan_to_num(high - est)])
     line = ax.errorbar(x, est, yerr=np.clip(yerr, 0.0, None), capsize=3, marker="o", ms=4, lw=1.2,
                        **style)
+    # a tick at each swept value (fewer, readable labels; also much faster to lay out)
     if ticks is not None:
         ax.set_xticks(x, ticks)
         ax.set_xlim(x[0] - 0.5, x[-1] + 0.5)
+    elif len(x) <= 8:
+        ax.set_xticks(x, [_value(g[0]) for g in groups])
+        pad = 0.08 * (x[-1] - x[0]) if x[-1] > x[0] else 0.5
+        ax.set_xlim(x[0] - pad, x[-1] + pad)
+    else:
+        ax.xaxis.set_major_locator(_locator())
+    ax.yaxis.set_major_locator(_locator())
     return line
+
+
+def _locator():
+    from matplotlib.ticker import MaxNLocator
+
+    return MaxNLocator(nbins=5, steps=[1, 2, 2.5, 5, 10])
 
 
 def _plot_axis(path: Path, results: Results, axis: str, metrics: Sequence[str],
@@ -466,7 +481,7 @@ def _plot_remarks(path: Path, results: Results, remarks: Sequence[dict]) -> Path
             twin.tick_params(axis="y", labelcolor="tab:red")
         ax.legend(handles=handles, loc="upper center", fontsize=8)
         ax.set_title(f"{r['what'].capitalize()} response vs {r['symbol']} (mean, 95 % CI)", fontsize=10)
-    fig.suptitle("Lower virtual mass / inertia: faster response, but stability? (thesis 4.5.3)",
+    fig.suptitle("Lower virtual mass / inertia: faster response, but stability? (thesis 4.6.1)",
                  fontsize=11)
     return _save(fig, path)
 
@@ -527,7 +542,8 @@ def _remark_sentence(r: dict, unit: str) -> str:
         verdict = {(True, True): f"{low} shortens the response but costs stability (more oscillation)",
                    (True, False): f"{low} shortens the response without more oscillation",
                    (False, True): f"{low} does not shorten the response and oscillates more",
-                   (False, False): f"{low} neither shortens the response nor oscillates more"}[(faster, worse)]
+                   (False, False): f"{low} neither shortens the response nor oscillates more",
+                   }[(faster, worse)]
     elif faster is not None:
         verdict = f"{low} {'shortens' if faster else 'does not shorten'} the response"
     else:
@@ -566,6 +582,16 @@ _SUMMARY_KEYS = (  # (label, keys the runner may use, unit)
 )
 
 
+_PRIVATE_KEYS = ("out_dir",)
+
+
+def _is_absolute_path(value: Any) -> bool:
+    if isinstance(value, Path):
+        return value.is_absolute()
+    return isinstance(value, str) and len(value) > 1 and (value.startswith("/") or
+                                                          re.match(r"^[A-Za-z]:[\\/]", value) is not None)
+
+
 def _summary_lines(results: Results, summary: Mapping | None) -> list[str]:
     summary = dict(summary or {})
     n = _length(results)
@@ -597,13 +623,15 @@ def _summary_lines(results: Results, summary: Mapping | None) -> list[str]:
     rows.append(("trials in results.csv", f"{n} ({n_ok} ok, {n_failed} failed)"))
     if wall is not None and np.any(np.isfinite(wall)):
         w = wall[np.isfinite(wall)]
-        rows.append(("trial wall time (sum, mean per trial)", f"{_num(float(w.sum()))} s, {_num(float(w.mean()))} s"))
+        rows.append(("trial wall time (sum, mean per trial)",
+                     f"{_num(float(w.sum()))} s, {_num(float(w.mean()))} s"))
     if "scenario" in results and n:
         counts = {s: int(np.sum(results["scenario"] == s)) for s in dict.fromkeys(results["scenario"])}
         rows.append(("scenarios", ", ".join(f"{s} ({c})" for s, c in counts.items())))
     for key, v in summary.items():
-        if key not in used:
-            rows.append((str(key), v if isinstance(v, str) else json.dumps(v, default=str)))
+        if key in used or key in _PRIVATE_KEYS or _is_absolute_path(v):
+            continue  # a folder of this machine is no part of a report meant to be shared
+        rows.append((str(key), v if isinstance(v, str) else json.dumps(v, default=str)))
     return _table(("", "value"), rows, "ll")
 
 
@@ -617,8 +645,9 @@ def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence
     """Write ``out_dir/report.md`` and ``out_dir/figures/*.png`` from a sweep's results.csv;
     returns the path of report.md. ``axes``: the swept axes (column names, in the spec's
     order); ``summary``: the runner's numbers (trials, done, failed, wall_time [s],
-    trials_per_minute, workers, backend; other keys are listed as given); ``spec_text``: the
-    sweep spec, quoted verbatim. ValueError if an axis has no column."""
+    trials_per_minute, workers, backend; other keys are listed as given, except ``out_dir`` and
+    absolute paths); ``spec_text``: the sweep spec, quoted verbatim. ValueError if an axis has
+    no column."""
     results = load_results(results_csv)
     axes = list(axes)
     missing = [a for a in axes if a not in results]
@@ -690,9 +719,12 @@ def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence
         name = "response_vs_virtual_mass.png"
         _plot_remarks(fig_dir / name, results, remarks)
         lines += ["## Response vs virtual mass and inertia", "",
-                  "The thesis (section 4.5.3): a lower M_TTF (virtual mass) / J_RTF (virtual "
-                  "inertia) shortens the response but can cost stability. What these step trials "
-                  "show (group means over the ok trials, other axes pooled):", ""]
+                  "The thesis (section 4.6.1): \"the response time of the platform can be "
+                  "improved by lowering the values of the mass and inertia factors M_TTF and "
+                  "J_RTF [...], but these changes can also impact the stability of the device\". "
+                  "What these step trials show (group means over the ok trials, the other axes "
+                  "pooled; rise time to 63 % of the final speed, oscillation = std of the speed "
+                  "over the last second):", ""]
         for r in remarks:
             lines += [f"- {_remark_sentence(r, _metric_unit(results, r['osc_metric']))}"]
         lines += ["", f"![rise time and oscillation vs virtual mass](figures/{name})", ""]
@@ -702,7 +734,7 @@ def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence
     if failed.size:
         cols = [c for c in ("trial", "scenario", "seed", *axes) if c in results]
         rows = [(*(_value(_py(results[c][i])) for c in cols),
-                 str(results["error"][i]) if "error" in results else "") for i in failed]
+                 _short(str(results["error"][i])) if "error" in results else "") for i in failed]
         lines += [f"{failed.size} failed (excluded from every statistic):", ""]
         lines += _table((*cols, "error"), rows, "l" * (len(cols) + 1)) + [""]
     else:
@@ -712,6 +744,12 @@ def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence
     with atomic_path(report) as tmp:
         tmp.write_text("\n".join(lines), encoding="utf-8")
     return report
+
+
+def _short(text: str, limit: int = 400) -> str:
+    """An error message on one line, cut to ``limit`` characters (a traceback's end is kept)."""
+    text = " ".join(text.split())
+    return text if len(text) <= limit else "…" + text[-(limit - 1):]
 
 
 def _py(v: Any) -> Any:

@@ -106,6 +106,7 @@ class ForceGuidanceGraph:
         # executor order: a scan and a joint state ready together -> the scan first (it was
         # taken before: a driver stamps the scan at its start), as in the replay of a bag
         self.nodes = [avoidance, ufc, shared, supervisor, to_icr]
+        self.supervisor_node = supervisor
         self.config = gather_config(self.nodes)  # the parameters as ROS resolved them
         self.controller = fg.Controller(self.config)
         self.frame = fg.Frame()
@@ -320,7 +321,7 @@ class ForceGuidanceGraph:
                                   message=report["message"], hardware_id="azimut3")
         status.values = [KeyValue(key=k, value=_text(v)) for k, v in report["values"].items()]
         array = self._DiagnosticArray()
-        array.header.stamp = self.nodes[3].get_clock().now().to_msg()
+        array.header.stamp = self.supervisor_node.get_clock().now().to_msg()
         array.status = [status]
         self.pub_diag.publish(array)
         self._published_kind = self._kind()
