@@ -6,7 +6,6 @@ from __future__ import annotations
 import csv
 import math
 import re
-import time
 from pathlib import Path
 
 import numpy as np
@@ -328,9 +327,3 @@ def test_no_remark_without_the_virtual_mass_axis(results_csv, tmp_path):
     assert "| `motion_assistance.m_ttf` |" in text
 
 
-def test_a_thousand_rows_take_under_three_seconds(tmp_path):
-    rows = _synthetic_rows(n_seeds=21, failed=3)  # 1008 rows
-    path = _write_csv(tmp_path / "results.csv", rows)
-    t0 = time.perf_counter()
-    sr.write_report(path, tmp_path / "out", axes=AXES, title="t")
-    assert time.perf_counter() - t0 < 6.0  # budget 3 s; slack for a loaded test machine

@@ -1,8 +1,8 @@
 """Step response: a push from rest, held; how fast and how steadily the platform answers.
 
-The thesis (section 4.5.3) remarks that a lower virtual mass M_TTF (inertia J_RTF) shortens the
-response to a push but can cost stability. This scenario measures both sides on the simulated
-platform: a forward force ``force`` [N] (and a yaw torque ``torque`` [N m]) applied at the
+The thesis (section 4.6.1, on fig. 4.15) remarks that a lower virtual mass M_TTF (inertia
+J_RTF) shortens the response to a push but can cost stability. This scenario measures both
+sides on the simulated platform: a forward force ``force`` [N] (and a yaw torque ``torque`` [N m]) applied at the
 handle from ``start`` [s] on, with the controller estimating it from the steering torques as in
 real use. From the true twist:
 

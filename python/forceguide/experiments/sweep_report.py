@@ -76,8 +76,10 @@ METRICS: Mapping[str, tuple[str, str]] = {
 _SYMBOLS = {"motion_assistance.m_ttf": "M_TTF", "motion_assistance.j_rtf": "J_RTF",
             "motion_assistance.d_ttf": "D_TTF", "motion_assistance.d_rtf": "D_RTF",
             "local_planner.c_speed": "C_speed"}
-#: units of the simulated people's fields (forceguide.sim.people) and of other non-config axes
-_AXIS_UNITS = {"layout": "-", "person.force": "N", "person.force_spread": "-",
+#: units of the scenario options, the simulated people's fields (forceguide.sim.people) and
+#: other axes that are not configuration keys (those take their unit from forceguide.config)
+_AXIS_UNITS = {"layout": "-", "force": "N", "torque": "N m",  # corridor / step scenario options
+               "person.force": "N", "person.force_spread": "-",
                "person.yaw_torque_rms": "N m", "person.yaw_torque_tau": "s",
                "person.push_offset_y": "m", "person.reaction_delay": "s", "person.speed": "m/s",
                "person.smoothing": "s", "person.max_force": "N", "person.max_torque": "N m",
@@ -182,11 +184,15 @@ def is_rate(results: Results, metric: str) -> bool:
 # ------------------------------------------------------------------------------ statistics
 
 
+# The quantiles come from scipy.special (ndtri, stdtrit): the functions behind
+# scipy.stats.norm.ppf and scipy.stats.t.ppf, without scipy.stats' import time (~0.7 s).
+
 def _z(confidence: float) -> float:
-    from scipy.stats import norm
+    """The two-sided normal quantile, scipy.stats.norm.ppf(0.5 + confidence / 2)."""
+    from scipy.special import ndtri
 
     _check_confidence(confidence)
-    return float(norm.ppf(0.5 + confidence / 2.0))
+    return float(ndtri(0.5 + confidence / 2.0))
 
 
 def _check_confidence(confidence: float) -> None:
@@ -222,7 +228,7 @@ def mean_interval(values: Iterable[float], confidence: float = 0.95) -> tuple[fl
     Decided edge cases: n = 0 gives (nan, nan, nan, 0); n = 1 gives (x, nan, nan, 1), since one
     sample says nothing about the spread (the report shows "—"); n >= 2 identical values give
     the zero-width interval (x, x, x, n)."""
-    from scipy.stats import t as student_t
+    from scipy.special import stdtrit
 
     _check_confidence(confidence)
     v = np.asarray(list(values) if not isinstance(values, np.ndarray) else values, dtype=float).ravel()
@@ -236,7 +242,7 @@ def mean_interval(values: Iterable[float], confidence: float = 0.95) -> tuple[fl
     sem = float(np.std(v, ddof=1)) / math.sqrt(n)
     if sem == 0.0:
         return mean, mean, mean, n
-    half = float(student_t.ppf(0.5 + confidence / 2.0, n - 1)) * sem
+    half = float(stdtrit(n - 1, 0.5 + confidence / 2.0)) * sem  # = scipy.stats.t.ppf(q, n - 1)
     return mean, mean - half, mean + half, n
 
 
@@ -461,7 +467,7 @@ def _plot_axis(path: Path, results: Results, axis: str, metrics: Sequence[str],
 
 def _plot_remarks(path: Path, results: Results, remarks: Sequence[dict]) -> Path:
     """Rise time (left axis) and oscillation (right axis) against M_TTF / J_RTF."""
-    fig, axs = _figure(1, len(remarks), 5.4 * len(remarks) + 0.4, 4.0)
+    fig, axs = _figure(1, len(remarks), 5.4 * len(remarks) + 0.4, 4.3)
     for ax, r in zip(axs[0], remarks):
         handles = []
         if r["rise"] is not None:
@@ -479,7 +485,9 @@ def _plot_remarks(path: Path, results: Results, remarks: Sequence[dict]) -> Path
             twin.set_ylabel(f"{_metric_title(r['osc_metric'])} [{_metric_unit(results, r['osc_metric'])}]",
                             color="tab:red")
             twin.tick_params(axis="y", labelcolor="tab:red")
-        ax.legend(handles=handles, loc="upper center", fontsize=8)
+        # below the axes: inside it would hide points (constrained layout makes room)
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=2,
+                  fontsize=8, frameon=False)
         ax.set_title(f"{r['what'].capitalize()} response vs {r['symbol']} (mean, 95 % CI)", fontsize=10)
     fig.suptitle("Lower virtual mass / inertia: faster response, but stability? (thesis 4.6.1)",
                  fontsize=11)
