@@ -75,12 +75,15 @@ def up_command(with_sim, params_file, config_path, layout, seed, person, episode
 
 
 @ros_group.command("sim")
+@click.option("--params", "params_file", type=click.Path(dir_okay=False, exists=True), default=None,
+              help="ROS parameters YAML: the simulated robot's geometry and DEAs.")
 @_config_option
 @_sim_options
 @NETWORK_OPTION
 @DURATION_OPTION
 @_user_errors
-def sim_command(config_path, layout, seed, person, episode_seconds, allow_network, duration) -> None:
+def sim_command(params_file, config_path, layout, seed, person, episode_seconds, allow_network,
+                duration) -> None:
     """Run the azimut_sim bridge alone: the MuJoCo platform and a person on the topics."""
     from .launch import sim
     from .sim_bridge import BridgeOptions
@@ -91,8 +94,8 @@ def sim_command(config_path, layout, seed, person, episode_seconds, allow_networ
         options.validate()
     except ValueError as exc:
         raise click.BadParameter(str(exc)) from exc
-    sim(config_path=config_path, options=options, allow_network=allow_network, duration=duration,
-        announce=click.echo)
+    sim(config_path=config_path, params_file=params_file, options=options,
+        allow_network=allow_network, duration=duration, announce=click.echo)
 
 
 @ros_group.command("params")

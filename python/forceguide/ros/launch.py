@@ -88,6 +88,8 @@ def up(*, config_path=None, params_file=None, with_sim: bool = False, sim_args: 
                 cmd = [sys.executable, "-m", "forceguide", "ros", "sim", *sim_args]
                 if config_path:
                     cmd += ["--config", str(config_path)]
+                if params_file:  # the same robot: geometry and DEA from the same parameters
+                    cmd += ["--params", str(params_file)]
                 if allow_network:
                     cmd.append("--network")
                 child = subprocess.Popen(cmd)
@@ -116,13 +118,13 @@ def up(*, config_path=None, params_file=None, with_sim: bool = False, sim_args: 
             announce("forceguide ros up: stopped")
 
 
-def sim(*, config_path=None, options=None, allow_network: bool = False,
+def sim(*, config_path=None, params_file=None, options=None, allow_network: bool = False,
         duration: float | None = None, max_episodes: int | None = None,
         announce: Callable[[str], None] = print) -> None:
     """Run the ``azimut_sim`` bridge: the real-time loop in this thread, messages in another."""
     from .sim_bridge import BridgeOptions, SimBridge
 
-    config = load_config(config_path)
+    config = resolve_config(config_path, params_file)
     options = options or BridgeOptions()
     options.validate()
     scope = discovery_range(allow_network)
