@@ -9,7 +9,6 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -48,21 +47,30 @@ def _ros_args(config: Config, params_file: str | Path | None, workdir: Path) -> 
 
 
 def _spin(context, nodes, stop: threading.Event, duration: float | None = None) -> None:
-    """Spin ``nodes`` on one executor until ``stop`` is set (or ``duration`` has passed)."""
+    """Spin ``nodes`` on one executor until ``stop`` is set (or ``duration`` has passed).
+
+    One blocking spin that a future ends: polling ``spin_once`` with a timeout instead left the
+    executor, now and then, waiting out that timeout with messages ready (50 ms stalls)."""
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.task import Future
 
     executor = SingleThreadedExecutor(context=context)
     for node in nodes:
         executor.add_node(node)
-    deadline = None if duration is None else time.monotonic() + duration
+    done = Future(executor=executor)
+
+    def finish_on_stop() -> None:
+        stop.wait(duration)
+        done.set_result(True)  # wakes the executor
+        executor.wake()
+
+    threading.Thread(target=finish_on_stop, daemon=True).start()
     try:
-        while not stop.is_set() and context.ok():
-            if deadline is not None and time.monotonic() >= deadline:
-                break
-            executor.spin_once(timeout_sec=0.05)
+        executor.spin_until_future_complete(done)
     except ExternalShutdownException:
         pass
     finally:
+        stop.set()
         executor.shutdown(timeout_sec=1.0)
 
 
