@@ -241,3 +241,19 @@ def test_the_example_specs_are_valid():
     for name in ("sweep.toml", "sweep_virtual_mass.toml"):
         spec = sw.load_spec(root / name)
         assert spec.trial_count > 0
+
+
+def test_dry_run_counts_and_runs_nothing(tmp_path, monkeypatch):
+    monkeypatch.setattr(sw, "run_trial", lambda trial: pytest.fail("a dry run ran a trial"))
+    spec = _write(tmp_path, SMALL)
+    result = cli_runner().invoke(main, ["sweep", str(spec), "--out", str(tmp_path / "out"), "--dry-run"])
+    assert result.exit_code == 0 and "8 trials (8 to run, 0 finished" in result.stdout
+    assert not (tmp_path / "out").exists()
+
+
+def test_an_address_without_ray_is_refused(tmp_path):
+    spec = _write(tmp_path, SMALL)
+    result = cli_runner().invoke(main, ["sweep", str(spec), "--out", str(tmp_path / "out"),
+                                        "--address", "auto"])
+    assert result.exit_code == 2 and "--address" in result.stderr
+    assert not (tmp_path / "out").exists()

@@ -460,6 +460,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, backend: str = "local",
     from .sweep_backends import make_backend
 
     out_dir = Path(out_dir)
+    runner = make_backend(backend, workers=workers, address=address)  # bad options: nothing written
     (out_dir / "trials").mkdir(parents=True, exist_ok=True)
     all_trials = trials(spec)
     done = finished(out_dir, all_trials)
@@ -468,7 +469,6 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, backend: str = "local",
                                        "axes": list(spec.axes), "trials": len(all_trials)})
     with atomic_path(out_dir / "spec.toml") as tmp:
         tmp.write_text(spec.text, encoding="utf-8")
-    runner = make_backend(backend, workers=workers, address=address)
     bar = _progress(len(all_trials), len(done), spec.name, progress)
     failed = sum(1 for r in done.values() if r.get("status") != "ok")
     ran = 0
