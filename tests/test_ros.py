@@ -195,7 +195,8 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
         duration=10.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
     recorder.start()  # first: the bag holds the run from its first message
     time.sleep(1.0)
-    g = Graph(["up", "--sim", "--layout", "1"], env, tmp_path, READY)
+    # the bridge starts once the graph and the recorder both listen: the bag holds tick 0 on
+    g = Graph(["up", "--sim", "--layout", "1", "--subscribers", "2"], env, tmp_path, READY)
     try:
         recorder.join(timeout=30.0)
     finally:

@@ -49,6 +49,9 @@ def _sim_options(command):
                      show_default=True, help="Who pushes: a blindfolded pusher, or nobody."),
         click.option("--episode", "episode_seconds", type=float, default=30.0, show_default=True,
                      help="Seconds before the world resets (also at the end line or a collision)."),
+        click.option("--subscribers", type=click.IntRange(min=0), default=1, show_default=True,
+                     help="Start once this many nodes subscribe to /joint_states (the graph; 2 "
+                          "with a recorder, to record from the first tick)."),
     ]):
         command = option(command)
     return command
@@ -64,12 +67,12 @@ def _sim_options(command):
 @DURATION_OPTION
 @_user_errors
 def up_command(with_sim, params_file, config_path, layout, seed, person, episode_seconds,
-               allow_network, duration) -> None:
+               subscribers, allow_network, duration) -> None:
     """Start the five annex-B nodes composed on one executor (and the bridge with --sim)."""
     from .launch import up
 
     sim_args = ["--layout", str(layout), "--seed", str(seed), "--person", person,
-                "--episode", str(episode_seconds)]
+                "--episode", str(episode_seconds), "--subscribers", str(subscribers)]
     up(config_path=config_path, params_file=params_file, with_sim=with_sim, sim_args=sim_args,
        allow_network=allow_network, duration=duration, announce=click.echo)
 
@@ -82,15 +85,15 @@ def up_command(with_sim, params_file, config_path, layout, seed, person, episode
 @NETWORK_OPTION
 @DURATION_OPTION
 @_user_errors
-def sim_command(params_file, config_path, layout, seed, person, episode_seconds, allow_network,
-                duration) -> None:
+def sim_command(params_file, config_path, layout, seed, person, episode_seconds, subscribers,
+                allow_network, duration) -> None:
     """Run the azimut_sim bridge alone: the MuJoCo platform and a person on the topics."""
     from .launch import sim
     from .sim_bridge import BridgeOptions
 
     try:
         options = BridgeOptions(layout=layout, seed=seed, person=person,
-                                episode_seconds=episode_seconds)
+                                episode_seconds=episode_seconds, subscribers=subscribers)
         options.validate()
     except ValueError as exc:
         raise click.BadParameter(str(exc)) from exc

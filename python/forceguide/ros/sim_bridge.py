@@ -32,6 +32,9 @@ class BridgeOptions:
     truth_rate_hz: float = 100.0
     odom_rate_hz: float = 50.0
     real_time_factor: float = 1.0  #: wall pacing; above 1 runs faster than real time
+    #: the first episode starts once this many nodes subscribe to /joint_states (the graph; a
+    #: recorder too, to hold the run from its first tick), then 0.5 s for the rest of discovery
+    subscribers: int = 1
 
     def validate(self) -> None:
         from forceguide.experiments.corridor import layout_positions
@@ -39,6 +42,8 @@ class BridgeOptions:
         layout_positions(self.layout)
         if self.person not in ("blindfolded", "none"):
             raise ValueError(f"person must be 'blindfolded' or 'none', got {self.person!r}")
+        if isinstance(self.subscribers, bool) or not isinstance(self.subscribers, int) or self.subscribers < 0:
+            raise ValueError(f"subscribers must be an integer >= 0, got {self.subscribers!r}")
         for name in ("episode_seconds", "truth_rate_hz", "odom_rate_hz", "real_time_factor"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -216,9 +221,20 @@ class SimBridge:
         loop.tick_in_run = 0
         return loop, corridor
 
+    def wait_for_subscribers(self) -> None:
+        """Until ``options.subscribers`` nodes listen to /joint_states (or :meth:`stop`)."""
+        n = self.options.subscribers
+        if n == 0:
+            return
+        self.node.get_logger().info(f"waiting for {n} subscriber(s) of /joint_states")
+        while self.pub_joints.get_subscription_count() < n and not self.stopping.wait(0.05):
+            pass
+        self.stopping.wait(0.5)  # their other topics' discovery (e.g. /wheel_commands)
+
     def run(self, max_episodes: int | None = None) -> None:
         """Run episodes until :meth:`stop` (or ``max_episodes``)."""
         o = self.options
+        self.wait_for_subscribers()
         while not self.stopping.is_set() and (max_episodes is None or self.episodes < max_episodes):
             self.loop, corridor = self._episode_loop(o.seed + self.episodes)
             self._truth_every = max(1, round(1.0 / (o.truth_rate_hz * self.loop.dt)))
