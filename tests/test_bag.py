@@ -227,6 +227,25 @@ def test_replay_reproduces_the_recorded_outputs(run, tmp_path):
     np.testing.assert_allclose(table["vx"], cmd[:, 0], rtol=1e-9, atol=1e-12)  # %.10g in the CSV
 
 
+def test_a_recorded_scan_schedule_is_followed_where_the_delay_rule_would_differ(run):
+    """The live graph's /scan_applied (where it applied each scan) overrides ros.scan_delay:
+    every scan applied 7 ticks late replays as scans stamped 7 ms later under the stamp rule,
+    and a scan marked never applied is left out."""
+    from dataclasses import replace
+
+    recording = fgbag.read_bag(run["bag"])
+    config, _, _ = fgbag.bag_config(recording)  # ros.scan_delay = 0: the simulator's own rule
+    late = 7_000_000
+    scheduled = replace(recording, scan_applied_at=recording.scan_stamps + late)
+    shifted = replace(recording, scan_stamps=recording.scan_stamps + late)
+    a, b = fgbag.run_bag(scheduled, config), fgbag.run_bag(shifted, config)
+    assert np.array_equal(a["vx"], b["vx"]) and np.array_equal(a["wheel_speed_cmd"], b["wheel_speed_cmd"])
+    assert not np.array_equal(a["vx"], fgbag.run_bag(recording, config)["vx"])
+    skip_all = replace(recording, scan_applied_at=np.full(len(recording.scan_stamps), -1))
+    no_scans = replace(recording, scan_stamps=recording.scan_stamps[:0], scans=[])
+    assert np.array_equal(fgbag.run_bag(skip_all, config)["vx"], fgbag.run_bag(no_scans, config)["vx"])
+
+
 def _example_wheels(rows: int) -> dict[str, np.ndarray]:
     data = np.genfromtxt(EXAMPLE, delimiter=",", names=True, max_rows=rows)
     return {s: np.column_stack([data[f"{s}_{i}"] for i in range(4)])

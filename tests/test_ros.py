@@ -191,7 +191,8 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
     bag = tmp_path / "live_bag"
     counts = {}
     recorder = threading.Thread(target=lambda: counts.update(record(
-        bag, ["/joint_states", "/scan", "/wheel_commands", "/applied_wrench", "/odom"],
+        bag, ["/joint_states", "/scan", "/wheel_commands", "/scan_applied", "/applied_wrench",
+              "/odom"],
         duration=10.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
     recorder.start()  # first: the bag holds the run from its first message
     time.sleep(1.0)

@@ -72,7 +72,7 @@ import numpy as np
 from forceguide.replay import ReplayError, ReplaySummary, check_output, save_result, summarise
 
 __all__ = [
-    "TOPICS", "JOINT_NAMES", "STEER_JOINTS", "WHEEL_JOINTS", "CUSTOM_PREFIX", "BagError",
+    "TOPICS", "LIVE_TOPICS", "JOINT_NAMES", "STEER_JOINTS", "WHEEL_JOINTS", "CUSTOM_PREFIX", "BagError",
     "BagRecording", "BagReplay", "DIAGNOSTIC_OK", "DIAGNOSTIC_WARN", "DIAGNOSTIC_ERROR",
     "check_bag_target", "config_toml", "costmap_data", "diagnostic_summary", "push_path_points",
     "read_bag", "replay_bag", "run_bag", "bag_config", "write_sim_bag",
@@ -104,6 +104,12 @@ GOAL_RATE_HZ = 50.0
 ODOM_RATE_HZ = 100.0
 DIAGNOSTICS_RATE_HZ = 10.0
 ROBOT_FRAME, LASER_FRAME, ODOM_FRAME = "base_link", "laser", "odom"
+#: Topics only the live graph publishes (forceguide ros record takes them too).
+LIVE_TOPICS: Mapping[str, tuple[str, str]] = {
+    # header.stamp: the joint state before which the graph applied the scan stamped time_ref
+    "/scan_applied": ("sensor_msgs/msg/TimeReference", "every scan the graph applies"),
+}
+
 CUSTOM_PREFIX = "forceguide."
 FORMAT_VERSION = "1"
 DIAGNOSTIC_NAME = "forceguide: controller"
@@ -554,6 +560,9 @@ class BagRecording:
     scan_stamps: np.ndarray     #: (M,) int64 [ns]
     scans: list = field(default_factory=list)  #: M (ranges float64, angle_min, angle_max, angle_increment)
     custom: dict[str, str] = field(default_factory=dict)  #: metadata custom_data
+    #: (M,) for each scan, the stamp of the joint state before which the live graph applied it
+    #: (-1: never), from /scan_applied; None: follow ros.scan_delay
+    scan_applied_at: np.ndarray | None = None
     topics: dict[str, str] = field(default_factory=dict)  #: topic -> message type
 
     @property
@@ -611,9 +620,26 @@ def read_bag(path: str | Path, *, joint_states_topic: str = "/joint_states",
         recording = _read(reader, path, joint_states_topic, scan_topic, allow_nonfinite)
         if ticks_topic is not None:
             recording = recording.only(_stamps_of(reader, path, ticks_topic))
+            recording = _with_scan_schedule(reader, recording)
         return recording
     finally:
         reader.close()
+
+
+def _with_scan_schedule(reader, recording: BagRecording) -> BagRecording:
+    """Where the live graph applied each scan (/scan_applied), if the bag recorded it: its
+    ticks then meet the scans exactly as live, even one DDS delivered late."""
+    ts = _typestore()
+    wanted = [c for c in reader.connections if c.topic == "/scan_applied"]
+    if not wanted:
+        return recording
+    at: dict[int, int] = {}
+    for connection, _, raw in reader.messages(connections=wanted):
+        msg = ts.deserialize_cdr(raw, connection.msgtype)
+        at[int(msg.time_ref.sec) * _NS + int(msg.time_ref.nanosec)] = (
+            int(msg.header.stamp.sec) * _NS + int(msg.header.stamp.nanosec))
+    schedule = np.array([at.get(int(s), -1) for s in recording.scan_stamps], dtype=np.int64)
+    return replace(recording, scan_applied_at=schedule)
 
 
 def _stamps_of(reader, path: Path, topic: str) -> np.ndarray:
@@ -778,12 +804,20 @@ def run_bag(recording: BagRecording, config) -> dict[str, np.ndarray]:
     scan_stamps, scans = recording.scan_stamps, recording.scans
     update_scan, step = controller.update_scan, controller.step
     rows = np.empty((n, len(_SCALARS) + 4 * len(_WHEELS)))
-    j, m = 0, len(scans)
-    delay_ns = round(float(config.ros.scan_delay) * 1e9)
+    # each scan goes in before the first joint state stamped at or after its slot: its stamp +
+    # ros.scan_delay (the graph's rule), or where the live graph recorded applying it
+    if recording.scan_applied_at is not None:
+        order = [i for i in np.argsort(recording.scan_applied_at, kind="stable")
+                 if recording.scan_applied_at[i] >= 0]  # -1: the graph never applied it
+        slots = recording.scan_applied_at[order]
+    else:
+        order = list(range(len(scans)))
+        slots = scan_stamps + round(float(config.ros.scan_delay) * 1e9)
+    j, m = 0, len(order)
     refs = None
     for k in range(n):
-        while j < m and scan_stamps[j] + delay_ns <= stamps[k]:
-            update_scan(*scans[j])
+        while j < m and slots[j] <= stamps[k]:
+            update_scan(*scans[order[j]])
             j += 1
         torque_view[:] = recording.steer_torque[k]
         angle_view[:] = recording.steer_angle[k]

@@ -98,7 +98,7 @@ class ForceGuidanceGraph:
         from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
         from nav_msgs.msg import OccupancyGrid, Path
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import JointState, LaserScan
+        from sensor_msgs.msg import JointState, LaserScan, TimeReference
         from std_msgs.msg import UInt8
 
         nodes = {name: _stage_node(name, context, config) for name in NODE_NAMES}
@@ -127,6 +127,7 @@ class ForceGuidanceGraph:
         self.pub_goal = ufc.create_publisher(PoseStamped, "push_goal", reliable)
         self.pub_path = ufc.create_publisher(Path, "push_path", reliable)
         self.pub_costmap = avoidance.create_publisher(OccupancyGrid, "local_costmap", reliable)
+        self.pub_applied = avoidance.create_publisher(TimeReference, "scan_applied", reliable)
         self.pub_cmd = shared.create_publisher(Twist, "cmd_vel", reliable)
         self.pub_diag = supervisor.create_publisher(DiagnosticArray, "diagnostics", reliable)
         self.pub_wheels = to_icr.create_publisher(JointState, "wheel_commands", reliable)
@@ -146,6 +147,7 @@ class ForceGuidanceGraph:
         self.msg_wheels = JointState()
         self.msg_wheels.name = list(STEER_JOINTS + WHEEL_JOINTS)
         self.msg_costmap = OccupancyGrid()
+        self.msg_applied = TimeReference(source="scan")
         self._DiagnosticArray = DiagnosticArray
 
         self.scans: deque = deque(maxlen=8)  # (stamp, scan) waiting for their tick
@@ -171,12 +173,17 @@ class ForceGuidanceGraph:
 
     def _apply_scans(self, stamp: int) -> None:
         # ros.scan_delay after its stamp, whatever DDS's arrival order: the replay of a bag
-        # (forceguide.bag.run_bag) follows the same rule, tick for tick
+        # (forceguide.bag.run_bag) follows the same rule; /scan_applied says where each went,
+        # so that a replay matches even a scan that DDS delivered late
         scans = self.scans
         while scans and scans[0][0] + self.scan_delay_ns <= stamp:
-            _, scan = scans.popleft()
+            scan_stamp, scan = scans.popleft()
             if self.controller.update_scan(*scan).accepted:
                 self.last_scan_wall = time.monotonic()
+            m = self.msg_applied
+            set_stamp(m.header, stamp, self.base_frame)
+            m.time_ref.sec, m.time_ref.nanosec = divmod(scan_stamp, 1_000_000_000)
+            self.pub_applied.publish(m)
 
     def on_joint_states(self, msg) -> None:
         t_in = time.perf_counter()

@@ -30,10 +30,10 @@ def message_class(msgtype: str):
 
 
 def _contract_topics() -> dict[str, str]:
-    from forceguide.bag import TOPICS
+    from forceguide.bag import LIVE_TOPICS, TOPICS
 
     out = {}
-    for topic, (msgtype, _) in TOPICS.items():
+    for topic, (msgtype, _) in {**TOPICS, **LIVE_TOPICS}.items():
         try:
             message_class(msgtype)
         except (ImportError, AttributeError):
