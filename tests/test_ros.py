@@ -179,8 +179,9 @@ def test_a_bad_parameters_file_fails_before_starting(ros_env, tmp_path):
 
 def test_sim_graph_record_and_replay(own_domain, tmp_path):
     """The newcomer's path: ``ros up --sim``, watch /cmd_vel and /applied_wrench from another
-    process, record a bag, replay it offline: the replay gives the wheel commands the graph sent,
-    tick for tick (matched by stamp)."""
+    process, record a bag, replay it offline: from an episode's start (the bridge pauses, the
+    graph restarts from rest, and so does the replay), the replay gives the wheel commands the
+    graph sent, tick for tick (matched by stamp)."""
     from click.testing import CliRunner
     from rosbags.highlevel import AnyReader
 
@@ -193,18 +194,18 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
     recorder = threading.Thread(target=lambda: counts.update(record(
         bag, ["/joint_states", "/scan", "/wheel_commands", "/scan_applied", "/applied_wrench",
               "/odom"],
-        duration=10.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
-    recorder.start()  # first: the bag holds the run from its first message
+        duration=12.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
+    recorder.start()
     time.sleep(1.0)
-    # the bridge starts once the graph and the recorder both listen: the bag holds tick 0 on
-    g = Graph(["up", "--sim", "--layout", "1", "--subscribers", "2"], env, tmp_path, READY)
+    g = Graph(["up", "--sim", "--layout", "1", "--subscribers", "2", "--episode", "4"], env,
+              tmp_path, READY)
     try:
         recorder.join(timeout=30.0)
     finally:
         assert g.stop() == 0, g.output
-    # 1 kHz, 10 Hz, 100 Hz and 50 Hz for the ~7 s of the graph's 10 s of recording
-    assert counts["/joint_states"] > 4000 and counts["/scan"] > 40
-    assert counts["/applied_wrench"] > 400 and counts["/odom"] > 200
+    # 1 kHz, 10 Hz, 100 Hz and 50 Hz for the ~9 s of the graph's 12 s of recording
+    assert counts["/joint_states"] > 5000 and counts["/scan"] > 50
+    assert counts["/applied_wrench"] > 500 and counts["/odom"] > 250
     # replay the ticks the graph ran (the stamps its /wheel_commands answer): DDS best effort
     # may drop an input when this 2-core machine is loaded, and the graph then steps the next
     # one with a longer dt -- the replay must do the same to be the same run
@@ -219,22 +220,26 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
                                                          in ("/wheel_commands", "/joint_states")]):
             msg = reader.deserialize(raw, conn.msgtype)
             stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-            if conn.topic == "/wheel_commands":
-                live[stamp] = np.array(msg.velocity[4:8])
+            if conn.topic == "/wheel_commands":  # the first: the watchdog repeats the last stamp
+                live.setdefault(stamp, np.array(msg.velocity[4:8]))
             else:
                 inputs.add(stamp)
-    answered = sorted(live)
-    # a wheel command whose joint state the recorder lost cannot be replayed: compare up to it
-    lost = [s for s in answered if s not in inputs]
-    end = answered.index(lost[0]) if lost else len(answered)
-    assert end > 2000, "the recorder lost a joint state within 2 s: this machine is overloaded"
-    first = answered[0]
-    t_ns = first + np.round(replayed["t"] * 1e9).astype(np.int64)  # replay's t: from the first
-    assert list(t_ns[:end]) == answered[:end]
+    answered = sorted(s for s in live if s in inputs)  # the ticks the replay runs
+    t_ns = answered[0] + np.round(replayed["t"] * 1e9).astype(np.int64)  # t: from the first
+    assert list(t_ns) == answered
+    # from the second episode's start on: however late discovery let the recorder in, both the
+    # graph and the replay restarted from rest there
+    gaps = np.flatnonzero(np.diff(answered) > 100_000_000) + 1
+    assert gaps.size, "no episode start in the recording"
+    k0 = int(gaps[0])
+    # a wheel command whose joint state the recorder lost: the replay cannot run that tick
+    lost = [s for s in sorted(live) if s >= answered[k0] and s not in inputs]
+    k1 = answered.index(max(a for a in answered if a < lost[0])) + 1 if lost else len(answered)
+    assert k1 - k0 > 2000, "under 2 s to compare: this machine is overloaded"
     speeds = np.stack([replayed[f"wheel_speed_cmd_{i}"] for i in range(4)], axis=1)
-    same = [np.allclose(speeds[k], live[t_ns[k]], rtol=1e-8, atol=1e-9) for k in range(end)]
-    assert all(same), f"the replay departs from the live run at tick {same.index(False)} of {end}"
-    moving = np.mean([np.any(live[s] != 0.0) for s in answered[:end]])
+    same = [np.allclose(speeds[k], live[t_ns[k]], rtol=1e-8, atol=1e-9) for k in range(k0, k1)]
+    assert all(same), f"the replay departs from the live run {same.index(False)} ticks into episode 2"
+    moving = np.mean([np.any(live[t_ns[k]] != 0.0) for k in range(k0, k1)])
     assert moving > 0.2, "the simulated person never moved the robot"
 
 

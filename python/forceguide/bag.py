@@ -789,9 +789,10 @@ def bag_config(recording: BagRecording, config=None) -> tuple[Any, str, list[str
 
 
 def run_bag(recording: BagRecording, config) -> dict[str, np.ndarray]:
-    """Run the controller over a recording: every scan (update_scan) before the first joint
-    state stamped at least ``ros.scan_delay`` later, as the ROS graph applies them, then
-    step(frame, dt). Returns the dict of ``Controller.run`` (the keys write_columns takes), t
+    """Run the controller over a recording as the ROS graph runs it: every scan (update_scan)
+    before the first joint state stamped at least ``ros.scan_delay`` later (or where
+    /scan_applied says the graph applied it), a restart from rest after a silence longer than
+    ``ros.joint_states_timeout``, then step(frame, dt). Returns the dict of ``Controller.run`` (the keys write_columns takes), t
     counted from the first stamp."""
     import forceguide as fg
 
@@ -814,15 +815,23 @@ def run_bag(recording: BagRecording, config) -> dict[str, np.ndarray]:
         order = list(range(len(scans)))
         slots = scan_stamps + round(float(config.ros.scan_delay) * 1e9)
     j, m = 0, len(order)
+    # a silence longer than ros.joint_states_timeout: the live graph restarts its Controller
+    # from rest at the next message (its watchdog stopped the robot meanwhile); so does this
+    silence_ns = round(float(config.ros.joint_states_timeout) * 1e9)
+    nominal_dt = 1.0 / float(config.estimator.sample_rate_hz)
     refs = None
     for k in range(n):
+        dt = float(dts[k])
+        if k and stamps[k] - stamps[k - 1] > silence_ns:
+            controller.reset()
+            dt = nominal_dt
         while j < m and slots[j] <= stamps[k]:
             update_scan(*scans[order[j]])
             j += 1
         torque_view[:] = recording.steer_torque[k]
         angle_view[:] = recording.steer_angle[k]
         speed_view[:] = recording.wheel_speed[k]
-        cmd = step(frame, float(dts[k]))
+        cmd = step(frame, dt)
         if refs is None or refs[0] is not cmd:  # the Controller's own Command, updated in place
             e = cmd.estimate
             refs = (cmd, e.wrench, cmd.twist, cmd.user_twist, cmd.odometry, cmd.goal, cmd.goal.point,

@@ -6,7 +6,8 @@ controller that publishes each tick's wheel states on /joint_states and applies 
 ``forceguide sim corridor`` (the corridor, its obstacles and a blindfolded pusher who pushes
 straight ahead and gives up when held still), only paced to the wall clock and driven by
 whatever graph listens. Each episode lasts ``episode_seconds`` (or ends at the corridor's end
-line or a collision); then the world resets and a new person (the next seed) starts.
+line or a collision); then the world resets and a new person (the next seed) starts, after a
+0.25 s silence on /joint_states that makes the graph restart its Controller from rest.
 
 Out: /joint_states (every 1 ms tick), /scan (10 Hz), /ground_truth_wrench (the applied wrench at
 P, ``truth_rate_hz``), /odom (``odom_rate_hz``; frame odom, child base_link). In:
@@ -21,6 +22,8 @@ import time
 from dataclasses import dataclass
 
 __all__ = ["BridgeOptions", "SimBridge"]
+
+_EPISODE_PAUSE = 0.25  #: [s] of silence before each episode (> ros.joint_states_timeout)
 
 
 @dataclass(frozen=True)
@@ -236,6 +239,10 @@ class SimBridge:
         o = self.options
         self.wait_for_subscribers()
         while not self.stopping.is_set() and (max_episodes is None or self.episodes < max_episodes):
+            # a pause longer than the graph's joint_states timeout: it restarts from rest, so
+            # every episode is a fresh run (and a recording replays from any episode's start)
+            if self.stopping.wait(_EPISODE_PAUSE):
+                break
             self.loop, corridor = self._episode_loop(o.seed + self.episodes)
             self._truth_every = max(1, round(1.0 / (o.truth_rate_hz * self.loop.dt)))
             self._odom_every = max(1, round(1.0 / (o.odom_rate_hz * self.loop.dt)))
