@@ -194,16 +194,16 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
     recorder = threading.Thread(target=lambda: counts.update(record(
         bag, ["/joint_states", "/scan", "/wheel_commands", "/scan_applied", "/applied_wrench",
               "/odom"],
-        duration=12.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
+        duration=15.0, announce=lambda s: None, domain_id=int(env["ROS_DOMAIN_ID"]))))
     recorder.start()
     time.sleep(1.0)
-    g = Graph(["up", "--sim", "--layout", "1", "--subscribers", "2", "--episode", "4"], env,
+    g = Graph(["up", "--sim", "--layout", "1", "--subscribers", "2", "--episode", "3"], env,
               tmp_path, READY)
     try:
         recorder.join(timeout=30.0)
     finally:
         assert g.stop() == 0, g.output
-    # 1 kHz, 10 Hz, 100 Hz and 50 Hz for the ~9 s of the graph's 12 s of recording
+    # 1 kHz, 10 Hz, 100 Hz and 50 Hz for the ~10 s of the graph's 15 s of recording
     assert counts["/joint_states"] > 5000 and counts["/scan"] > 50
     assert counts["/applied_wrench"] > 500 and counts["/odom"] > 250
     # replay the ticks the graph ran (the stamps its /wheel_commands answer): DDS best effort
@@ -225,8 +225,10 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
             else:
                 inputs.add(stamp)
     answered = sorted(s for s in live if s in inputs)  # the ticks the replay runs
-    t_ns = answered[0] + np.round(replayed["t"] * 1e9).astype(np.int64)  # t: from the first
-    assert list(t_ns) == answered
+    # one row per tick the graph ran, in order (t from the first, to the CSV's 10 digits)
+    t_ns = answered[0] + replayed["t"] * 1e9
+    assert len(t_ns) == len(answered) and np.max(np.abs(t_ns - np.array(answered))) < 1e3
+    t_ns = answered
     # from the second episode's start on: however late discovery let the recorder in, both the
     # graph and the replay restarted from rest there
     gaps = np.flatnonzero(np.diff(answered) > 100_000_000) + 1
