@@ -214,13 +214,16 @@ def _loopback(address: str) -> bool:
 def test_ctrl_c_keeps_what_finished_and_the_rerun_completes(tmp_path):
     """Interrupt a sweep mid-way (SIGINT, as Ctrl-C): the finished trials stay, each result file
     is whole, no temporary file is left; the rerun runs only the rest."""
-    # 120 short trials: far more than can finish between the first results and the signal
-    spec_file = _write(tmp_path, SMALL.replace("seeds = 2", "seeds = 30").replace("time_limit = 4.0",
+    # 40 short trials: many more than can finish between the first results and the signal
+    spec_file = _write(tmp_path, SMALL.replace("seeds = 2", "seeds = 10").replace("time_limit = 4.0",
                                                                                   "time_limit = 3.0"))
     out = tmp_path / "out"
+    # as from a terminal: SIGINT at its default (a test run started in the background of a
+    # non-interactive shell hands its children SIGINT ignored)
     proc = subprocess.Popen([sys.executable, "-m", "forceguide", "sweep", str(spec_file), "--out",
                              str(out), "--workers", "2", "--no-report"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while len(list((out / "trials").glob("*.json"))) < 3:
         assert proc.poll() is None and time.monotonic() < deadline, proc.stdout.read()
@@ -228,13 +231,13 @@ def test_ctrl_c_keeps_what_finished_and_the_rerun_completes(tmp_path):
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=60) == 130
     kept = {p.stem: json.loads(p.read_text()) for p in (out / "trials").glob("*.json")}
-    assert 3 <= len(kept) < 120
+    assert 3 <= len(kept) < 40
     assert not [p for p in out.rglob("*") if p.name.startswith(".") or p.suffix == ".tmp"]
     assert set(_rows(out / "results.csv")) == set(kept)  # the table of what finished
     result = cli_runner().invoke(main, ["sweep", str(spec_file), "--out", str(out), "--no-report"])
     assert result.exit_code == 0, result.output
-    assert f"{120 - len(kept)} run now, {len(kept)} finished before" in result.stdout
-    assert len(_rows(out / "results.csv")) == 120
+    assert f"{40 - len(kept)} run now, {len(kept)} finished before" in result.stdout
+    assert len(_rows(out / "results.csv")) == 40
 
 
 def test_the_example_specs_are_valid():
