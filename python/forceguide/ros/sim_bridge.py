@@ -111,6 +111,7 @@ class SimBridge:
 
         options.validate()
         self.options, self.config = options, config
+        self.base_frame, self.odom_frame = config.ros.base_frame, config.ros.odom_frame
         self.node = Node("azimut_sim", context=context)
         declare_sections(self.node, ("dea",), config)
         reliable = QoSProfile(depth=10)
@@ -154,7 +155,7 @@ class SimBridge:
     def publish_state(self, frame) -> None:
         set_stamp, ns = self._stamp()
         m = self.msg_joints
-        set_stamp(m.header, ns, "base_link")
+        set_stamp(m.header, ns, self.base_frame)
         angle, torque = frame.steer_angle.tolist(), frame.steer_torque.tolist()
         m.position = angle + [0.0] * 4
         m.effort = torque + [0.0] * 4
@@ -171,7 +172,7 @@ class SimBridge:
 
         fx, fy, tz = self.loop.platform.true_wrench() if self.loop.platform.push else (0.0, 0.0, 0.0)
         m = self.msg_truth
-        set_stamp(m.header, ns, "base_link")
+        set_stamp(m.header, ns, self.base_frame)
         m.wrench.force.x, m.wrench.force.y, m.wrench.torque.z = fx, fy, tz
         self.pub_truth.publish(m)
 
@@ -182,8 +183,8 @@ class SimBridge:
         x, y, yaw = platform.pose().tolist()
         vx, vy, wz = platform.twist().tolist()
         m = self.msg_odom
-        set_stamp(m.header, ns, "odom")
-        m.child_frame_id = "base_link"
+        set_stamp(m.header, ns, self.odom_frame)
+        m.child_frame_id = self.base_frame
         p = m.pose.pose
         p.position.x, p.position.y = x, y
         p.orientation.z, p.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
