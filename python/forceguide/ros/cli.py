@@ -28,6 +28,15 @@ def _config_option(command):
                         help="TOML configuration over the defaults.")(command)
 
 
+def _configuration_options(params_help: str):
+    """--params FILE (ROS YAML) and --config FILE (TOML): the configuration a command uses."""
+    def decorate(command):
+        command = _config_option(command)
+        return click.option("--params", "params_file", default=None, help=params_help,
+                            type=click.Path(dir_okay=False, exists=True))(command)
+    return decorate
+
+
 def _user_errors(command):
     from forceguide.cli import user_errors
 
@@ -59,9 +68,7 @@ def _sim_options(command):
 
 @ros_group.command("up")
 @click.option("--sim", "with_sim", is_flag=True, help="Also start the azimut_sim bridge (MuJoCo).")
-@click.option("--params", "params_file", type=click.Path(dir_okay=False, exists=True), default=None,
-              help="ROS parameters YAML (names as in the TOML configuration).")
-@_config_option
+@_configuration_options("ROS parameters YAML (names as in the TOML configuration).")
 @_sim_options
 @NETWORK_OPTION
 @DURATION_OPTION
@@ -78,9 +85,7 @@ def up_command(with_sim, params_file, config_path, layout, seed, person, episode
 
 
 @ros_group.command("sim")
-@click.option("--params", "params_file", type=click.Path(dir_okay=False, exists=True), default=None,
-              help="ROS parameters YAML: the simulated robot's geometry and DEAs.")
-@_config_option
+@_configuration_options("ROS parameters YAML: the simulated robot's geometry and DEAs.")
 @_sim_options
 @NETWORK_OPTION
 @DURATION_OPTION
@@ -126,9 +131,7 @@ def params_command(config_path, out) -> None:
 @click.argument("bag_dir", type=click.Path(file_okay=False))
 @click.option("--topic", "topics", multiple=True,
               help="Topic to record (repeatable; default: every topic of the contract).")
-@click.option("--params", "params_file", type=click.Path(dir_okay=False, exists=True), default=None,
-              help="The graph's ROS parameters file, stored in the bag for the replay.")
-@_config_option
+@_configuration_options("The graph's ROS parameters file, stored in the bag for the replay.")
 @NETWORK_OPTION
 @DURATION_OPTION
 @_user_errors
