@@ -15,6 +15,9 @@ endif()
 option(FORCEGUIDE_BUILD_TESTS "Build the GoogleTest suite" OFF)
 option(FORCEGUIDE_BUILD_BENCH "Build the C++ benchmark" OFF)
 option(FORCEGUIDE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# Warnings are errors for us (`make test` and CI turn this on), never in a user's pip install,
+# where a newer compiler's new warning must not stop the build.
+option(FORCEGUIDE_WERROR "Treat compiler warnings as errors" OFF)
 
 if(FORCEGUIDE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
@@ -24,7 +27,11 @@ endif()
 file(GLOB FORCEGUIDE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(forceguide_core STATIC ${FORCEGUIDE_SOURCES})
 target_include_directories(forceguide_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_options(forceguide_core PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror)
+set(FORCEGUIDE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion)
+if(FORCEGUIDE_WERROR)
+  list(APPEND FORCEGUIDE_WARNINGS -Werror)
+endif()
+target_compile_options(forceguide_core PRIVATE ${FORCEGUIDE_WARNINGS})
 
 if(FORCEGUIDE_BUILD_TESTS)
   enable_testing()

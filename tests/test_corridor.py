@@ -15,8 +15,6 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco")
-
 from forceguide.experiments import corridor  # noqa: E402
 from forceguide.experiments.corridor import (LAYOUTS, N_LAYOUTS, CorridorLayout,  # noqa: E402
                                              layout_for_seed, layout_positions)

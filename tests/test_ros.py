@@ -11,8 +11,9 @@ import time
 
 import numpy as np
 import pytest
+from conftest import require_extra
 
-rclpy = pytest.importorskip("rclpy")
+rclpy = require_extra("rclpy", "ros")
 
 from ros_support import JOINTS, FakeRobot, Graph, fresh_domain, ros_environment  # noqa: E402
 

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
+import mujoco  # noqa: E402  (a runtime dependency: never skipped)
 
 import forceguide as fg  # noqa: E402
 from forceguide.sim import (BoxObstacle, CylinderObstacle, SimParams, build_mjcf,  # noqa: E402

@@ -13,8 +13,6 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco")
-
 import forceguide as fg  # noqa: E402
 from forceguide.sim import (BoxObstacle, ConstantPush, Laser, Platform, Push,  # noqa: E402
                             SimLoop, SimParams, expected_c_acc)

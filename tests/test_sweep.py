@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import cli_runner
+from conftest import cli_runner, require_extra
 from forceguide.cli import main
 from forceguide.experiments import sweep as sw
 
@@ -178,7 +178,7 @@ def test_rerunning_skips_every_finished_trial(local_run, monkeypatch):
 def test_ray_gives_the_local_pools_results_and_listens_on_loopback_only(local_run, tmp_path):
     """A local Ray instance (its own HOME for the token, its own temp folder), bound to
     127.0.0.1: every port it opens is on loopback (checked with ss while it runs)."""
-    pytest.importorskip("ray")
+    require_extra("ray", "ray")
     spec, local_out, _ = local_run
     spec_file = _write(tmp_path, SMALL)
     out = tmp_path / "ray_out"

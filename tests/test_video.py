@@ -46,7 +46,6 @@ def test_frames_follow_fps(tmp_path):
 
 
 def test_simulated_log(tmp_path):
-    pytest.importorskip("mujoco")
     from PIL import Image
 
     from forceguide.sim import ConstantPush, Push, SimLoop
@@ -59,7 +58,6 @@ def test_simulated_log(tmp_path):
 
 
 def test_footprint_geometry():
-    pytest.importorskip("mujoco")
     shape = RobotShape.default()
     # Mode 1 (all wheels along x): contacts offset along the axle (+-y) from the axes
     contacts = shape.contacts(np.zeros(4))
@@ -78,13 +76,21 @@ def test_bad_suffix(tmp_path):
         render(synthetic_log(0.2), tmp_path / "run.avi")
 
 
-def test_mp4_needs_ffmpeg(tmp_path):
-    if video.mp4_writer_available():
-        render(synthetic_log(0.3), tmp_path / "run.mp4", fps=10, dpi=40)
-        assert (tmp_path / "run.mp4").stat().st_size > 0
-    else:
-        with pytest.raises(RuntimeError, match=r"\.gif"):
-            render(synthetic_log(0.3), tmp_path / "run.mp4")
+def test_mp4_through_the_pinned_imageio_ffmpeg(tmp_path):
+    """imageio-ffmpeg is a runtime dependency: MP4 works wherever pip works, no system ffmpeg."""
+    import imageio_ffmpeg
+
+    assert video.mp4_writer_available()
+    render(synthetic_log(0.3), tmp_path / "run.mp4", fps=10, dpi=40)
+    head = (tmp_path / "run.mp4").read_bytes()[:12]
+    assert head[4:8] == b"ftyp", head  # an ISO base media (MP4) file
+    assert imageio_ffmpeg.get_ffmpeg_exe()
+
+
+def test_mp4_without_any_ffmpeg_says_to_write_a_gif(tmp_path, monkeypatch):
+    monkeypatch.setattr(video, "_ffmpeg_exe", lambda: None)
+    with pytest.raises(RuntimeError, match=r"\.gif"):
+        render(synthetic_log(0.3), tmp_path / "run.mp4")
 
 
 def test_empty_log(tmp_path):
@@ -95,7 +101,6 @@ def test_empty_log(tmp_path):
 def test_render_3d_offscreen(tmp_path):
     """MuJoCo's offscreen renderer, in a child process started with MUJOCO_GL=egl (MuJoCo picks
     its OpenGL backend at import); skipped where no EGL context can be made."""
-    pytest.importorskip("mujoco")
     import os
     import subprocess
     import sys

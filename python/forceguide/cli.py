@@ -43,12 +43,18 @@ def user_errors(command):
 
     @functools.wraps(command)
     def wrapper(*args, **kwargs):
+        from forceguide.extras import MissingExtra, missing_extra_for
         from forceguide.replay import ReplayError
 
         try:
             return command(*args, **kwargs)
-        except (ConfigError, ReplayError) as exc:
+        except (ConfigError, ReplayError, MissingExtra) as exc:
             raise InputError(str(exc)) from exc
+        except ImportError as exc:  # a module of an optional extra, imported where it is needed
+            missing = missing_extra_for(exc, click.get_current_context().command_path)
+            if missing is None:
+                raise
+            raise InputError(str(missing)) from exc
         except OSError as exc:
             name = f" {exc.filename}" if exc.filename else ""
             raise InputError(f"cannot access{name}: {exc.strerror or exc}") from exc
@@ -252,7 +258,7 @@ def scenario_options(command):
                      help="Seed of every random draw: same seed, same run."),
         click.option("--json", "as_json", is_flag=True, help="Print summary.json to stdout."),
         click.option("--video", type=click.Path(dir_okay=False), default=None,
-                     help="Also render the run as an animation (.gif, or .mp4 with ffmpeg)."),
+                     help="Also render the run as an animation (.gif or .mp4)."),
         click.option("--bag", "bag_dir", type=click.Path(file_okay=False), default=None,
                      help="Also log the run as a rosbag2 bag (MCAP) in this new folder "
                           "(docs/bags.md); replay it with `forceguide replay --bag`."),

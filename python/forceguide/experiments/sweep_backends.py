@@ -85,10 +85,9 @@ class LocalPool:
 class RayBackend:
     def __init__(self, workers: int | None = None, address: str | None = None):
         os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # before Ray starts
-        try:
-            import ray
-        except ImportError as exc:
-            raise RuntimeError("the Ray backend needs Ray: pip install 'forceguide[ray]'") from exc
+        from forceguide.extras import require
+
+        ray = require("ray", "the Ray sweep backend (--backend ray)")
         from .sweep import default_workers
 
         self._ray = ray

@@ -11,7 +11,8 @@ The 1 kHz log is sampled at the video's frame times (``fps`` frames per simulate
 frame blits only the moving artists (see :func:`render` for why not ``FuncAnimation.save``).
 Writers: ``.gif`` with Pillow (always available); ``.mp4`` through an ``ffmpeg`` pipe (libx264)
 when one is found -- matplotlib's ``animation.ffmpeg_path``, the PATH, or the binary of
-``imageio-ffmpeg`` if installed; otherwise a RuntimeError says to write a ``.gif``.
+``imageio-ffmpeg`` (a runtime dependency, so MP4 works wherever pip works); with none of them a
+RuntimeError says to write a ``.gif``.
 
 :class:`RobotShape` (the footprint's polygons) and :func:`draw_obstacles` are shared with the
 static figures (:mod:`.corridor_figures`).

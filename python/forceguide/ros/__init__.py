@@ -30,13 +30,10 @@ def discovery_range(allow_network: bool = False) -> str:
 
 
 def require_rclpy():
-    """Import rclpy, or explain how to get it."""
-    try:
-        import rclpy
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise RuntimeError("the ROS 2 nodes need rclpy: pip install 'forceguide[ros]' "
-                           f"(ROS 2 Kilted wheels from PyPI) ({exc})") from exc
-    return rclpy
+    """Import rclpy, or raise MissingExtra naming ``forceguide[ros]``."""
+    from forceguide.extras import require
+
+    return require("rclpy", "the ROS 2 graph")
 
 
 def init(args: list[str] | None = None, *, allow_network: bool = False,
