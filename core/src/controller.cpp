@@ -13,7 +13,11 @@ void ControllerOptions::validate() const {
   detail::require_positive(standstill_yaw_rate, "ControllerOptions.standstill_yaw_rate");
   if (!(steer_tolerance > 0.0 && steer_tolerance <= 3.14159265358979323846))
     detail::fail("ControllerOptions.steer_tolerance", "in (0, pi]", steer_tolerance);
-  detail::require_positive(steering_rate_limit, "ControllerOptions.steering_rate_limit");
+  detail::require_positive(consistency_residual, "ControllerOptions.consistency_residual");
+  detail::require_positive(consistency_angle, "ControllerOptions.consistency_angle");
+  detail::require_non_negative(hold_time, "ControllerOptions.hold_time");
+  detail::require_positive(consistency_icr_rate, "ControllerOptions.consistency_icr_rate");
+  detail::require_non_negative(settle_time, "ControllerOptions.settle_time");
 }
 
 void ControllerParams::validate() const {
@@ -23,6 +27,8 @@ void ControllerParams::validate() const {
   motion_assistance.validate();
   push_intent.validate();
   kinematics.validate();
+  motion_control.validate();
+  monitor.validate();
   supervisor.validate();
   occupancy_map.validate();
   local_planner.validate();
@@ -34,6 +40,8 @@ namespace {
 bool all_finite(const WheelArray& values) {
   return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
 }
+
+bool finite(const Wrench& w) { return std::isfinite(w.fx) && std::isfinite(w.fy) && std::isfinite(w.tz); }
 }  // namespace
 
 Controller::Controller(const ControllerParams& params)
@@ -43,6 +51,8 @@ Controller::Controller(const ControllerParams& params)
       motion_assistance_(params.motion_assistance),
       push_intent_(params.push_intent),
       kinematics_(params.geometry, params.kinematics),
+      motion_control_(params.geometry, params.kinematics, params.motion_control),
+      monitor_(params.geometry, params.kinematics, params.monitor),
       supervisor_(params.geometry, params.supervisor),
       map_(params.occupancy_map),
       shared_(params.occupancy_map, params.local_planner, params.shared_control) {
@@ -54,16 +64,21 @@ void Controller::reset() {
   estimator_.reset();
   mode_selector_.reset();
   motion_assistance_.reset();
+  monitor_.reset();
   map_.reset();
   shared_.reset();
   clock_ = 0.0;
   last_scan_time_ = 0.0;
   has_scan_ = false;
-  has_previous_steer_ = false;
-  held_wrench_ = {};
+  started_ = false;
+  was_latched_ = false;
+  consistent_ = {};
+  inconsistent_time_ = 0.0;
+  since_slew_ = 1e9;
   command_ = Command{};
   command_.mode = mode_selector_.mode();
   command_.wheels.steer_angle = supervisor_.default_steer(command_.mode);
+  motion_control_.reset(command_.wheels.steer_angle, supervisor_.rest_icr(command_.mode));
 }
 
 std::uint32_t Controller::check(const Frame& frame, double dt) const {
@@ -98,10 +113,16 @@ bool Controller::at_standstill(const Twist& measured) const {
   return still(measured) && still(command_.twist);
 }
 
-const Command& Controller::step(const Frame& frame, double dt) { return tick(frame, dt, nullptr); }
+const Command& Controller::step(const Frame& frame, double dt) {
+  return tick(frame, dt, nullptr, nullptr, Mode::kRotation);
+}
 
 const Command& Controller::step_with_wrench(const Frame& frame, const Wrench& wrench, double dt) {
-  return tick(frame, dt, &wrench);
+  return tick(frame, dt, &wrench, nullptr, Mode::kRotation);
+}
+
+const Command& Controller::drive(const Frame& frame, Mode mode, const Twist& twist, double dt) {
+  return tick(frame, dt, nullptr, &twist, mode);
 }
 
 const ScanStats& Controller::update_scan(const ScanView& scan) {
@@ -117,64 +138,82 @@ double Controller::scan_age() const {
   return has_scan_ ? clock_ - last_scan_time_ : std::numeric_limits<double>::infinity();
 }
 
-const Command& Controller::tick(const Frame& frame, double dt, const Wrench* external) {
-  std::uint32_t faults = check(frame, dt);
-  if (external != nullptr &&
-      !(std::isfinite(external->fx) && std::isfinite(external->fy) && std::isfinite(external->tz)))
-    faults |= kFaultWrench;
-  if (faults != kFaultNone) {
-    estimator_.skip(dt);
-    if (!(faults & kFaultDt)) clock_ += dt;
-    safe_stop(faults);
-    return command_;
+bool Controller::sense(const Frame& frame, double dt, const Wrench* external) {
+  // Physics and the controller's own model check every reading before anything is estimated.
+  Command& c = command_;
+  std::uint32_t non_finite = check(frame, dt);
+  if (external != nullptr && !finite(*external)) non_finite |= kFaultWrench;
+  if (non_finite != kFaultNone) {
+    monitor_.reject_non_finite(non_finite, dt);
+    if (!(non_finite & kFaultDt)) estimator_.skip(c.wheels, c.twist, dt);
+    if (!(non_finite & kFaultDt)) clock_ += dt;
+    safe_stop(non_finite | (monitor_.last().latched ? kFaultLatched : 0u));
+    return false;
   }
   clock_ += dt;
+  if (!started_) {  // the wheels are where they are: MotionControl starts from there
+    motion_control_.reset(frame.steer_angle, supervisor_.rest_icr(c.mode));
+    c.wheels.steer_angle = motion_control_.last().wheels.steer_angle;
+    started_ = true;
+  }
+  const InputCheck& in = monitor_.check(frame, estimator_.steer_model(), estimator_.steer_model_rate(),
+                                        estimator_.started(), dt);
+  c.fault_wheels = in.wheels;
+  c.odometry_residual = in.odometry_residual;
+  if (in.reject) {
+    estimator_.skip(c.wheels, c.twist, dt);
+  } else {
+    c.estimate = estimator_.step(frame, c.wheels, c.twist, in.odometry, dt);
+  }
+  if (in.latched) {
+    safe_stop(in.faults);
+    c.fault_wheels = in.wheels;
+    was_latched_ = true;
+    return false;
+  }
+  if (was_latched_) {  // healthy again: restart from rest, as after a silence
+    was_latched_ = false;
+    motion_assistance_.reset();
+  }
+  if (in.reject) {  // one implausible frame: coast on the last command, flagged
+    c.faults = in.faults;
+    return false;
+  }
+  c.faults = in.faults;  // kFaultSteerTracking while it builds up to the latch
+  return true;
+}
+
+void Controller::choose_wrench(const Wrench* external, double dt) {
+  // The statics hold for wheels whose axles meet at one ICR and that follow their set points;
+  // otherwise (reconfiguring at rest, a wheel off its model) the torques are the steering's
+  // own: the last consistent estimate stands in, for hold_time at most, then nothing is known.
   Command& c = command_;
-  c.faults = kFaultNone;
-  c.status = kStatusNone;
-  c.estimate = estimator_.step(frame, dt);
-  // The statics of eqs. 4.5-4.17 hold for wheels at rest about their steering axes; while one
-  // turns fast its torque is the steering's own, so the last quasi-static wrench is held.
-  double steering_rate = 0.0;
-  if (has_previous_steer_)
-    for (std::size_t i = 0; i < kNumWheels; ++i)
-      steering_rate = std::max(steering_rate, std::abs(angle_difference(frame.steer_angle[i], previous_steer_[i])) / dt);
-  previous_steer_ = frame.steer_angle;
-  has_previous_steer_ = true;
-  if (steering_rate > params_.options.steering_rate_limit) {
+  const ControllerOptions& o = params_.options;
+  since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
+  const bool consistent = !motion_control_.last().reconfiguring && since_slew_ >= o.settle_time &&
+                          c.odometry_residual <= o.consistency_residual && tracking_ok_;
+  if (consistent) {
+    consistent_ = c.estimate;
+    inconsistent_time_ = 0.0;
+  } else {
     c.status |= kStatusSteering;
-  } else {
-    held_wrench_ = c.estimate.wrench;
+    inconsistent_time_ += dt;
+    if (inconsistent_time_ > o.hold_time) consistent_ = {};
   }
-  c.wrench = external != nullptr ? *external : held_wrench_;
-  const Wrench& wrench = c.wrench;
-  c.odometry = kinematics_.to_twist(frame.steer_angle, frame.wheel_speed);
-  if (has_scan_) map_.move(c.odometry, dt);  // the map follows the measured motion
-  const bool standstill = at_standstill(c.odometry);
-  if (standstill) c.status |= kStatusStandstill;
+  c.wrench = external != nullptr ? *external : consistent_.wrench;
+}
 
-  const Mode previous_mode = c.mode;
-  c.mode = mode_selector_.step(wrench, standstill, dt);
-  if (c.mode != previous_mode) motion_assistance_.reset();
-  const double held_speed = motion_assistance_.speed(), held_yaw_rate = motion_assistance_.yaw_rate();
-  c.user_twist = motion_assistance_.step(c.mode, wrench, dt);
-  if (motion_assistance_.saturated()) c.status |= kStatusSaturated;
-  push_intent_.compute(wrench, c.goal);
-
-  c.twist = supervisor_.constrain(c.mode, c.user_twist);
-  c.scan_age = scan_age();
-  const SharedControlOutput& shared = shared_.step(c.mode, c.twist, c.goal, map_, c.scan_age, dt);
-  c.twist = shared.twist;
-  c.shared = shared.flags;
-  c.plan = shared.plan;
-  if (supervisor_.is_zero(c.twist)) {  // annex B: hold the mode's default wheel orientation
-    c.twist = {};
-    c.wheels.steer_angle = supervisor_.default_steer(c.mode);
-    c.wheels.wheel_speed = {};
-  } else {
-    c.wheels = kinematics_.to_wheels(c.twist, frame.steer_angle);
-  }
-
+void Controller::actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,
+                         const Frame& frame, double dt) {
+  Command& c = command_;
+  const bool zero = supervisor_.is_zero(safe);
+  const MotionControlOutput& motion =
+      motion_control_.step(zero ? Twist{} : safe, supervisor_.rest_icr(c.mode), zero, standstill,
+                           frame.steer_angle, dt);
+  c.twist = motion.twist;
+  c.wheels = motion.wheels;
+  c.icr = icr_from_twist(c.twist, params_.kinematics.icr_length_scale);
+  if (motion.limited) c.status |= kStatusIcrLimited;
   // Moving while a wheel is still far from its set point would drag it sideways: hold the
   // motion, and the virtual velocity where it was (neither lost nor built up meanwhile), until
   // the wheels have turned.
@@ -182,13 +221,51 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   for (std::size_t i = 0; i < kNumWheels; ++i)
     misalignment = std::max(misalignment,
                             std::abs(angle_difference(frame.steer_angle[i], c.wheels.steer_angle[i])));
-  if (misalignment > params_.options.steer_tolerance) {
+  if (motion.reconfiguring) c.status |= kStatusReconfiguring;
+  if (motion.reconfiguring || misalignment > params_.options.steer_tolerance) {
     c.status |= kStatusAligning;
     motion_assistance_.set_state(held_speed, held_yaw_rate);
     c.twist = {};
     c.wheels.wheel_speed = {};
+    c.icr = icr_from_twist({}, params_.kinematics.icr_length_scale);
   }
-  c.icr = icr_from_twist(c.twist, params_.kinematics.icr_length_scale);
+}
+
+const Command& Controller::tick(const Frame& frame, double dt, const Wrench* external,
+                                const Twist* open_loop, Mode open_loop_mode) {
+  Command& c = command_;
+  c.status = kStatusNone;
+  if (!sense(frame, dt, external)) return c;
+  // Kinematic consistency of this frame: every wheel close to the model of its commanded angle.
+  tracking_ok_ = true;
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    if (std::abs(angle_difference(frame.steer_angle[i], estimator_.steer_model()[i])) >
+        params_.options.consistency_angle)
+      tracking_ok_ = false;
+  choose_wrench(external, dt);
+  const Wrench& wrench = c.wrench;
+  c.odometry = monitor_.last().odometry;
+  if (has_scan_) map_.move(c.odometry, dt);  // the map follows the measured motion
+  const bool standstill = at_standstill(c.odometry);
+  if (standstill) c.status |= kStatusStandstill;
+
+  const Mode previous_mode = c.mode;
+  c.mode = open_loop != nullptr ? open_loop_mode : mode_selector_.step(wrench, standstill, dt);
+  if (c.mode != previous_mode) motion_assistance_.reset();
+  const double held_speed = motion_assistance_.speed(), held_yaw_rate = motion_assistance_.yaw_rate();
+  c.user_twist = open_loop != nullptr ? *open_loop : motion_assistance_.step(c.mode, wrench, dt);
+  if (motion_assistance_.saturated() && open_loop == nullptr) c.status |= kStatusSaturated;
+  push_intent_.compute(wrench, c.goal);
+
+  Twist safe = supervisor_.constrain(c.mode, c.user_twist);
+  c.scan_age = scan_age();
+  if (open_loop == nullptr) {
+    const SharedControlOutput& shared = shared_.step(c.mode, safe, c.goal, map_, c.scan_age, dt);
+    safe = shared.twist;
+    c.shared = shared.flags;
+    c.plan = shared.plan;
+  }
+  actuate(safe, standstill, held_speed, held_yaw_rate, frame, dt);
   return c;
 }
 

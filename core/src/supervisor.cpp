@@ -11,18 +11,20 @@ void SupervisorParams::validate() const {
   detail::require_positive(mode1_min_turn_radius, "SupervisorParams.mode1_min_turn_radius");
   detail::require_positive(mode2_min_turn_radius, "SupervisorParams.mode2_min_turn_radius");
   detail::require_positive(zero_speed, "SupervisorParams.zero_speed");
+  if (!(mode2_margin >= 0.0 && mode2_margin < 0.2618))
+    detail::fail("SupervisorParams.mode2_margin", "in [0, 15 deg)", mode2_margin);
 }
 
 namespace {
 std::size_t mode_index(Mode mode) { return static_cast<std::size_t>(mode) - 1; }
 
 // The rolling direction of each wheel for a mode's nominal motion, in its steering range.
-WheelArray default_orientation(const Geometry& geometry, Mode mode) {
+WheelArray default_orientation(const Geometry& geometry, Mode mode, double lateral) {
   WheelArray steer{};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry.wheels[i];
     double direction = 0.0;  // Mode 1: parallel to x
-    if (mode == Mode::kLateral) direction = std::atan2(1.0, 0.0);
+    if (mode == Mode::kLateral) direction = lateral;
     if (mode == Mode::kRotation) direction = std::atan2(wheel.axis.x, -wheel.axis.y);  // tangent
     bool flipped = false;
     steer[i] = limit_steer(wheel, direction, 0.0, flipped);
@@ -34,8 +36,14 @@ WheelArray default_orientation(const Geometry& geometry, Mode mode) {
 Supervisor::Supervisor(const Geometry& geometry, const SupervisorParams& params) : params_(params) {
   geometry.validate();
   params_.validate();
+  const double lateral = 1.5707963267948966 - params_.mode2_margin;
+  lateral_axis_ = {std::cos(lateral), std::sin(lateral)};
   for (Mode mode : {Mode::kForward, Mode::kLateral, Mode::kRotation})
-    default_steer_[mode_index(mode)] = default_orientation(geometry, mode);
+    default_steer_[mode_index(mode)] = default_orientation(geometry, mode, lateral);
+  // The homogeneous ICR (-vy, vx, wz L) of each rest motion, normalised.
+  rest_icr_[mode_index(Mode::kForward)] = {0.0, 1.0, 0.0, 0.0};
+  rest_icr_[mode_index(Mode::kLateral)] = {-lateral_axis_.y, lateral_axis_.x, 0.0, 0.0};
+  rest_icr_[mode_index(Mode::kRotation)] = {0.0, 0.0, 1.0, 0.0};
 }
 
 Twist Supervisor::constrain(Mode mode, const Twist& twist) const {
@@ -46,9 +54,10 @@ Twist Supervisor::constrain(Mode mode, const Twist& twist) const {
       out = {twist.vx, 0.0, std::clamp(twist.wz, -limit, limit)};
       break;
     }
-    case Mode::kLateral: {  // ICR on the longitudinal axis, |x_icr| = |vy / wz| >= R2
-      const double limit = std::abs(twist.vy) / params_.mode2_min_turn_radius;
-      out = {0.0, twist.vy, std::clamp(twist.wz, -limit, limit)};
+    case Mode::kLateral: {  // ICR on the line through P across Mode 2's axis, at >= R2
+      const double speed = twist.vx * lateral_axis_.x + twist.vy * lateral_axis_.y;
+      const double limit = std::abs(speed) / params_.mode2_min_turn_radius;
+      out = {speed * lateral_axis_.x, speed * lateral_axis_.y, std::clamp(twist.wz, -limit, limit)};
       break;
     }
     case Mode::kRotation:  // ICR at the centre P
@@ -63,5 +72,7 @@ bool Supervisor::is_zero(const Twist& twist) const {
 }
 
 const WheelArray& Supervisor::default_steer(Mode mode) const { return default_steer_[mode_index(mode)]; }
+
+const Icr& Supervisor::rest_icr(Mode mode) const { return rest_icr_[mode_index(mode)]; }
 
 }  // namespace forceguide

@@ -11,27 +11,54 @@ void WrenchEstimatorParams::validate() const {
   detail::require_positive(torque_ripple_db, "WrenchEstimatorParams.torque_ripple_db");
   detail::require_in_open_interval(accel_cutoff, 0.0, 1.0, "WrenchEstimatorParams.accel_cutoff");
   detail::require_positive(accel_ripple_db, "WrenchEstimatorParams.accel_ripple_db");
-  detail::require_finite(c_acc, "WrenchEstimatorParams.c_acc");
+  detail::require_non_negative(c_acc, "WrenchEstimatorParams.c_acc");
+  detail::require_non_negative(j_acc, "WrenchEstimatorParams.j_acc");
   detail::require_non_negative(t_dz, "WrenchEstimatorParams.t_dz");
+  detail::require_positive(drive_time_constant, "WrenchEstimatorParams.drive_time_constant");
+  detail::require_non_negative(speed_correction_hz, "WrenchEstimatorParams.speed_correction_hz");
+  detail::require_non_negative(rho, "WrenchEstimatorParams.rho");
+  if (rho > 1e3) detail::fail("WrenchEstimatorParams.rho", "at most 1000", rho);
+  detail::require_positive(force_noise, "WrenchEstimatorParams.force_noise");
+  detail::require_positive(prior_force, "WrenchEstimatorParams.prior_force");
+  detail::require_positive(prior_torque, "WrenchEstimatorParams.prior_torque");
+  detail::require_in_open_interval(min_resolution, 0.0, 1.0, "WrenchEstimatorParams.min_resolution");
 }
 
 namespace {
 
-// Applied wrench balancing the ground's rolling-direction forces f_i at the contacts B_i
-// (eqs. 4.5-4.6 with 4.8-4.9 and A.1-A.15, re-derived in REP-103, see docs/physics.md):
-//   F'_APP = -sum_i f_i u_i                      (eq. 4.16: thesis F'_APPy = fx, F'_APPx = -fy)
-//   T'_APP = -sum_i f_i (B_i x u_i)_z            (eq. 4.17 with L_arm where the text prints D)
-Wrench wrench_from_rolling_forces(const Geometry& geometry, const WheelArray& rolling_force,
-                                  const WheelArray& steer_angle) {
-  Wrench w;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const Vec2 u = rolling_direction(steer_angle[i]);
-    const Vec2 b = contact_point(geometry.wheels[i], steer_angle[i]);
-    w.fx -= rolling_force[i] * u.x;
-    w.fy -= rolling_force[i] * u.y;
-    w.tz -= rolling_force[i] * (b.x * u.y - b.y * u.x);
+constexpr double kPi = 3.14159265358979323846;
+
+// A symmetric 3x3 matrix, inverted by its adjugate (positive definite here: no pivoting needed).
+struct Sym3 {
+  double m[3][3] = {};
+  bool invert(Sym3& out) const {
+    const double c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
+    const double c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
+    const double c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
+    const double det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
+    if (!(std::abs(det) > 1e-300) || !std::isfinite(det)) return false;
+    const double inv = 1.0 / det;
+    out.m[0][0] = c00 * inv;
+    out.m[0][1] = out.m[1][0] = c01 * inv;
+    out.m[0][2] = out.m[2][0] = c02 * inv;
+    out.m[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) * inv;
+    out.m[1][2] = out.m[2][1] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) * inv;
+    out.m[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) * inv;
+    return true;
   }
-  return w;
+};
+
+// Rows of wheel i in twist coordinates (vx, vy, wz): the contact's velocity along its rolling
+// direction (a) and along its axle (l), for the contact B_i at steering angle beta.
+void contact_rows(const WheelGeometry& wheel, double beta, double a[3], double l[3]) {
+  const double c = std::cos(beta), s = std::sin(beta);
+  const Vec2 b = contact_point(wheel, beta);
+  a[0] = c;
+  a[1] = s;
+  a[2] = b.x * s - b.y * c;
+  l[0] = -s;
+  l[1] = c;
+  l[2] = b.x * c + b.y * s;
 }
 
 // Moment balance of wheel i about its steering axis (eq. A.7 with our sign convention): the
@@ -41,83 +68,233 @@ double rolling_force_from_torque(const WheelGeometry& wheel, double torque) {
   return torque / (wheel.arm_side * wheel.arm);
 }
 
-// Smallest signed change between two angles [rad].
-double angle_step(double now, double before) { return std::remainder(now - before, 2.0 * 3.14159265358979323846); }
+double angle_step(double now, double before) { return std::remainder(now - before, 2.0 * kPi); }
 
 // Eq. 4.4: a dead zone (not a shift) against the harmonic drive's residual torques.
 double dead_zone(double torque, double threshold) {
   return std::abs(torque) > threshold ? torque : 0.0;
 }
 
+// One exact step of a first-order lag x' = (target - x) / tau over dt.
+double lag_step(double x, double target, double tau, double dt) {
+  return x - std::expm1(-dt / tau) * (target - x);
+}
+
 }  // namespace
+
+Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, double rho) {
+  // Quasi-statics of the chassis on four contacts of stiffness k (rolling) and rho k (axle):
+  // a small displacement d (in twist coordinates) moves contact i by a_i.d along u_i and l_i.d
+  // along n_i, the ground answers -k (a_i.d) and -rho k (l_i.d), and equilibrium with the
+  // applied wrench w is S d = w / k, S = A^T A + rho L^T L. The rolling forces are
+  // f = -k A d = -A S^-1 w = G w (k cancels).
+  double a[kNumWheels][3], l[kNumWheels][3];
+  Sym3 s;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    contact_rows(geometry.wheels[i], steer_angle[i], a[i], l[i]);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) s.m[r][c] += a[i][r] * a[i][c] + rho * l[i][r] * l[i][c];
+  }
+  Statics out;
+  Sym3 inv;
+  if (!s.invert(inv)) {
+    // rho = 0 with parallel wheels: S is singular along the axles' common direction, which no
+    // rolling force can see. Regularise that direction only (the rolling part is unchanged).
+    for (int r = 0; r < 3; ++r) s.m[r][r] += 1e-12;
+    if (!s.invert(inv)) return out;
+  }
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (int c = 0; c < 3; ++c)
+      out.g[i][c] = -(a[i][0] * inv.m[0][c] + a[i][1] * inv.m[1][c] + a[i][2] * inv.m[2][c]);
+  return out;
+}
 
 Wrench wrench_from_steer_torques(const Geometry& geometry, const WheelArray& steer_torque,
                                  const WheelArray& steer_angle) {
-  WheelArray force{};
-  for (std::size_t i = 0; i < kNumWheels; ++i)
-    force[i] = rolling_force_from_torque(geometry.wheels[i], steer_torque[i]);
-  return wrench_from_rolling_forces(geometry, force, steer_angle);
+  // F'_APP = -sum_i f_i u_i (eq. 4.16: thesis F'_APPy = fx, F'_APPx = -fy);
+  // T'_APP = -sum_i f_i (B_i x u_i)_z (eq. 4.17 with L_arm where the text prints D).
+  Wrench w;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double f = rolling_force_from_torque(geometry.wheels[i], steer_torque[i]);
+    double a[3], l[3];
+    contact_rows(geometry.wheels[i], steer_angle[i], a, l);
+    w.fx -= f * a[0];
+    w.fy -= f * a[1];
+    w.tz -= f * a[2];
+  }
+  return w;
 }
 
 WrenchEstimator::WrenchEstimator(const Geometry& geometry, const WrenchEstimatorParams& params)
-    : geometry_(geometry), params_(params) {
+    : geometry_(geometry), params_(params), odometry_(geometry, KinematicsParams{}) {
   geometry_.validate();
   params_.validate();
   const BiquadCoefficients torque =
       design_cheby1_lowpass(params_.torque_cutoff, params_.torque_ripple_db, true);  // eq. 4.2
   const BiquadCoefficients accel =
       design_lowpass(params_.accel_filter, params_.accel_cutoff, params_.accel_ripple_db);
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    torque_filter_[i] = Biquad(torque);
-    accel_filter_[i] = Biquad(accel);
-  }
+  for (std::size_t i = 0; i < kNumWheels; ++i) torque_filter_[i] = Biquad(torque);
+  for (Biquad& f : accel_filter_) f = Biquad(accel);
+  // The sensed mass: C_acc = L_arm r m / 4 per wheel (docs/physics.md), with the mean arm.
+  double arm = 0.0;
+  for (const WheelGeometry& w : geometry_.wheels) arm += w.arm / static_cast<double>(kNumWheels);
+  mass_ = 4.0 * params_.c_acc / (geometry_.wheel_radius * arm);
 }
 
 void WrenchEstimator::reset() {
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    torque_filter_[i].reset();
-    accel_filter_[i].reset();
-  }
-  previous_speed_ = {};
-  previous_steer_ = {};
-  previous_rolling_ = {};
-  has_previous_speed_ = false;
-  skipped_time_ = 0.0;
+  for (Biquad& f : torque_filter_) f.reset();
+  for (Biquad& f : accel_filter_) f.reset();
+  steer_model_ = {};
+  steer_model_rate_ = {};
+  twist_model_ = {};
+  accel_raw_ = {};
+  started_ = false;
   estimate_ = {};
 }
 
-void WrenchEstimator::skip(double dt) {
-  if (std::isfinite(dt) && dt > 0.0) skipped_time_ += dt;
+void WrenchEstimator::skip(const WheelCommand& executing, const Twist& twist, double dt) {
+  if (started_ && std::isfinite(dt) && dt > 0.0) advance_models(nullptr, executing, twist, nullptr, dt);
+}
+
+void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& executing, const Twist& twist,
+                                     const Twist* odometry, double dt) {
+  // frame, odometry: the accepted sample (nullptr: a rejected one; the models then run on the
+  // command alone). The models follow what the platform was told to do, through the drive's
+  // lag: noise-free, and checked against the measurement rather than driven by it.
+  const double tau = params_.drive_time_constant;
+  if (!started_) {
+    steer_model_ = frame->steer_angle;
+    steer_model_rate_ = {};
+    twist_model_ = *odometry;
+  }
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    // The steering set points reach the wheels through the lag; the model's rate is the
+    // steering-coupled spin of the offset wheel (its contact moves by -arm_side L_arm beta_dot
+    // along u), which the odometry removes. The measured angle is not differentiated: an
+    // encoder differentiated turns its noise into speed.
+    const double before = steer_model_[i];
+    const double target = before + angle_step(executing.steer_angle[i], before);
+    steer_model_[i] = std::remainder(lag_step(before, target, tau, dt), 2.0 * kPi);
+    steer_model_rate_[i] = started_ ? angle_step(steer_model_[i], before) / dt : 0.0;
+  }
+  // The chassis: the executed twist through the lag, corrected toward the odometry at
+  // speed_correction_hz; its rate of change is the acceleration of eq. 4.3.
+  const double k = odometry != nullptr ? 2.0 * kPi * params_.speed_correction_hz : 0.0;
+  const double rate = 1.0 / tau + k;
+  const Twist before = twist_model_;
+  auto follow = [&](double model, double command, double measured) {
+    const double goal = (command / tau + k * measured) / rate;
+    return lag_step(model, goal, 1.0 / rate, dt);
+  };
+  const Twist measured = odometry != nullptr ? *odometry : before;
+  twist_model_ = {follow(before.vx, twist.vx, measured.vx), follow(before.vy, twist.vy, measured.vy),
+                  follow(before.wz, twist.wz, measured.wz)};
+  accel_raw_ = started_ ? Twist{(twist_model_.vx - before.vx) / dt, (twist_model_.vy - before.vy) / dt,
+                                (twist_model_.wz - before.wz) / dt}
+                        : Twist{};
+  started_ = true;
+}
+
+void WrenchEstimator::solve_statics(const Statics& st) {
+  // Bayesian least squares of f = G w + noise (noise std force_noise per wheel) with the prior
+  // w ~ N(0, diag(prior_force^2, prior_force^2, prior_torque^2)): posterior covariance
+  // P = (G^T G / s^2 + Lambda^-1)^-1 and mean P G^T f / s^2. A direction the rolling forces
+  // do not see keeps its prior variance (resolution 0) and its mean shrinks to 0.
+  const WrenchEstimatorParams& p = params_;
+  const double noise2 = p.force_noise * p.force_noise;
+  const double prior[3] = {p.prior_force * p.prior_force, p.prior_force * p.prior_force,
+                           p.prior_torque * p.prior_torque};
+  Sym3 info;
+  double gf[3] = {};
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (int r = 0; r < 3; ++r) {
+      gf[r] += st.g[i][r] * estimate_.rolling_force[i] / noise2;
+      for (int c = 0; c < 3; ++c) info.m[r][c] += st.g[i][r] * st.g[i][c] / noise2;
+    }
+  for (int r = 0; r < 3; ++r) info.m[r][r] += 1.0 / prior[r];
+  Sym3 cov;
+  if (!info.invert(cov)) {  // cannot happen with a positive prior; stay silent rather than guess
+    estimate_.wrench = {};
+    estimate_.std = {std::sqrt(prior[0]), std::sqrt(prior[1]), std::sqrt(prior[2])};
+    estimate_.resolution = {};
+    estimate_.observable = kAxisNone;
+    return;
+  }
+  double w[3];
+  for (int r = 0; r < 3; ++r) w[r] = cov.m[r][0] * gf[0] + cov.m[r][1] * gf[1] + cov.m[r][2] * gf[2];
+  double misfit = 0.0;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double e = estimate_.rolling_force[i] - (st.g[i][0] * w[0] + st.g[i][1] * w[1] + st.g[i][2] * w[2]);
+    misfit += e * e;
+  }
+  estimate_.residual = std::sqrt(misfit / kNumWheels);
+  double resolution[3];
+  std::uint32_t seen = kAxisNone;
+  for (int r = 0; r < 3; ++r) {
+    resolution[r] = 1.0 - cov.m[r][r] / prior[r];
+    if (resolution[r] >= p.min_resolution) seen |= 1u << r;
+    else w[r] = 0.0;  // unknown, never a guess
+  }
+  estimate_.wrench = {w[0], w[1], w[2]};
+  estimate_.std = {std::sqrt(cov.m[0][0]), std::sqrt(cov.m[1][1]), std::sqrt(cov.m[2][2])};
+  estimate_.resolution = {resolution[0], resolution[1], resolution[2]};
+  estimate_.observable = seen;
 }
 
 const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
-  const double speed_dt = dt + skipped_time_;
+  // No command known: the models follow the measurement itself.
+  WheelCommand follow;
+  follow.steer_angle = frame.steer_angle;
+  follow.wheel_speed = frame.wheel_speed;
+  const Twist odometry = odometry_of(frame);
+  return step(frame, follow, odometry, odometry, dt);
+}
+
+Twist WrenchEstimator::odometry_of(const Frame& frame) const {
+  WheelArray rolling{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const WheelGeometry& w = geometry_.wheels[i];
+    rolling[i] = frame.wheel_speed[i] + w.arm_side * w.arm * steer_model_rate_[i] / geometry_.wheel_radius;
+  }
+  return odometry_.to_twist(frame.steer_angle, rolling);
+}
+
+const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelCommand& executing, const Twist& twist,
+                                            const Twist& odometry, double dt) {
+  advance_models(&frame, executing, twist, &odometry, dt);
+  // The chassis's acceleration at P in the robot frame (a rotating frame: the centripetal
+  // terms), filtered like the torques so that eq. 4.3 subtracts signals of equal delay.
+  Twist a{accel_filter_[0].step(accel_raw_.vx), accel_filter_[1].step(accel_raw_.vy),
+          accel_filter_[2].step(accel_raw_.wz)};
+  if (!(std::isfinite(a.vx) && std::isfinite(a.vy) && std::isfinite(a.wz))) {
+    // The caller checks the inputs' range; should a value still overflow a filter, it restarts
+    // rather than hold an infinity (or a NaN) forever.
+    for (Biquad& f : accel_filter_) f.reset();
+    twist_model_ = odometry;
+    a = {};
+  }
+  const Twist& v = twist_model_;
+  estimate_.accel = {a.vx - v.wz * v.vy, a.vy + v.wz * v.vx, a.wz};
+  const double inertia[3] = {mass_ * estimate_.accel.vx, mass_ * estimate_.accel.vy,
+                             params_.j_acc * estimate_.accel.wz};
+  const Statics st = statics_matrix(geometry_, frame.steer_angle, params_.rho);
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
-    const double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
-    // The wheel's rolling speed that moves the platform: steering an offset wheel also spins it
-    // (its contact moves by -arm_side * L_arm * beta_dot along u), which accelerates nothing
-    // and must not enter eq. 4.3 as the platform's inertia.
-    const double rolling = frame.wheel_speed[i] + wheel.arm_side * wheel.arm *
-        (has_previous_speed_ ? angle_step(frame.steer_angle[i], previous_steer_[i]) / speed_dt : 0.0) /
-        geometry_.wheel_radius;
-    const double raw_accel = has_previous_speed_ ? (rolling - previous_rolling_[i]) / speed_dt : 0.0;
-    previous_rolling_[i] = rolling;
-    const double accel = accel_filter_[i].step(raw_accel);
-    // Eq. 4.3. The thesis's C_acc carries the arm's side: accelerating the platform makes the
-    // ground push the wheel along its rolling direction, a torque arm_side * L_arm * f_i.
-    const double inertial = filtered - wheel.arm_side * params_.c_acc * accel;
-    const double net = dead_zone(inertial, params_.t_dz);  // eq. 4.4
+    double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
+    if (!std::isfinite(filtered)) {
+      torque_filter_[i].reset();
+      filtered = 0.0;
+    }
+    // Eq. 4.3: accelerating the chassis by a takes the wrench M a from the ground, which the
+    // contacts share as they share a push: G (-M a) of it along the rolling directions.
+    const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]);
+    const double net = dead_zone(filtered - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
     estimate_.torque_filtered[i] = filtered;
-    estimate_.wheel_accel[i] = accel;
+    estimate_.inertial_force[i] = inertial;
     estimate_.torque_net[i] = net;
     estimate_.rolling_force[i] = rolling_force_from_torque(wheel, net);
   }
-  previous_speed_ = frame.wheel_speed;
-  previous_steer_ = frame.steer_angle;
-  has_previous_speed_ = true;
-  skipped_time_ = 0.0;
-  estimate_.wrench = wrench_from_rolling_forces(geometry_, estimate_.rolling_force, frame.steer_angle);
+  solve_statics(st);
   return estimate_;
 }
 

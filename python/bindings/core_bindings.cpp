@@ -141,7 +141,7 @@ nb::dict run_controller(fg::Controller& controller, const InputVector& t, const 
   const char* scalar_names[] = {"t", "fx", "fy", "tz", "mode", "vx", "vy", "wz", "user_vx", "user_vy",
                                 "user_wz", "odom_vx", "odom_vy", "odom_wz", "goal_rho",
                                 "goal_gamma", "goal_x", "goal_y", "faults", "status"};
-  const char* wheel_names[] = {"torque_filtered", "torque_net", "wheel_accel", "rolling_force",
+  const char* wheel_names[] = {"torque_filtered", "torque_net", "inertial_force", "rolling_force",
                                "steer_cmd", "wheel_speed_cmd"};
   constexpr size_t kScalars = sizeof(scalar_names) / sizeof(scalar_names[0]);
   constexpr size_t kWheelColumns = sizeof(wheel_names) / sizeof(wheel_names[0]);
@@ -169,7 +169,7 @@ nb::dict run_controller(fg::Controller& controller, const InputVector& t, const 
           static_cast<double>(c.faults), static_cast<double>(c.status)};
       for (size_t j = 0; j < kScalars; ++j) scalars[j].data()[k] = row[j];
       const fg::WheelArray* per_wheel[kWheelColumns] = {
-          &c.estimate.torque_filtered, &c.estimate.torque_net, &c.estimate.wheel_accel,
+          &c.estimate.torque_filtered, &c.estimate.torque_net, &c.estimate.inertial_force,
           &c.estimate.rolling_force, &c.wheels.steer_angle, &c.wheels.wheel_speed};
       for (size_t j = 0; j < kWheelColumns; ++j)
         for (size_t i = 0; i < fg::kNumWheels; ++i)
@@ -320,7 +320,15 @@ void bind_params(nb::module_& m) {
       .def_rw("accel_cutoff", &fg::WrenchEstimatorParams::accel_cutoff)
       .def_rw("accel_ripple_db", &fg::WrenchEstimatorParams::accel_ripple_db)
       .def_rw("c_acc", &fg::WrenchEstimatorParams::c_acc)
+      .def_rw("j_acc", &fg::WrenchEstimatorParams::j_acc)
       .def_rw("t_dz", &fg::WrenchEstimatorParams::t_dz)
+      .def_rw("drive_time_constant", &fg::WrenchEstimatorParams::drive_time_constant)
+      .def_rw("speed_correction_hz", &fg::WrenchEstimatorParams::speed_correction_hz)
+      .def_rw("rho", &fg::WrenchEstimatorParams::rho)
+      .def_rw("force_noise", &fg::WrenchEstimatorParams::force_noise)
+      .def_rw("prior_force", &fg::WrenchEstimatorParams::prior_force)
+      .def_rw("prior_torque", &fg::WrenchEstimatorParams::prior_torque)
+      .def_rw("min_resolution", &fg::WrenchEstimatorParams::min_resolution)
       .def("validate", &fg::WrenchEstimatorParams::validate);
   nb::class_<fg::ModeSelectorParams>(m, "ModeSelectorParams")
       .def(nb::init<>())
@@ -351,11 +359,38 @@ void bind_params(nb::module_& m) {
       .def_rw("icr_length_scale", &fg::KinematicsParams::icr_length_scale)
       .def_rw("min_contact_speed", &fg::KinematicsParams::min_contact_speed)
       .def("validate", &fg::KinematicsParams::validate);
+  nb::class_<fg::MotionControlParams>(m, "MotionControlParams")
+      .def(nb::init<>())
+      .def_rw("icr_rate", &fg::MotionControlParams::icr_rate)
+      .def_rw("icr_accel", &fg::MotionControlParams::icr_accel)
+      .def_rw("steer_rate", &fg::MotionControlParams::steer_rate)
+      .def_rw("steer_accel", &fg::MotionControlParams::steer_accel)
+      .def_rw("decel", &fg::MotionControlParams::decel)
+      .def_rw("speed_time_constant", &fg::MotionControlParams::speed_time_constant)
+      .def_rw("aligned", &fg::MotionControlParams::aligned)
+      .def_rw("start_slew", &fg::MotionControlParams::start_slew)
+      .def("validate", &fg::MotionControlParams::validate);
+  nb::class_<fg::InputMonitorParams>(m, "InputMonitorParams")
+      .def(nb::init<>())
+      .def_rw("torque_max", &fg::InputMonitorParams::torque_max)
+      .def_rw("torque_rate_max", &fg::InputMonitorParams::torque_rate_max)
+      .def_rw("torque_noise", &fg::InputMonitorParams::torque_noise)
+      .def_rw("steer_rate_max", &fg::InputMonitorParams::steer_rate_max)
+      .def_rw("angle_noise", &fg::InputMonitorParams::angle_noise)
+      .def_rw("wheel_speed_max", &fg::InputMonitorParams::wheel_speed_max)
+      .def_rw("wheel_accel_max", &fg::InputMonitorParams::wheel_accel_max)
+      .def_rw("speed_noise", &fg::InputMonitorParams::speed_noise)
+      .def_rw("odometry_residual_max", &fg::InputMonitorParams::odometry_residual_max)
+      .def_rw("steer_track_max", &fg::InputMonitorParams::steer_track_max)
+      .def_rw("latch_time", &fg::InputMonitorParams::latch_time)
+      .def_rw("recovery_time", &fg::InputMonitorParams::recovery_time)
+      .def("validate", &fg::InputMonitorParams::validate);
   nb::class_<fg::SupervisorParams>(m, "SupervisorParams")
       .def(nb::init<>())
       .def_rw("mode1_min_turn_radius", &fg::SupervisorParams::mode1_min_turn_radius)
       .def_rw("mode2_min_turn_radius", &fg::SupervisorParams::mode2_min_turn_radius)
       .def_rw("zero_speed", &fg::SupervisorParams::zero_speed)
+      .def_rw("mode2_margin", &fg::SupervisorParams::mode2_margin)
       .def("validate", &fg::SupervisorParams::validate);
   nb::class_<fg::OccupancyMapParams>(m, "OccupancyMapParams")
       .def(nb::init<>())
@@ -406,7 +441,11 @@ void bind_params(nb::module_& m) {
       .def_rw("standstill_speed", &fg::ControllerOptions::standstill_speed)
       .def_rw("standstill_yaw_rate", &fg::ControllerOptions::standstill_yaw_rate)
       .def_rw("steer_tolerance", &fg::ControllerOptions::steer_tolerance)
-      .def_rw("steering_rate_limit", &fg::ControllerOptions::steering_rate_limit)
+      .def_rw("consistency_residual", &fg::ControllerOptions::consistency_residual)
+      .def_rw("consistency_angle", &fg::ControllerOptions::consistency_angle)
+      .def_rw("hold_time", &fg::ControllerOptions::hold_time)
+      .def_rw("consistency_icr_rate", &fg::ControllerOptions::consistency_icr_rate)
+      .def_rw("settle_time", &fg::ControllerOptions::settle_time)
       .def("validate", &fg::ControllerOptions::validate);
   nb::class_<fg::ControllerParams>(m, "ControllerParams", "All parameters of the Controller; defaults = thesis table 4.2.")
       .def(nb::init<>())
@@ -416,6 +455,8 @@ void bind_params(nb::module_& m) {
       .def_rw("motion_assistance", &fg::ControllerParams::motion_assistance)
       .def_rw("push_intent", &fg::ControllerParams::push_intent)
       .def_rw("kinematics", &fg::ControllerParams::kinematics)
+      .def_rw("motion_control", &fg::ControllerParams::motion_control)
+      .def_rw("monitor", &fg::ControllerParams::monitor)
       .def_rw("supervisor", &fg::ControllerParams::supervisor)
       .def_rw("occupancy_map", &fg::ControllerParams::occupancy_map)
       .def_rw("local_planner", &fg::ControllerParams::local_planner)
@@ -460,8 +501,15 @@ void bind_components(nb::module_& m) {
   nb::class_<fg::WrenchEstimate>(m, "WrenchEstimate")
       .def(nb::init<>())
       .def_rw("wrench", &fg::WrenchEstimate::wrench)
+      .def_ro("std", &fg::WrenchEstimate::std, "Posterior standard deviation of fx, fy, tz [N, N, N m].")
+      .def_ro("resolution", &fg::WrenchEstimate::resolution,
+              "1 - posterior/prior variance of fx, fy, tz: 1 resolved by the wheels, 0 not seen.")
+      .def_ro("observable", &fg::WrenchEstimate::observable, "AXIS_FX | AXIS_FY | AXIS_TZ bits reported.")
+      .def_ro("residual", &fg::WrenchEstimate::residual, "rms of the rolling forces no wrench explains [N].")
       .def_prop_ro("torque_filtered", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_filtered, s); })
-      .def_prop_ro("wheel_accel", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).wheel_accel, s); })
+      .def_ro("accel", &fg::WrenchEstimate::accel,
+              "Filtered acceleration of the chassis at P, robot frame, centripetal terms included.")
+      .def_prop_ro("inertial_force", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).inertial_force, s); })
       .def_prop_ro("torque_net", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_net, s); })
       .def_prop_ro("rolling_force", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).rolling_force, s); });
   m.def("wrench_from_steer_torques",
@@ -472,6 +520,21 @@ void bind_components(nb::module_& m) {
         "geometry"_a, "steer_torque"_a, "steer_angle"_a,
         "The statics of eqs. 4.5-4.17: the wrench [N, N, N m] balanced by the steering torques [N m].");
 
+  m.attr("AXIS_FX") = static_cast<std::uint32_t>(fg::kAxisFx);
+  m.attr("AXIS_FY") = static_cast<std::uint32_t>(fg::kAxisFy);
+  m.attr("AXIS_TZ") = static_cast<std::uint32_t>(fg::kAxisTz);
+  m.def("statics_matrix",
+        [](const fg::Geometry& g, nb::handle angle, double rho) {
+          if (!(std::isfinite(rho) && rho >= 0.0)) throw nb::value_error("rho must be finite and >= 0");
+          const fg::Statics st = fg::statics_matrix(g, to_wheel_array(angle, "steer_angle", true), rho);
+          Matrix out = new_array<Matrix>({fg::kNumWheels, 3});
+          for (size_t i = 0; i < fg::kNumWheels; ++i)
+            for (size_t c = 0; c < 3; ++c) out.data()[3 * i + c] = st.g[i][c];
+          return out;
+        },
+        "geometry"_a, "steer_angle"_a, "rho"_a,
+        "G (4 x 3): the rolling forces [N] of the wheels at steer_angle for a unit fx, fy, tz at P, "
+        "with lateral/rolling contact stiffness ratio rho (docs/physics.md).");
   nb::class_<fg::WrenchEstimator>(m, "WrenchEstimator", "Applied force and torque from the steering torques (section 4.5.1).")
       .def(nb::init<const fg::Geometry&, const fg::WrenchEstimatorParams&>(), "geometry"_a, "params"_a)
       .def("step",
@@ -481,6 +544,17 @@ void bind_components(nb::module_& m) {
            },
            "steer_torque"_a, "steer_angle"_a, "wheel_speed"_a, "dt"_a,
            "One sample: torques [N m], angles [rad], wheel speeds [rad/s], dt [s] -> WrenchEstimate (a copy).")
+      .def("step_with_command",
+           [](fg::WrenchEstimator& e, nb::handle torque, nb::handle angle, nb::handle speed,
+              const fg::WheelCommand& executing, const fg::Twist& twist, const fg::Twist& odometry,
+              double dt) {
+             const fg::Frame f = checked_frame(torque, angle, speed);
+             return e.step(f, executing, checked_twist(twist), checked_twist(odometry), checked_dt(dt));
+           },
+           "steer_torque"_a, "steer_angle"_a, "wheel_speed"_a, "executing"_a, "twist"_a,
+           "odometry"_a, "dt"_a,
+           "One sample with the set points the platform executes, the twist they realise and "
+           "the measured twist (the models of eq. 4.3).")
       .def("reset", &fg::WrenchEstimator::reset)
       .def_prop_ro("params", &fg::WrenchEstimator::params)
       .def_prop_ro("geometry", &fg::WrenchEstimator::geometry);
@@ -668,10 +742,18 @@ void bind_controller(nb::module_& m) {
   m.attr("FAULT_WHEEL_SPEED") = static_cast<std::uint32_t>(fg::kFaultWheelSpeed);
   m.attr("FAULT_DT") = static_cast<std::uint32_t>(fg::kFaultDt);
   m.attr("FAULT_WRENCH") = static_cast<std::uint32_t>(fg::kFaultWrench);
+  m.attr("FAULT_STEER_TORQUE_IMPLAUSIBLE") = static_cast<std::uint32_t>(fg::kFaultSteerTorqueImplausible);
+  m.attr("FAULT_STEER_ANGLE_IMPLAUSIBLE") = static_cast<std::uint32_t>(fg::kFaultSteerAngleImplausible);
+  m.attr("FAULT_WHEEL_SPEED_IMPLAUSIBLE") = static_cast<std::uint32_t>(fg::kFaultWheelSpeedImplausible);
+  m.attr("FAULT_ODOMETRY") = static_cast<std::uint32_t>(fg::kFaultOdometry);
+  m.attr("FAULT_STEER_TRACKING") = static_cast<std::uint32_t>(fg::kFaultSteerTracking);
+  m.attr("FAULT_LATCHED") = static_cast<std::uint32_t>(fg::kFaultLatched);
   m.attr("STATUS_STANDSTILL") = static_cast<std::uint32_t>(fg::kStatusStandstill);
   m.attr("STATUS_ALIGNING") = static_cast<std::uint32_t>(fg::kStatusAligning);
   m.attr("STATUS_SATURATED") = static_cast<std::uint32_t>(fg::kStatusSaturated);
   m.attr("STATUS_STEERING") = static_cast<std::uint32_t>(fg::kStatusSteering);
+  m.attr("STATUS_RECONFIGURING") = static_cast<std::uint32_t>(fg::kStatusReconfiguring);
+  m.attr("STATUS_ICR_LIMITED") = static_cast<std::uint32_t>(fg::kStatusIcrLimited);
 
   nb::class_<fg::Command>(m, "Command",
                           "What one tick produces. Returned by reference: valid until the next step().")
@@ -688,6 +770,9 @@ void bind_controller(nb::module_& m) {
       .def_ro("plan", &fg::Command::plan)
       .def_ro("scan_age", &fg::Command::scan_age)
       .def_ro("faults", &fg::Command::faults)
+      .def_ro("fault_wheels", &fg::Command::fault_wheels, "bit i: wheel i's readings were at fault.")
+      .def_ro("odometry_residual", &fg::Command::odometry_residual,
+              "rms misfit of the wheel speeds to one ICR [m/s].")
       .def_ro("status", &fg::Command::status);
 
   nb::class_<fg::Controller>(m, "Controller", "The force-guidance pipeline: step(frame, dt) -> Command.")
@@ -695,6 +780,10 @@ void bind_controller(nb::module_& m) {
       .def("step", &fg::Controller::step, "frame"_a, "dt"_a, nb::rv_policy::reference_internal,
            "One tick [s]. Never raises on bad data: a non-finite value or dt <= 0 gives a zero twist "
            "and fault flags. The Command is the controller's own, overwritten by the next step.")
+      .def("drive", &fg::Controller::drive, "frame"_a, "mode"_a, "twist"_a, "dt"_a,
+           nb::rv_policy::reference_internal,
+           "An open-loop tick for measurements: monitor and estimator as in step(), the platform "
+           "driven along `twist` in `mode` whatever the push.")
       .def("step_with_wrench", &fg::Controller::step_with_wrench, "frame"_a, "wrench"_a, "dt"_a,
            nb::rv_policy::reference_internal,
            "A tick driven by a wrench measured elsewhere (a handle force sensor, a simulator's "

@@ -835,7 +835,7 @@ def run_bag(recording: BagRecording, config) -> dict[str, np.ndarray]:
         if refs is None or refs[0] is not cmd:  # the Controller's own Command, updated in place
             e = cmd.estimate
             refs = (cmd, e.wrench, cmd.twist, cmd.user_twist, cmd.odometry, cmd.goal, cmd.goal.point,
-                    e.torque_filtered, e.torque_net, e.wheel_accel, e.rolling_force,
+                    e.torque_filtered, e.torque_net, e.inertial_force, e.rolling_force,
                     cmd.wheels.steer_angle, cmd.wheels.wheel_speed)
         _, w, tw, ut, od, goal, point, *wheel_views = refs
         rows[k, :len(_SCALARS)] = (
@@ -855,7 +855,7 @@ def run_bag(recording: BagRecording, config) -> dict[str, np.ndarray]:
 _SCALARS = ("t", "fx", "fy", "tz", "mode", "vx", "vy", "wz", "user_vx", "user_vy", "user_wz",
             "odom_vx", "odom_vy", "odom_wz", "goal_rho", "goal_gamma", "goal_x", "goal_y",
             "faults", "status")
-_WHEELS = ("torque_filtered", "torque_net", "wheel_accel", "rolling_force", "steer_cmd",
+_WHEELS = ("torque_filtered", "torque_net", "inertial_force", "rolling_force", "steer_cmd",
            "wheel_speed_cmd")
 
 

@@ -296,6 +296,16 @@ def sim_push_test(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
     _run_scenario("push_test", "push-test", out_dir, seed, as_json, video, config_path, bag_dir)
 
 
+@sim_group.command("estimator-grid")
+@scenario_options
+@user_errors
+def sim_estimator_grid(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
+    """What the estimator sees, in open loop: every mode, motion state and push (a heat map)."""
+    if bag_dir is not None:
+        raise InputError("estimator-grid writes no bag: it is many short open-loop runs")
+    _run_scenario("estimator_grid", "estimator-grid", out_dir, seed, as_json, video, config_path, None)
+
+
 @sim_group.command("path")
 @scenario_options
 @user_errors

@@ -41,7 +41,7 @@ OUTPUT_COLUMNS = (
     ("t", "fx", "fy", "tz", "mode", "vx", "vy", "wz") + _four("torque_filtered")
     + ("user_vx", "user_vy", "user_wz", "odom_vx", "odom_vy", "odom_wz",
        "goal_rho", "goal_gamma", "goal_x", "goal_y")
-    + _four("torque_net") + _four("wheel_accel") + _four("rolling_force")
+    + _four("torque_net") + _four("inertial_force") + _four("rolling_force")
     + _four("steer_cmd") + _four("wheel_speed_cmd") + ("faults", "status")
 )
 _INTEGER_COLUMNS = frozenset({"mode", "faults", "status"})

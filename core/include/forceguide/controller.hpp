@@ -1,17 +1,19 @@
 // Controller: the facade that the simulator, the ROS nodes and the replay all drive.
-// One tick: WrenchEstimator -> ModeSelector -> MotionAssistance -> PushIntent -> Supervisor ->
-// SharedControl (OccupancyMap + LocalPlanner, fed by update_scan) -> Kinematics. It never reads
-// a clock, a file or a global, and never allocates in step() or update_scan(): its clock is the
-// sum of the dt it is given.
+// One tick: InputMonitor -> WrenchEstimator -> ModeSelector -> MotionAssistance -> PushIntent ->
+// Supervisor -> SharedControl (OccupancyMap + LocalPlanner, fed by update_scan) ->
+// MotionControl (the ICR, coordinated steering). It never reads a clock, a file or a global,
+// and never allocates in step() or update_scan(): its clock is the sum of the dt it is given.
 #pragma once
 
 #include <cstdint>
 
 #include "forceguide/geometry.hpp"
+#include "forceguide/input_monitor.hpp"
 #include "forceguide/kinematics.hpp"
 #include "forceguide/local_planner.hpp"
 #include "forceguide/mode_selector.hpp"
 #include "forceguide/motion_assistance.hpp"
+#include "forceguide/motion_control.hpp"
 #include "forceguide/occupancy_map.hpp"
 #include "forceguide/push_intent.hpp"
 #include "forceguide/shared_control.hpp"
@@ -20,14 +22,22 @@
 
 namespace forceguide {
 
-/// Fault flags: a frame that raises one is not used; the command is a safe stop.
+/// Fault flags. A non-finite frame or dt is a safe stop at once. An implausible frame is
+/// rejected (never filtered) and the tick coasts on the last command; a sensor that keeps
+/// failing latches kFaultLatched: a safe stop until it has been healthy for a while.
 enum Fault : std::uint32_t {
   kFaultNone = 0,
-  kFaultSteerTorque = 1u << 0,  ///< a steering torque is NaN or infinite
-  kFaultSteerAngle = 1u << 1,   ///< a steering angle is NaN or infinite
-  kFaultWheelSpeed = 1u << 2,   ///< a wheel speed is NaN or infinite
+  kFaultSteerTorque = kInputTorqueNonFinite,  ///< a steering torque is NaN or infinite
+  kFaultSteerAngle = kInputAngleNonFinite,    ///< a steering angle is NaN or infinite
+  kFaultWheelSpeed = kInputSpeedNonFinite,    ///< a wheel speed is NaN or infinite
   kFaultDt = 1u << 3,           ///< dt is not a finite positive number
   kFaultWrench = 1u << 4,       ///< an external wrench (step_with_wrench) is NaN or infinite
+  kFaultSteerTorqueImplausible = kInputTorqueImplausible,  ///< out of range, or a jump
+  kFaultSteerAngleImplausible = kInputAngleImplausible,    ///< faster than the steering turns
+  kFaultWheelSpeedImplausible = kInputSpeedImplausible,    ///< out of range, or a jump
+  kFaultOdometry = kInputOdometry,            ///< wheel speeds disagree with any common ICR
+  kFaultSteerTracking = kInputSteerTracking,  ///< a wheel does not follow its set point
+  kFaultLatched = kInputLatched,              ///< a sensor kept failing: stopped until healthy
 };
 
 /// Status flags: normal conditions worth showing.
@@ -36,7 +46,10 @@ enum Status : std::uint32_t {
   kStatusStandstill = 1u << 0,  ///< measured and commanded motion below the standstill limits
   kStatusAligning = 1u << 1,    ///< wheels still turning to their set points: motion held
   kStatusSaturated = 1u << 2,   ///< MotionAssistance at a speed limit
-  kStatusSteering = 1u << 3,    ///< wheels steering fast: the wrench is held (not re-estimated)
+  kStatusSteering = 1u << 3,    ///< the wheels are not kinematically consistent (reconfiguring
+                                ///< at rest, off their model): the last consistent wrench is held
+  kStatusReconfiguring = 1u << 4,  ///< MotionControl turns the wheels at rest to a new ICR
+  kStatusIcrLimited = 1u << 5,  ///< the executed twist lags the safe one (the ICR is slewing)
 };
 
 struct ControllerOptions {
@@ -44,9 +57,19 @@ struct ControllerOptions {
   double standstill_yaw_rate = 0.05;  ///< [rad/s] (thesis: not given).
   /// Motion is held while a wheel is farther than this from its set point [rad] (not given).
   double steer_tolerance = 0.3490658503988659;  // 20 deg
-  /// While a wheel steers faster than this, its DEA torque is mostly the steering itself, not a
-  /// push: the wrench that drives the tick is held at its last quasi-static value [rad/s].
-  double steering_rate_limit = 0.3;
+  /// The estimate is kinematically consistent (the statics hold) while the wheel speeds fit
+  /// one ICR within this rms [m/s] ...
+  double consistency_residual = 0.02;
+  /// ... and every wheel is within this of the model of its commanded angle [rad].
+  double consistency_angle = 0.05;
+  /// While the ICR slews faster than this [rad/s], and for settle_time after, the wheels'
+  /// tracking transients make internal forces (mm/s of creep is newtons of tyre force) that the
+  /// statics would read as a push: the estimate is not consistent.
+  double consistency_icr_rate = 0.05;
+  double settle_time = 0.15;  ///< [s]
+  /// An inconsistent estimate is replaced by the last consistent one for at most this long;
+  /// then the wrench is unknown (zero, no component observable) [s].
+  double hold_time = 1.5;
 
   void validate() const;
 };
@@ -58,6 +81,8 @@ struct ControllerParams {
   MotionAssistanceParams motion_assistance{};
   PushIntentParams push_intent{};
   KinematicsParams kinematics{};
+  MotionControlParams motion_control{};
+  InputMonitorParams monitor{};
   SupervisorParams supervisor{};
   OccupancyMapParams occupancy_map{};
   LocalPlannerParams local_planner{};
@@ -69,7 +94,7 @@ struct ControllerParams {
 
 struct Command {
   Mode mode = Mode::kRotation;
-  Twist twist{};        ///< the safe twist sent to the platform [m/s, m/s, rad/s]
+  Twist twist{};        ///< the twist the wheels execute: the safe twist through the ICR's slew
   Twist user_twist{};   ///< MotionAssistance's twist before the Supervisor
   Icr icr{};
   WheelCommand wheels{};
@@ -81,7 +106,9 @@ struct Command {
   Plan plan{};          ///< the LocalPlanner's last plan (Mode 1 forward)
   double scan_age = 0.0;  ///< time since the last accepted scan [s] (infinite: none yet)
   std::uint32_t faults = kFaultNone;
+  std::uint32_t fault_wheels = 0;  ///< bit i: wheel i's readings were at fault
   std::uint32_t status = kStatusNone;
+  double odometry_residual = 0.0;  ///< rms misfit of the wheel speeds to one ICR [m/s]
 };
 
 class Controller {
@@ -97,6 +124,9 @@ class Controller {
   /// The estimator still runs, so Command::estimate stays available for comparison. A
   /// non-finite wrench is a kFaultWrench.
   const Command& step_with_wrench(const Frame& frame, const Wrench& wrench, double dt);
+  /// An open-loop tick for measurements: the monitor and the estimator run as in step(), but
+  /// the platform is driven along `twist` in `mode` (through MotionControl), whatever the push.
+  const Command& drive(const Frame& frame, Mode mode, const Twist& twist, double dt);
   /// A laser scan taken now (between two steps): updates the occupancy map at the current
   /// pose. Invalid beams are ignored and counted; a rejected scan blanks the map.
   const ScanStats& update_scan(const ScanView& scan);
@@ -108,17 +138,24 @@ class Controller {
   const ModeSelector& mode_selector() const { return mode_selector_; }
   const MotionAssistance& motion_assistance() const { return motion_assistance_; }
   const Kinematics& kinematics() const { return kinematics_; }
+  const MotionControl& motion_control() const { return motion_control_; }
+  const InputMonitor& monitor() const { return monitor_; }
   const Supervisor& supervisor() const { return supervisor_; }
   const OccupancyMap& occupancy_map() const { return map_; }
   const SharedControl& shared_control() const { return shared_; }
   double clock() const { return clock_; }
 
  private:
-  const Command& tick(const Frame& frame, double dt, const Wrench* external);
+  const Command& tick(const Frame& frame, double dt, const Wrench* external, const Twist* open_loop,
+                      Mode open_loop_mode);
   std::uint32_t check(const Frame& frame, double dt) const;
+  bool sense(const Frame& frame, double dt, const Wrench* external);
+  void choose_wrench(const Wrench* external, double dt);
   void safe_stop(std::uint32_t faults);
   bool at_standstill(const Twist& measured) const;
   double scan_age() const;
+  void actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,
+               const Frame& frame, double dt);
 
   ControllerParams params_;
   WrenchEstimator estimator_;
@@ -126,15 +163,20 @@ class Controller {
   MotionAssistance motion_assistance_;
   PushIntent push_intent_;
   Kinematics kinematics_;
+  MotionControl motion_control_;
+  InputMonitor monitor_;
   Supervisor supervisor_;
   OccupancyMap map_;
   SharedControl shared_;
   double clock_ = 0.0;
   double last_scan_time_ = 0.0;
   bool has_scan_ = false;
-  WheelArray previous_steer_{};
-  bool has_previous_steer_ = false;
-  Wrench held_wrench_{};
+  bool started_ = false;         ///< MotionControl starts from the first frame's wheels
+  bool was_latched_ = false;
+  bool tracking_ok_ = true;     ///< this frame's wheels are on the model of their set points
+  WrenchEstimate consistent_{}; ///< the last kinematically consistent estimate
+  double inconsistent_time_ = 0.0;
+  double since_slew_ = 0.0;     ///< time since the ICR last slewed fast [s]
   Command command_{};
 };
 

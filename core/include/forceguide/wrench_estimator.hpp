@@ -2,25 +2,66 @@
 // chassis, from the torque sensed on each wheel's steering actuator (DEA).
 //
 // Per wheel: Chebyshev low-pass (eq. 4.2) -> inertial compensation (eq. 4.3) -> dead zone
-// (eq. 4.4) -> rolling-direction force at the contact -> applied wrench by statics (eqs. 4.5-4.17,
-// re-derived in docs/physics.md for a general per-wheel geometry).
+// (eq. 4.4) -> rolling-direction force at the contact. Eq. 4.3 removes the torque the
+// platform's own acceleration causes; the thesis does it wheel by wheel (C_acc times the wheel's
+// acceleration), here for the chassis as a whole: its acceleration (from the model of the motion
+// it executes) times its mass and yaw inertia is an inertial wrench, which G below spreads over
+// the wheels as it spreads a push (per wheel and straight, it is the thesis's C_acc term; in a
+// change of ICR the yaw acceleration and the centripetal force are carried by the tyres too, and
+// the per-wheel term misreads them as a push). Then the statics, which the thesis writes
+// as F = -sum f_i u_i (eqs. 4.5-4.17) and which hold only if the ground could resist along the
+// rolling directions alone. It cannot: the tyres carry part of every push across their axles,
+// unsensed. Here the four rolling forces f are modelled as f = G(beta, rho) w, the compliance-
+// aware statics of docs/physics.md (rho: lateral-tyre / rolling-path stiffness ratio; rho = 0
+// is the thesis's model), and w is the Bayesian least-squares estimate from f: each component
+// carries its posterior standard deviation and is reported observable only where the wheels'
+// geometry resolves it. An unobservable component is 0 with its bit clear, never a guess.
 #pragma once
+
+#include <cstdint>
 
 #include "forceguide/filters.hpp"
 #include "forceguide/geometry.hpp"
+#include "forceguide/kinematics.hpp"
 #include "forceguide/types.hpp"
 
 namespace forceguide {
 
+/// Bits of WrenchEstimate::observable.
+enum WrenchAxis : std::uint32_t {
+  kAxisNone = 0,
+  kAxisFx = 1u << 0,
+  kAxisFy = 1u << 1,
+  kAxisTz = 1u << 2,
+  kAxesAll = kAxisFx | kAxisFy | kAxisTz,
+};
+
 struct WrenchEstimatorParams {
   double torque_cutoff = 0.05;     ///< eq. 4.2 cutoff, normalised to Nyquist (thesis: 0.05).
   double torque_ripple_db = 0.5;   ///< eq. 4.2 Chebyshev pass-band ripple [dB] (thesis: not given).
-  FilterKind accel_filter = FilterKind::kChebyshev1;  ///< low-pass on the differentiated speed.
+  FilterKind accel_filter = FilterKind::kChebyshev1;  ///< low-pass on the wheel acceleration.
   double accel_cutoff = 0.05;      ///< normalised to Nyquist; equal to the torque filter's so the
                                    ///< compensation of eq. 4.3 subtracts signals of equal delay.
   double accel_ripple_db = 0.5;    ///< [dB], used when accel_filter is Chebyshev.
-  double c_acc = 5.87e-2;          ///< C_acc of eq. 4.3 [kg m^2] (table 4.2).
+  double c_acc = 5.87e-2;          ///< C_acc of eq. 4.3 [kg m^2] (table 4.2): per wheel L_arm r m/4, so
+                                   ///< the sensed (above-the-wheels) mass is 4 C_acc / (r L_arm).
+  double j_acc = 1.4;              ///< yaw inertia about P of the sensed part [kg m^2] (not given).
   double t_dz = 2e-2;              ///< T_dz of eq. 4.4 [N m] (table 4.2).
+  /// The drive follows its set points through this first-order lag [s]: the model whose
+  /// acceleration eq. 4.3 compensates (the simulated velocity servo follows in about 1.3 ms;
+  /// the smoothing of the set points themselves is MotionControl's).
+  double drive_time_constant = 0.005;
+  /// Bandwidth of the measured wheel speed's correction of that model [Hz]: low, because
+  /// differentiating a measured speed turns its noise into acceleration (and torque) noise.
+  double speed_correction_hz = 2.0;
+  /// rho of G: lateral (tyre) over rolling (drive) stiffness of the contacts (calibrated by
+  /// `forceguide calibrate`; 0 is the thesis's rigid model) [-].
+  double rho = 2.0;
+  double force_noise = 1.0;        ///< std of a wheel's rolling force misfit (noise + model) [N].
+  double prior_force = 30.0;       ///< prior std of each applied force component [N].
+  double prior_torque = 10.0;      ///< prior std of the applied torque [N m].
+  /// A component is observable when its resolution 1 - var_posterior / var_prior is >= this.
+  double min_resolution = 0.95;
 
   /// Throws std::invalid_argument naming the first invalid field.
   void validate() const;
@@ -28,15 +69,30 @@ struct WrenchEstimatorParams {
 
 /// What one estimator step produces; all arrays follow the wheel order.
 struct WrenchEstimate {
-  Wrench wrench{};                ///< F'_APP (fx, fy) and T'_APP (tz), reduced to P [N, N, N m].
+  Wrench wrench{};                ///< F'_APP (fx, fy) and T'_APP (tz) at P; 0 where unobservable.
+  Wrench std{};                   ///< posterior standard deviation of each component [N, N, N m].
+  Wrench resolution{};            ///< 1 - posterior / prior variance: 1 resolved, 0 not seen.
+  std::uint32_t observable = kAxisNone;  ///< WrenchAxis bits of the components reported.
+  double residual = 0.0;          ///< rms of the rolling forces no wrench explains [N].
   WheelArray torque_filtered{};   ///< T_{0->i-chebychev}, eq. 4.2 [N m].
-  WheelArray wheel_accel{};       ///< filtered phi_ddot_i [rad/s^2].
+  Twist accel{};                  ///< filtered acceleration of the chassis at P, robot frame, with
+                                   ///< the centripetal terms [m/s^2, m/s^2, rad/s^2].
+  WheelArray inertial_force{};    ///< rolling force the platform's own acceleration causes [N].
   WheelArray torque_net{};        ///< T_{0->i} after eqs. 4.3-4.4 [N m].
   WheelArray rolling_force{};     ///< ground force on wheel i along its rolling direction [N].
 };
 
-/// The statics alone (eqs. 4.5-4.17): the wrench balanced by per-wheel steering torques, under
-/// the thesis's assumption that only rolling-direction ground forces are sensed. Linear in torque.
+/// f = G w: the rolling forces (4) a planar wrench w = (fx, fy, tz) at P produces on the wheels
+/// at steering angles beta, with contact stiffness k along the rolling direction and rho k
+/// across it (docs/physics.md): G = -A (A^T A + rho L^T L)^-1, rows of A: the contacts' rolling
+/// directions in twist coordinates, rows of L: their axle directions.
+struct Statics {
+  double g[kNumWheels][3] = {};
+};
+Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, double rho);
+
+/// The thesis's statics alone (eqs. 4.5-4.17, rho = 0): the wrench balanced by per-wheel
+/// steering torques if only rolling-direction ground forces existed. Linear in torque.
 Wrench wrench_from_steer_torques(const Geometry& geometry, const WheelArray& steer_torque,
                                  const WheelArray& steer_angle);
 
@@ -45,30 +101,48 @@ class WrenchEstimator {
   /// Validates both arguments (std::invalid_argument) and designs the filters.
   WrenchEstimator(const Geometry& geometry, const WrenchEstimatorParams& params);
 
-  /// One sample. Inputs must be finite and dt > 0 (the caller validates: this never throws).
-  /// The filters are discrete: they assume samples at the rate their cutoff was chosen for;
-  /// dt only scales the differentiation of the wheel speed.
+  /// One sample. `executing`: the set points the platform is executing and `twist` the motion
+  /// they realise (the controller's last command), which drive the models; `odometry`: the
+  /// measured twist, which corrects them slowly. Inputs must be finite and dt > 0 (the caller
+  /// validates: this never throws).
+  const WrenchEstimate& step(const Frame& frame, const WheelCommand& executing, const Twist& twist,
+                             const Twist& odometry, double dt);
+  /// The same when no command is known (a recording alone): the models follow the measured
+  /// steering angles and the odometry of the wheel states.
   const WrenchEstimate& step(const Frame& frame, double dt);
   void reset();
-  /// A sample was rejected: the next step differentiates the wheel speed over the whole gap
-  /// (dt of the rejected sample added, when it is a valid duration). Filters are untouched.
-  void skip(double dt);
+  /// A sample was rejected: the models of the executed command advance (they need no
+  /// measurement), the filters are untouched.
+  void skip(const WheelCommand& executing, const Twist& twist, double dt);
 
   const Geometry& geometry() const { return geometry_; }
   const WrenchEstimatorParams& params() const { return params_; }
   const WrenchEstimate& last() const { return estimate_; }
+  /// The model of the steering the platform executes: angle [rad] and rate [rad/s] per wheel.
+  const WheelArray& steer_model() const { return steer_model_; }
+  const WheelArray& steer_model_rate() const { return steer_model_rate_; }
+  /// The model of the chassis's twist [m/s, m/s, rad/s].
+  const Twist& twist_model() const { return twist_model_; }
+  bool started() const { return started_; }
 
  private:
+  void advance_models(const Frame* frame, const WheelCommand& executing, const Twist& twist,
+                      const Twist* odometry, double dt);
+  void solve_statics(const Statics& statics);
+  Twist odometry_of(const Frame& frame) const;
+
   Geometry geometry_;
   WrenchEstimatorParams params_;
+  Kinematics odometry_;
+  double mass_ = 0.0;  ///< the sensed mass, 4 C_acc / (r L_arm) [kg]
   // State.
   std::array<Biquad, kNumWheels> torque_filter_{};
-  std::array<Biquad, kNumWheels> accel_filter_{};
-  WheelArray previous_speed_{};
-  WheelArray previous_steer_{};
-  WheelArray previous_rolling_{};  ///< wheel speed less the steering-coupled spin [rad/s]
-  bool has_previous_speed_ = false;
-  double skipped_time_ = 0.0;  ///< time of rejected samples since previous_speed_ [s]
+  std::array<Biquad, 3> accel_filter_{};  ///< the chassis acceleration's components
+  WheelArray steer_model_{};        ///< the executed steering set points through the drive lag
+  WheelArray steer_model_rate_{};
+  Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
+  Twist accel_raw_{};               ///< its rate of change over the last step
+  bool started_ = false;
   WrenchEstimate estimate_{};
 };
 

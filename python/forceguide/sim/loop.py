@@ -67,6 +67,7 @@ _COLS = (
     "status", "faults", "collision",
     "shared",                             # SharedControl's SHARED_* flags
     "goal_rho", "goal_gamma",             # PushIntent's goal (nan: the Command has none)
+    "observable",                         # WrenchEstimate.observable: AXIS_* bits reported
 )
 _WHEEL_COLS = ("steer_torque", "steer_angle", "wheel_speed", "cmd_steer", "cmd_wheel_speed")
 
@@ -97,6 +98,8 @@ class SimLog:
     clearance: np.ndarray       #: (M,) robot-obstacle distance at each scan time (inf: no obstacles)
     shared: np.ndarray | None = None  #: (N,) SharedControl's SHARED_* flags
     goal: np.ndarray | None = None    #: (N, 2) PushIntent's goal rho [m], gamma [rad] (nan: none)
+    #: (N,) uint8 AXIS_FX | AXIS_FY | AXIS_TZ bits: the estimate's components reported observable
+    observable: np.ndarray | None = None
     #: (M, n, n) uint8 the controller's occupancy grid right after each scan's on_scan hook
     #: ([iy, ix], 0 unknown, 1 free, 2 occupied; see meta["map"]), if kept
     maps: np.ndarray | None = None
@@ -294,14 +297,16 @@ class SimLoop:
                 if type(cmd) is core_command:
                     wc = cmd.wheels
                     steer_view, speed_view = wc.steer_angle, wc.wheel_speed
-                    est, tw, ut, od = cmd.estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
+                    estimate = cmd.estimate
+                    est, tw, ut, od = estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
                     goal = cmd.goal
                 else:
                     last_cmd = None
             if last_cmd is None:
                 wc = cmd.wheels
                 steer_view, speed_view = wc.steer_angle, wc.wheel_speed
-                est, tw, ut, od = cmd.estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
+                estimate = cmd.estimate
+                est, tw, ut, od = estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
                 goal = getattr(cmd, "goal", no_goal)
                 shared = getattr(cmd, "shared", 0)
             else:
@@ -320,6 +325,7 @@ class SimLoop:
                      *wt, est.fx, est.fy, est.tz, int(cmd.mode),
                      tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
                      cmd.status, cmd.faults, collided, shared, goal.rho, goal.gamma,
+                     getattr(estimate, "observable", 7),
                      *torque, *angle, *speed, *cmd_steer, *cmd_speed)
             # 6. physics
             if inline_step:
@@ -350,6 +356,7 @@ class SimLoop:
             status=rows[:, 23].astype(np.uint32), faults=rows[:, 24].astype(np.uint32),
             collision=rows[:, 25].astype(bool),
             shared=rows[:, 26].astype(np.uint32), goal=rows[:, 27:29].copy(),
+            observable=rows[:, 29].astype(np.uint8),
             steer_torque=wheels[0].copy(), steer_angle=wheels[1].copy(),
             wheel_speed=wheels[2].copy(), cmd_steer=wheels[3].copy(),
             cmd_wheel_speed=wheels[4].copy(),

@@ -201,7 +201,11 @@ class SimParams:
     #: the estimate swinging by +-1000 N; 50 ms is stable only with the 1 ms step (numerical
     #: damping: at 0.5 and 0.25 ms it limit-cycles at 2 Hz, +-80 N); 100 and 200 ms are stable
     #: at 1, 0.5 and 0.25 ms (0.335 m/s = F/D_TTF with D_TTF = 30; 0.5 m/s = v_max with 9).
-    setpoint_time_constant: float = 0.1
+    #: 0 by default: the core's MotionControl smooths the speed along the ICR itself (the same
+    #: 100 ms), before the ICR gives the wheels' set points; a lag here, on each wheel's own set
+    #: points, would make them inconsistent with each other whenever the ICR moves (the
+    #: velocity servo's kv turns 0.01 rad/s of mismatch into 6 N of fight).
+    setpoint_time_constant: float = 0.0
     #: [m/s] the wheel speed set point is limited to this at the contact (thesis: 1.47 m/s)
     propulsion_speed_limit: float = 1.47
     #: add the rolling the steering rotation itself causes: turning a wheel about A_i moves its
@@ -219,6 +223,9 @@ class SimParams:
     # --- torque sensor (the DEA reading = actuator torque + bias + noise)
     torque_noise_std: float = 0.02    #: [N m] white Gaussian noise on each steering torque
     torque_bias: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  #: [N m] per wheel
+    # --- encoders (noise-free by default: a 0.2 deg encoder and a clean tachometer)
+    angle_noise_std: float = 0.0      #: [rad] white Gaussian noise on each steering angle
+    speed_noise_std: float = 0.0      #: [rad/s] white Gaussian noise on each wheel speed
     # --- laser
     laser: LaserParams = field(default_factory=LaserParams)
 
@@ -232,7 +239,8 @@ class SimParams:
             value = getattr(self, name)
             _require(value > 0.0, f"SimParams.{name}", "> 0", value)
         for name in ("steer_armature", "spin_armature", "floor_friction", "obstacle_friction",
-                     "torque_noise_std", "setpoint_time_constant"):
+                     "torque_noise_std", "setpoint_time_constant", "angle_noise_std",
+                     "speed_noise_std"):
             value = getattr(self, name)
             _require(value >= 0.0, f"SimParams.{name}", ">= 0", value)
         _require(self.integrator in ("discrete", "implicitfast", "implicit"), "SimParams.integrator",

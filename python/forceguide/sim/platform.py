@@ -219,6 +219,9 @@ class Platform:
         self._act_force4 = d.actuator_force[0:4]
         self._bias = [float(b) for b in s.torque_bias]
         self._noise_std = float(s.torque_noise_std)
+        self._angle_noise_std = float(s.angle_noise_std)
+        self._speed_noise_std = float(s.speed_noise_std)
+        self._encoder_noise = self._angle_noise_std > 0.0 or self._speed_noise_std > 0.0
         self._initial_pose = tuple(float(v) for v in pose)
         self._initial_steer = None if steer is None else [float(b) for b in steer]
         self.seed = int(seed)
@@ -251,6 +254,7 @@ class Platform:
         steer = [min(max(float(b), lo), hi) for b, lo, hi in zip(steer, self._steer_lo, self._steer_hi)]
         d.qpos[self._steer_q] = steer
         self._ref = list(steer)        # DEA set points
+        self._target_seen = list(steer)  # the target at the profile's last step
         self._target_cmd = list(steer)  # commanded steering angles
         self._target = list(steer)      # ... through the set-point lag (= _target_cmd without)
         self._ref_dot = [0.0] * 4
@@ -267,6 +271,9 @@ class Platform:
         self.rng = np.random.default_rng(self.seed)
         self._noise: list[list[float]] = []
         self._noise_k = 0
+        self._encoder_rng = np.random.default_rng([self.seed, 1])
+        self._encoder: list[list[float]] = []
+        self._encoder_k = 0
         mj.mj_forward(m, d)
 
     def core_geometry(self):
@@ -386,6 +393,8 @@ class Platform:
         ctrl = [0.0] * 4
         moving = False
         ref, ref_dot, target = self._ref, self._ref_dot, self._target
+        previous = self._target_seen
+        self._target_seen = list(target)
         # min(...) and max(...) below are written out as comparisons (the same results)
         for i in (0, 1, 2, 3):
             r = ref[i]
@@ -401,6 +410,11 @@ class Platform:
                 v_des = x
             if err < 0.0:
                 v_des = -v_des
+            # the target's own rate as a feedforward: a set point that moves smoothly (the
+            # core's coordinated steering) is tracked without lag, a jump is approached as before
+            rate = (tg - previous[i]) / h
+            v_des += vmax if rate > vmax else -vmax if rate < -vmax else rate
+            v_des = vmax if v_des > vmax else -vmax if v_des < -vmax else v_des
             v0 = ref_dot[i]
             x = v_des - v0
             if nah > x:
@@ -539,6 +553,8 @@ class Platform:
         torque with its bias and the next noise draw)."""
         angle = self._q_steer.tolist()
         if not self._implicit_spring:
+            if self._encoder_noise:
+                return self._sensed_torque(), *self._noisy_encoders(angle, self._v_spin.tolist())
             return self._sensed_torque(), angle, self._v_spin.tolist()
         # _sensed_torque and _torque_list inline (the per-tick path), the same arithmetic
         q0, q1, q2, q3 = angle
@@ -565,7 +581,21 @@ class Platform:
             torque = [t0 + b[0] + e[0], t1 + b[1] + e[1], t2 + b[2] + e[2], t3 + b[3] + e[3]]
         else:
             torque = [t0 + b[0], t1 + b[1], t2 + b[2], t3 + b[3]]
+        if self._encoder_noise:
+            return torque, *self._noisy_encoders(angle, self._v_spin.tolist())
         return torque, angle, self._v_spin.tolist()
+
+    def _noisy_encoders(self, angle: list[float], speed: list[float]) -> tuple[list[float], list[float]]:
+        """The angles and speeds with their encoders' white noise, from a generator of their own
+        (the torque noise's sequence is the same with or without it)."""
+        n = self._encoder_k
+        if n >= len(self._encoder):
+            self._encoder = self._encoder_rng.normal(0.0, 1.0, size=(_NOISE_BLOCK, 8)).tolist()
+            n = 0
+        e = self._encoder[n]
+        self._encoder_k = n + 1
+        sa, ss = self._angle_noise_std, self._speed_noise_std
+        return ([angle[i] + sa * e[i] for i in range(4)], [speed[i] + ss * e[4 + i] for i in range(4)])
 
     def read_frame(self, frame: Any = None):
         """The wheel states as a ``forceguide.Frame`` (filled in place when given)."""

@@ -1,0 +1,107 @@
+// InputMonitor: every frame is checked against physics and against the controller's own model
+// before anything is estimated (the thesis trusts its readings; a sensor can lie, stick or go
+// blind). A frame that fails is rejected whole: it never reaches a filter's state. A sensor
+// that keeps failing latches a fault, which stops motion until the sensor has been healthy for
+// recovery_time.
+//
+// Checks, per wheel:
+//  - finite values (non-finite: the Controller's immediate safe stop, as before);
+//  - ranges: |torque| <= torque_max (the sensor's full scale), |wheel speed| <= wheel_speed_max;
+//  - jumps since the last accepted frame: a steering angle cannot move faster than the
+//    steering can turn (steer_rate_max), a wheel speed cannot change faster than the drive can
+//    accelerate the wheel (wheel_accel_max), a torque faster than torque_rate_max; each with an
+//    allowance for the sensor's own noise;
+//  - the wheel speeds against the common ICR: the rms residual of the 8-equation odometry
+//    (rolling speeds and no side slip at the contacts, the steering-coupled spin removed);
+//  - the measured steering against the model of the commanded one: a wheel that does not
+//    follow its set point for latch_time (stalled, or a stuck encoder) latches a fault.
+#pragma once
+
+#include <cstdint>
+
+#include "forceguide/geometry.hpp"
+#include "forceguide/kinematics.hpp"
+#include "forceguide/types.hpp"
+
+namespace forceguide {
+
+struct InputMonitorParams {
+  double torque_max = 56.5;         ///< steering torque sensor full scale [N m] (TRT-500: 500 in lb).
+  double torque_rate_max = 500.0;   ///< fastest physical change of a steering torque [N m/s].
+  double torque_noise = 0.2;        ///< allowance for the torque sensor's noise in a jump [N m].
+  double steer_rate_max = 3.0;      ///< fastest the steering can turn, with margin [rad/s] (DEA: 2).
+  double angle_noise = 0.01;        ///< allowance for encoder noise in a jump [rad].
+  double wheel_speed_max = 30.0;    ///< |wheel speed| limit [rad/s] (2.4 m/s at the contact).
+  double wheel_accel_max = 100.0;   ///< fastest physical change of a wheel speed [rad/s^2].
+  double speed_noise = 0.3;         ///< allowance for the encoder's speed noise in a jump [rad/s].
+  double odometry_residual_max = 0.06;  ///< rms misfit of the wheel speeds to one ICR [m/s].
+  double steer_track_max = 0.35;    ///< measured vs modelled steering, beyond: not following [rad].
+  double latch_time = 0.05;         ///< rejected (or not following) this long: a latched fault [s].
+  double recovery_time = 0.2;       ///< healthy this long: the latch clears [s].
+
+  void validate() const;
+};
+
+/// Bits of InputCheck::faults (also the Controller's Fault bits, see controller.hpp).
+enum InputFault : std::uint32_t {
+  kInputNone = 0,
+  kInputTorqueNonFinite = 1u << 0,
+  kInputAngleNonFinite = 1u << 1,
+  kInputSpeedNonFinite = 1u << 2,
+  kInputTorqueImplausible = 1u << 5,   ///< out of range, or a jump no physics makes
+  kInputAngleImplausible = 1u << 6,    ///< a jump faster than the steering can turn
+  kInputSpeedImplausible = 1u << 7,    ///< out of range, or a jump the drive cannot make
+  kInputOdometry = 1u << 8,            ///< wheel speeds disagree with any common ICR
+  kInputSteerTracking = 1u << 9,       ///< a wheel does not follow its steering set point
+  kInputLatched = 1u << 10,            ///< a sensor kept failing: motion stopped until healthy
+};
+
+struct InputCheck {
+  std::uint32_t faults = kInputNone;   ///< InputFault bits of this frame (and the latch)
+  std::uint32_t wheels = 0;            ///< bit i: wheel i's readings were at fault
+  bool reject = false;                 ///< the frame must not reach any filter
+  bool latched = false;                ///< motion must stop
+  double odometry_residual = 0.0;      ///< [m/s]
+  Twist odometry{};                    ///< the least-squares twist of the wheel states
+};
+
+class InputMonitor {
+ public:
+  InputMonitor(const Geometry& geometry, const KinematicsParams& kinematics,
+               const InputMonitorParams& params);
+
+  /// Checks `frame` (dt > 0, finite) against the last accepted one and the model of the
+  /// steering the platform executes (`steer_model`, `steer_model_rate`: the estimator's).
+  const InputCheck& check(const Frame& frame, const WheelArray& steer_model,
+                          const WheelArray& steer_model_rate, bool model_valid, double dt);
+  /// A frame with non-finite values or a bad dt (found by the caller): counts as rejected.
+  const InputCheck& reject_non_finite(std::uint32_t faults, double dt);
+  void reset();
+
+  const InputCheck& last() const { return out_; }
+  const InputMonitorParams& params() const { return params_; }
+
+ private:
+  void update_latch(bool bad, double dt);
+  double odometry_residual(const Frame& frame, const WheelArray& steer_model_rate, Twist& twist) const;
+  std::uint32_t jumps(const Frame& frame, const Frame& reference, double gap, std::uint32_t& wheels) const;
+
+  Geometry geometry_;
+  Kinematics kinematics_;
+  InputMonitorParams params_;
+  // State.
+  Frame accepted_{};          ///< the last accepted frame
+  bool has_accepted_ = false;
+  Frame previous_{};          ///< the last frame, accepted or not
+  bool has_previous_ = false;
+  double consistent_time_ = 0.0;  ///< consecutive time the raw frames agreed with each other [s]
+  double since_accepted_ = 0.0;   ///< [s]
+  double bad_time_ = 0.0;         ///< consecutive time rejected [s]
+  double off_track_time_ = 0.0;   ///< consecutive time a wheel is off its set point [s]
+  double good_time_ = 0.0;        ///< consecutive time healthy since the latch [s]
+  bool latched_ = false;
+  std::uint32_t latched_faults_ = kInputNone;
+  InputCheck out_{};
+};
+
+}  // namespace forceguide

@@ -1,0 +1,164 @@
+#include "forceguide/input_monitor.hpp"
+
+#include <cmath>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+void InputMonitorParams::validate() const {
+  detail::require_positive(torque_max, "InputMonitorParams.torque_max");
+  detail::require_positive(torque_rate_max, "InputMonitorParams.torque_rate_max");
+  detail::require_non_negative(torque_noise, "InputMonitorParams.torque_noise");
+  detail::require_positive(steer_rate_max, "InputMonitorParams.steer_rate_max");
+  detail::require_non_negative(angle_noise, "InputMonitorParams.angle_noise");
+  detail::require_positive(wheel_speed_max, "InputMonitorParams.wheel_speed_max");
+  detail::require_positive(wheel_accel_max, "InputMonitorParams.wheel_accel_max");
+  detail::require_non_negative(speed_noise, "InputMonitorParams.speed_noise");
+  detail::require_positive(odometry_residual_max, "InputMonitorParams.odometry_residual_max");
+  detail::require_positive(steer_track_max, "InputMonitorParams.steer_track_max");
+  detail::require_positive(latch_time, "InputMonitorParams.latch_time");
+  detail::require_positive(recovery_time, "InputMonitorParams.recovery_time");
+}
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+InputMonitor::InputMonitor(const Geometry& geometry, const KinematicsParams& kinematics,
+                           const InputMonitorParams& params)
+    : geometry_(geometry), kinematics_(geometry, kinematics), params_(params) {
+  params_.validate();
+  reset();
+}
+
+void InputMonitor::reset() {
+  accepted_ = previous_ = {};
+  has_accepted_ = has_previous_ = false;
+  consistent_time_ = 0.0;
+  since_accepted_ = 0.0;
+  bad_time_ = off_track_time_ = good_time_ = 0.0;
+  latched_ = false;
+  latched_faults_ = kInputNone;
+  out_ = {};
+}
+
+double InputMonitor::odometry_residual(const Frame& frame, const WheelArray& steer_model_rate,
+                                       Twist& twist) const {
+  // The contact's rolling speed is the wheel's plus the spin the steering itself causes.
+  WheelArray rolling{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const WheelGeometry& w = geometry_.wheels[i];
+    rolling[i] = frame.wheel_speed[i] + w.arm_side * w.arm * steer_model_rate[i] / geometry_.wheel_radius;
+  }
+  const Twist t = kinematics_.to_twist(frame.steer_angle, rolling);
+  twist = t;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double c = std::cos(frame.steer_angle[i]), s = std::sin(frame.steer_angle[i]);
+    const Vec2 b = contact_point(geometry_.wheels[i], frame.steer_angle[i]);
+    const double vx = t.vx - t.wz * b.y, vy = t.vy + t.wz * b.x;  // the contact, rigidly
+    const double along = vx * c + vy * s - geometry_.wheel_radius * rolling[i];
+    const double across = -vx * s + vy * c;
+    sum += along * along + across * across;
+  }
+  return std::sqrt(sum / (2.0 * kNumWheels));
+}
+
+void InputMonitor::update_latch(bool bad, double dt) {
+  const InputMonitorParams& p = params_;
+  bad_time_ = bad ? bad_time_ + dt : 0.0;
+  if (bad_time_ >= p.latch_time - 1e-12 || off_track_time_ >= p.latch_time - 1e-12) {
+    if (!latched_) latched_faults_ = kInputNone;
+    latched_ = true;
+    latched_faults_ |= out_.faults;
+  }
+  good_time_ = (bad || off_track_time_ > 0.0) ? 0.0 : good_time_ + dt;
+  if (latched_ && good_time_ >= p.recovery_time - 1e-12) {
+    latched_ = false;
+    latched_faults_ = kInputNone;
+  }
+  out_.latched = latched_;
+  if (latched_) out_.faults |= kInputLatched | latched_faults_;
+}
+
+const InputCheck& InputMonitor::reject_non_finite(std::uint32_t faults, double dt) {
+  out_ = {};
+  out_.faults = faults;
+  out_.reject = true;
+  const double step = (std::isfinite(dt) && dt > 0.0) ? dt : 0.0;
+  since_accepted_ += step;
+  update_latch(true, step);
+  return out_;
+}
+
+std::uint32_t InputMonitor::jumps(const Frame& frame, const Frame& reference, double gap,
+                                  std::uint32_t& wheels) const {
+  const InputMonitorParams& p = params_;
+  std::uint32_t faults = kInputNone;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double turned = std::abs(std::remainder(frame.steer_angle[i] - reference.steer_angle[i], 2.0 * kPi));
+    const bool angle = turned > p.steer_rate_max * gap + p.angle_noise;
+    const bool speed = std::abs(frame.wheel_speed[i] - reference.wheel_speed[i]) > p.wheel_accel_max * gap + p.speed_noise;
+    const bool torque = std::abs(frame.steer_torque[i] - reference.steer_torque[i]) > p.torque_rate_max * gap + p.torque_noise;
+    if (angle) faults |= kInputAngleImplausible;
+    if (speed) faults |= kInputSpeedImplausible;
+    if (torque) faults |= kInputTorqueImplausible;
+    if (angle || speed || torque) wheels |= 1u << i;
+  }
+  return faults;
+}
+
+const InputCheck& InputMonitor::check(const Frame& frame, const WheelArray& steer_model,
+                                      const WheelArray& steer_model_rate, bool model_valid, double dt) {
+  const InputMonitorParams& p = params_;
+  out_ = {};
+  bool off_track = false;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const bool torque = !(std::abs(frame.steer_torque[i]) <= p.torque_max);
+    const bool speed = !(std::abs(frame.wheel_speed[i]) <= p.wheel_speed_max);
+    const bool angle = !(std::abs(frame.steer_angle[i]) <= 4.0 * kPi);
+    if (torque) out_.faults |= kInputTorqueImplausible;
+    if (speed) out_.faults |= kInputSpeedImplausible;
+    if (angle) out_.faults |= kInputAngleImplausible;
+    if (torque || speed || angle) out_.wheels |= 1u << i;
+    if (model_valid && std::abs(std::remainder(frame.steer_angle[i] - steer_model[i], 2.0 * kPi)) > p.steer_track_max) {
+      off_track = true;
+      out_.wheels |= 1u << i;
+    }
+  }
+  // Jumps against the last accepted frame. A new level that the raw signal then holds
+  // consistently for latch_time is accepted as the sensor's (after a latched stop): a single
+  // glitch is rejected, a real step is not rejected forever.
+  std::uint32_t previous_wheels = 0;
+  const bool raw_jump = has_previous_ && jumps(frame, previous_, dt, previous_wheels) != kInputNone;
+  consistent_time_ = raw_jump ? 0.0 : consistent_time_ + dt;
+  if (has_accepted_) {
+    std::uint32_t wheels = 0;
+    const std::uint32_t faults = jumps(frame, accepted_, since_accepted_ + dt, wheels);
+    if (faults != kInputNone && consistent_time_ < p.latch_time - 1e-12) {
+      out_.faults |= faults;
+      out_.wheels |= wheels;
+    }
+  }
+  previous_ = frame;
+  has_previous_ = true;
+  if (out_.faults == kInputNone) {
+    out_.odometry_residual = odometry_residual(frame, steer_model_rate, out_.odometry);
+    if (!(out_.odometry_residual <= p.odometry_residual_max)) out_.faults |= kInputOdometry;
+  }
+  off_track_time_ = off_track ? off_track_time_ + dt : 0.0;
+  if (off_track_time_ > 0.0 && off_track_time_ >= p.latch_time - 1e-12) out_.faults |= kInputSteerTracking;
+  out_.reject = out_.faults != kInputNone && out_.faults != kInputSteerTracking;
+  if (out_.reject) {
+    since_accepted_ += dt;
+  } else {
+    accepted_ = frame;
+    has_accepted_ = true;
+    since_accepted_ = 0.0;
+  }
+  update_latch(out_.reject, dt);
+  return out_;
+}
+
+}  // namespace forceguide

@@ -1,0 +1,236 @@
+#include "forceguide/motion_control.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "validation.hpp"
+
+namespace forceguide {
+
+namespace {
+constexpr double kSlack = 1e-9;  // rate checks tolerate round-off
+constexpr double kStopped = 1e-4;  // [m/s] on the sphere: below, a decaying speed is zero
+constexpr int kBisections = 6;   // a blocked slew is located to 1/64 of a tick's step
+
+double dot(const Icr& a, const Icr& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+// The point a fraction t of the way from a to b along their great circle (unit vectors).
+Icr slerp(const Icr& a, const Icr& b, double angle, double t) {
+  if (angle < 1e-12) return b;
+  const double s = std::sin(angle);
+  const double wa = std::sin((1.0 - t) * angle) / s, wb = std::sin(t * angle) / s;
+  Icr out{wa * a.x + wb * b.x, wa * a.y + wb * b.y, wa * a.z + wb * b.z, 0.0};
+  const double n = std::sqrt(dot(out, out));
+  out.x /= n;
+  out.y /= n;
+  out.z /= n;
+  return out;
+}
+}  // namespace
+
+double icr_angle(const Icr& a, const Icr& b) {
+  // atan2 of |a x b| and a.b: accurate for small and for large angles alike.
+  const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z, cz = a.x * b.y - a.y * b.x;
+  return std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), dot(a, b));
+}
+
+void MotionControlParams::validate() const {
+  detail::require_positive(icr_rate, "MotionControlParams.icr_rate");
+  detail::require_positive(icr_accel, "MotionControlParams.icr_accel");
+  detail::require_positive(steer_rate, "MotionControlParams.steer_rate");
+  detail::require_positive(steer_accel, "MotionControlParams.steer_accel");
+  detail::require_positive(decel, "MotionControlParams.decel");
+  detail::require_non_negative(speed_time_constant, "MotionControlParams.speed_time_constant");
+  detail::require_positive(aligned, "MotionControlParams.aligned");
+  detail::require_positive(start_slew, "MotionControlParams.start_slew");
+}
+
+MotionControl::MotionControl(const Geometry& geometry, const KinematicsParams& kinematics,
+                             const MotionControlParams& params)
+    : geometry_(geometry), kinematics_(kinematics), params_(params) {
+  geometry_.validate();
+  kinematics_.validate();
+  params_.validate();
+  reset(WheelArray{}, Icr{});
+}
+
+void MotionControl::reset(const WheelArray& steer, const Icr& rest) {
+  icr_ = rest;
+  icr_.eta = 0.0;
+  eta_ = 0.0;
+  icr_speed_ = 0.0;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    bool flipped = false;  // a measured angle outside the range is brought back into it
+    steer_[i] = limit_steer(geometry_.wheels[i], steer[i], steer[i], flipped);
+  }
+  steer_rate_ = {};
+  reconfiguring_ = false;
+  reconfigure_to_ = rest;
+  out_ = {};
+  out_.wheels.steer_angle = steer_;
+  out_.icr = icr_;
+}
+
+WheelArray MotionControl::steer_for(const Icr& h, const WheelArray& current) const {
+  const double scale = kinematics_.icr_length_scale;
+  const Twist unit = twist_from_icr(Icr{h.x, h.y, h.z, 1.0}, scale);
+  WheelArray out = current;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const WheelGeometry& wheel = geometry_.wheels[i];
+    // The axle through the ICR is perpendicular to the velocity of the steering axis A_i.
+    const double ax = unit.vx - unit.wz * wheel.axis.y, ay = unit.vy + unit.wz * wheel.axis.x;
+    if (std::hypot(ax, ay) < 1e-9) continue;  // the ICR is on A_i: any angle, keep it
+    bool flipped = false;
+    out[i] = limit_steer(wheel, std::atan2(ay, ax), current[i], flipped);
+  }
+  return out;
+}
+
+bool MotionControl::follow(const Icr& h, WheelArray& steer, double dt) const {
+  steer = steer_for(h, steer_);
+  const double reach = params_.steer_rate * dt + kSlack;
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    if (std::abs(steer[i] - steer_[i]) > reach) return false;  // too fast, or a flip
+  return true;
+}
+
+double MotionControl::smooth(double eta, double target, double dt) const {
+  const double tau = params_.speed_time_constant;
+  if (tau <= 0.0) return target;
+  return eta - std::expm1(-dt / tau) * (target - eta);
+}
+
+void MotionControl::start_reconfiguring(const Icr& to, const WheelArray& measured, double dt) {
+  reconfiguring_ = true;
+  reconfigure_to_ = to;
+  reconfigure(to, measured, dt);
+}
+
+void MotionControl::reconfigure(const Icr& rest, const WheelArray& measured, double dt) {
+  // At rest the wheels may turn independently: nothing rolls, so nothing can fight. It ends
+  // when the wheels themselves are there: moving earlier would make them fight as they settle.
+  // Each set point follows a trapezoid (rate and acceleration bounded) that lands on its target.
+  const WheelArray target = steer_for(rest, steer_);
+  const MotionControlParams& p = params_;
+  bool there = true;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double error = target[i] - steer_[i];
+    double rate = std::copysign(std::min(p.steer_rate, std::sqrt(2.0 * p.steer_accel * std::abs(error))), error);
+    rate = std::clamp(rate, steer_rate_[i] - p.steer_accel * dt, steer_rate_[i] + p.steer_accel * dt);
+    if (std::abs(rate) * dt >= std::abs(error)) {
+      steer_[i] = target[i];  // lands on it
+    } else {
+      steer_[i] += rate * dt;
+    }
+    if (std::abs(target[i] - steer_[i]) > 1e-12 ||
+        std::abs(angle_difference(measured[i], target[i])) > params_.aligned)
+      there = false;
+  }
+  eta_ = 0.0;
+  icr_speed_ = 0.0;
+  if (there) {
+    steer_ = target;
+    icr_ = rest;
+    icr_.eta = 0.0;
+    reconfiguring_ = false;
+  }
+}
+
+void MotionControl::run(const Icr& target, double eta_target, double dt) {
+  const MotionControlParams& p = params_;
+  const double angle = icr_angle(icr_, target);
+  // Slew speed: accelerate to icr_rate, and brake in time to land on the target.
+  const double wanted = std::min(p.icr_rate, std::sqrt(2.0 * p.icr_accel * angle));
+  icr_speed_ = std::min(wanted, icr_speed_ + p.icr_accel * dt);
+  double step = std::min(icr_speed_ * dt, angle);
+  bool moved = step <= 0.0;
+  WheelArray steer{};
+  for (int k = 0; k <= kBisections && !moved; ++k, step *= 0.5) {
+    const Icr h = slerp(icr_, target, angle, step / angle);
+    if (follow(h, steer, dt)) {
+      icr_ = h;
+      steer_ = steer;
+      moved = true;
+    }
+  }
+  const bool blocked = !moved;
+  if (blocked) icr_speed_ = 0.0;
+  // Speed along the ICR: the target's, unless the ICR cannot follow it; then brake to a stop
+  // (reconfiguring at rest takes over).
+  if (blocked) {
+    const double brake = p.decel * dt;
+    eta_ = std::abs(eta_) <= brake ? 0.0 : eta_ - std::copysign(brake, eta_);
+  } else {
+    eta_ = smooth(eta_, eta_target, dt);
+  }
+  // The set points for the (possibly unchanged) ICR: rate-limited, continuous.
+  if (!blocked) return;
+  WheelArray hold{};
+  if (follow(icr_, hold, dt)) steer_ = hold;
+}
+
+const MotionControlOutput& MotionControl::step(const Twist& target, const Icr& rest, bool zero_target,
+                                               bool standstill, const WheelArray& measured, double dt) {
+  const double scale = kinematics_.icr_length_scale;
+  const WheelArray before = steer_;
+  if (reconfiguring_) {
+    reconfigure(reconfigure_to_, measured, dt);
+  } else if (zero_target && eta_ != 0.0) {
+    // Stop along the current ICR (smoothly: the twist was only just above the deadband).
+    eta_ = smooth(eta_, 0.0, dt);
+    if (std::abs(eta_) < kStopped) eta_ = 0.0;
+    icr_speed_ = 0.0;
+  } else if (zero_target) {
+    // At rest, take the mode's rest configuration (annex B).
+    icr_speed_ = 0.0;
+    const WheelArray home = steer_for(rest, steer_);
+    bool home_now = icr_angle(icr_, rest) < 1e-9;
+    for (std::size_t i = 0; i < kNumWheels; ++i)
+      home_now = home_now && std::abs(home[i] - steer_[i]) <= params_.aligned;
+    if (standstill && !home_now) start_reconfiguring(rest, measured, dt);
+  } else {
+    Icr goal = icr_from_twist(target, scale);
+    double eta_goal = goal.eta;
+    if (dot(goal, icr_) < 0.0) {  // the same ICR line, driven the other way
+      goal = {-goal.x, -goal.y, -goal.z, goal.eta};
+      eta_goal = -eta_goal;
+    }
+    // From rest toward a distant ICR: turn the wheels first (slewing while moving would drive
+    // along every ICR in between).
+    if (eta_ == 0.0 && standstill && icr_angle(icr_, goal) > params_.start_slew) {
+      start_reconfiguring(goal, measured, dt);
+    } else {
+      run(goal, eta_goal, dt);
+      // Held at the edge of the wheels' range with the target out of reach: at rest, the
+      // wheels reconfigure for it (the motion waits, as after a mode change).
+      if (icr_speed_ == 0.0 && eta_ == 0.0 && standstill && icr_angle(icr_, goal) > 1e-6)
+        start_reconfiguring(goal, measured, dt);
+    }
+  }
+  for (std::size_t i = 0; i < kNumWheels; ++i) steer_rate_[i] = (steer_[i] - before[i]) / dt;
+  output();
+  const Twist& done = out_.twist;
+  out_.limited = !zero_target && std::abs(done.vx - target.vx) + std::abs(done.vy - target.vy) +
+                                         std::abs(done.wz - target.wz) * scale > 1e-6;
+  return out_;
+}
+
+void MotionControl::output() {
+  const double scale = kinematics_.icr_length_scale;
+  Icr signed_icr = icr_;
+  signed_icr.eta = eta_;
+  out_.twist = eta_ == 0.0 ? Twist{} : twist_from_icr(signed_icr, scale);
+  out_.icr = icr_;
+  out_.icr.eta = std::abs(eta_);
+  out_.reconfiguring = reconfiguring_;
+  out_.wheels.steer_angle = steer_;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    // The contact B_i lies on the axle through the ICR: its velocity is along u(beta).
+    const Vec2 b = contact_point(geometry_.wheels[i], steer_[i]);
+    const Vec2 u = rolling_direction(steer_[i]);
+    const double bx = out_.twist.vx - out_.twist.wz * b.y, by = out_.twist.vy + out_.twist.wz * b.x;
+    out_.wheels.wheel_speed[i] = (bx * u.x + by * u.y) / geometry_.wheel_radius;
+  }
+}
+
+}  // namespace forceguide

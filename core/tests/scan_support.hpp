@@ -1,0 +1,242 @@
+// Helpers shared by the OccupancyMap, LocalPlanner and SharedControl tests, written from the
+// geometry rather than taken from the core:
+//   - a scene of circles and segments in the robot frame, ray-cast by hand into a laser scan;
+//   - the map's blocking cells recomputed from its public state and the documented semantics
+//     (occupied; unknown inside the field of view; unknown anywhere after a rejected scan);
+//   - poses along a constant twist in closed form, and the exact distance between the footprint
+//     rectangle at a pose and a map cell's square (separating axes, then vertex distances).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "forceguide/occupancy_map.hpp"
+#include "forceguide/types.hpp"
+
+namespace forceguide::testing {
+
+inline constexpr double kScanPi = 3.14159265358979323846;
+inline constexpr double kNoReturn = std::numeric_limits<double>::infinity();
+
+struct Circle {
+  Vec2 centre;
+  double radius;
+};
+
+struct Segment {
+  Vec2 a, b;
+};
+
+/// Obstacles in the robot frame at the time of the scan.
+struct Scene {
+  std::vector<Circle> circles;
+  std::vector<Segment> segments;
+
+  /// Distance from `from` along bearing `bearing` to the first obstacle (+inf: none).
+  double cast(Vec2 from, double bearing) const {
+    const double ux = std::cos(bearing), uy = std::sin(bearing);
+    double best = kNoReturn;
+    for (const Circle& c : circles) {  // |from + t u - centre| = radius, nearest t > 0
+      const double fx = from.x - c.centre.x, fy = from.y - c.centre.y;
+      const double half_b = fx * ux + fy * uy, q = fx * fx + fy * fy - c.radius * c.radius;
+      const double disc = half_b * half_b - q;
+      if (disc < 0.0) continue;
+      const double t = -half_b - std::sqrt(disc);
+      if (t > 0.0) best = std::min(best, t);
+    }
+    for (const Segment& s : segments) {  // from + t u = a + w (b - a), by cross products
+      const double ex = s.b.x - s.a.x, ey = s.b.y - s.a.y;
+      const double den = ux * ey - uy * ex;
+      if (std::abs(den) < 1e-15) continue;
+      const double ax = s.a.x - from.x, ay = s.a.y - from.y;
+      const double t = (ax * ey - ay * ex) / den, w = (ax * uy - ay * ux) / den;
+      if (t > 0.0 && w >= 0.0 && w <= 1.0) best = std::min(best, t);
+    }
+    return best;
+  }
+
+  /// Distance from a point to the nearest obstacle outline (+inf: empty scene).
+  double distance_to_outline(Vec2 p) const {
+    double best = kNoReturn;
+    for (const Circle& c : circles)
+      best = std::min(best, std::abs(std::hypot(p.x - c.centre.x, p.y - c.centre.y) - c.radius));
+    for (const Segment& s : segments) {
+      const double ex = s.b.x - s.a.x, ey = s.b.y - s.a.y;
+      const double w = std::clamp(((p.x - s.a.x) * ex + (p.y - s.a.y) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+      best = std::min(best, std::hypot(p.x - s.a.x - w * ex, p.y - s.a.y - w * ey));
+    }
+    return best;
+  }
+};
+
+/// `circles` circles (radius 0.05 to 0.3 m) and `segments` segments (0.3 to 1.5 m long) at random
+/// within `spread` of P on either axis, none nearer than `keep_out` to P (the robot stands clear).
+inline Scene random_scene(std::mt19937& rng, int circles, int segments, double keep_out, double spread) {
+  std::uniform_real_distribution<double> pos(-spread, spread), radius(0.05, 0.3), length(0.3, 1.5),
+      angle(-kScanPi, kScanPi);
+  Scene s;
+  while (static_cast<int>(s.circles.size()) < circles) {
+    const Circle c{{pos(rng), pos(rng)}, radius(rng)};
+    if (std::hypot(c.centre.x, c.centre.y) - c.radius >= keep_out) s.circles.push_back(c);
+  }
+  while (static_cast<int>(s.segments.size()) < segments) {
+    const Vec2 a{pos(rng), pos(rng)};
+    const double l = length(rng), th = angle(rng);
+    Scene one;
+    one.segments.push_back({a, {a.x + l * std::cos(th), a.y + l * std::sin(th)}});
+    if (one.distance_to_outline({0.0, 0.0}) >= keep_out) s.segments.push_back(one.segments[0]);
+  }
+  return s;
+}
+
+/// A laser scan's angles: 270 degrees in 1-degree steps by default (271 beams).
+struct ScanGeometry {
+  double angle_min = -0.75 * kScanPi;
+  double increment = kScanPi / 180.0;
+  std::size_t count = 271;
+
+  double bearing(std::size_t b) const { return angle_min + static_cast<double>(b) * increment; }
+  double angle_max() const { return bearing(count - 1); }
+};
+
+/// The ranges the laser mounted as `p` says measures in `scene` (+inf where it sees nothing).
+inline std::vector<double> ranges_of(const Scene& scene, const OccupancyMapParams& p,
+                                     const ScanGeometry& g = {}) {
+  std::vector<double> r(g.count);
+  for (std::size_t b = 0; b < g.count; ++b) r[b] = scene.cast(p.laser_position, p.laser_yaw + g.bearing(b));
+  return r;
+}
+
+inline ScanView view_of(const std::vector<double>& ranges, const ScanGeometry& g = {}) {
+  ScanView v;
+  v.ranges = ranges.data();
+  v.count = ranges.size();
+  v.angle_min = g.angle_min;
+  v.angle_max = g.angle_max();
+  v.angle_increment = g.increment;
+  return v;
+}
+
+/// Robot-frame centre of cell (ix, iy) (any integers: cells outside the grid too).
+inline Vec2 cell_centre(const OccupancyMap& map, int ix, int iy) {
+  const double res = map.params().resolution, o = map.origin();
+  return {o + (ix + 0.5) * res, o + (iy + 0.5) * res};
+}
+
+/// Bearing of robot-frame point q from the laser, in the laser frame, in (-pi, pi].
+inline double laser_bearing(const OccupancyMapParams& p, Vec2 q) {
+  const double x = q.x - p.laser_position.x, y = q.y - p.laser_position.y;
+  const double c = std::cos(p.laser_yaw), s = std::sin(p.laser_yaw);
+  return std::atan2(-s * x + c * y, c * x + s * y);
+}
+
+/// Angular position of q relative to the field of view: > 0 inside, < 0 outside, its magnitude
+/// the angle to the nearer edge. Each beam covers half an increment on either side of its bearing.
+inline double fov_depth(const OccupancyMapParams& p, const ScanGeometry& g, Vec2 q) {
+  const double a = laser_bearing(p, q);
+  const double lo = g.angle_min - 0.5 * g.increment, hi = g.angle_max() + 0.5 * g.increment;
+  return std::min(a - lo, hi - a);
+}
+
+/// 1 for every blocking cell of the map, by the documented rule: occupied, or unknown where
+/// the last scan (of geometry g) was accepted and covers the cell, or unknown anywhere after a
+/// rejected scan. `ambiguous` counts cells within 1e-9 rad of the field of view's edge.
+inline std::vector<std::uint8_t> blocking_cells(const OccupancyMap& map, const ScanGeometry& g,
+                                                bool scan_accepted, int* ambiguous = nullptr) {
+  const int n = map.cells_per_side();
+  std::vector<std::uint8_t> blocking(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
+  for (int iy = 0; iy < n; ++iy) {
+    for (int ix = 0; ix < n; ++ix) {
+      const CellState s = map.cell(ix, iy);
+      const double depth = fov_depth(map.params(), g, cell_centre(map, ix, iy));
+      if (ambiguous && std::abs(depth) < 1e-9) ++*ambiguous;
+      const bool block = s == CellState::kOccupied || (s == CellState::kUnknown && (!scan_accepted || depth > 0.0));
+      blocking[static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix)] = block ? 1 : 0;
+    }
+  }
+  return blocking;
+}
+
+struct Pose {
+  double x = 0.0, y = 0.0, yaw = 0.0;
+};
+
+/// Pose after time t at constant twist (vx, vy, wz) from the origin heading +x (closed form).
+inline Pose twist_pose(const Twist& tw, double t) {
+  const double th = tw.wz * t;
+  if (std::abs(th) < 1e-12) return {tw.vx * t, tw.vy * t, th};
+  const double s = std::sin(th), c1 = 1.0 - std::cos(th);
+  return {(tw.vx * s - tw.vy * c1) / tw.wz, (tw.vx * c1 + tw.vy * s) / tw.wz, th};
+}
+
+/// Robot-frame point q expressed in the frame of a robot at `pose`.
+inline Vec2 into_frame(const Pose& pose, Vec2 q) {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw), dx = q.x - pose.x, dy = q.y - pose.y;
+  return {c * dx + s * dy, -s * dx + c * dy};
+}
+
+/// Distance between the rectangle of half sides (hx, hy) centred at `pose` and the axis-aligned
+/// square of half side h centred at `centre`; 0 when they overlap.
+inline double rect_square_distance(const Pose& pose, double hx, double hy, Vec2 centre, double h) {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  Vec2 rect[4], square[4];
+  for (int k = 0; k < 4; ++k) {
+    const double u = (k == 0 || k == 3) ? hx : -hx, v = k < 2 ? hy : -hy;
+    rect[k] = {pose.x + c * u - s * v, pose.y + s * u + c * v};
+    square[k] = {centre.x + ((k == 0 || k == 3) ? h : -h), centre.y + (k < 2 ? h : -h)};
+  }
+  const Vec2 axes[4] = {{1.0, 0.0}, {0.0, 1.0}, {c, s}, {-s, c}};
+  bool separated = false;
+  for (const Vec2& a : axes) {
+    double rlo = std::numeric_limits<double>::infinity(), rhi = -rlo, slo = rlo, shi = -rlo;
+    for (int k = 0; k < 4; ++k) {
+      const double pr = rect[k].x * a.x + rect[k].y * a.y, ps = square[k].x * a.x + square[k].y * a.y;
+      rlo = std::min(rlo, pr);
+      rhi = std::max(rhi, pr);
+      slo = std::min(slo, ps);
+      shi = std::max(shi, ps);
+    }
+    if (rhi < slo || shi < rlo) separated = true;
+  }
+  if (!separated) return 0.0;
+  // Disjoint convex polygons: the distance is attained at a vertex of one of them.
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 4; ++k) {
+    const Vec2 q = into_frame(pose, square[k]);
+    best = std::min(best, std::hypot(std::max(std::abs(q.x) - hx, 0.0), std::max(std::abs(q.y) - hy, 0.0)));
+    best = std::min(best, std::hypot(std::max(std::abs(rect[k].x - centre.x) - h, 0.0),
+                                     std::max(std::abs(rect[k].y - centre.y) - h, 0.0)));
+  }
+  return best;
+}
+
+/// Distance from the footprint rectangle (half sides hx, hy) at robot-frame `pose` to the
+/// nearest blocking cell, the outside of the grid counting as blocking; `reach` if none is nearer.
+inline double footprint_gap(const OccupancyMap& map, const std::vector<std::uint8_t>& blocking, const Pose& pose,
+                            double hx, double hy, double reach) {
+  const int n = map.cells_per_side();
+  const double res = map.params().resolution, o = map.origin();
+  const double extent = std::hypot(hx, hy) + reach + res;
+  const int x0 = static_cast<int>(std::floor((pose.x - extent - o) / res));
+  const int x1 = static_cast<int>(std::floor((pose.x + extent - o) / res));
+  const int y0 = static_cast<int>(std::floor((pose.y - extent - o) / res));
+  const int y1 = static_cast<int>(std::floor((pose.y + extent - o) / res));
+  double best = reach;
+  for (int iy = y0; iy <= y1; ++iy) {
+    for (int ix = x0; ix <= x1; ++ix) {
+      const bool outside = ix < 0 || iy < 0 || ix >= n || iy >= n;
+      if (!outside &&
+          !blocking[static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix)])
+        continue;
+      best = std::min(best, rect_square_distance(pose, hx, hy, cell_centre(map, ix, iy), 0.5 * res));
+    }
+  }
+  return best;
+}
+
+}  // namespace forceguide::testing
