@@ -94,6 +94,7 @@ void Controller::safe_stop(std::uint32_t faults) {
   // Hold the wheels where they were commanded, stop them, and forget the virtual velocity so
   // that the platform restarts from rest, as it really is, on the next good frame.
   motion_assistance_.reset();
+  motion_control_.halt();
   command_.faults = faults;
   command_.status = kStatusNone;
   command_.twist = {};
@@ -251,7 +252,10 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
 
   const Mode previous_mode = c.mode;
   c.mode = open_loop != nullptr ? open_loop_mode : mode_selector_.step(wrench, standstill, dt);
-  if (c.mode != previous_mode) motion_assistance_.reset();
+  if (c.mode != previous_mode) {  // at a standstill (fig. 4.7): the wheels reconfigure first
+    motion_assistance_.reset();
+    motion_control_.halt();
+  }
   const double held_speed = motion_assistance_.speed(), held_yaw_rate = motion_assistance_.yaw_rate();
   c.user_twist = open_loop != nullptr ? *open_loop : motion_assistance_.step(c.mode, wrench, dt);
   if (motion_assistance_.saturated() && open_loop == nullptr) c.status |= kStatusSaturated;

@@ -10,6 +10,7 @@ void ModeSelectorParams::validate() const {
   detail::require_positive(c_tf, "ModeSelectorParams.c_tf");
   detail::require_positive(c_tt, "ModeSelectorParams.c_tt");
   detail::require_positive(c_in, "ModeSelectorParams.c_in");
+  detail::require_non_negative(c_dwell, "ModeSelectorParams.c_dwell");
 }
 
 ModeSelector::ModeSelector(const ModeSelectorParams& params) : params_(params) { params_.validate(); }
@@ -17,6 +18,7 @@ ModeSelector::ModeSelector(const ModeSelectorParams& params) : params_(params) {
 void ModeSelector::reset() {
   mode_ = Mode::kRotation;
   inactive_time_ = 0.0;
+  pushed_time_ = 0.0;
 }
 
 Mode ModeSelector::step(const Wrench& wrench, bool standstill, double dt) {
@@ -24,9 +26,10 @@ Mode ModeSelector::step(const Wrench& wrench, bool standstill, double dt) {
   const bool pushed = force > params_.c_tf;
   const bool perceived = pushed || std::abs(wrench.tz) > params_.c_tt;
   inactive_time_ = perceived ? 0.0 : inactive_time_ + dt;  // the thesis's counter c_in
+  pushed_time_ = pushed ? pushed_time_ + dt : 0.0;
 
   if (!standstill) return mode_;  // fig. 4.7: the wheels re-orient only at rest
-  if (mode_ == Mode::kRotation && pushed) {
+  if (mode_ == Mode::kRotation && pushed && pushed_time_ >= params_.c_dwell - 1e-12) {
     mode_ = std::abs(wrench.fx) >= std::abs(wrench.fy) ? Mode::kForward : Mode::kLateral;
   } else if (mode_ != Mode::kRotation && inactive_time_ >= params_.c_in) {
     mode_ = Mode::kRotation;

@@ -57,7 +57,7 @@ MotionControl::MotionControl(const Geometry& geometry, const KinematicsParams& k
 void MotionControl::reset(const WheelArray& steer, const Icr& rest) {
   icr_ = rest;
   icr_.eta = 0.0;
-  eta_ = 0.0;
+  eta_ = eta_inner_ = 0.0;
   icr_speed_ = 0.0;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     bool flipped = false;  // a measured angle outside the range is brought back into it
@@ -94,10 +94,19 @@ bool MotionControl::follow(const Icr& h, WheelArray& steer, double dt) const {
   return true;
 }
 
-double MotionControl::smooth(double eta, double target, double dt) const {
-  const double tau = params_.speed_time_constant;
-  if (tau <= 0.0) return target;
-  return eta - std::expm1(-dt / tau) * (target - eta);
+void MotionControl::halt() {
+  eta_ = eta_inner_ = 0.0;
+  icr_speed_ = 0.0;
+}
+
+double MotionControl::smooth(double eta, double target, double dt) {
+  // Two first-order lags of tau / 2 in cascade (critically damped): the acceleration stays
+  // continuous, so a sudden change of target does not ring the chassis on its DEA springs
+  // (~16 Hz), which the torques would read as a push.
+  const double tau = 0.5 * params_.speed_time_constant;
+  if (tau <= 0.0) return eta_inner_ = target;
+  eta_inner_ -= std::expm1(-dt / tau) * (target - eta_inner_);
+  return eta - std::expm1(-dt / tau) * (eta_inner_ - eta);
 }
 
 void MotionControl::start_reconfiguring(const Icr& to, const WheelArray& measured, double dt) {
@@ -126,7 +135,7 @@ void MotionControl::reconfigure(const Icr& rest, const WheelArray& measured, dou
         std::abs(angle_difference(measured[i], target[i])) > params_.aligned)
       there = false;
   }
-  eta_ = 0.0;
+  eta_ = eta_inner_ = 0.0;
   icr_speed_ = 0.0;
   if (there) {
     steer_ = target;
@@ -160,6 +169,7 @@ void MotionControl::run(const Icr& target, double eta_target, double dt) {
   if (blocked) {
     const double brake = p.decel * dt;
     eta_ = std::abs(eta_) <= brake ? 0.0 : eta_ - std::copysign(brake, eta_);
+    eta_inner_ = eta_;
   } else {
     eta_ = smooth(eta_, eta_target, dt);
   }
@@ -197,13 +207,13 @@ const MotionControlOutput& MotionControl::step(const Twist& target, const Icr& r
     }
     // From rest toward a distant ICR: turn the wheels first (slewing while moving would drive
     // along every ICR in between).
-    if (eta_ == 0.0 && standstill && icr_angle(icr_, goal) > params_.start_slew) {
+    if (std::abs(eta_) < kStopped && standstill && icr_angle(icr_, goal) > params_.start_slew) {
       start_reconfiguring(goal, measured, dt);
     } else {
       run(goal, eta_goal, dt);
       // Held at the edge of the wheels' range with the target out of reach: at rest, the
       // wheels reconfigure for it (the motion waits, as after a mode change).
-      if (icr_speed_ == 0.0 && eta_ == 0.0 && standstill && icr_angle(icr_, goal) > 1e-6)
+      if (icr_speed_ == 0.0 && std::abs(eta_) < kStopped && standstill && icr_angle(icr_, goal) > 1e-6)
         start_reconfiguring(goal, measured, dt);
     }
   }

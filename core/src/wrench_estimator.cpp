@@ -22,11 +22,13 @@ void WrenchEstimatorParams::validate() const {
   detail::require_positive(prior_force, "WrenchEstimatorParams.prior_force");
   detail::require_positive(prior_torque, "WrenchEstimatorParams.prior_torque");
   detail::require_in_open_interval(min_resolution, 0.0, 1.0, "WrenchEstimatorParams.min_resolution");
+
 }
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kStaticsTolerance = 2e-3;  // [rad] G is recomputed when a wheel turned more
 
 // A symmetric 3x3 matrix, inverted by its adjugate (positive definite here: no pivoting needed).
 struct Sym3 {
@@ -82,18 +84,33 @@ double lag_step(double x, double target, double tau, double dt) {
 
 }  // namespace
 
-Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, double rho) {
+namespace {
+struct ContactRows {
+  double a[kNumWheels][3];
+  double l[kNumWheels][3];
+};
+
+ContactRows rows_of(const Geometry& geometry, const WheelArray& steer_angle) {
+  ContactRows rows;
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    contact_rows(geometry.wheels[i], steer_angle[i], rows.a[i], rows.l[i]);
+  return rows;
+}
+
+// G for the rows, with wheel i's lateral stiffness rho * lateral[i].
+Statics statics_of(const ContactRows& rows, double rho, const WheelArray& lateral) {
   // Quasi-statics of the chassis on four contacts of stiffness k (rolling) and rho k (axle):
   // a small displacement d (in twist coordinates) moves contact i by a_i.d along u_i and l_i.d
   // along n_i, the ground answers -k (a_i.d) and -rho k (l_i.d), and equilibrium with the
   // applied wrench w is S d = w / k, S = A^T A + rho L^T L. The rolling forces are
   // f = -k A d = -A S^-1 w = G w (k cancels).
-  double a[kNumWheels][3], l[kNumWheels][3];
+  const auto& a = rows.a;
+  const auto& l = rows.l;
   Sym3 s;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    contact_rows(geometry.wheels[i], steer_angle[i], a[i], l[i]);
+    const double k = rho * lateral[i];
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) s.m[r][c] += a[i][r] * a[i][c] + rho * l[i][r] * l[i][c];
+      for (int c = 0; c < 3; ++c) s.m[r][c] += a[i][r] * a[i][c] + k * l[i][r] * l[i][c];
   }
   Statics out;
   Sym3 inv;
@@ -107,6 +124,11 @@ Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, 
     for (int c = 0; c < 3; ++c)
       out.g[i][c] = -(a[i][0] * inv.m[0][c] + a[i][1] * inv.m[1][c] + a[i][2] * inv.m[2][c]);
   return out;
+}
+}  // namespace
+
+Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, double rho) {
+  return statics_of(rows_of(geometry, steer_angle), rho, WheelArray{1.0, 1.0, 1.0, 1.0});
 }
 
 Wrench wrench_from_steer_torques(const Geometry& geometry, const WheelArray& steer_torque,
@@ -149,6 +171,7 @@ void WrenchEstimator::reset() {
   twist_model_ = {};
   accel_raw_ = {};
   started_ = false;
+  has_statics_ = false;
   estimate_ = {};
 }
 
@@ -195,49 +218,74 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
   started_ = true;
 }
 
-void WrenchEstimator::solve_statics(const Statics& st) {
+void WrenchEstimator::update_statics(const WheelArray& steer_angle) {
+  // G and everything derived from it depend on the steering angles only: recomputed when a
+  // wheel has turned by more than kStaticsTolerance (G changes by ~1e-3 relative per mrad).
+  if (has_statics_) {
+    double turned = 0.0;
+    for (std::size_t i = 0; i < kNumWheels; ++i)
+      turned = std::max(turned, std::abs(steer_angle[i] - statics_steer_[i]));
+    if (turned <= kStaticsTolerance) return;
+  }
+  has_statics_ = true;
+  statics_steer_ = steer_angle;
+  const WrenchEstimatorParams& p = params_;
+  const ContactRows rows = rows_of(geometry_, steer_angle);
+  statics_ = statics_of(rows, p.rho, WheelArray{1.0, 1.0, 1.0, 1.0});
+  const Statics& st = statics_;
   // Bayesian least squares of f = G w + noise (noise std force_noise per wheel) with the prior
   // w ~ N(0, diag(prior_force^2, prior_force^2, prior_torque^2)): posterior covariance
-  // P = (G^T G / s^2 + Lambda^-1)^-1 and mean P G^T f / s^2. A direction the rolling forces
-  // do not see keeps its prior variance (resolution 0) and its mean shrinks to 0.
-  const WrenchEstimatorParams& p = params_;
+  // P = (G^T G / s^2 + Lambda^-1)^-1 and mean E f, E = P G^T / s^2. A direction the rolling
+  // forces do not see keeps its prior variance (resolution 0) and its mean shrinks to 0.
   const double noise2 = p.force_noise * p.force_noise;
   const double prior[3] = {p.prior_force * p.prior_force, p.prior_force * p.prior_force,
                            p.prior_torque * p.prior_torque};
   Sym3 info;
-  double gf[3] = {};
   for (std::size_t i = 0; i < kNumWheels; ++i)
-    for (int r = 0; r < 3; ++r) {
-      gf[r] += st.g[i][r] * estimate_.rolling_force[i] / noise2;
+    for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) info.m[r][c] += st.g[i][r] * st.g[i][c] / noise2;
-    }
   for (int r = 0; r < 3; ++r) info.m[r][r] += 1.0 / prior[r];
   Sym3 cov;
   if (!info.invert(cov)) {  // cannot happen with a positive prior; stay silent rather than guess
-    estimate_.wrench = {};
-    estimate_.std = {std::sqrt(prior[0]), std::sqrt(prior[1]), std::sqrt(prior[2])};
-    estimate_.resolution = {};
-    estimate_.observable = kAxisNone;
+    for (int r = 0; r < 3; ++r) {
+      for (std::size_t i = 0; i < kNumWheels; ++i) gain_[r][i] = 0.0;
+      std_[r] = std::sqrt(prior[r]);
+      resolution_[r] = 0.0;
+    }
     return;
   }
+  for (int r = 0; r < 3; ++r) {
+    for (std::size_t i = 0; i < kNumWheels; ++i)
+      gain_[r][i] = (cov.m[r][0] * st.g[i][0] + cov.m[r][1] * st.g[i][1] + cov.m[r][2] * st.g[i][2]) / noise2;
+    std_[r] = std::sqrt(cov.m[r][r]);
+    resolution_[r] = 1.0 - cov.m[r][r] / prior[r];
+  }
+}
+
+void WrenchEstimator::solve_statics() {
+  const WrenchEstimatorParams& p = params_;
+  const Statics& st = statics_;
   double w[3];
-  for (int r = 0; r < 3; ++r) w[r] = cov.m[r][0] * gf[0] + cov.m[r][1] * gf[1] + cov.m[r][2] * gf[2];
+  for (int r = 0; r < 3; ++r) {
+    w[r] = 0.0;
+    for (std::size_t i = 0; i < kNumWheels; ++i) w[r] += gain_[r][i] * estimate_.rolling_force[i];
+  }
   double misfit = 0.0;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const double e = estimate_.rolling_force[i] - (st.g[i][0] * w[0] + st.g[i][1] * w[1] + st.g[i][2] * w[2]);
     misfit += e * e;
   }
   estimate_.residual = std::sqrt(misfit / kNumWheels);
-  double resolution[3];
   std::uint32_t seen = kAxisNone;
+  double reported[3];
   for (int r = 0; r < 3; ++r) {
-    resolution[r] = 1.0 - cov.m[r][r] / prior[r];
-    if (resolution[r] >= p.min_resolution) seen |= 1u << r;
-    else w[r] = 0.0;  // unknown, never a guess
+    const bool ok = resolution_[r] >= p.min_resolution;
+    if (ok) seen |= 1u << r;
+    reported[r] = ok ? w[r] : 0.0;  // unknown, never a guess
   }
-  estimate_.wrench = {w[0], w[1], w[2]};
-  estimate_.std = {std::sqrt(cov.m[0][0]), std::sqrt(cov.m[1][1]), std::sqrt(cov.m[2][2])};
-  estimate_.resolution = {resolution[0], resolution[1], resolution[2]};
+  estimate_.wrench = {reported[0], reported[1], reported[2]};
+  estimate_.std = {std_[0], std_[1], std_[2]};
+  estimate_.resolution = {resolution_[0], resolution_[1], resolution_[2]};
   estimate_.observable = seen;
 }
 
@@ -277,7 +325,8 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
   estimate_.accel = {a.vx - v.wz * v.vy, a.vy + v.wz * v.vx, a.wz};
   const double inertia[3] = {mass_ * estimate_.accel.vx, mass_ * estimate_.accel.vy,
                              params_.j_acc * estimate_.accel.wz};
-  const Statics st = statics_matrix(geometry_, frame.steer_angle, params_.rho);
+  update_statics(frame.steer_angle);
+  const Statics& st = statics_;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
     double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
@@ -294,7 +343,7 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
     estimate_.torque_net[i] = net;
     estimate_.rolling_force[i] = rolling_force_from_torque(wheel, net);
   }
-  solve_statics(st);
+  solve_statics();
   return estimate_;
 }
 

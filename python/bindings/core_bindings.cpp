@@ -329,12 +329,14 @@ void bind_params(nb::module_& m) {
       .def_rw("prior_force", &fg::WrenchEstimatorParams::prior_force)
       .def_rw("prior_torque", &fg::WrenchEstimatorParams::prior_torque)
       .def_rw("min_resolution", &fg::WrenchEstimatorParams::min_resolution)
+
       .def("validate", &fg::WrenchEstimatorParams::validate);
   nb::class_<fg::ModeSelectorParams>(m, "ModeSelectorParams")
       .def(nb::init<>())
       .def_rw("c_tf", &fg::ModeSelectorParams::c_tf)
       .def_rw("c_tt", &fg::ModeSelectorParams::c_tt)
       .def_rw("c_in", &fg::ModeSelectorParams::c_in)
+      .def_rw("c_dwell", &fg::ModeSelectorParams::c_dwell)
       .def("validate", &fg::ModeSelectorParams::validate);
   nb::class_<fg::MotionAssistanceParams>(m, "MotionAssistanceParams")
       .def(nb::init<>())

@@ -314,6 +314,9 @@ SCHEMA: tuple[Param, ...] = (
        check=positive),
     _p("mode_selector", "c_in", 2.0, "s", "chosen",
        "C_in: inactivity period before returning to Mode 3", check=positive),
+    _p("mode_selector", "c_dwell", 0.08, "s", "chosen",
+       "from Mode 3 the force stays above C_tf this long before its direction picks the mode (at "
+       "a push's onset the four torques cross the dead zone one by one)", check=non_negative),
     # motion_assistance
     _p("motion_assistance", "m_ttf", 10.0, "kg", _T42, "M_TTF: virtual mass (eq. 4.18)",
        check=positive),

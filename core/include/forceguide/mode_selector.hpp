@@ -11,6 +11,10 @@ struct ModeSelectorParams {
   double c_tt = 0.4;  ///< torque below which no torque is "perceived" for inactivity [N m]
                       ///< (thesis: not given; about C_tf times L_diag).
   double c_in = 2.0;  ///< C_in: inactivity period before returning to Mode 3 [s] (not given).
+  /// From Mode 3 the force must stay above C_tf this long before its direction picks the mode
+  /// [s] (not given): at a push's onset the four torques cross the dead zone (eq. 4.4) one by
+  /// one, and the first ticks' direction is the order they crossed in, not the push's.
+  double c_dwell = 0.08;
 
   void validate() const;
 };
@@ -19,7 +23,7 @@ class ModeSelector {
  public:
   explicit ModeSelector(const ModeSelectorParams& params);
 
-  /// Starts in Mode 3. From Mode 3, a force above C_tf selects Mode 1 (|fx| >= |fy|) or Mode 2;
+  /// Starts in Mode 3. From Mode 3, a force above C_tf for c_dwell selects Mode 1 (|fx| >= |fy|) or Mode 2;
   /// after C_in seconds without a perceived force or torque the machine returns to Mode 3.
   /// Every change waits for `standstill` (the wheels must stop to re-orient).
   Mode step(const Wrench& wrench, bool standstill, double dt);
@@ -33,6 +37,7 @@ class ModeSelector {
   ModeSelectorParams params_;
   Mode mode_ = Mode::kRotation;
   double inactive_time_ = 0.0;
+  double pushed_time_ = 0.0;  ///< how long the force has been above C_tf [s]
 };
 
 }  // namespace forceguide

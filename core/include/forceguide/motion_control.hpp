@@ -25,7 +25,7 @@ struct MotionControlParams {
   double steer_rate = 1.5;      ///< max rate of a steering set point [rad/s]: below the DEA's 2 rad/s.
   double steer_accel = 5.0;     ///< max acceleration of a reconfiguring set point [rad/s^2] (DEA: 10).
   double decel = 1.0;           ///< braking when the ICR cannot follow the target [m/s^2 at P].
-  /// The speed along the ICR follows the target's through this first-order lag [s]: the
+  /// The speed along the ICR follows the target's through two lags of half this in cascade [s]: the
   /// motion controller's set-point smoothing, which the admittance loop needs to be stable
   /// (docs/physics.md). It acts on the speed before the ICR gives the wheels their set points,
   /// so the smoothed set points stay kinematically consistent (a lag on each wheel's own set
@@ -54,6 +54,9 @@ class MotionControl {
 
   /// Starts from the wheels where they are, with the ICR of `rest` and no motion.
   void reset(const WheelArray& steer, const Icr& rest);
+  /// The platform has stopped for a new configuration (a mode change, a safe stop): no speed
+  /// is left along the ICR, and the next target is reached through a reconfiguration at rest.
+  void halt();
   /// One tick toward the twist `target` (the safe twist); `rest`: the ICR the wheels hold when
   /// the target is zero (the mode's rest configuration); `standstill`: the platform is at rest
   /// (the wheels may then reconfigure); `measured`: the wheels' angles (a reconfiguration ends
@@ -75,7 +78,7 @@ class MotionControl {
   void start_reconfiguring(const Icr& to, const WheelArray& measured, double dt);
   void run(const Icr& target, double eta_target, double dt);
   void output();
-  double smooth(double eta, double target, double dt) const;
+  double smooth(double eta, double target, double dt);
 
   Geometry geometry_;
   KinematicsParams kinematics_;
@@ -83,6 +86,7 @@ class MotionControl {
   // State.
   Icr icr_{};              ///< unit vector; eta signed (negative: the twist of -icr)
   double eta_ = 0.0;
+  double eta_inner_ = 0.0; ///< the first of the two smoothing lags
   double icr_speed_ = 0.0; ///< angular speed of the ICR's slew [rad/s]
   WheelArray steer_{};     ///< set points
   WheelArray steer_rate_{};  ///< their rates over the last tick [rad/s]

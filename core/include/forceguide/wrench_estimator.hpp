@@ -128,7 +128,8 @@ class WrenchEstimator {
  private:
   void advance_models(const Frame* frame, const WheelCommand& executing, const Twist& twist,
                       const Twist* odometry, double dt);
-  void solve_statics(const Statics& statics);
+  void update_statics(const WheelArray& steer_angle);
+  void solve_statics();
   Twist odometry_of(const Frame& frame) const;
 
   Geometry geometry_;
@@ -143,6 +144,11 @@ class WrenchEstimator {
   Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
   Twist accel_raw_{};               ///< its rate of change over the last step
   bool started_ = false;
+  bool has_statics_ = false;        ///< the statics below are those of statics_steer_
+  WheelArray statics_steer_{};
+  Statics statics_{};
+  double gain_[3][kNumWheels] = {};  ///< E: the estimate is E f
+  double std_[3] = {}, resolution_[3] = {};
   WrenchEstimate estimate_{};
 };
 

@@ -319,7 +319,7 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
         files["figure"] = "grid.png"
     summary["files"] = files
     write_json(out / "summary.json", summary)
-    return ScenarioResult(out, summary, _text(summary))
+    return ScenarioResult(NAME, summary, _text(summary).splitlines(), out)
 
 
 def _fmt(x, pct=True):

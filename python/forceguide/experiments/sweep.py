@@ -349,14 +349,17 @@ def run_trial(trial: Mapping[str, Any]) -> dict[str, Any]:
     return row
 
 
-def _nrmse(log, column: int) -> float:
-    """NRMSE of the estimate while the person pushes (where the true wrench is not zero)."""
+def _nrmse(log, column: int, raw: bool = False) -> float:
+    """NRMSE, while the person pushes (where the true wrench is not zero), of the wrench the
+    controller acted on (Command.wrench: the estimate, the last consistent one while the wheels
+    are not kinematically consistent), or with ``raw`` of the estimator's own output."""
     from .metrics import nrmse
 
     pushing = np.any(log.wrench_true != 0.0, axis=1)
     if pushing.sum() < 10:
         return math.nan
-    return float(nrmse(log.wrench_est[pushing, column], log.wrench_true[pushing, column]))
+    estimate = log.wrench_est if raw or log.wrench_used is None else log.wrench_used
+    return float(nrmse(estimate[pushing, column], log.wrench_true[pushing, column]))
 
 
 def _corridor(trial) -> dict[str, float]:

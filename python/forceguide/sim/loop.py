@@ -68,6 +68,7 @@ _COLS = (
     "shared",                             # SharedControl's SHARED_* flags
     "goal_rho", "goal_gamma",             # PushIntent's goal (nan: the Command has none)
     "observable",                         # WrenchEstimate.observable: AXIS_* bits reported
+    "fx_used", "fy_used", "tz_used",      # Command.wrench: the wrench the tick acted on
 )
 _WHEEL_COLS = ("steer_torque", "steer_angle", "wheel_speed", "cmd_steer", "cmd_wheel_speed")
 
@@ -100,6 +101,10 @@ class SimLog:
     goal: np.ndarray | None = None    #: (N, 2) PushIntent's goal rho [m], gamma [rad] (nan: none)
     #: (N,) uint8 AXIS_FX | AXIS_FY | AXIS_TZ bits: the estimate's components reported observable
     observable: np.ndarray | None = None
+    #: (N, 3) Command.wrench: the wrench the tick acted on (the estimate, or the last consistent
+    #: one while the wheels are not kinematically consistent; the true one with wrench_source
+    #: "truth")
+    wrench_used: np.ndarray | None = None
     #: (M, n, n) uint8 the controller's occupancy grid right after each scan's on_scan hook
     #: ([iy, ix], 0 unknown, 1 free, 2 occupied; see meta["map"]), if kept
     maps: np.ndarray | None = None
@@ -299,7 +304,7 @@ class SimLoop:
                     steer_view, speed_view = wc.steer_angle, wc.wheel_speed
                     estimate = cmd.estimate
                     est, tw, ut, od = estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
-                    goal = cmd.goal
+                    goal, used = cmd.goal, cmd.wrench
                 else:
                     last_cmd = None
             if last_cmd is None:
@@ -308,6 +313,7 @@ class SimLoop:
                 estimate = cmd.estimate
                 est, tw, ut, od = estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
                 goal = getattr(cmd, "goal", no_goal)
+                used = getattr(cmd, "wrench", est)
                 shared = getattr(cmd, "shared", 0)
             else:
                 shared = cmd.shared
@@ -325,7 +331,7 @@ class SimLoop:
                      *wt, est.fx, est.fy, est.tz, int(cmd.mode),
                      tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
                      cmd.status, cmd.faults, collided, shared, goal.rho, goal.gamma,
-                     getattr(estimate, "observable", 7),
+                     getattr(estimate, "observable", 7), used.fx, used.fy, used.tz,
                      *torque, *angle, *speed, *cmd_steer, *cmd_speed)
             # 6. physics
             if inline_step:
@@ -356,7 +362,7 @@ class SimLoop:
             status=rows[:, 23].astype(np.uint32), faults=rows[:, 24].astype(np.uint32),
             collision=rows[:, 25].astype(bool),
             shared=rows[:, 26].astype(np.uint32), goal=rows[:, 27:29].copy(),
-            observable=rows[:, 29].astype(np.uint8),
+            observable=rows[:, 29].astype(np.uint8), wrench_used=rows[:, 30:33].copy(),
             steer_torque=wheels[0].copy(), steer_angle=wheels[1].copy(),
             wheel_speed=wheels[2].copy(), cmd_steer=wheels[3].copy(),
             cmd_wheel_speed=wheels[4].copy(),
