@@ -57,7 +57,7 @@ def test_reset_to_starts_in_steady_state():
 
 
 def test_estimator_filters_each_wheel_like_lfilter(geometry):
-    """Eq. 4.2 per wheel, and the wheel acceleration: finite difference then low-pass."""
+    """Eq. 4.2 per wheel: the Chebyshev low-pass, exactly as scipy's lfilter."""
     params = fg.WrenchEstimatorParams()
     estimator = fg.WrenchEstimator(geometry, params)
     rng = np.random.default_rng(3)
@@ -66,16 +66,28 @@ def test_estimator_filters_each_wheel_like_lfilter(geometry):
     speed = np.cumsum(rng.normal(size=(n, 4)), axis=0) * 0.01
     angle = np.zeros(4)
     filtered = np.empty((n, 4))
-    accel = np.empty((n, 4))
     for k in range(n):
         e = estimator.step(torque[k], angle, speed[k], dt)
         filtered[k] = e.torque_filtered
-        accel[k] = e.wheel_accel
     b, a = scipy_cheby1(params.torque_cutoff, params.torque_ripple_db, True)
     np.testing.assert_allclose(filtered, signal.lfilter(b, a, torque, axis=0), atol=1e-9)
-    raw_accel = np.vstack([np.zeros((1, 4)), np.diff(speed, axis=0) / dt])
-    b, a = scipy_cheby1(params.accel_cutoff, params.accel_ripple_db, True)
-    np.testing.assert_allclose(accel, signal.lfilter(b, a, raw_accel, axis=0), atol=1e-9)
+
+
+def test_chassis_acceleration_of_a_commanded_turn(geometry):
+    """Eq. 4.3's acceleration comes from the commanded motion: a speed ramp at a in a steady
+    turn at w gives, once the filters settle, a_x = a (tangential) and a_y = w v (centripetal,
+    in the rotating robot frame)."""
+    estimator = fg.WrenchEstimator(geometry, fg.WrenchEstimatorParams())
+    dt, accel, w = 1e-3, 0.4, 0.5
+    wheels = fg.WheelCommand()
+    e = None
+    for k in range(3000):
+        twist = fg.Twist(vx=accel * k * dt, vy=0.0, wz=w)
+        e = estimator.step_with_command(np.zeros(4), np.zeros(4), np.zeros(4), wheels, twist, twist, dt)
+    v = accel * 2999 * dt
+    assert e.accel.vx == pytest.approx(accel, rel=1e-3)
+    assert e.accel.vy == pytest.approx(w * v, rel=1e-2)  # the model lags the command by ~5 ms
+    assert e.accel.wz == pytest.approx(0.0, abs=1e-9)
 
 
 def test_chebyshev_delay_at_the_thesis_cutoff_is_about_six_samples():

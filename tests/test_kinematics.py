@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -85,7 +86,8 @@ def test_wheel_flips_instead_of_leaving_its_range():
 def test_default_orientations(geometry):
     sup = fg.Supervisor(geometry, fg.SupervisorParams())
     np.testing.assert_allclose(sup.default_steer(fg.Mode.FORWARD), 0.0)
-    np.testing.assert_allclose(np.abs(sup.default_steer(fg.Mode.LATERAL)), np.pi / 2)
+    # Mode 2: sideways less the margin that keeps the wheels off the hinge's end (90 deg)
+    np.testing.assert_allclose(sup.default_steer(fg.Mode.LATERAL), np.pi / 2 - sup.params.mode2_margin)
     beta = sup.default_steer(fg.Mode.ROTATION)
     axes = np.array([[w.axis_x, w.axis_y] for w in geometry.wheels])
     u = np.stack([np.cos(beta), np.sin(beta)], axis=1)
@@ -98,6 +100,9 @@ def test_supervisor_keeps_the_icr_on_the_mode_line(geometry):
     m1 = sup.constrain(fg.Mode.FORWARD, fg.Twist(0.4, 0.3, 2.0))
     assert m1.vy == 0 and abs(m1.wz) == 0.4 / p.mode1_min_turn_radius
     m2 = sup.constrain(fg.Mode.LATERAL, fg.Twist(0.4, -0.3, 0.1))
-    assert (m2.vx, m2.vy, m2.wz) == (0.0, -0.3, 0.1)
+    axis = np.pi / 2 - p.mode2_margin  # Mode 2 moves along its wheels' direction
+    speed = 0.4 * np.cos(axis) - 0.3 * np.sin(axis)
+    assert (m2.vx, m2.vy) == pytest.approx((speed * np.cos(axis), speed * np.sin(axis)), abs=1e-12)
+    assert m2.wz == pytest.approx(min(0.1, abs(speed) / p.mode2_min_turn_radius))
     m3 = sup.constrain(fg.Mode.ROTATION, fg.Twist(0.4, 0.3, 0.2))
     assert (m3.vx, m3.vy, m3.wz) == (0.0, 0.0, 0.2)

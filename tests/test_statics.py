@@ -144,5 +144,9 @@ def test_inertial_compensation_cancels_self_acceleration(geometry):
     assert abs(compensated.fx) < 1e-6 and abs(compensated.tz) < 1e-6
     uncompensated = final(0.0)
     arm = geometry.wheels[0].arm
-    # -sum f_i with f_i = C_acc*accel/arm: the platform's own inertia read as a backward push.
-    assert uncompensated.fx == pytest.approx(-4 * params.c_acc * accel / arm, rel=1e-6)
+    # -sum f_i with f_i = C_acc*accel/arm: the platform's own inertia read as a backward push,
+    # less the Bayesian estimate's shrinkage toward its prior: with parallel wheels fx puts a
+    # quarter on each wheel, ||G e_x||^2 = 1/4, and the estimate is s2 / (s2 + sigma^2 / prior^2).
+    s2 = 0.25
+    shrink = s2 / (s2 + (params.force_noise / params.prior_force) ** 2)
+    assert uncompensated.fx == pytest.approx(-4 * params.c_acc * accel / arm * shrink, rel=1e-6)

@@ -170,6 +170,11 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external) {
     safe_stop(in.faults);
     c.fault_wheels = in.wheels;
     was_latched_ = true;
+    // Stopped: the steering holds where the wheels are, so that a wheel which did not follow
+    // its set point is not fought, and the model of the commanded steering meets the
+    // measurement again (the latch can then clear); motion restarts from there, from rest.
+    motion_control_.reset(frame.steer_angle, supervisor_.rest_icr(c.mode));
+    c.wheels.steer_angle = motion_control_.last().wheels.steer_angle;
     return false;
   }
   if (was_latched_) {  // healthy again: restart from rest, as after a silence

@@ -146,7 +146,7 @@ void expect_same_command(const Command& a, const Command& b, const std::string& 
   EXPECT_EQ(a.goal.path_size, b.goal.path_size) << what;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     EXPECT_EQ(a.estimate.torque_filtered[i], b.estimate.torque_filtered[i]) << what;
-    EXPECT_EQ(a.estimate.wheel_accel[i], b.estimate.wheel_accel[i]) << what;
+    EXPECT_EQ(a.estimate.inertial_force[i], b.estimate.inertial_force[i]) << what;
     EXPECT_EQ(a.wheels.steer_angle[i], b.wheels.steer_angle[i]) << what;
     EXPECT_EQ(a.wheels.wheel_speed[i], b.wheels.wheel_speed[i]) << what;
   }

@@ -3,9 +3,15 @@
 //   contact   B_i = A_i + s_i a (-sin b_i, cos b_i)      (s_i = arm_side, a = arm)
 //   wheel i   tau_i + ((B_i - A_i) x F_gnd_i)_z = 0; with F_gnd_i = f_i u_i + l_i n_i only the
 //             rolling component has a moment: tau_i = s_i a f_i (n x u = -1).
-//   chassis   F_app = -sum f_i u_i,   T_app = -sum (B_i x f_i u_i)_z  (lateral forces ignored).
+//   chassis   F_app = -sum f_i u_i,   T_app = -sum (B_i x f_i u_i)_z  (lateral forces ignored:
+//             the thesis's statics, rho = 0; the compliance-aware G(beta, rho) the estimator
+//             now uses by default is tested against a brute-force solve in test_statics.cpp).
 // Test cases pick ground-truth rolling forces f_i, make the steering torques from the wheel
-// statics, and compare the estimate with the wrench from the chassis statics.
+// statics, and compare the estimate with the wrench from the chassis statics. The chassis-level
+// inertial compensation is checked against d'Alembert: a chassis of mass m = 4 C_acc / (r L_arm)
+// and yaw inertia J accelerating by a takes the wrench (m a, J wz_dot) from the ground, which
+// loads the contacts as an applied wrench -(m a, J wz_dot) would (rolling forces from the
+// brute-force compliance solve of test_support.hpp).
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
@@ -28,6 +34,8 @@ using forceguide::Wrench;
 using forceguide::WrenchEstimate;
 using forceguide::WrenchEstimator;
 using forceguide::WrenchEstimatorParams;
+using forceguide::Twist;
+using forceguide::WheelCommand;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kL = 0.2501;   // L_diag of AZIMUT-3
@@ -64,6 +72,33 @@ Frame frame_of(const WheelArray& tau, const WheelArray& beta, const WheelArray& 
 }
 
 using forceguide::testing::expect_invalid;
+
+// The thesis's estimator: rigid rolling-only statics (rho = 0) and a measurement far sharper
+// than the prior, so that the Bayesian estimate is the plain inverse w = -A^T f. By design the
+// defaults are now compliance-aware (rho = 2) with a prior that shrinks every estimate a little.
+WrenchEstimatorParams thesis_params() {
+  WrenchEstimatorParams p;
+  p.rho = 0.0;
+  p.force_noise = 1e-4;
+  return p;
+}
+
+// The rigid-body speed of each contact along its rolling direction, over r: the wheel speeds of
+// a platform moving with `t` on wheels at `beta` (hand kinematics).
+WheelArray wheel_speeds_for(const Geometry& g, const Twist& t, const WheelArray& beta) {
+  WheelArray speed{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const forceguide::Vec2 b = forceguide::testing::contact_by_hand(g.wheels[i], beta[i]);
+    const double vx = t.vx - t.wz * b.y, vy = t.vy + t.wz * b.x;
+    speed[i] = (vx * std::cos(beta[i]) + vy * std::sin(beta[i])) / g.wheel_radius;
+  }
+  return speed;
+}
+
+// The sensed mass of the estimator's documented model: C_acc = L_arm r m / 4 per wheel.
+double sensed_mass(const Geometry& g, const WrenchEstimatorParams& p) {
+  return 4.0 * p.c_acc / (g.wheel_radius * g.wheels[0].arm);
+}
 
 }  // namespace
 
@@ -231,7 +266,7 @@ TEST(WrenchStatics, OffCentrePushGivesForceAndTorque) {
 // settled estimate is the statics of that torque (the push of ForwardPushParallelWheels).
 TEST(WrenchEstimator, ConstantTorqueConvergesToInput) {
   const Geometry g = forceguide::azimut3_geometry();
-  WrenchEstimator est(g, WrenchEstimatorParams{});
+  WrenchEstimator est(g, thesis_params());  // changed by design: the thesis's statics asked for explicitly
   const double F = 12.0;
   const WheelArray tau{-kArm * F / 4, -kArm * F / 4, kArm * F / 4, kArm * F / 4};
   WrenchEstimate e;
@@ -268,7 +303,7 @@ TEST(WrenchEstimator, FilterDelaysStepsAndRejectsNoise) {
 // Eq. 4.4 is a dead zone, not a shift: |tau| < T_dz gives exactly 0; above, tau passes whole.
 TEST(WrenchEstimator, DeadZone) {
   const Geometry g = forceguide::azimut3_geometry();
-  WrenchEstimatorParams p;  // t_dz = 0.02 N m
+  const WrenchEstimatorParams p = thesis_params();  // changed by design: t_dz = 0.02 N m, thesis statics
   {
     WrenchEstimator est(g, p);
     WrenchEstimate e;
@@ -292,6 +327,9 @@ TEST(WrenchEstimator, DeadZone) {
 // s_i * C_acc * phi_ddot_i (C_acc lumps L_arm and the effective mass, so it carries the arm's
 // side exactly as the push does). With C_acc matching, a steady acceleration ramp reads as no
 // wrench once the filters settle; without compensation it reads as a large backward pull.
+// (Chassis-level now: the chassis accelerates at a = r phi_ddot along x, the sensed mass
+// m = 4 C_acc / (r L_arm) needs m a from the ground, shared equally by the parallel wheels:
+// m a / 4 = C_acc phi_ddot / L_arm on each, whatever rho: the same torque as the thesis's.)
 TEST(WrenchEstimator, InertialCompensationCancelsSelfAcceleration) {
   const Geometry g = forceguide::azimut3_geometry();
   const WrenchEstimatorParams p;  // c_acc = 5.87e-2
@@ -301,7 +339,7 @@ TEST(WrenchEstimator, InertialCompensationCancelsSelfAcceleration) {
   for (std::size_t i = 0; i < kNumWheels; ++i) tau[i] = kSide[i] * p.c_acc * alpha;
 
   WrenchEstimator est(g, p);
-  WrenchEstimatorParams no_comp = p;
+  WrenchEstimatorParams no_comp = thesis_params();
   no_comp.c_acc = 0.0;
   WrenchEstimator raw(g, no_comp);
   WrenchEstimate e, r;
@@ -311,8 +349,12 @@ TEST(WrenchEstimator, InertialCompensationCancelsSelfAcceleration) {
     e = est.step(frame_of(tau, kParallelX, speed), dt);
     r = raw.step(frame_of(tau, kParallelX, speed), dt);
   }
+  // changed by design: the acceleration is the chassis's at P (r phi_ddot), not each wheel's
+  EXPECT_NEAR(e.accel.vx, alpha * g.wheel_radius, 1e-6);
+  EXPECT_NEAR(e.accel.vy, 0.0, 1e-9);
+  EXPECT_NEAR(e.accel.wz, 0.0, 1e-9);
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    EXPECT_NEAR(e.wheel_accel[i], alpha, 1e-6) << i;
+    EXPECT_NEAR(e.inertial_force[i], p.c_acc * alpha / kArm, 1e-5) << i;
     EXPECT_EQ(e.torque_net[i], 0.0) << i;  // residual inside the dead zone
   }
   expect_wrench_near(e.wrench, {0, 0, 0}, 1e-9);
@@ -320,26 +362,80 @@ TEST(WrenchEstimator, InertialCompensationCancelsSelfAcceleration) {
   expect_wrench_near(r.wrench, {-4.0 * p.c_acc * alpha / kArm, 0.0, 0.0}, 1e-6);
 }
 
-// The same with a real push on top: the compensated estimate is the push alone (superposition
-// of the push statics and the inertial torques), on tangent wheels with unequal accelerations.
+// The yaw acceleration too (changed by design, was per-wheel accelerations on tangent wheels:
+// four independent wheel accelerations are no motion of a rigid chassis). Tangent wheels, the
+// platform spun up at a constant yaw acceleration with a push on top: the torques are those of
+// the push plus those of -(0, 0, J wz_dot) (d'Alembert), and the compensated estimate is the
+// push alone; uncompensated, the spin-up reads as a couple -J wz_dot.
 TEST(WrenchEstimator, InertialCompensationWithPush) {
   const Geometry g = forceguide::azimut3_geometry();
-  const WrenchEstimatorParams p;
-  const WheelArray alpha{4.0, -3.0, 6.0, -1.5};
+  WrenchEstimatorParams p;
+  p.force_noise = 1e-2;  // a measurement sharper than the prior: the estimate is the inverse of G
+  p.t_dz = 0.0;          // and no dead zone, so that the push's small rolling forces pass whole
+  const double yaw_accel = 1.5;  // rad/s^2
   const double dt = 1e-3;
-  const WheelArray f{-1.0, 2.0, -3.0, 0.5};  // ground-truth rolling forces of some push
-  const WheelArray push = torques_from_rolling(g, f);
-  WheelArray tau;
-  for (std::size_t i = 0; i < kNumWheels; ++i) tau[i] = push[i] + kSide[i] * p.c_acc * alpha[i];
-  WrenchEstimator est(g, p);
-  WrenchEstimate e;
+  const Wrench push{-2.0, 3.0, 0.7};
+  const WheelArray f_push = forceguide::testing::compliant_rolling_forces(g, kTangent, push, p.rho);
+  const WheelArray f_inertial =
+      forceguide::testing::compliant_rolling_forces(g, kTangent, {0.0, 0.0, -p.j_acc * yaw_accel}, p.rho);
+  WheelArray f_total;
+  for (std::size_t i = 0; i < kNumWheels; ++i) f_total[i] = f_push[i] + f_inertial[i];
+  const WheelArray tau = torques_from_rolling(g, f_total);
+  WrenchEstimatorParams no_comp = p;
+  no_comp.j_acc = 0.0;
+  WrenchEstimator est(g, p), raw(g, no_comp);
+  WrenchEstimate e, r;
   for (int n = 0; n < 1500; ++n) {
-    WheelArray speed;
-    for (std::size_t i = 0; i < kNumWheels; ++i) speed[i] = 1.0 + alpha[i] * dt * n;
-    e = est.step(frame_of(tau, kTangent, speed), dt);
+    const Twist spin{0.0, 0.0, yaw_accel * dt * n};
+    const Frame f = frame_of(tau, kTangent, wheel_speeds_for(g, spin, kTangent));
+    e = est.step(f, dt);
+    r = raw.step(f, dt);
   }
-  expect_wrench_near(e.wrench, wrench_from_rolling(g, f, kTangent), 1e-7);
-  for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(e.rolling_force[i], f[i], 1e-7);
+  EXPECT_NEAR(e.accel.wz, yaw_accel, 1e-6);
+  expect_wrench_near(e.wrench, push, 1e-4);
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    EXPECT_NEAR(e.rolling_force[i], f_push[i], 1e-6);
+    EXPECT_NEAR(e.inertial_force[i], f_inertial[i], 1e-6);
+  }
+  expect_wrench_near(r.wrench, {push.fx, push.fy, push.tz - p.j_acc * yaw_accel}, 1e-4);
+}
+
+// In a steady turn nothing speeds up, but the chassis accelerates toward the ICR (a = wz x v:
+// ay = wz vx for a Mode-1 turn): the tyres carry m wz vx toward the ICR, which the contacts feel
+// as an outward pull. Compensated, a steady turn with nobody pushing reads as no wrench;
+// uncompensated, as the centrifugal pull (0, -m wz vx, 0).
+TEST(WrenchEstimator, CentripetalAccelerationOfASteadyTurnIsCompensated) {
+  const Geometry g = forceguide::azimut3_geometry();
+  WrenchEstimatorParams p;
+  p.force_noise = 1e-2;  // the inverse of G, with no dead zone (most of a lateral force is
+  p.t_dz = 0.0;          // carried across the axles: its rolling forces are small)
+  const double dt = 1e-3;
+  const Twist turn{0.3, 0.0, 0.6};  // R = 0.5 m, ICR at (0, 0.5)
+  WheelArray beta{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {  // axles through the ICR, by hand
+    const double dx = g.wheels[i].axis.x, dy = g.wheels[i].axis.y - 0.5;
+    beta[i] = std::atan2(dx, -dy);
+  }
+  const double m = sensed_mass(g, p);
+  const Wrench centripetal{0.0, m * turn.wz * turn.vx, 0.0};
+  const WheelArray f = forceguide::testing::compliant_rolling_forces(
+      g, beta, {-centripetal.fx, -centripetal.fy, -centripetal.tz}, p.rho);
+  const Frame frame = frame_of(torques_from_rolling(g, f), beta, wheel_speeds_for(g, turn, beta));
+  WrenchEstimatorParams no_comp = p;
+  no_comp.c_acc = 0.0;
+  no_comp.j_acc = 0.0;
+  WrenchEstimator est(g, p), raw(g, no_comp);
+  WrenchEstimate e, r;
+  for (int n = 0; n < 1500; ++n) {
+    e = est.step(frame, dt);
+    r = raw.step(frame, dt);
+  }
+  EXPECT_NEAR(e.accel.vx, 0.0, 1e-6);
+  EXPECT_NEAR(e.accel.vy, turn.wz * turn.vx, 1e-6);
+  EXPECT_NEAR(e.accel.wz, 0.0, 1e-6);
+  for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(e.inertial_force[i], f[i], 1e-5) << i;
+  expect_wrench_near(e.wrench, {0.0, 0.0, 0.0}, 1e-3);
+  expect_wrench_near(r.wrench, {0.0, -centripetal.fy, 0.0}, 1e-3 * centripetal.fy);
 }
 
 // dt only scales the differentiation: the same speed ramp sampled with another dt gives the
@@ -354,23 +450,35 @@ TEST(WrenchEstimator, AccelerationScalesWithDt) {
       speed.fill(-2.5 * dt * n);
       e = est.step(frame_of({}, kParallelX, speed), dt);
     }
-    EXPECT_NEAR(e.wheel_accel[2], -2.5, 1e-6) << dt;
+    EXPECT_NEAR(e.accel.vx, -2.5 * g.wheel_radius, 1e-6) << dt;  // changed by design: the chassis's
   }
 }
 
-// skip(dt) (after a rejected frame) differentiates the wheel speed over the whole gap: a steady
-// speed ramp keeps its acceleration, with no spike (dt alone) and no dip (a zero input).
+// skip() (after a rejected frame) advances the models on the executed command alone: a steady
+// ramp of the commanded twist keeps its acceleration across the gap, with no spike (dt alone)
+// and no dip (a zero input). Changed by design: skip(dt) differentiated the wheel speed over the
+// gap; the models now follow the command, which needs no measurement.
 TEST(WrenchEstimator, SkipDifferentiatesAcrossTheGap) {
   const Geometry g = forceguide::azimut3_geometry();
   WrenchEstimator a(g, WrenchEstimatorParams{});
-  const double dt = 1e-3;
-  auto speed_at = [dt](int n) { WheelArray s; s.fill(3.0 * dt * n); return s; };
-  for (int n = 0; n < 500; ++n) a.step(frame_of({0.5, 0.5, 0.5, 0.5}, kTangent, speed_at(n)), dt);
-  ASSERT_NEAR(a.last().wheel_accel[0], 3.0, 1e-6);
-  a.skip(dt);       // sample 500 rejected
-  a.skip(-1.0);     // an invalid dt adds nothing
-  const WrenchEstimate ea = a.step(frame_of({0.5, 0.5, 0.5, 0.5}, kTangent, speed_at(501)), dt);
-  for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(ea.wheel_accel[i], 3.0, 1e-6);
+  const double dt = 1e-3, ramp = 0.25;  // m/s^2
+  auto twist_at = [dt, ramp](int n) { return Twist{ramp * dt * n, 0.0, 0.0}; };
+  auto command_at = [&](int n) {
+    WheelCommand c;
+    c.steer_angle = kParallelX;
+    c.wheel_speed = wheel_speeds_for(g, twist_at(n), kParallelX);
+    return c;
+  };
+  auto frame_at = [&](int n) { return frame_of({0.5, 0.5, -0.5, -0.5}, kParallelX, command_at(n).wheel_speed); };
+  for (int n = 0; n < 500; ++n) a.step(frame_at(n), command_at(n), twist_at(n), twist_at(n), dt);
+  ASSERT_NEAR(a.last().accel.vx, ramp, 1e-6);
+  a.skip(command_at(500), twist_at(500), dt);  // sample 500 rejected
+  a.skip(command_at(500), twist_at(500), -1.0);  // an invalid dt adds nothing
+  a.skip(command_at(500), twist_at(500), std::nan(""));
+  for (int n = 501; n < 520; ++n) {
+    const WrenchEstimate ea = a.step(frame_at(n), command_at(n), twist_at(n), twist_at(n), dt);
+    EXPECT_NEAR(ea.accel.vx, ramp, 0.01 * ramp) << n;
+  }
 }
 
 // reset() restores the initial state: the same input sequence then gives the same outputs as a
@@ -380,6 +488,7 @@ TEST(WrenchEstimator, ResetRestoresInitialState) {
   WrenchEstimator used(g, WrenchEstimatorParams{});
   for (int n = 0; n < 300; ++n) used.step(frame_of({1.0, -0.5, 0.3, 2.0}, kTangent, {3, 2, 1, n * 0.01}), 1e-3);
   used.reset();
+  EXPECT_FALSE(used.started());
   WrenchEstimator fresh(g, WrenchEstimatorParams{});
   for (int n = 0; n < 100; ++n) {
     const Frame fr = frame_of({0.2 * n, -0.1, 0.05, 0.4}, kParallelX, {0.01 * n, 0, 0, 0});
@@ -388,9 +497,13 @@ TEST(WrenchEstimator, ResetRestoresInitialState) {
     EXPECT_EQ(a.wrench.fx, b.wrench.fx);
     EXPECT_EQ(a.wrench.fy, b.wrench.fy);
     EXPECT_EQ(a.wrench.tz, b.wrench.tz);
+    EXPECT_EQ(a.observable, b.observable);
+    EXPECT_EQ(a.accel.vx, b.accel.vx);  // changed by design: the chassis acceleration replaces wheel_accel
+    EXPECT_EQ(a.accel.vy, b.accel.vy);
+    EXPECT_EQ(a.accel.wz, b.accel.wz);
     for (std::size_t i = 0; i < kNumWheels; ++i) {
       EXPECT_EQ(a.torque_filtered[i], b.torque_filtered[i]);
-      EXPECT_EQ(a.wheel_accel[i], b.wheel_accel[i]);
+      EXPECT_EQ(a.inertial_force[i], b.inertial_force[i]);
     }
   }
 }
@@ -411,7 +524,17 @@ TEST(WrenchEstimator, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](WrenchEstimatorParams& p) { p.accel_cutoff = 1.2; }), "accel_cutoff");
   expect_invalid(with([](WrenchEstimatorParams& p) { p.accel_ripple_db = -0.5; }), "accel_ripple_db");
   expect_invalid(with([](WrenchEstimatorParams& p) { p.c_acc = std::nan(""); }), "c_acc");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.j_acc = -1.0; }), "j_acc");
   expect_invalid(with([](WrenchEstimatorParams& p) { p.t_dz = -0.01; }), "t_dz");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.drive_time_constant = 0.0; }), "drive_time_constant");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.speed_correction_hz = -1.0; }), "speed_correction_hz");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.rho = -0.1; }), "rho");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.rho = 2e3; }), "rho");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.force_noise = 0.0; }), "force_noise");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.prior_force = -30.0; }), "prior_force");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.prior_torque = 0.0; }), "prior_torque");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.min_resolution = 1.0; }), "min_resolution");
+  expect_invalid(with([](WrenchEstimatorParams& p) { p.min_resolution = 0.0; }), "min_resolution");
   // An unphysical geometry is rejected too: a zero arm cannot turn torque into force.
   Geometry bad = g;
   bad.wheels[1].arm = 0.0;
@@ -426,7 +549,9 @@ TEST(WrenchEstimator, InvalidParamsThrowNamingTheField) {
 TEST(WrenchEstimator, SteeringCoupledSpinIsNotPlatformAcceleration) {
   const Geometry g = forceguide::azimut3_geometry();
   WrenchEstimator est(g, WrenchEstimatorParams{});
+  WrenchEstimator naive(g, WrenchEstimatorParams{});
   const double dt = 1e-3;
+  double worst_v = 0.0, worst_w = 0.0, naive_w = 0.0;
   for (int n = 0; n < 400; ++n) {
     const double t = n * dt, rate = 2.0 * std::sin(6.0 * t);  // steering back and forth
     WheelArray beta{}, spin{};
@@ -435,10 +560,46 @@ TEST(WrenchEstimator, SteeringCoupledSpinIsNotPlatformAcceleration) {
       spin[i] = -g.wheels[i].arm_side * g.wheels[i].arm * rate / g.wheel_radius;
     }
     const WrenchEstimate e = est.step(frame_of({}, beta, spin), dt);
-    // Uncorrected, the spin's derivative would read up to 12 L_arm / r = 13.5 rad/s^2; what is
-    // left is the finite difference's half-sample offset (< 1 %), once past the first samples
-    // (the first difference has no predecessor).
-    if (n < 30) continue;
-    for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(e.wheel_accel[i], 0.0, 0.135) << n;
+    // The same spin seen by wheels that do not steer: it is then a real yaw of the chassis.
+    const WrenchEstimate u = naive.step(frame_of({}, kParallelX, spin), dt);
+    // changed by design: the chassis acceleration (it was each wheel's phi_ddot), and the
+    // coupling is removed with the model's steering rate, which lags the real one by the
+    // drive's time constant tau (plus a sample): what is left is about omega (tau + dt) of the
+    // uncorrected reading, once past the start-up of the models.
+    if (n < 150) continue;
+    worst_v = std::max({worst_v, std::abs(e.accel.vx), std::abs(e.accel.vy)});
+    worst_w = std::max(worst_w, std::abs(e.accel.wz));
+    naive_w = std::max(naive_w, std::abs(u.accel.wz));
   }
+  ASSERT_GT(naive_w, 1.0);  // the uncorrected spin would read as rad/s^2 of yaw
+  const double lag = 6.0 * (WrenchEstimatorParams{}.drive_time_constant + dt);
+  EXPECT_LT(worst_w, 1.5 * lag * naive_w);
+  EXPECT_LT(worst_v, 1e-9);  // all four wheels alike: no translation at all
+}
+
+// A noisy wheel-speed measurement does not become acceleration noise: the models follow the
+// executed command and the odometry corrects them slowly (speed_correction_hz), so a constant
+// commanded twist with 0.05 rad/s of speed noise reads as nearly no acceleration, where
+// differencing the measurement would read metres per second squared.
+TEST(WrenchEstimator, SpeedNoiseIsNotAcceleration) {
+  const Geometry g = forceguide::azimut3_geometry();
+  WrenchEstimator est(g, WrenchEstimatorParams{});
+  const double dt = 1e-3;
+  const Twist cruise{0.3, 0.0, 0.0};
+  WheelCommand command;
+  command.steer_angle = kParallelX;
+  command.wheel_speed = wheel_speeds_for(g, cruise, kParallelX);
+  std::mt19937 rng(123);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  double worst = 0.0;
+  for (int n = 0; n < 3000; ++n) {
+    Frame f = frame_of({}, kParallelX, command.wheel_speed);
+    for (double& s : f.wheel_speed) s += noise(rng);
+    const Twist measured{g.wheel_radius * (f.wheel_speed[0] + f.wheel_speed[1] + f.wheel_speed[2] + f.wheel_speed[3]) / 4.0,
+                         0.0, 0.0};
+    const WrenchEstimate& e = est.step(f, command, cruise, measured, dt);
+    if (n > 500) worst = std::max(worst, std::abs(e.accel.vx));
+  }
+  // Differencing: 0.05 rad/s * r * sqrt(2 / 4) / dt = 2.8 m/s^2 rms.
+  EXPECT_LT(worst, 0.05);
 }

@@ -354,6 +354,39 @@ def _flatten(tree: dict, prefix: str = ""):
 # ------------------------------------------------------------------------------------- sweep
 
 
+@main.command("calibrate")
+@click.option("--recording", type=click.Path(dir_okay=False, exists=True), default=None,
+              help="A robot's recording (the replay's CSV) with the known wrench at P in the "
+                   "columns fx_known, fy_known, tz_known. Default: known pushes in simulation.")
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), default="calibration.toml",
+              show_default=True, help="TOML file to write ([estimator] rho); load it with --config.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Simulation seed.")
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@CONFIG_OPTION
+@user_errors
+def calibrate_command(recording, out_path, seed, as_json, config_path) -> None:
+    """Fit rho, the contacts' lateral/rolling stiffness ratio of the estimator's statics G."""
+    from forceguide import calibrate as cal
+
+    cfg = load_config(config_path)
+    try:
+        if recording is not None:
+            samples, source = cal.samples_from_recording(recording, cfg), f"the recording {recording}"
+        else:
+            samples, source = cal.samples_from_simulation(cfg, seed=seed), f"simulated known pushes (seed {seed})"
+        params = cfg.to_params()
+        result = cal.fit_rho(samples, params.geometry, params.estimator.rho, source)
+    except cal.CalibrationError as exc:
+        raise InputError(str(exc)) from exc
+    written = cal.write_toml(result, out_path)
+    if as_json:
+        click.echo(json.dumps({**result.as_dict(), "out": str(written)}, indent=2))
+    else:
+        for line in cal.describe(result):
+            click.echo(line)
+        click.echo(f"wrote {written} (use it with --config)")
+
+
 @main.command("sweep")
 @click.argument("spec_path", metavar="SPEC.toml", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,

@@ -61,7 +61,7 @@ struct ControllerOptions {
   /// one ICR within this rms [m/s] ...
   double consistency_residual = 0.02;
   /// ... and every wheel is within this of the model of its commanded angle [rad].
-  double consistency_angle = 0.05;
+  double consistency_angle = 0.05061454830783556;  // 2.9 deg
   /// While the ICR slews faster than this [rad/s], and for settle_time after, the wheels'
   /// tracking transients make internal forces (mm/s of creep is newtons of tyre force) that the
   /// statics would read as a push: the estimate is not consistent.

@@ -27,13 +27,13 @@ namespace forceguide {
 
 struct InputMonitorParams {
   double torque_max = 56.5;         ///< steering torque sensor full scale [N m] (TRT-500: 500 in lb).
-  double torque_rate_max = 500.0;   ///< fastest physical change of a steering torque [N m/s].
+  double torque_rate_max = 2500.0;  ///< fastest change of a DEA torque: K (800) times the fastest relative steering rate (3) [N m/s].
   double torque_noise = 0.2;        ///< allowance for the torque sensor's noise in a jump [N m].
   double steer_rate_max = 3.0;      ///< fastest the steering can turn, with margin [rad/s] (DEA: 2).
   double angle_noise = 0.01;        ///< allowance for encoder noise in a jump [rad].
   double wheel_speed_max = 30.0;    ///< |wheel speed| limit [rad/s] (2.4 m/s at the contact).
   double wheel_accel_max = 100.0;   ///< fastest physical change of a wheel speed [rad/s^2].
-  double speed_noise = 0.3;         ///< allowance for the encoder's speed noise in a jump [rad/s].
+  double speed_noise = 1.0;         ///< allowance for speed noise and the drive's chatter in a jump [rad/s].
   double odometry_residual_max = 0.06;  ///< rms misfit of the wheel speeds to one ICR [m/s].
   double steer_track_max = 0.35;    ///< measured vs modelled steering, beyond: not following [rad].
   double latch_time = 0.05;         ///< rejected (or not following) this long: a latched fault [s].

@@ -31,10 +31,10 @@ struct MotionControlParams {
   /// so the smoothed set points stay kinematically consistent (a lag on each wheel's own set
   /// points would make them fight whenever the ICR moves).
   double speed_time_constant = 0.1;
-  double aligned = 0.02;        ///< a reconfiguration ends with every wheel this close [rad].
+  double aligned = 0.02007128639793479;  ///< a reconfiguration ends with every wheel this close [rad] (1.15 deg).
   /// Starting from rest toward an ICR farther than this on the sphere, the wheels reconfigure
   /// for it first instead of slewing while moving [rad] (not given).
-  double start_slew = 0.15;
+  double start_slew = 0.15009831567151233;  // 8.6 deg
 
   void validate() const;
 };

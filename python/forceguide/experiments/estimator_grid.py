@@ -66,6 +66,7 @@ STATES: tuple[State, ...] = (
     State("mode3 rest", 3, (0.0, 0.0, 0.0), ("tz",)),
     State("mode3 rotating", 3, (0.0, 0.0, 0.3), ("tz",)),
 )
+STRAIGHT = STATES[1]  #: the state the fake-wrench trial starts from
 
 
 @dataclass(frozen=True)
@@ -139,7 +140,8 @@ class _OpenLoop:
 
 
 def _simulate(config, state: State, push: Push | None, seed: int, sim=None, duration: float = DURATION,
-              twist_after: tuple[float, float, float] | None = None, switch_at: float = math.inf):
+              twist_after: tuple[float, float, float] | None = None, switch_at: float = math.inf,
+              rolling: bool = False):
     import forceguide as fg
     from forceguide.sim import SimLoop
     from forceguide.sim.people import ScriptedPush, Segment
@@ -151,6 +153,11 @@ def _simulate(config, state: State, push: Push | None, seed: int, sim=None, dura
         person = ScriptedPush([Segment(PUSH_START, duration + 1.0, force=push.force, torque=push.torque,
                                        point=point, rise=0.15)])
     loop = SimLoop(config, sim=sim, person=person, controller=controller, seed=seed, laser=False)
+    if twist_after is None and rolling:  # the estimator's rolling forces too, tick by tick
+        forces: list[np.ndarray] = []
+        log = loop.run(duration, stop=lambda lp: forces.append(np.array(lp.command.estimate.rolling_force)) and False)
+        log.meta["rolling_force"] = np.array(forces)
+        return log
     if twist_after is None:
         return loop.run(duration)
     first = loop.run(switch_at)
@@ -191,7 +198,7 @@ def fake_wrench(config, seed: int = 0, sim=None) -> dict[str, Any]:
     import forceguide as fg
     from forceguide.sim import SimLoop
 
-    controller = _OpenLoop(fg.Controller(config), 1, STATES[1].twist)
+    controller = _OpenLoop(fg.Controller(config), 1, STRAIGHT.twist)
     loop = SimLoop(config, sim=sim, controller=controller, seed=seed, laser=False)
     rows: list[tuple[float, ...]] = []
 

@@ -27,12 +27,12 @@ __all__ = ["NODE_SECTIONS", "ros_defaults", "read_params_file", "params_yaml",
 
 #: The configuration sections each node of annex B owns (the stage it runs).
 NODE_SECTIONS: Mapping[str, tuple[str, ...]] = {
-    "user_force_control": ("geometry", "estimator", "mode_selector", "motion_assistance",
+    "user_force_control": ("geometry", "monitor", "estimator", "mode_selector", "motion_assistance",
                            "push_intent"),
     "local_avoidance": ("occupancy_map", "local_planner"),
     "shared_control": ("shared_control",),
     "walker_supervisor": ("supervisor", "controller", "ros"),
-    "twist_to_icr": ("kinematics",),
+    "twist_to_icr": ("kinematics", "motion_control"),
     "azimut_sim": ("dea",),
 }
 assert sorted(s for v in NODE_SECTIONS.values() for s in v) == sorted(SECTIONS)
