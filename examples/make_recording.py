@@ -13,17 +13,22 @@ with this controller in charge:
    1 kHz, 12001 rows.
 2. Platform: it starts at rest with the wheels at the Mode 3 default angles (tangent to the
    circle through the steering axes). Each tick, the measured steering angles follow the
-   controller's commanded angles through a first-order lag (tau = 50 ms), and the wheel speeds
-   follow the commanded wheel speeds through the same lag (exact discretisation,
-   x += (1 - exp(-dt/tau)) (command - x)).
-3. Sensors: the steering torques are the statics of the push. With u_i = (cos b_i, sin b_i)
-   the rolling direction of wheel i and B_i its contact point (offset l_arm along the axle on
-   the side arm_side_i), the per-wheel rolling forces f_i are the minimum-norm solution
-   (numpy lstsq) of
-       -sum_i f_i u_i = (fx, fy)        -sum_i (B_i x u_i)_z f_i = tz,
-   and each steering torque is tau_i = arm_side_i l_arm f_i + arm_side_i c_acc a_i + noise,
-   with a_i the wheel's acceleration (backward difference of its speed) and Gaussian noise of
-   0.01 N m (numpy default_rng, seeded: the file is reproducible bit for bit).
+   controller's commanded angles through a first-order lag (tau = 50 ms), and the wheels'
+   rolling speeds follow the commanded wheel speeds through the same lag (exact
+   discretisation, x += (1 - exp(-dt/tau)) (command - x)). The wheels roll without slipping:
+   turning a wheel about its steering axis moves its offset contact by -arm_side_i l_arm b_dot_i
+   along u_i, so the measured wheel speed is the rolling speed less arm_side_i l_arm b_dot_i / r
+   (b_dot_i: the rate of the measured angle over the tick), as on the simulated platform.
+3. Sensors: the steering torques are the statics of the push on contacts that are springs,
+   stiffness k along each rolling direction and RHO k along each axle (docs/physics.md: the
+   tyres carry part of every push, unsensed). With u_i = (cos b_i, sin b_i) the rolling
+   direction of wheel i, n_i its axle and B_i its contact point (offset l_arm along the axle
+   on the side arm_side_i), a_i = (u_i, (B_i x u_i)_z) and l_i = (n_i, (B_i x n_i)_z) in twist
+   coordinates, the chassis yields by d with (sum a_i a_i^T + RHO sum l_i l_i^T) d = w and the
+   rolling forces are f_i = -a_i . d. Each steering torque is
+   tau_i = arm_side_i l_arm f_i + arm_side_i c_acc a_i + noise, with a_i the acceleration of
+   the wheel's rolling speed (backward difference) and Gaussian noise of 0.01 N m (numpy
+   default_rng, seeded: the file is reproducible bit for bit).
 4. Quantisation: the values are rounded to the resolution written in the file (t 1 ms, torques
    1e-4 N m, angles 1e-5 rad, speeds 1e-4 rad/s) before the controller sees them, so that
    replaying the file reproduces the commands that drove the simulation exactly.
@@ -51,6 +56,7 @@ SEED = 2011
 RATE_HZ = 1000
 DURATION = 12.0        # [s]
 LAG_TAU = 0.05         # [s], steering and wheel-speed servos
+RHO = 2.0              # lateral (tyre) over rolling (drive) contact stiffness (the simulated AZIMUT-3: 1.96)
 TORQUE_NOISE = 0.01    # [N m], standard deviation
 PUSH_FORCE = 12.0      # [N], forward
 TURN_TORQUE = 3.0      # [N m], to the left
@@ -74,15 +80,17 @@ def applied_wrench(t: float) -> tuple[float, float, float]:
 
 
 def rolling_forces(config: Config, steer: np.ndarray, wrench: tuple[float, float, float]) -> np.ndarray:
-    """Minimum-norm ground forces f_i [N] along each rolling direction balancing the wrench."""
+    """Ground forces f_i [N] along each rolling direction when the wrench is balanced by
+    contacts of stiffness k along u_i and RHO k along the axle n_i (k cancels)."""
     g = config.geometry
     u = np.column_stack((np.cos(steer), np.sin(steer)))
     axle = np.column_stack((-np.sin(steer), np.cos(steer)))
     offset = np.asarray(g.arm_side) * np.asarray(g.l_arm)
     contact = np.asarray(config.wheel_axes()) + offset[:, None] * axle
-    moment = contact[:, 0] * u[:, 1] - contact[:, 1] * u[:, 0]  # (B_i x u_i)_z
-    a = -np.vstack((u[:, 0], u[:, 1], moment))
-    return np.linalg.lstsq(a, np.asarray(wrench), rcond=None)[0]
+    along = np.column_stack((u, contact[:, 0] * u[:, 1] - contact[:, 1] * u[:, 0]))
+    across = np.column_stack((axle, contact[:, 0] * axle[:, 1] - contact[:, 1] * axle[:, 0]))
+    stiffness = along.T @ along + RHO * across.T @ across
+    return -along @ np.linalg.solve(stiffness, np.asarray(wrench))
 
 
 def quantise(value: float, kind: str) -> float:
@@ -103,14 +111,15 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
     t = np.array([quantise(k / RATE_HZ, "t") for k in range(n)])
     supervisor = _core.Supervisor(params.geometry, params.supervisor)
     steer = np.array(supervisor.default_steer(_core.Mode.ROTATION), dtype=float)
-    speed = np.zeros(4)
-    previous_speed = speed.copy()
+    rolling = np.zeros(4)  # the contacts' rolling speeds over r [rad/s]
+    speed = np.zeros(4)    # the wheels' own (measured) speeds [rad/s]
+    previous_rolling = rolling.copy()
     out = {name: np.zeros((n, 4)) for name in ("steer_torque", "steer_angle", "wheel_speed")}
     out["t"], out["applied"] = t, np.zeros((n, 3))
     for k in range(n):
         dt = t[1] - t[0] if k == 0 else t[k] - t[k - 1]
         wrench = applied_wrench(t[k])
-        accel = (speed - previous_speed) / dt
+        accel = (rolling - previous_rolling) / dt
         torque = side * arm * rolling_forces(config, steer, wrench) + side * c_acc * accel
         torque += rng.normal(0.0, TORQUE_NOISE, 4)
         measured = {
@@ -123,9 +132,11 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
         out["applied"][k] = [quantise(v, "applied") for v in wrench]
         command = controller.step(_core.Frame(**measured), dt)
         gain = 1.0 - math.exp(-dt / LAG_TAU)
-        previous_speed = speed.copy()
-        steer = steer + gain * (np.asarray(command.wheels.steer_angle) - steer)
-        speed = speed + gain * (np.asarray(command.wheels.wheel_speed) - speed)
+        previous_rolling = rolling.copy()
+        turned = gain * (np.asarray(command.wheels.steer_angle) - steer)
+        steer = steer + turned
+        rolling = rolling + gain * (np.asarray(command.wheels.wheel_speed) - rolling)
+        speed = rolling - side * arm * (turned / dt) / g.wheel_radius
     return out
 
 

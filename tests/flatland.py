@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 import forceguide as fg
-from test_controller import push_torques
+from test_controller import ideal_wheels, push_torques
 
 FOV = math.radians(240.0)
 BEAMS = 683
@@ -59,10 +59,13 @@ def clearance(pose, segments, half=0.32) -> float:
     return best
 
 
-def drive(segments, push=10.0, torque=0.0, seconds=8.0, scan_every=100, params=None, pose=(0.0, 0.0, 0.0)):
+def drive(segments, push=10.0, torque=0.0, seconds=8.0, scan_every=100, params=None, pose=(0.0, 0.0, 0.0),
+          scan_when=None):
     """Closed loop: a person pushes at P, the controller with shared control drives ideal wheels
-    (the platform moves exactly as commanded), the laser scans at 10 Hz. Returns the poses,
-    commanded twists and shared-control flags, one row per 10 ms."""
+    (the platform moves exactly as commanded; the wheels measure their commanded angles and, as
+    test_controller.ideal_wheels says, the spin their steering causes), the laser scans at
+    10 Hz (every `scan_every` ms, or at the times t [s] where `scan_when(t)` is true). Returns the
+    poses, commanded twists and shared-control flags, one row per 10 ms."""
     if params is None:
         params = fg.ControllerParams()
         params.shared_control.enabled = True
@@ -71,18 +74,20 @@ def drive(segments, push=10.0, torque=0.0, seconds=8.0, scan_every=100, params=N
     side = np.array([w.arm_side for w in g.wheels])
     frame = fg.Frame(np.zeros(4), np.asarray(ctl.last.wheels.steer_angle), np.zeros(4))
     pose = np.array(pose, dtype=float)
+    rolling = np.zeros(4)
     accel = np.zeros(4)
     dt = 1e-3
     rows = []
     for k in range(int(round(seconds / dt))):
-        if scan_every and k % scan_every == 0:
+        if (scan_when(k * dt) if scan_when is not None else scan_every and k % scan_every == 0):
             ctl.update_scan(*cast(pose, segments))
         frame.steer_torque = push_torques(g, np.asarray(frame.steer_angle), push, torque) + side * params.estimator.c_acc * accel
-        previous = np.asarray(frame.wheel_speed).copy()
+        previous = rolling
         c = ctl.step(frame, dt)
-        frame.steer_angle = c.wheels.steer_angle
-        frame.wheel_speed = c.wheels.wheel_speed
-        accel = (np.asarray(frame.wheel_speed) - previous) / dt
+        # measured = commanded, with the steering-coupled spin (issue 11's InputMonitor checks
+        # the wheel speeds against one ICR: a wheel that steers without it is implausible)
+        frame.steer_angle, frame.wheel_speed, rolling = ideal_wheels(g, c, frame.steer_angle, dt)
+        accel = (rolling - previous) / dt
         v, w = c.twist.vx, c.twist.wz
         pose += dt * np.array([v * math.cos(pose[2]), v * math.sin(pose[2]), w])
         if k % 10 == 0:

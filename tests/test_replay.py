@@ -70,12 +70,24 @@ def test_example_replays_push_turn_release(example_output):
     assert set(mode[(t > 1.5) & (t < 9.0)]) == {1}, "the forward push selects Mode 1"
     held = (t > 2.5) & (t < 3.9)
     assert np.median(out["fx"][held]) == pytest.approx(12.0, rel=0.05)
-    assert np.median(out["vx"][held]) == pytest.approx(0.5, rel=1e-6)  # v_max (Vymax)
+    # v_max (Vymax), from 3.0 s rather than 2.5 s: motion now waits for the wheels to reconfigure
+    # at rest (about 2.0 s) and the executed speed follows through two 50 ms lags (issue 11)
+    saturated = (t > 3.0) & (t < 3.9)
+    assert np.median(out["vx"][saturated]) == pytest.approx(0.5, rel=1e-6)
     turning = (t > 5.5) & (t < 6.9)
     assert np.median(out["tz"][turning]) == pytest.approx(3.0, rel=0.05)
     assert np.median(out["wz"][turning]) == pytest.approx(3.0 / 30.0, rel=0.05)  # T / D_RTF, left
-    assert summary.peak_vx == pytest.approx(0.5) and summary.peak_wz < 0.11
-    assert np.all(out["vx"][t > 11.0] == 0.0), "stopped after the release"
+    # MotionAssistance saturates exactly at v_max; the executed vx may pass it by a hair (issue
+    # 11): MotionControl smooths the speed along the ICR, sqrt(v^2 + (wz L_c)^2), and while wz
+    # falls at the release the lagged speed on the sphere exceeds the target's, so the bound is
+    # the largest speed on the sphere, sqrt(v_max^2 + (peak wz L_c)^2)
+    assert out["user_vx"].max() == pytest.approx(0.5, rel=1e-12)
+    l_c = load_config().kinematics.icr_length_scale
+    assert 0.5 <= summary.peak_vx <= math.hypot(0.5, summary.peak_wz * l_c) and summary.peak_wz < 0.11
+    # release complete at 7.3 s; from v_max the speed decays to the standstill limit (0.02 m/s)
+    # in (M/D) ln(0.5/0.02) = 3.6 s, 10.9 s, but the last consistent push is now held while the
+    # ICR slews back to straight (issue 11, ~0.2 s): stopped by 11.5 s, no longer by 11.0 s
+    assert np.all(out["vx"][t > 11.5] == 0.0), "stopped after the release"
 
 
 def test_replay_reproduces_the_closed_loop_that_made_the_example(example_output):

@@ -105,22 +105,25 @@ inline double median_map_update_ns(std::size_t beams, std::size_t repeats) {
   return median_of(samples);
 }
 
-/// Median time of one LocalPlanner::plan over the default 20 x 31 = 620 arcs [ns], on the
-/// corridor map, moving at 0.4 m/s with a goal 2.5 m ahead and slightly left.
+/// Median time of one full LocalPlanner::plan [ns]: the wavefront fields of a new scan and
+/// every shape (21 x 9 = 189 by default), on the corridor map, moving at 0.4 m/s with a goal
+/// 2.5 m ahead and slightly left.
 inline double median_plan_ns(std::size_t repeats, int* evaluated = nullptr) {
   OccupancyMapParams map_params;
   OccupancyMap map(map_params);
   const double fov = 240.0 * 3.14159265358979323846 / 180.0;
   const std::vector<double> ranges = corridor_scan(683, fov, map_params.max_range);
   map.update({ranges.data(), ranges.size(), -0.5 * fov, 0.5 * fov, fov / 682.0}, 0.0);
-  LocalPlanner planner(map_params, LocalPlannerParams{});
+  LocalPlanner planner(azimut3_geometry(), map_params, LocalPlannerParams{});
   PushIntent intent{PushIntentParams{}};
   PushGoal goal;
   intent.compute({3.0, 0.0, 0.05}, goal);
   const Twist current{0.4, 0.0, 0.0}, user{0.5, 0.0, 0.05};
   std::vector<double> samples;
   volatile double sink = 0.0;
+  const ScanView scan{ranges.data(), ranges.size(), -0.5 * fov, 0.5 * fov, fov / 682.0};
   for (std::size_t r = 0; r < repeats; ++r) {
+    map.update(scan, 0.0);  // a new scan: the plan recomputes its wavefronts
     const auto start = std::chrono::steady_clock::now();
     const Plan plan = planner.plan(map, current, user, goal);
     samples.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count());

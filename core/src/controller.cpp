@@ -55,7 +55,7 @@ Controller::Controller(const ControllerParams& params)
       monitor_(params.geometry, params.kinematics, params.monitor),
       supervisor_(params.geometry, params.supervisor),
       map_(params.occupancy_map),
-      shared_(params.occupancy_map, params.local_planner, params.shared_control) {
+      shared_(params.geometry, params.occupancy_map, params.local_planner, params.shared_control) {
   params_.validate();
   reset();
 }
@@ -64,7 +64,9 @@ void Controller::reset() {
   estimator_.reset();
   mode_selector_.reset();
   motion_assistance_.reset();
+  push_intent_.reset();
   monitor_.reset();
+  pose_ = {};
   map_.reset();
   shared_.reset();
   clock_ = 0.0;
@@ -207,6 +209,22 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
     if (inconsistent_time_ > o.hold_time) consistent_ = {};
   }
   c.wrench = external != nullptr ? *external : consistent_.wrench;
+  c.wrench_observable = external != nullptr ? static_cast<std::uint32_t>(kAxesAll) : consistent_.observable;
+}
+
+void Controller::integrate_pose(const Twist& t, double dt) {
+  // The odometry pose: the measured twist, constant over the tick, integrated exactly (an arc).
+  const double dtheta = t.wz * dt;
+  double fx = dt, fy = 0.0;
+  if (std::abs(dtheta) > 1e-9) {
+    fx = std::sin(dtheta) / t.wz;
+    fy = (1.0 - std::cos(dtheta)) / t.wz;
+  }
+  const double dx = t.vx * fx - t.vy * fy, dy = t.vx * fy + t.vy * fx;
+  const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
+  pose_.x += c * dx - s * dy;
+  pose_.y += s * dx + c * dy;
+  pose_.yaw = std::remainder(pose_.yaw + dtheta, 2.0 * 3.14159265358979323846);
 }
 
 void Controller::actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,
@@ -218,6 +236,7 @@ void Controller::actuate(const Twist& safe, bool standstill, double held_speed, 
                            frame.steer_angle, dt);
   c.twist = motion.twist;
   c.wheels = motion.wheels;
+  shared_.executed(motion.twist);  // the next plan's window starts from what the wheels do
   c.icr = icr_from_twist(c.twist, params_.kinematics.icr_length_scale);
   if (motion.limited) c.status |= kStatusIcrLimited;
   // Moving while a wheel is still far from its set point would drag it sideways: hold the
@@ -252,6 +271,8 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   const Wrench& wrench = c.wrench;
   c.odometry = monitor_.last().odometry;
   if (has_scan_) map_.move(c.odometry, dt);  // the map follows the measured motion
+  integrate_pose(c.odometry, dt);
+  c.pose = pose_;
   const bool standstill = at_standstill(c.odometry);
   if (standstill) c.status |= kStatusStandstill;
 
@@ -264,7 +285,10 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   const double held_speed = motion_assistance_.speed(), held_yaw_rate = motion_assistance_.yaw_rate();
   c.user_twist = open_loop != nullptr ? *open_loop : motion_assistance_.step(c.mode, wrench, dt);
   if (motion_assistance_.saturated() && open_loop == nullptr) c.status |= kStatusSaturated;
-  push_intent_.compute(wrench, c.goal);
+  // A held torque is no fresh evidence of a deliberate turn: the intent's torque is unknown then.
+  const std::uint32_t fresh = (c.status & kStatusSteering) ? (c.wrench_observable & ~static_cast<std::uint32_t>(kAxisTz))
+                                                          : c.wrench_observable;
+  push_intent_.step(wrench, fresh, pose_, c.mode == Mode::kForward && c.user_twist.vx > 0.0, dt, c.goal);
 
   Twist safe = supervisor_.constrain(c.mode, c.user_twist);
   c.scan_age = scan_age();

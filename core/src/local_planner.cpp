@@ -9,44 +9,111 @@
 namespace forceguide {
 
 namespace {
-constexpr double kTieBreak = 0.01;  // cost per rad/s away from the user's rotation
+constexpr float kUnreached = 1e3f;  // [m] a wavefront value where no free way leads
+constexpr double kSeedRadius = 0.5;  // [m] traversable cells this close to the goal seed its wavefront
+constexpr std::int32_t kNoCost = std::numeric_limits<std::int32_t>::max();
+constexpr std::size_t kMaxBucket = 1u << 16;
+
+// Pose advanced by ds along a path of curvature k: the exact arc, by its series (|k ds| <= 0.25
+// here, so the terms kept are exact to ~1e-7), rotating (c, s) without a sine or cosine.
+struct PathWalker {
+  double x = 0.0, y = 0.0, c = 1.0, s = 0.0, travelled = 0.0;
+  void advance(double k, double ds) {
+    const double d = k * ds, d2 = d * d;
+    const double along = ds * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);   // sin(d) / k
+    const double across = ds * d * (0.5 - d2 / 24.0 + d2 * d2 / 720.0);  // (1 - cos d) / k
+    x += c * along - s * across;
+    y += s * along + c * across;
+    const double cd = 1.0 - d2 / 2.0 + d2 * d2 / 24.0, sd = d * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);
+    const double nc = c * cd - s * sd;
+    s = s * cd + c * sd;
+    c = nc;
+    const double norm = 1.5 - 0.5 * (c * c + s * s);  // keeps (c, s) on the unit circle
+    c *= norm;
+    s *= norm;
+    travelled += ds;
+  }
+};
+
+double clamp_curvature(double k, double limit) { return std::clamp(k, -limit, limit); }
 }  // namespace
 
 void LocalPlannerParams::validate() const {
-  if (v_samples < 2 || v_samples > 200) detail::fail("LocalPlannerParams.v_samples", "in [2, 200]", v_samples);
-  if (w_samples < 1 || w_samples > 201) detail::fail("LocalPlannerParams.w_samples", "in [1, 201]", w_samples);
+  if (curvature_samples < 1 || curvature_samples > 201)
+    detail::fail("LocalPlannerParams.curvature_samples", "in [1, 201]", curvature_samples);
+  if (return_samples < 1 || return_samples > 51)
+    detail::fail("LocalPlannerParams.return_samples", "in [1, 51]", return_samples);
+  detail::require_positive(switch_distance, "LocalPlannerParams.switch_distance");
+  detail::require_positive(reach, "LocalPlannerParams.reach");
+  if (switch_distance > reach) detail::fail("LocalPlannerParams.switch_distance", "at most reach", switch_distance);
+  detail::require_positive(step, "LocalPlannerParams.step");
+  if (reach / step > 2000.0) detail::fail("LocalPlannerParams.step", "at least reach / 2000", step);
   detail::require_positive(horizon, "LocalPlannerParams.horizon");
   detail::require_positive(sim_dt, "LocalPlannerParams.sim_dt");
   if (horizon / sim_dt > 1000.0) detail::fail("LocalPlannerParams.sim_dt", "at least horizon / 1000", sim_dt);
   detail::require_positive(accel, "LocalPlannerParams.accel");
-  detail::require_positive(yaw_accel, "LocalPlannerParams.yaw_accel");
   detail::require_positive(window_time, "LocalPlannerParams.window_time");
-  detail::require_non_negative(w_correction, "LocalPlannerParams.w_correction");
   detail::require_positive(min_turn_radius, "LocalPlannerParams.min_turn_radius");
+  if (step / min_turn_radius > 0.25)  // the walker's arc series stays exact to ~1e-7
+    detail::fail("LocalPlannerParams.step", "at most min_turn_radius / 4", step);
+  detail::require_positive(curvature_rate, "LocalPlannerParams.curvature_rate");
   detail::require_non_negative(time_to_collision, "LocalPlannerParams.time_to_collision");
-  if (time_to_collision > horizon)
-    detail::fail("LocalPlannerParams.time_to_collision", "at most the horizon", time_to_collision);
   detail::require_non_negative(safety_margin, "LocalPlannerParams.safety_margin");
+  detail::require_positive(chassis_half_x, "LocalPlannerParams.chassis_half_x");
+  detail::require_positive(chassis_half_y, "LocalPlannerParams.chassis_half_y");
+  detail::require_non_negative(wheel_width, "LocalPlannerParams.wheel_width");
+  detail::require_non_negative(traversable, "LocalPlannerParams.traversable");
   detail::require_non_negative(c_d_goal, "LocalPlannerParams.c_d_goal");
   detail::require_non_negative(c_d_path, "LocalPlannerParams.c_d_path");
   detail::require_non_negative(c_speed, "LocalPlannerParams.c_speed");
+  detail::require_non_negative(c_steer, "LocalPlannerParams.c_steer");
+  detail::require_non_negative(c_clearance, "LocalPlannerParams.c_clearance");
+  detail::require_non_negative(comfort, "LocalPlannerParams.comfort");
+  detail::require_non_negative(min_speed, "LocalPlannerParams.min_speed");
 }
 
-LocalPlanner::LocalPlanner(const OccupancyMapParams& footprint, const LocalPlannerParams& params)
-    : params_(params) {
-  footprint.validate();
-  params_.validate();
-  // Nine circles, one per cell of a 3 x 3 division of the footprint rectangle, each through its
-  // cell's corners: their union covers the rectangle and bulges out by at most 0.05 m. Two more
-  // circles about P decide most poses with one look-up: the circumscribed one (all clear) and
-  // the inscribed one (certainly touching).
-  const double hx = footprint.footprint_half_x, hy = footprint.footprint_half_y;
-  int k = 0;
+Footprint robot_footprint(const Geometry& geometry, const LocalPlannerParams& p) {
+  // The chassis rectangle as nine covering circles (a 3 x 3 division, each circle through its
+  // cell's corners: the union bulges out by at most 0.03 m), and each wheel's swept disc: the
+  // tyre (radius r, width w) turns about the steering axis A_i with its centre at L_arm, so it
+  // stays within sqrt((L_arm + w/2)^2 + r^2) of A_i at every steering angle.
+  Footprint f;
+  const double hx = p.chassis_half_x, hy = p.chassis_half_y;
   for (int i = -1; i <= 1; ++i)
-    for (int j = -1; j <= 1; ++j) circles_[k++] = {i * 2.0 * hx / 3.0, j * 2.0 * hy / 3.0};
-  circle_radius_ = std::hypot(hx / 3.0, hy / 3.0);
-  outer_radius_ = std::hypot(hx, hy);
-  inner_radius_ = std::min(hx, hy);
+    for (int j = -1; j <= 1; ++j) {
+      f.centre[f.count] = {i * 2.0 * hx / 3.0, j * 2.0 * hy / 3.0};
+      f.radius[f.count] = std::hypot(hx / 3.0, hy / 3.0);
+      ++f.count;
+    }
+  for (const WheelGeometry& w : geometry.wheels) {
+    f.centre[f.count] = w.axis;
+    f.radius[f.count] = std::hypot(w.arm + 0.5 * p.wheel_width, geometry.wheel_radius);
+    ++f.count;
+  }
+  for (std::size_t k = 0; k < f.count; ++k)
+    f.outer = std::max(f.outer, std::hypot(f.centre[k].x, f.centre[k].y) + f.radius[k]);
+  f.inner = std::min(hx, hy);
+  return f;
+}
+
+LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& map,
+                           const LocalPlannerParams& params)
+    : params_(params) {
+  geometry.validate();
+  map.validate();
+  params_.validate();
+  footprint_ = robot_footprint(geometry, params_);
+  const auto n = static_cast<std::size_t>(std::ceil(map.size / map.resolution - 1e-9));
+  goal_field_.assign(n * n, kUnreached);
+  path_field_.assign(n * n, kUnreached);
+  cost_.assign(n * n, kNoCost);
+  next_.assign(n * n, -1);
+  prev_.assign(n * n, -1);
+  settled_.assign(n * n, 0);
+  // Costs reach at most 14 per step over a path of n * n cells; beyond kMaxBucket they share
+  // the last bucket (still settled in order of push: exact up to there, a bound after).
+  bucket_head_.assign(std::min<std::size_t>(14 * n * 4 + 16, kMaxBucket), -1);
+  traversable_.assign(n * n, 0);
 }
 
 bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double yaw) const {
@@ -54,142 +121,285 @@ bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double 
 }
 
 bool LocalPlanner::collides_at(const OccupancyMap& map, double x, double y, double c, double s) const {
-  const double margin = params_.safety_margin;
-  const double around = map.clearance(x, y);
-  if (around >= outer_radius_ + margin) return false;
-  if (around < inner_radius_ + margin) return true;
-  const double needed = circle_radius_ + margin;
-  for (const Vec2& p : circles_)
-    if (map.clearance(x + c * p.x - s * p.y, y + s * p.x + c * p.y) < needed) return true;
-  return false;
+  double ignored = 0.0;
+  return !clear_at(map, x, y, c, s, params_.comfort, ignored);
 }
 
-namespace {
-// Poses every dt along the arc (v, w) from the origin heading +x, heading kept as (cos, sin)
-// and advanced by a rotation: one sine and cosine per arc instead of two per pose.
-class ArcWalker {
- public:
-  ArcWalker(double v, double w, double dt) : v_(v), w_(w), dt_(dt), c_(std::cos(w * dt)), s_(std::sin(w * dt)) {}
-  void next() {
-    const double c = cos_ * c_ - sin_ * s_;
-    sin_ = sin_ * c_ + cos_ * s_;
-    cos_ = c;
-    t_ += dt_;
-    const double yaw = w_ * t_;
-    if (std::abs(yaw) < 1e-6) {
-      x_ = v_ * t_ * (1.0 - yaw * yaw / 6.0);
-      y_ = 0.5 * v_ * t_ * yaw;
-    } else {  // (1 - cos) as sin^2 / (1 + cos) while cos > 0: no cancellation
-      x_ = v_ * sin_ / w_;
-      y_ = v_ * (cos_ > 0.0 ? sin_ * sin_ / (1.0 + cos_) : 1.0 - cos_) / w_;
-    }
+bool LocalPlanner::clear_at(const OccupancyMap& map, double x, double y, double c, double s, double look,
+                            double& slack) const {
+  // slack: the footprint's least clearance beyond its circles and the margin, up to `look`.
+  // Far from everything the clearance at P bounds it from below (every circle lies within
+  // `outer` of P and clearances are 1-Lipschitz): one look-up decides most poses.
+  const double margin = params_.safety_margin;
+  const double around = map.clearance(x, y);
+  if (around >= footprint_.outer + margin) {
+    slack = std::min(look, around - footprint_.outer - margin);
+    return true;
   }
-  double x() const { return x_; }
-  double y() const { return y_; }
-  double cos() const { return cos_; }
-  double sin() const { return sin_; }
-  double t() const { return t_; }
-
- private:
-  double v_, w_, dt_, c_, s_;
-  double cos_ = 1.0, sin_ = 0.0, t_ = 0.0, x_ = 0.0, y_ = 0.0;
-};
-}  // namespace
-
-double LocalPlanner::time_free(const OccupancyMap& map, double v, double w) const {
-  const int steps = static_cast<int>(std::ceil(params_.horizon / params_.sim_dt - 1e-9));
-  ArcWalker arc(v, w, params_.sim_dt);
-  for (int k = 1; k <= steps; ++k) {
-    arc.next();
-    if (collides_at(map, arc.x(), arc.y(), arc.cos(), arc.sin())) return (k - 1) * params_.sim_dt;
+  if (around < footprint_.inner + margin) return false;
+  slack = look;
+  for (std::size_t k = 0; k < footprint_.count; ++k) {
+    const Vec2& p = footprint_.centre[k];
+    const double spare = map.clearance(x + c * p.x - s * p.y, y + s * p.x + c * p.y) - footprint_.radius[k] - margin;
+    if (spare < 0.0) return false;
+    slack = std::min(slack, spare);
   }
-  return steps * params_.sim_dt;
+  return true;
 }
 
 double LocalPlanner::free_distance(const OccupancyMap& map, double curvature, double reach) const {
-  // Along the arc in steps of a quarter cell: fine enough that the speed derived from it is smooth.
-  const double step = 0.25 * map.params().resolution;
-  ArcWalker arc(1.0, curvature, step);
-  for (double travelled = 0.0; travelled < reach;) {
-    arc.next();
-    if (collides_at(map, arc.x(), arc.y(), arc.cos(), arc.sin())) return travelled;
-    travelled += step;
+  // Nothing beyond the grid is free: the walk is bounded by the map, whatever reach asks.
+  const double limit = std::min(std::isfinite(reach) ? std::max(reach, 0.0) : 0.0, 0.5 * map.params().size);
+  const double k = std::isfinite(curvature) ? clamp_curvature(curvature, 1.0 / params_.min_turn_radius) : 0.0;
+  PathWalker walk;
+  const double ds = 0.5 * params_.step;
+  while (walk.travelled < limit) {
+    walk.advance(k, ds);
+    if (collides_at(map, walk.x, walk.y, walk.c, walk.s)) return walk.travelled - ds;
   }
-  return reach;
+  return limit;
 }
 
-double distance_to_arc(double x, double y, double curvature, double length) {
-  if (std::abs(curvature) * length < 1e-9) {  // a segment from P along +x
-    const double u = std::clamp(x, 0.0, length);
-    return std::hypot(x - u, y);
+double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) const {
+  // Exact poses of a constant twist every sim_dt (any twist, also sideways or in place).
+  const LocalPlannerParams& p = params_;
+  if (!(std::isfinite(twist.vx) && std::isfinite(twist.vy) && std::isfinite(twist.wz))) return 0.0;
+  const int steps = static_cast<int>(std::ceil(p.horizon / p.sim_dt - 1e-9));
+  for (int k = 1; k <= steps; ++k) {
+    const double t = std::min(k * p.sim_dt, p.horizon), yaw = twist.wz * t;
+    double x = twist.vx * t, y = twist.vy * t;
+    if (std::abs(yaw) > 1e-9) {
+      const double s = std::sin(yaw), c1 = 1.0 - std::cos(yaw);
+      x = (twist.vx * s - twist.vy * c1) / twist.wz;
+      y = (twist.vx * c1 + twist.vy * s) / twist.wz;
+    }
+    if (collides(map, x, y, yaw)) return (k - 1) * p.sim_dt;
   }
-  const double r = 1.0 / std::abs(curvature);
-  const double side = curvature > 0.0 ? 1.0 : -1.0;
-  const double cy = side * r;  // centre (0, cy)
-  // Angular span from the start (P - centre = (0, -cy)) to the end, in the travel direction;
-  // the sector test uses cross products (the span is at most pi: gamma <= pi/2).
-  const double span = std::abs(curvature) * length;
-  const double sx = 0.0, sy = -cy;                                     // start vector
-  const double ex = r * std::sin(span), ey = -cy * std::cos(span);     // end vector
-  const double px = x, py = y - cy;
-  const double cross_start = side * (sx * py - sy * px);
-  const double cross_end = side * (px * ey - py * ex);
-  if (cross_start >= 0.0 && cross_end >= 0.0) return std::abs(std::hypot(px, py) - r);
-  return std::min(std::hypot(x, y), std::hypot(px - ex, py - ey));
+  return p.horizon;
 }
 
-Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twist& user,
-                        const PushGoal& goal) const {
+// ------------------------------------------------------------------------------ wavefronts
+
+void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path,
+                             const PushGoal& goal) {
+  // Dijkstra over the grid, 8-connected, through traversable cells only, from the goal's
+  // neighbourhood (or from the path's cells). Steps cost 10 and 14 (sqrt 2, to 1 %): integer
+  // costs let a bucket queue (Dial's algorithm) replace the heap -- every cell is settled once,
+  // in order, from buffers allocated in the constructor.
+  const int n = map.cells_per_side();
+  const double res = map.params().resolution, o = map.origin();
+  const auto to_scan = map.to_scan();  // cos, sin, x, y: robot frame now -> frame of the scan
+  auto scan_point = [&](const Vec2& v) {
+    return Vec2{to_scan[0] * v.x - to_scan[1] * v.y + to_scan[2], to_scan[1] * v.x + to_scan[0] * v.y + to_scan[3]};
+  };
+  const std::size_t cells = field.size();
+  std::fill(cost_.begin(), cost_.end(), kNoCost);
+  std::fill(settled_.begin(), settled_.end(), std::uint8_t{0});
+  std::fill(bucket_head_.begin(), bucket_head_.end(), -1);
+  std::int32_t lowest = static_cast<std::int32_t>(bucket_head_.size());
+  const auto last_bucket = static_cast<std::int32_t>(bucket_head_.size()) - 1;
+  auto bucket_of = [&](std::int32_t value) { return std::min(value, last_bucket); };
+  auto unlink = [&](int k) {  // out of its bucket's (doubly linked) list
+    const auto kk = static_cast<std::size_t>(k);
+    const std::int32_t before = prev_[kk], after = next_[kk];
+    if (before >= 0) next_[static_cast<std::size_t>(before)] = after;
+    else bucket_head_[static_cast<std::size_t>(bucket_of(cost_[kk]))] = after;
+    if (after >= 0) prev_[static_cast<std::size_t>(after)] = before;
+  };
+  auto push = [&](int k, std::int32_t value) {
+    const auto kk = static_cast<std::size_t>(k);
+    if (!traversable_[kk] || value >= cost_[kk] || settled_[kk]) return;
+    if (cost_[kk] != kNoCost) unlink(k);  // a shorter way: move it to its new bucket
+    cost_[kk] = value;
+    const std::int32_t bucket = bucket_of(value);
+    const std::int32_t head = bucket_head_[static_cast<std::size_t>(bucket)];
+    prev_[kk] = -1;
+    next_[kk] = head;
+    if (head >= 0) prev_[static_cast<std::size_t>(head)] = k;
+    bucket_head_[static_cast<std::size_t>(bucket)] = k;
+    lowest = std::min(lowest, bucket);
+  };
+  auto seed_near = [&](const Vec2& p, double radius, bool by_distance) {
+    const int r = static_cast<int>(std::ceil(radius / res));
+    const double fx = std::floor((p.x - o) / res), fy = std::floor((p.y - o) / res);
+    if (!(std::abs(fx) < 1e6 && std::abs(fy) < 1e6)) return;  // far outside the grid (or NaN)
+    const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
+    for (int iy = std::max(0, cy - r); iy <= std::min(n - 1, cy + r); ++iy)
+      for (int ix = std::max(0, cx - r); ix <= std::min(n - 1, cx + r); ++ix) {
+        const double d = std::hypot(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y);
+        if (d <= radius) push(iy * n + ix, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
+      }
+  };
+  if (from_path) {
+    for (std::size_t j = 0; j < goal.path_size; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false);
+  } else {
+    seed_near(scan_point(goal.point), kSeedRadius, true);
+  }
+  // Settle the cells bucket by bucket, in order of cost.
+  for (std::int32_t b = lowest; b <= last_bucket; ++b) {
+    while (bucket_head_[static_cast<std::size_t>(b)] >= 0) {
+      const int k = bucket_head_[static_cast<std::size_t>(b)];
+      unlink(k);
+      settled_[static_cast<std::size_t>(k)] = 1;
+      const std::int32_t here = cost_[static_cast<std::size_t>(k)];
+      const int ix = k % n, iy = k / n;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          if ((dx == 0 && dy == 0) || ix + dx < 0 || iy + dy < 0 || ix + dx >= n || iy + dy >= n) continue;
+          push((iy + dy) * n + ix + dx, here + ((dx != 0 && dy != 0) ? 14 : 10));
+        }
+    }
+  }
+  const float per_unit = static_cast<float>(res / 10.0);
+  for (std::size_t k = 0; k < cells; ++k)
+    field[k] = cost_[k] == kNoCost ? kUnreached : static_cast<float>(cost_[k]) * per_unit;
+}
+
+void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) {
+  // Once per scan (and again if the goal moves by more than a cell in the scan's frame).
+  const double res = map.params().resolution;
+  const auto t = map.to_scan();
+  const Vec2 g{t[0] * goal.point.x - t[1] * goal.point.y + t[2], t[1] * goal.point.x + t[0] * goal.point.y + t[3]};
+  if (fields_valid_ && fields_scan_ == map.scan_count() &&
+      std::hypot(g.x - fields_goal_.x, g.y - fields_goal_.y) < res)
+    return;
+  fields_scan_ = map.scan_count();
+  fields_goal_ = g;
+  // Where P can be: not within `traversable` of an occupied (seen or remembered) cell. Unknown
+  // cells are crossed: the wavefront is the plan's optimism about the shadow behind an
+  // obstacle; the footprint check, which treats unknown in view as blocking, is its safety.
+  const int n = map.cells_per_side();
+  const int r = static_cast<int>(std::ceil(params_.traversable / res - 1e-9));
+  std::fill(traversable_.begin(), traversable_.end(), std::uint8_t{1});
+  const std::vector<CellState>& cells = map.cells();
+  for (int iy = 0; iy < n; ++iy)
+    for (int ix = 0; ix < n; ++ix) {
+      if (cells[static_cast<std::size_t>(iy * n + ix)] != CellState::kOccupied) continue;
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dx = -r; dx <= r; ++dx)
+          if (dx * dx + dy * dy <= r * r && ix + dx >= 0 && iy + dy >= 0 && ix + dx < n && iy + dy < n)
+            traversable_[static_cast<std::size_t>((iy + dy) * n + ix + dx)] = 0;
+    }
+  wavefront(map, goal_field_, false, goal);
+  wavefront(map, path_field_, true, goal);
+  fields_valid_ = true;
+  // No free way from P to the goal (a wall across): the distances fall back to straight lines,
+  // and stopping in front is the right answer.
+  goal_reached_ = sample(map, goal_field_, 0.0, 0.0) < 0.5 * kUnreached;
+  path_reached_ = sample(map, path_field_, 0.0, 0.0) < 0.5 * kUnreached;
+}
+
+double LocalPlanner::sample(const OccupancyMap& map, const std::vector<float>& field, double x_now,
+                            double y_now) const {
+  const auto t = map.to_scan();
+  const double x = t[0] * x_now - t[1] * y_now + t[2], y = t[1] * x_now + t[0] * y_now + t[3];
+  const int n = map.cells_per_side();
+  const double res = map.params().resolution, o = map.origin();
+  const double gx = (x - o) / res - 0.5, gy = (y - o) / res - 0.5;
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n - 1.0 && gy < n - 1.0)) return kUnreached;
+  const int ix = static_cast<int>(gx), iy = static_cast<int>(gy);
+  const double ux = gx - ix, uy = gy - iy;
+  const std::size_t k = static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix);
+  const std::size_t up = static_cast<std::size_t>(n);
+  return (1.0 - uy) * ((1.0 - ux) * field[k] + ux * field[k + 1]) + uy * ((1.0 - ux) * field[k + up] + ux * field[k + up + 1]);
+}
+
+double LocalPlanner::goal_distance(const OccupancyMap& map, double x, double y) const {
+  if (!goal_reached_) return std::hypot(x - goal_point_.x, y - goal_point_.y);
+  return sample(map, goal_field_, x, y);
+}
+
+double LocalPlanner::path_distance(const OccupancyMap& map, double x, double y) const {
+  if (!path_reached_) {  // the nearest path point, as the crow flies
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < path_size_; ++j) best = std::min(best, std::hypot(x - path_[j].x, y - path_[j].y));
+    return path_size_ > 0 ? best : 0.0;
+  }
+  return sample(map, path_field_, x, y);
+}
+
+// ------------------------------------------------------------------------------ the plan
+
+Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twist& user, const PushGoal& goal) {
   const LocalPlannerParams& p = params_;
   Plan best;
   best.cost = std::numeric_limits<double>::infinity();
-  const double v_user = std::max(0.0, user.vx);
-  // The dynamic window, never faster than the user pushes.
-  const double v_lo = std::min(std::max(0.0, current.vx - p.accel * p.window_time), v_user);
-  const double v_hi = std::min(current.vx + p.accel * p.window_time, v_user);
-  double w_lo = std::max(user.wz - p.w_correction, current.wz - p.yaw_accel * p.window_time);
-  double w_hi = std::min(user.wz + p.w_correction, current.wz + p.yaw_accel * p.window_time);
-  if (w_lo > w_hi) w_lo = w_hi = std::clamp(user.wz, current.wz - p.yaw_accel * p.window_time,
-                                            current.wz + p.yaw_accel * p.window_time);
-  const int steps = static_cast<int>(std::ceil(p.horizon / p.sim_dt - 1e-9));
-  for (int i = 0; i < p.v_samples; ++i) {
-    const double v = v_lo + (v_hi - v_lo) * i / (p.v_samples - 1);
-    const double w_limit = v / p.min_turn_radius;  // Mode 1: the ICR stays on the lateral axis, far enough
-    for (int j = 0; j < p.w_samples; ++j) {
-      const double w_sample = p.w_samples == 1 ? 0.5 * (w_lo + w_hi) : w_lo + (w_hi - w_lo) * j / (p.w_samples - 1);
-      const double w = std::clamp(w_sample, -w_limit, w_limit);
-      ++best.evaluated;
-      // Roll out: a collision before time_to_collision rejects the arc at once; otherwise the
-      // first collision (if any) bounds the speed by the braking distance, and the poses score it.
-      double path_sum = 0.0, t_free = -1.0;
-      bool rejected = false;
-      ArcWalker arc(v, w, p.sim_dt);
-      for (int k = 1; k <= steps; ++k) {
-        arc.next();
-        if (t_free < 0.0 && v > 0.0 && collides_at(map, arc.x(), arc.y(), arc.cos(), arc.sin())) {
-          t_free = (k - 1) * p.sim_dt;
-          if (t_free < p.time_to_collision || v * v > 2.0 * p.accel * v * t_free) {
-            rejected = true;
-            break;
-          }
-        }
-        path_sum += distance_to_arc(arc.x(), arc.y(), goal.curvature, goal.arc_length);
+  const double v_user = std::isfinite(user.vx) ? std::max(0.0, user.vx) : 0.0;
+  const double v_now = std::isfinite(current.vx) ? std::max(0.0, current.vx) : 0.0;
+  const double v_cap = std::min(v_user, v_now + p.accel * p.window_time);
+  if (!(v_cap > 0.0)) {
+    best.twist = {};
+    return best;
+  }
+  update_fields(map, goal);
+  goal_point_ = goal.point;
+  path_size_ = std::min<std::size_t>(goal.path_size, kMaxPathPoints);
+  std::copy(goal.path.begin(), goal.path.begin() + static_cast<std::ptrdiff_t>(path_size_), path_.begin());
+  const double k_max = 1.0 / p.min_turn_radius;
+  const double k_now = (v_now > 1e-3 && std::isfinite(current.wz)) ? clamp_curvature(current.wz / v_now, k_max) : 0.0;
+  // How fast the curvature can change per metre: MotionControl slews the ICR in time.
+  const double ramp = p.curvature_rate / std::max(v_now, 0.2) * p.step;
+  const int steps = static_cast<int>(std::ceil(p.reach / p.step - 1e-9));
+  const int switch_step = static_cast<int>(std::ceil(p.switch_distance / p.step - 1e-9));
+  const int n1 = p.curvature_samples, n2 = p.return_samples;
+  // A shape's first arc (to switch_distance) is shared by its n2 returns: rolled out once.
+  struct Rollout {
+    PathWalker walk;
+    double k = 0.0, path_sum = 0.0, least = 0.0, free = 0.0;
+    int poses = 0;
+    bool collided = false;
+    Vec2 end{};
+  };
+  auto advance = [&](Rollout& r, double target, int steps_to) {
+    for (int step = r.poses + 1; step <= steps_to && !r.collided; ++step) {
+      r.k += std::clamp(target - r.k, -ramp, ramp);
+      r.walk.advance(r.k, p.step);
+      double slack = 0.0;
+      if (!clear_at(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, slack)) {
+        r.collided = true;
+        r.free = r.walk.travelled - p.step;
+        break;
       }
-      if (rejected) continue;
-      if (t_free < 0.0) t_free = steps * p.sim_dt;
+      r.least = std::min(r.least, slack);
+      r.end = {r.walk.x, r.walk.y};
+      r.path_sum += path_distance(map, r.walk.x, r.walk.y);
+      r.poses = step;
+    }
+  };
+  for (int i = 0; i < n1; ++i) {
+    const double k1 = n1 == 1 ? 0.0 : -k_max + 2.0 * k_max * i / (n1 - 1);
+    Rollout first;
+    first.k = k_now;
+    first.least = p.comfort;
+    advance(first, k1, switch_step);
+    for (int j = 0; j < n2; ++j) {
+      const double k2 = n2 == 1 ? k1 : -k_max + 2.0 * k_max * j / (n2 - 1);
+      ++best.evaluated;
+      Rollout r = first;
+      advance(r, k2, steps);
+      const double free = r.collided ? r.free : p.reach;
+      // The fastest speed that keeps the time to collision and the braking distance.
+      const double v = std::min({v_cap, free / std::max(p.time_to_collision, 1e-9), std::sqrt(2.0 * p.accel * free)});
+      if (!(v >= p.min_speed)) continue;
       ++best.admissible;
-      const Vec2 end{arc.x(), arc.y()};
-      const double d_goal = std::hypot(end.x - goal.point.x, end.y - goal.point.y);
-      // Eq. 4.22, plus a tie-break the thesis does not need to state: among arcs that score
-      // alike (at low speed they all end near P), the one closest to the user's own rotation, so
-      // that the wheels are not swung from one extreme curvature to the other.
-      const double cost = p.c_d_goal * d_goal + p.c_d_path * path_sum / steps + p.c_speed / (v + 1.0) +
-                          kTieBreak * std::abs(w - user.wz);
+      const double d_goal = goal_distance(map, r.end.x, r.end.y);
+      const double d_path = r.poses > 0 ? r.path_sum / r.poses : path_distance(map, 0.0, 0.0);
+      // Eq. 4.22 with distances through free space, plus two tie-breaks: toward the curvature
+      // executed now (the wheels are not swung between shapes that score alike) and away from
+      // obstacles closer than `comfort` (in a gap, the middle).
+      const double cost = p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (v + 1.0) +
+                          p.c_steer * std::abs(k1 - k_now) + p.c_clearance * (p.comfort - r.least);
       if (cost < best.cost) {
         best.cost = cost;
-        best.twist = {v, 0.0, w};
-        best.time_free = t_free;
+        best.twist = {v, 0.0, v * k1};
+        best.free_distance = free;
+        best.curvature = k1;
+        best.return_curvature = k2;
         best.found = true;
+      }
+      if (first.collided) {  // every return of a first arc that collides is the same shape
+        best.evaluated += n2 - 1 - j;
+        break;
       }
     }
   }
@@ -197,20 +407,7 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
     best.twist = {};
     return best;
   }
-  // The sampled speeds are a grid; along the chosen curvature, take the fastest speed in the
-  // window that keeps the time to collision and the braking distance (continuous, so that the
-  // approach to an obstacle is a smooth slowdown rather than a staircase).
-  if (best.twist.vx > 0.0) {
-    const double curvature = best.twist.wz / best.twist.vx;
-    const double reach = v_hi * p.horizon;
-    const double d_free = free_distance(map, curvature, reach);
-    double v = v_hi;
-    if (d_free < reach) v = std::min(v, std::min(d_free / std::max(p.time_to_collision, 1e-9),
-                                                 std::sqrt(2.0 * p.accel * d_free)));
-    v = std::max(v, best.twist.vx);  // never below the admissible sample
-    best.limited = v < v_hi - 1e-9;
-    best.twist = {v, 0.0, curvature * v};
-  }
+  best.limited = best.twist.vx < v_user - 1e-9;
   return best;
 }
 

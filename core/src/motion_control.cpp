@@ -64,6 +64,7 @@ void MotionControl::reset(const WheelArray& steer, const Icr& rest) {
     steer_[i] = limit_steer(geometry_.wheels[i], steer[i], steer[i], flipped);
   }
   steer_rate_ = {};
+  configured_ = false;
   reconfiguring_ = false;
   reconfigure_to_ = rest;
   out_ = {};
@@ -95,6 +96,7 @@ bool MotionControl::follow(const Icr& h, WheelArray& steer, double dt) const {
 }
 
 void MotionControl::halt() {
+  configured_ = false;
   eta_ = eta_inner_ = 0.0;
   icr_speed_ = 0.0;
 }
@@ -142,6 +144,7 @@ void MotionControl::reconfigure(const Icr& rest, const WheelArray& measured, dou
     icr_ = rest;
     icr_.eta = 0.0;
     reconfiguring_ = false;
+    configured_ = true;  // the next target is reached by slewing: motion starts from here
   }
 }
 
@@ -186,12 +189,14 @@ const MotionControlOutput& MotionControl::step(const Twist& target, const Icr& r
   if (reconfiguring_) {
     reconfigure(reconfigure_to_, measured, dt);
   } else if (zero_target && eta_ != 0.0) {
+    configured_ = false;
     // Stop along the current ICR (smoothly: the twist was only just above the deadband).
     eta_ = smooth(eta_, 0.0, dt);
     if (std::abs(eta_) < kStopped) eta_ = 0.0;
     icr_speed_ = 0.0;
   } else if (zero_target) {
     // At rest, take the mode's rest configuration (annex B).
+    configured_ = false;
     icr_speed_ = 0.0;
     const WheelArray home = steer_for(rest, steer_);
     bool home_now = icr_angle(icr_, rest) < 1e-9;
@@ -207,13 +212,17 @@ const MotionControlOutput& MotionControl::step(const Twist& target, const Icr& r
     }
     // From rest toward a distant ICR: turn the wheels first (slewing while moving would drive
     // along every ICR in between).
-    if (std::abs(eta_) < kStopped && standstill && icr_angle(icr_, goal) > params_.start_slew) {
+    // Only once per start: a target that keeps moving while the wheels turn (a planner's choice
+    // at walking pace) must not keep the platform reconfiguring forever.
+    if (std::abs(eta_) >= kStopped) configured_ = false;
+    if (!configured_ && std::abs(eta_) < kStopped && standstill && icr_angle(icr_, goal) > params_.start_slew) {
       start_reconfiguring(goal, measured, dt);
     } else {
       run(goal, eta_goal, dt);
       // Held at the edge of the wheels' range with the target out of reach: at rest, the
       // wheels reconfigure for it (the motion waits, as after a mode change).
-      if (icr_speed_ == 0.0 && std::abs(eta_) < kStopped && standstill && icr_angle(icr_, goal) > 1e-6)
+      if (!configured_ && icr_speed_ == 0.0 && std::abs(eta_) < kStopped && standstill &&
+          icr_angle(icr_, goal) > 1e-6)
         start_reconfiguring(goal, measured, dt);
     }
   }

@@ -82,7 +82,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
 }
 
 void OccupancyMap::reset() {
-  pose_x_ = pose_y_ = pose_yaw_ = 0.0;
+  pose_x_ = pose_y_ = pose_yaw_ = 0.0;  // scan_count_ goes on: a planner's fields must not match
   reset_scan_frame();
   std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
   std::fill(memory_seen_.begin(), memory_seen_.end(), -std::numeric_limits<double>::infinity());
@@ -173,6 +173,7 @@ void OccupancyMap::rebuild_polar_table(const ScanView& scan) {
 
 const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
   stats_ = {};
+  ++scan_count_;
   reset_scan_frame();  // the grid is rebuilt in the robot frame of now
   stats_.beams = scan.count;
   auto reject = [this](const char* why) -> const ScanStats& {
@@ -368,9 +369,11 @@ double OccupancyMap::clearance(double x_now, double y_now) const {
   // are smooth. Less half a cell's diagonal, the blocking cell's own extent; what interpolation
   // may add (at most about resolution/sqrt(2)) is for the planner's safety margin to cover.
   const double gx = (x - o) * inv - 0.5, gy = (y - o) * inv - 0.5;
+  // Outside the grid (and NaN) is blocking; checked on the doubles, before any conversion to
+  // int, which would be undefined behaviour for a value out of int's range.
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ - 1.0 && gy < n_ - 1.0)) return 0.0;
   const double fx = std::floor(gx), fy = std::floor(gy);
   const int ix = static_cast<int>(fx), iy = static_cast<int>(fy);
-  if (ix < 0 || iy < 0 || ix + 1 >= n_ || iy + 1 >= n_) return 0.0;
   const double ux = gx - fx, uy = gy - fy;
   const std::size_t k = index(ix, iy), up = static_cast<std::size_t>(n_);
   const double d = (1.0 - uy) * ((1.0 - ux) * distance_[k] + ux * distance_[k + 1]) +

@@ -9,6 +9,7 @@ namespace forceguide {
 
 namespace {
 constexpr double kHalfPi = 1.5707963267948966;
+constexpr double kPi = 3.14159265358979323846;
 
 // |arc length| from P to a goal at distance rho and bearing gamma on the arc tangent to x:
 // the chord-tangent angle is half the central angle, so the arc is rho * gamma / sin(gamma).
@@ -26,6 +27,11 @@ void PushIntentParams::validate() const {
   if (!(gamma_max > 0.0 && gamma_max <= kHalfPi + 1e-12))
     detail::fail("PushIntentParams.gamma_max", "in (0, pi/2]", gamma_max);
   detail::require_positive(path_spacing, "PushIntentParams.path_spacing");
+  detail::require_non_negative(turn_torque, "PushIntentParams.turn_torque");
+  detail::require_non_negative(deliberate_time, "PushIntentParams.deliberate_time");
+  detail::require_positive(turn_time_constant, "PushIntentParams.turn_time_constant");
+  detail::require_non_negative(reanchor_after, "PushIntentParams.reanchor_after");
+  detail::require_non_negative(min_push_rho, "PushIntentParams.min_push_rho");
   const double longest = arc_length_to(rho_max, gamma_max);
   if (std::ceil(longest / path_spacing) > static_cast<double>(kMaxPathPoints))
     detail::fail("PushIntentParams.path_spacing",
@@ -34,6 +40,81 @@ void PushIntentParams::validate() const {
 }
 
 PushIntent::PushIntent(const PushIntentParams& params) : params_(params) { params_.validate(); }
+
+void PushIntent::reset() {
+  active_ = false;
+  origin_ = {};
+  heading_ = 0.0;
+  deliberate_ = idle_ = 0.0;
+}
+
+void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose& pose, bool forward,
+                      double dt, PushGoal& out) {
+  const PushIntentParams& p = params_;
+  // An unobservable component is unknown: it pushes no goal anywhere (issue 11).
+  const Wrench seen{(observable & 1u) ? wrench.fx : 0.0, (observable & 2u) ? wrench.fy : 0.0,
+                    (observable & 4u) ? wrench.tz : 0.0};
+  compute(seen, out);  // eqs. 4.20-4.21 (and the thesis's arc, kept for the picture)
+  const bool pushed = out.rho > p.min_push_rho;
+  idle_ = pushed ? 0.0 : idle_ + dt;
+  deliberate_ = (std::abs(seen.tz) > p.turn_torque) ? deliberate_ + dt : 0.0;
+  const bool turning = deliberate_ >= p.deliberate_time;
+  if (!p.world_anchored || !forward || idle_ > p.reanchor_after) {
+    active_ = false;
+    out.active = false;
+    return;
+  }
+  if (!pushed && !active_) {
+    out.active = false;
+    return;
+  }
+  const double c = std::cos(heading_), s = std::sin(heading_);
+  if (!active_) {  // a new push: the intent is where the robot heads, from where it is
+    active_ = true;
+    origin_ = {pose.x, pose.y};
+    heading_ = pose.yaw;
+  } else if (turning && out.gamma != 0.0) {
+    // A deliberate torque turns the line about the robot's projection on it.
+    const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
+    origin_ = {origin_.x + along * c, origin_.y + along * s};
+    heading_ = std::remainder(heading_ + out.gamma * dt / p.turn_time_constant, 2.0 * kPi);
+  }
+  world_goal(pose, pushed ? out.rho : 0.0, turning ? out.gamma : 0.0, out);
+}
+
+void PushIntent::world_goal(const Pose& pose, double rho, double gamma, PushGoal& out) const {
+  const PushIntentParams& p = params_;
+  const double c = std::cos(heading_), s = std::sin(heading_);
+  // The robot's projection on the intent line, then the goal rho_g ahead of it, turned by
+  // gamma_g from the line's heading (eq. 4.21 relative to the intent, not to the robot).
+  const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
+  const Vec2 anchor{origin_.x + along * c, origin_.y + along * s};
+  const double bearing = heading_ + gamma;
+  const Vec2 goal{anchor.x + rho * std::cos(bearing), anchor.y + rho * std::sin(bearing)};
+  out.active = true;
+  out.anchor_world = anchor;
+  out.goal_world = goal;
+  out.heading = heading_;
+  // Into the robot frame, for the planner.
+  const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
+  auto to_robot = [&](const Vec2& w) {
+    const double dx = w.x - pose.x, dy = w.y - pose.y;
+    return Vec2{cy * dx + sy * dy, -sy * dx + cy * dy};
+  };
+  out.point = to_robot(goal);
+  out.rho = std::hypot(out.point.x, out.point.y);
+  out.gamma = out.rho > 0.0 ? std::atan2(out.point.y, out.point.x) : 0.0;
+  // The path: the segment from the anchor to the goal, every path_spacing.
+  const Vec2 start = to_robot(anchor);
+  const double length = std::hypot(out.point.x - start.x, out.point.y - start.y);
+  const auto count = std::clamp<std::size_t>(
+      static_cast<std::size_t>(std::ceil(length / p.path_spacing - 1e-9)) + 1, 1, kMaxPathPoints);
+  for (std::size_t j = 0; j < count; ++j) {
+    const double f = count == 1 ? 1.0 : static_cast<double>(j) / static_cast<double>(count - 1);
+    out.path[j] = {start.x + f * (out.point.x - start.x), start.y + f * (out.point.y - start.y)};
+  }
+  out.path_size = count;
+}
 
 Vec2 arc_point(double curvature, double s) {
   const double phi = curvature * s;
@@ -46,6 +127,7 @@ Vec2 arc_point(double curvature, double s) {
 
 void PushIntent::compute(const Wrench& wrench, PushGoal& out) const {
   const PushIntentParams& p = params_;
+  out.active = false;
   out.rho = std::clamp(p.c_rho_g * wrench.fx, -p.rho_max, p.rho_max);            // eq. 4.20
   const double intent = std::copysign(std::max(0.0, std::abs(wrench.tz) - p.t_deadband), wrench.tz);
   out.gamma = std::clamp(p.c_gamma_g * intent, -p.gamma_max, p.gamma_max);       // eq. 4.21

@@ -15,9 +15,9 @@ void SharedControlParams::validate() const {
   detail::require_non_negative(min_speed, "SharedControlParams.min_speed");
 }
 
-SharedControl::SharedControl(const OccupancyMapParams& map, const LocalPlannerParams& planner,
-                             const SharedControlParams& params)
-    : params_(params), planner_(map, planner) {
+SharedControl::SharedControl(const Geometry& geometry, const OccupancyMapParams& map,
+                             const LocalPlannerParams& planner, const SharedControlParams& params)
+    : params_(params), planner_(geometry, map, planner) {
   params_.validate();
 }
 
@@ -26,6 +26,7 @@ void SharedControl::reset() {
   executing_ = {};
   since_plan_ = 0.0;
   has_plan_ = false;
+  planned_scan_ = 0;
 }
 
 namespace {
@@ -37,12 +38,14 @@ double limit(double value, double bound, std::uint32_t& flags) {
 }  // namespace
 
 Twist SharedControl::forward(const Twist& user, const PushGoal& goal, const OccupancyMap& map, double dt) {
-  // Re-plan every planner_period; in between hold the plan, but never faster than the user.
+  // Re-plan every planner_period and at every new scan (a rejected one blocks at once); in
+  // between hold the plan, but never faster than the user.
   since_plan_ += dt;
-  if (!has_plan_ || since_plan_ >= params_.planner_period) {
+  if (!has_plan_ || since_plan_ >= params_.planner_period || map.scan_count() != planned_scan_) {
     out_.plan = planner_.plan(map, executing_, user, goal);
     since_plan_ = 0.0;
     has_plan_ = true;
+    planned_scan_ = map.scan_count();
   }
   out_.flags |= kSharedPlanner;
   Twist twist = out_.plan.twist;
@@ -61,26 +64,6 @@ Twist SharedControl::forward(const Twist& user, const PushGoal& goal, const Occu
   return twist;
 }
 
-namespace {
-// Time until the footprint, moving at constant `twist` from the current pose, first touches a
-// blocking cell, up to the planner's horizon [s].
-double time_free(const LocalPlanner& planner, const OccupancyMap& map, const Twist& twist) {
-  const LocalPlannerParams& p = planner.params();
-  const int steps = static_cast<int>(std::ceil(p.horizon / p.sim_dt - 1e-9));
-  for (int k = 1; k <= steps; ++k) {
-    const double t = std::min(k * p.sim_dt, p.horizon), yaw = twist.wz * t;
-    double x = twist.vx * t, y = twist.vy * t;
-    if (std::abs(yaw) > 1e-9) {  // exact for a constant twist
-      const double s = std::sin(yaw), c1 = 1.0 - std::cos(yaw);
-      x = (twist.vx * s - twist.vy * c1) / twist.wz;
-      y = (twist.vx * c1 + twist.vy * s) / twist.wz;
-    }
-    if (planner.collides(map, x, y, yaw)) return (k - 1) * p.sim_dt;
-  }
-  return p.horizon;
-}
-}  // namespace
-
 Twist SharedControl::checked_user(Mode mode, const Twist& user, const OccupancyMap& map) {
   const LocalPlannerParams& p = planner_.params();
   Twist twist = user;
@@ -91,7 +74,7 @@ Twist SharedControl::checked_user(Mode mode, const Twist& user, const OccupancyM
   if (mode == Mode::kRotation)  // in place, the rear corners sweep unseen space
     twist.wz = limit(twist.wz, params_.unseen_yaw_rate, out_.flags);
   // Time-to-collision scaling along the motion: what is seen or remembered slows it smoothly.
-  const double t_free = time_free(planner_, map, twist);
+  const double t_free = planner_.time_free(map, twist);
   if (t_free < p.horizon && t_free < p.time_to_collision) {
     const double scale = t_free / p.time_to_collision;
     twist = {twist.vx * scale, twist.vy * scale, twist.wz * scale};

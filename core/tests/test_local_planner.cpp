@@ -29,7 +29,6 @@
 
 namespace {
 
-using forceguide::distance_to_arc;
 using forceguide::LocalPlanner;
 using forceguide::LocalPlannerParams;
 using forceguide::OccupancyMap;
@@ -80,37 +79,10 @@ double gap_along(const OccupancyMap& map, const std::vector<std::uint8_t>& block
 
 }  // namespace
 
-// distance_to_arc against a brute-force minimum over 5001 points of the arc (error at most
-// half the sampling step), for arcs of either sign up to half a circle, straight ones included.
-TEST(LocalPlanner, DistanceToArcMatchesSampledArc) {
-  std::mt19937 rng(17);
-  std::uniform_real_distribution<double> coord(-2.5, 2.5), length(0.05, 2.5), span(-kPi, kPi);
-  for (int k = 0; k < 300; ++k) {
-    const double L = length(rng);
-    const double curvature = k % 10 == 0 ? 0.0 : (k % 10 == 1 ? 1e-11 : span(rng) / L);
-    const double x = coord(rng), y = coord(rng);
-    double best = 1e9;
-    const int samples = 5000;
-    for (int j = 0; j <= samples; ++j) {
-      const double s = L * j / samples;
-      const Pose p = twist_pose({1.0, 0.0, curvature}, s);
-      best = std::min(best, std::hypot(x - p.x, y - p.y));
-    }
-    ASSERT_NEAR(distance_to_arc(x, y, curvature, L), best, 0.5 * L / samples + 1e-12)
-        << "point (" << x << ", " << y << "), curvature " << curvature << ", length " << L;
-  }
-  EXPECT_NEAR(distance_to_arc(0.0, 2.0, 1.0, kPi), 0.0, 1e-12);  // the end of the half circle about (0, 1)
-  EXPECT_NEAR(distance_to_arc(0.0, 1.0, 1.0, 1.0), 1.0, 1e-12);  // its centre: the radius away
-  EXPECT_NEAR(distance_to_arc(-1.0, 0.5, 0.0, 2.0), std::hypot(1.0, 0.5), 1e-12);  // behind P: to P
-}
-
-// collides() against the brute-force rectangle at random poses in random maps: every pose
-// within margin - res/sqrt(2) of a blocking cell (overlapping ones above all) collides, and
-// every pose it reports is within margin + 0.05 + res sqrt(2) of one.
 TEST(LocalPlanner, CollidesAgreesWithBruteForceFootprint) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
-  const LocalPlanner planner(mp, lp);
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
   const double must = lp.safety_margin - mp.resolution / std::sqrt(2.0);
   const double may = lp.safety_margin + 0.05 + mp.resolution * std::sqrt(2.0);
   std::mt19937 rng(3);
@@ -150,7 +122,7 @@ TEST(LocalPlanner, CollidesAgreesWithBruteForceFootprint) {
 TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
-  const LocalPlanner planner(mp, lp);
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
   std::mt19937 rng(8);
   int limited = 0;
   for (int trial = 0; trial < 3; ++trial) {
@@ -159,7 +131,7 @@ TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
     const std::vector<std::uint8_t> blocking = blocking_cells(map, ScanGeometry{}, true);
     for (double v : {0.1, 0.3, 0.5}) {
       for (double w = -1.0; w <= 1.0 + 1e-9; w += 0.25) {
-        const double t_free = planner.time_free(map, v, w);
+        const double t_free = planner.time_free(map, Twist{v, 0.0, w});
         SCOPED_TRACE("v " + std::to_string(v) + " w " + std::to_string(w) + " time_free " + std::to_string(t_free));
         EXPECT_GT(gap_along(map, blocking, v, w, t_free), 0.0);
         for (int k = 1; k * lp.sim_dt <= lp.horizon + 1e-9; ++k) {
@@ -190,7 +162,7 @@ TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
 TEST(LocalPlanner, PlannedArcIsFreeForTimeToCollision) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
-  const LocalPlanner planner(mp, lp);
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
   std::mt19937 rng(21);
   std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
   int moving = 0, slowed = 0;
@@ -232,10 +204,10 @@ TEST(LocalPlanner, PlannedArcIsFreeForTimeToCollision) {
 TEST(LocalPlanner, WallAheadSlowsThenStops) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
-  const LocalPlanner planner(mp, lp);
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
   const Twist user{0.5, 0.0, 0.0};
   const PushGoal goal = goal_along(0.0, 1.5);
-  const double wiggle = 2.0 * lp.accel * lp.window_time / (lp.v_samples - 1);
+  const double wiggle = 0.02;  // the chosen shape may change from call to call
   Twist current = user;
   std::vector<double> speeds;
   Plan plan;
@@ -267,7 +239,7 @@ TEST(LocalPlanner, WallAheadSlowsThenStops) {
 // In free space the plan is the push: the user's speed, every arc admissible, not limited.
 TEST(LocalPlanner, FreeSpaceReturnsUserSpeed) {
   const OccupancyMapParams mp;
-  const LocalPlanner planner(mp, LocalPlannerParams{});
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, LocalPlannerParams{});
   OccupancyMap map(mp);
   scan(map, Scene{});
   for (const Twist& user : {Twist{0.4, 0.0, 0.0}, Twist{0.3, 0.0, 0.3}}) {
@@ -284,7 +256,7 @@ TEST(LocalPlanner, FreeSpaceReturnsUserSpeed) {
 // (v >= 0.15 m/s) is admissible, the command is a stop.
 TEST(LocalPlanner, BoxedInWhileMovingFindsNoArc) {
   const OccupancyMapParams mp;
-  const LocalPlanner planner(mp, LocalPlannerParams{});
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, LocalPlannerParams{});
   OccupancyMap map(mp);
   ASSERT_FALSE(map.update(ScanView{}, 0.0).accepted);
   const Twist moving{0.4, 0.0, 0.0};
@@ -301,7 +273,7 @@ TEST(LocalPlanner, BoxedInWhileMovingFindsNoArc) {
 // although obstacles hold the speed below the window's top; SharedControl then omits kSharedBlocked.
 TEST(LocalPlanner, DISABLED_StopForcedByObstaclesIsLimited) {
   const OccupancyMapParams mp;
-  const LocalPlanner planner(mp, LocalPlannerParams{});
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, LocalPlannerParams{});
   OccupancyMap map(mp);
   Scene wall;
   wall.segments.push_back({{0.45, -5.0}, {0.45, 5.0}});
@@ -319,10 +291,10 @@ TEST(LocalPlanner, InvalidParamsThrowNamingTheField) {
     return [change] {
       LocalPlannerParams p;
       change(p);
-      LocalPlanner planner(OccupancyMapParams{}, p);
+      LocalPlanner planner(forceguide::azimut3_geometry(), OccupancyMapParams{}, p);
     };
   };
-  expect_invalid(with([](LocalPlannerParams& p) { p.v_samples = 1; }), "v_samples");
+  expect_invalid(with([](LocalPlannerParams& p) { p.curvature_samples = 0; }), "curvature_samples");
   expect_invalid(with([](LocalPlannerParams& p) { p.sim_dt = 0.0; }), "sim_dt");
   expect_invalid(with([](LocalPlannerParams& p) { p.time_to_collision = 3.0; }), "time_to_collision");
   expect_invalid(with([](LocalPlannerParams& p) { p.safety_margin = -0.01; }), "safety_margin");

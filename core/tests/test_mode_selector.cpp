@@ -158,6 +158,40 @@ TEST(ModeSelector, Reset) {
   EXPECT_EQ(s.inactive_time(), 0.0);
 }
 
+// c_dwell: from Mode 3 the force must stay above C_tf for c_dwell before its direction picks
+// the mode (at 1 kHz: 80 ticks of 1 ms for the default 0.08 s); the direction is the one at
+// the end of the dwell, not at the onset, and an interruption starts the dwell again.
+TEST(ModeSelector, DwellBeforeLeavingMode3) {
+  const double dt = 1.0 / 1024.0;  // exact in binary
+  ModeSelectorParams p = params();
+  p.c_dwell = 80.0 * dt;
+  {
+    ModeSelector s(p);
+    for (int n = 1; n < 80; ++n) EXPECT_EQ(s.step({0.0, 3.0, 0.0}, true, dt), Mode::kRotation) << n;
+    // The onset looked lateral; by the end of the dwell the push is forward: Mode 1.
+    EXPECT_EQ(s.step({3.0, 0.5, 0.0}, true, dt), Mode::kForward);
+  }
+  {
+    ModeSelector s(p);
+    for (int n = 0; n < 60; ++n) s.step({3.0, 0.0, 0.0}, true, dt);
+    s.step({1.0, 0.0, 0.0}, true, dt);  // below C_tf once: the dwell restarts
+    for (int n = 1; n < 80; ++n) EXPECT_EQ(s.step({3.0, 0.0, 0.0}, true, dt), Mode::kRotation) << n;
+    EXPECT_EQ(s.step({3.0, 0.0, 0.0}, true, dt), Mode::kForward);
+  }
+  {
+    // Pushed through the dwell while moving: the mode follows as soon as the platform stops.
+    ModeSelector s(p);
+    for (int n = 0; n < 200; ++n) EXPECT_EQ(s.step({0.0, -3.0, 0.0}, false, dt), Mode::kRotation);
+    EXPECT_EQ(s.step({0.0, -3.0, 0.0}, true, dt), Mode::kLateral);
+  }
+  {
+    // c_dwell = 0: the thesis's immediate choice.
+    p.c_dwell = 0.0;
+    ModeSelector s(p);
+    EXPECT_EQ(s.step({0.0, 3.0, 0.0}, true, dt), Mode::kLateral);
+  }
+}
+
 // Each invalid parameter is rejected, and the message names it.
 TEST(ModeSelector, InvalidParamsThrowNamingTheField) {
   auto with = [](auto change) {
@@ -172,4 +206,5 @@ TEST(ModeSelector, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](ModeSelectorParams& p) { p.c_tt = -0.4; }), "c_tt");
   expect_invalid(with([](ModeSelectorParams& p) { p.c_in = 0.0; }), "c_in");
   expect_invalid(with([](ModeSelectorParams& p) { p.c_in = std::nan(""); }), "c_in");
+  expect_invalid(with([](ModeSelectorParams& p) { p.c_dwell = -0.01; }), "c_dwell");
 }

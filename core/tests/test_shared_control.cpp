@@ -52,7 +52,7 @@ SharedControlParams enabled() {
   return p;
 }
 
-SharedControl make(const SharedControlParams& p) { return SharedControl(OccupancyMapParams{}, LocalPlannerParams{}, p); }
+SharedControl make(const SharedControlParams& p) { return SharedControl(forceguide::azimut3_geometry(), OccupancyMapParams{}, LocalPlannerParams{}, p); }
 
 void scan(OccupancyMap& map, const Scene& scene, double time) {
   const std::vector<double> r = ranges_of(scene, map.params());
@@ -274,7 +274,7 @@ TEST(SharedControl, BackwardTowardRememberedObstacleIsScaledDown) {
       EXPECT_EQ(out.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
       continue;
     }
-    const double scale = sc.planner().time_free(map, user.vx, user.wz) / lp.time_to_collision;
+    const double scale = sc.planner().time_free(map, user) / lp.time_to_collision;
     ASSERT_GT(scale, 0.0);
     ASSERT_LT(scale, 1.0);
     EXPECT_NEAR(out.twist.vx, scale * user.vx, 1e-12);
@@ -297,7 +297,7 @@ TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   scan(map, scene, 0.0);
   SharedControl sc = make(p);
   const SharedControlOutput& toward = sc.step(Mode::kRotation, {0.0, 0.0, p.unseen_yaw_rate}, straight_goal(), map, 0.1, kDt);
-  const double scale = sc.planner().time_free(map, 0.0, p.unseen_yaw_rate) / lp.time_to_collision;
+  const double scale = sc.planner().time_free(map, Twist{0.0, 0.0, p.unseen_yaw_rate}) / lp.time_to_collision;
   ASSERT_GT(scale, 0.0);
   ASSERT_LT(scale, 1.0);
   EXPECT_NEAR(toward.twist.wz, scale * p.unseen_yaw_rate, 1e-12);
@@ -316,7 +316,7 @@ TEST(SharedControl, InvalidParamsThrowNamingTheField) {
     return [change] {
       SharedControlParams p;
       change(p);
-      SharedControl sc(OccupancyMapParams{}, LocalPlannerParams{}, p);
+      SharedControl sc(forceguide::azimut3_geometry(), OccupancyMapParams{}, LocalPlannerParams{}, p);
     };
   };
   expect_invalid(with([](SharedControlParams& p) { p.scan_timeout = 0.0; }), "scan_timeout");

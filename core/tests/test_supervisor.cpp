@@ -1,7 +1,8 @@
 // Tests of the supervisor (annex B, intelligent_walker_supervisor; fig. 4.2's constraints on the
 // ICR): Mode 1 keeps the ICR on the lateral axis (vy = 0) at |y| = |vx / wz| >= R1, Mode 2 on the
-// longitudinal axis (vx = 0) at |x| = |vy / wz| >= R2, Mode 3 at the centre (vx = vy = 0); and
-// the default wheel orientation of each mode.
+// line through P across Mode 2's axis of translation (90 deg - mode2_margin from x; with a zero
+// margin the longitudinal axis, vx = 0) at >= R2, Mode 3 at the centre (vx = vy = 0); and the
+// default wheel orientation and rest ICR of each mode.
 #include <gtest/gtest.h>
 
 #include "test_support.hpp"
@@ -55,15 +56,43 @@ TEST(Supervisor, Mode1ZeroesVyAndBoundsTheTurn) {
   EXPECT_EQ(t.wz, 0.0);
 }
 
-// Mode 2 (sideways cart): vx removed, |wz| <= |vy| / R2.
+// Mode 2 (sideways cart) with a zero margin: vx removed, |wz| <= |vy| / R2.
 TEST(Supervisor, Mode2ZeroesVxAndBoundsTheTurn) {
-  const Supervisor s(forceguide::azimut3_geometry(), params());
+  SupervisorParams p = params();
+  p.mode2_margin = 0.0;  // changed by design: the default Mode 2 axis is now tilted (next test)
+  const Supervisor s(forceguide::azimut3_geometry(), p);
   Twist t = s.constrain(Mode::kLateral, {0.4, 0.3, 2.0});
-  EXPECT_EQ(t.vx, 0.0);
-  EXPECT_EQ(t.vy, 0.3);
+  EXPECT_NEAR(t.vx, 0.0, 1e-16);  // changed by design: cos(90 deg) in the projection is 6e-17
+  EXPECT_NEAR(t.vy, 0.3, 1e-15);
   EXPECT_NEAR(t.wz, 0.3 / 0.8, 1e-15);
   t = s.constrain(Mode::kLateral, {0.4, -0.3, -0.1});
   EXPECT_EQ(t.wz, -0.1);
+}
+
+// Mode 2 with the default margin (2 deg): the translation is projected on the axis
+// e = (cos(90 deg - m), sin(90 deg - m)) = (sin m, cos m), speed s = v . e, twist s e, and
+// |wz| <= |s| / R2.
+TEST(Supervisor, Mode2ProjectsOnItsTiltedAxis) {
+  const SupervisorParams p = params();
+  const double m = p.mode2_margin;
+  ASSERT_NEAR(m, 2.0 * kPi / 180.0, 1e-12);
+  const Supervisor s(forceguide::azimut3_geometry(), p);
+  EXPECT_NEAR(s.lateral_axis().x, std::sin(m), 1e-15);
+  EXPECT_NEAR(s.lateral_axis().y, std::cos(m), 1e-15);
+  const double speed = 0.4 * std::sin(m) + 0.3 * std::cos(m);
+  Twist t = s.constrain(Mode::kLateral, {0.4, 0.3, 2.0});
+  EXPECT_NEAR(t.vx, speed * std::sin(m), 1e-15);
+  EXPECT_NEAR(t.vy, speed * std::cos(m), 1e-15);
+  EXPECT_NEAR(t.wz, speed / 0.8, 1e-15);
+  // A pure lateral request keeps its speed along the axis, up to cos m, with a small forward part.
+  t = s.constrain(Mode::kLateral, {0.0, 0.5, 0.0});
+  EXPECT_NEAR(std::hypot(t.vx, t.vy), 0.5 * std::cos(m), 1e-15);
+  EXPECT_NEAR(t.vx / t.vy, std::tan(m), 1e-12);
+  // A forward request perpendicular to the axis gives nothing.
+  t = s.constrain(Mode::kLateral, {std::cos(m), -std::sin(m), 0.3});
+  EXPECT_NEAR(t.vx, 0.0, 1e-15);
+  EXPECT_NEAR(t.vy, 0.0, 1e-15);
+  EXPECT_NEAR(t.wz, 0.0, 1e-15);
 }
 
 // Mode 3: rotation in place only.
@@ -76,7 +105,8 @@ TEST(Supervisor, Mode3ZeroesTranslation) {
 }
 
 // For any twist, the constrained ICR lies where fig. 4.2 allows: Mode 1 on the y axis at
-// |y| >= R1, Mode 2 on the x axis at |x| >= R2, Mode 3 at P.
+// |y| >= R1, Mode 2 on the line across its axis e at >= R2 (changed by design: on the x axis
+// only for a zero margin), Mode 3 at P. The ICR of (vx, vy, wz) is (-vy, vx) / wz.
 TEST(Supervisor, ConstrainedIcrInTheAllowedRegion) {
   const SupervisorParams p = params();
   const Supervisor s(forceguide::azimut3_geometry(), p);
@@ -91,9 +121,11 @@ TEST(Supervisor, ConstrainedIcrInTheAllowedRegion) {
     }
     const Twist m2 = s.constrain(Mode::kLateral, in);
     if (m2.wz != 0.0) {
-      EXPECT_EQ(m2.vx / m2.wz, 0.0);
-      EXPECT_GE(std::abs(m2.vy / m2.wz), p.mode2_min_turn_radius * (1 - 1e-12));
+      const double ix = -m2.vy / m2.wz, iy = m2.vx / m2.wz;
+      EXPECT_NEAR(ix * s.lateral_axis().x + iy * s.lateral_axis().y, 0.0, 1e-12 * std::hypot(ix, iy));
+      EXPECT_GE(std::hypot(ix, iy), p.mode2_min_turn_radius * (1 - 1e-12));
     }
+    EXPECT_NEAR(m2.vx * s.lateral_axis().y - m2.vy * s.lateral_axis().x, 0.0, 1e-15);  // along e
     const Twist m3 = s.constrain(Mode::kRotation, in);
     EXPECT_EQ(m3.vx, 0.0);
     EXPECT_EQ(m3.vy, 0.0);
@@ -110,8 +142,9 @@ TEST(Supervisor, IsZero) {
   EXPECT_FALSE(s.is_zero({0.0, 0.0, -2 * z}));
 }
 
-// Default orientations: Mode 1 all along x (0), Mode 2 all along y (+-pi/2), Mode 3 tangent to
-// the circle through the axes (u_i . A_i = 0), each inside its wheel's steering range.
+// Default orientations: Mode 1 all along x (0), Mode 2 all along its axis (90 deg - margin:
+// changed by design, was +-pi/2), Mode 3 tangent to the circle through the axes (u_i . A_i = 0),
+// each inside its wheel's steering range.
 TEST(Supervisor, DefaultOrientations) {
   const Geometry g = forceguide::azimut3_geometry();
   const Supervisor s(g, params());
@@ -121,7 +154,7 @@ TEST(Supervisor, DefaultOrientations) {
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const auto& w = g.wheels[i];
     EXPECT_NEAR(m1[i], 0.0, 1e-12) << i;
-    EXPECT_NEAR(std::abs(m2[i]), kPi / 2, 1e-12) << i;
+    EXPECT_NEAR(m2[i], kPi / 2 - params().mode2_margin, 1e-12) << i;
     EXPECT_NEAR(w.axis.x * std::cos(m3[i]) + w.axis.y * std::sin(m3[i]), 0.0, 1e-12) << i;
     for (double b : {m1[i], m2[i], m3[i]}) {
       EXPECT_GE(b, w.steer_min - 1e-12) << i;
@@ -144,12 +177,49 @@ TEST(Supervisor, DefaultsMatchTheModesMotion) {
   const struct {
     Mode mode;
     Twist twist;
-  } cases[] = {{Mode::kForward, {0.3, 0, 0}}, {Mode::kLateral, {0, 0.3, 0}}, {Mode::kRotation, {0, 0, 0.5}}};
+  } cases[] = {{Mode::kForward, {0.3, 0, 0}},
+               {Mode::kLateral, {0.3 * s.lateral_axis().x, 0.3 * s.lateral_axis().y, 0}},  // changed by design: along Mode 2's axis
+               {Mode::kRotation, {0, 0, 0.5}}};
   for (const auto& c : cases) {
     const WheelArray& d = s.default_steer(c.mode);
     const forceguide::WheelCommand cmd = kin.to_wheels(c.twist, d);
     for (std::size_t i = 0; i < kNumWheels; ++i)
       EXPECT_NEAR(std::sin(cmd.steer_angle[i] - d[i]), 0.0, 1e-12) << static_cast<int>(c.mode) << " " << i;
+  }
+}
+
+// rest_icr: the ICR of each mode's rest motion on the unit sphere, (-vy, vx, wz L) normalised:
+// straight ahead (0, 1, 0), along Mode 2's axis e (-e_y, e_x, 0), the centre (0, 0, 1); and the
+// default orientation puts every axle through it (the velocity of A_i for the rest motion is
+// along the wheel's rolling direction).
+TEST(Supervisor, RestIcrOfEachMode) {
+  const Geometry g = forceguide::azimut3_geometry();
+  const Supervisor s(g, params());
+  const double m = params().mode2_margin;
+  const forceguide::Icr& i1 = s.rest_icr(Mode::kForward);
+  const forceguide::Icr& i2 = s.rest_icr(Mode::kLateral);
+  const forceguide::Icr& i3 = s.rest_icr(Mode::kRotation);
+  EXPECT_NEAR(i1.x, 0.0, 1e-15);
+  EXPECT_NEAR(i1.y, 1.0, 1e-15);
+  EXPECT_NEAR(i1.z, 0.0, 1e-15);
+  EXPECT_NEAR(i2.x, -std::cos(m), 1e-15);
+  EXPECT_NEAR(i2.y, std::sin(m), 1e-15);
+  EXPECT_NEAR(i2.z, 0.0, 1e-15);
+  EXPECT_NEAR(i3.x, 0.0, 1e-15);
+  EXPECT_NEAR(i3.y, 0.0, 1e-15);
+  EXPECT_NEAR(i3.z, 1.0, 1e-15);
+  const struct {
+    Mode mode;
+    Twist motion;
+  } cases[] = {{Mode::kForward, {1.0, 0.0, 0.0}}, {Mode::kLateral, {std::sin(m), std::cos(m), 0.0}},
+               {Mode::kRotation, {0.0, 0.0, 1.0}}};
+  for (const auto& c : cases) {
+    const WheelArray& d = s.default_steer(c.mode);
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      const auto& a = g.wheels[i].axis;
+      const double vx = c.motion.vx - c.motion.wz * a.y, vy = c.motion.vy + c.motion.wz * a.x;
+      EXPECT_NEAR(-std::sin(d[i]) * vx + std::cos(d[i]) * vy, 0.0, 1e-12) << static_cast<int>(c.mode) << " " << i;
+    }
   }
 }
 
@@ -166,6 +236,8 @@ TEST(Supervisor, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](SupervisorParams& p) { p.mode1_min_turn_radius = 0.0; }), "mode1_min_turn_radius");
   expect_invalid(with([](SupervisorParams& p) { p.mode2_min_turn_radius = -0.5; }), "mode2_min_turn_radius");
   expect_invalid(with([](SupervisorParams& p) { p.zero_speed = std::nan(""); }), "zero_speed");
+  expect_invalid(with([](SupervisorParams& p) { p.mode2_margin = -0.01; }), "mode2_margin");
+  expect_invalid(with([](SupervisorParams& p) { p.mode2_margin = 0.3; }), "mode2_margin");
   Geometry bad = g;
   bad.wheels[3].arm_side = 0.0;
   expect_invalid([&bad] { Supervisor s(bad, SupervisorParams{}); }, "arm_side");

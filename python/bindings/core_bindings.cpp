@@ -193,6 +193,12 @@ void bind_types(nb::module_& m) {
       .value("CHEBYSHEV1", fg::FilterKind::kChebyshev1)
       .value("BUTTERWORTH", fg::FilterKind::kButterworth);
 
+  nb::class_<fg::Pose>(m, "Pose", "Pose of P in the odometry frame [m, m, rad].")
+      .def("__init__", [](fg::Pose* p, double x, double y, double yaw) { new (p) fg::Pose{x, y, yaw}; },
+           "x"_a = 0.0, "y"_a = 0.0, "yaw"_a = 0.0)
+      .def_rw("x", &fg::Pose::x)
+      .def_rw("y", &fg::Pose::y)
+      .def_rw("yaw", &fg::Pose::yaw);
   nb::class_<fg::Vec2>(m, "Vec2", "A point or vector of the robot frame [m].")
       .def(nb::init<>())
       .def("__init__", [](fg::Vec2* v, double x, double y) { new (v) fg::Vec2{x, y}; }, "x"_a, "y"_a)
@@ -355,6 +361,12 @@ void bind_params(nb::module_& m) {
       .def_rw("rho_max", &fg::PushIntentParams::rho_max)
       .def_rw("gamma_max", &fg::PushIntentParams::gamma_max)
       .def_rw("path_spacing", &fg::PushIntentParams::path_spacing)
+      .def_rw("world_anchored", &fg::PushIntentParams::world_anchored)
+      .def_rw("turn_torque", &fg::PushIntentParams::turn_torque)
+      .def_rw("deliberate_time", &fg::PushIntentParams::deliberate_time)
+      .def_rw("turn_time_constant", &fg::PushIntentParams::turn_time_constant)
+      .def_rw("reanchor_after", &fg::PushIntentParams::reanchor_after)
+      .def_rw("min_push_rho", &fg::PushIntentParams::min_push_rho)
       .def("validate", &fg::PushIntentParams::validate);
   nb::class_<fg::KinematicsParams>(m, "KinematicsParams")
       .def(nb::init<>())
@@ -414,15 +426,25 @@ void bind_params(nb::module_& m) {
       .def("validate", &fg::OccupancyMapParams::validate);
   nb::class_<fg::LocalPlannerParams>(m, "LocalPlannerParams")
       .def(nb::init<>())
-      .def_rw("v_samples", &fg::LocalPlannerParams::v_samples)
-      .def_rw("w_samples", &fg::LocalPlannerParams::w_samples)
+      .def_rw("curvature_samples", &fg::LocalPlannerParams::curvature_samples)
+      .def_rw("return_samples", &fg::LocalPlannerParams::return_samples)
+      .def_rw("switch_distance", &fg::LocalPlannerParams::switch_distance)
+      .def_rw("reach", &fg::LocalPlannerParams::reach)
+      .def_rw("step", &fg::LocalPlannerParams::step)
       .def_rw("horizon", &fg::LocalPlannerParams::horizon)
       .def_rw("sim_dt", &fg::LocalPlannerParams::sim_dt)
       .def_rw("accel", &fg::LocalPlannerParams::accel)
-      .def_rw("yaw_accel", &fg::LocalPlannerParams::yaw_accel)
       .def_rw("window_time", &fg::LocalPlannerParams::window_time)
-      .def_rw("w_correction", &fg::LocalPlannerParams::w_correction)
       .def_rw("min_turn_radius", &fg::LocalPlannerParams::min_turn_radius)
+      .def_rw("curvature_rate", &fg::LocalPlannerParams::curvature_rate)
+      .def_rw("chassis_half_x", &fg::LocalPlannerParams::chassis_half_x)
+      .def_rw("chassis_half_y", &fg::LocalPlannerParams::chassis_half_y)
+      .def_rw("wheel_width", &fg::LocalPlannerParams::wheel_width)
+      .def_rw("traversable", &fg::LocalPlannerParams::traversable)
+      .def_rw("c_steer", &fg::LocalPlannerParams::c_steer)
+      .def_rw("c_clearance", &fg::LocalPlannerParams::c_clearance)
+      .def_rw("comfort", &fg::LocalPlannerParams::comfort)
+      .def_rw("min_speed", &fg::LocalPlannerParams::min_speed)
       .def_rw("time_to_collision", &fg::LocalPlannerParams::time_to_collision)
       .def_rw("safety_margin", &fg::LocalPlannerParams::safety_margin)
       .def_rw("c_d_goal", &fg::LocalPlannerParams::c_d_goal)
@@ -595,6 +617,13 @@ void bind_components(nb::module_& m) {
       .def_ro("curvature", &fg::PushGoal::curvature)
       .def_ro("arc_length", &fg::PushGoal::arc_length)
       .def_ro("path_size", &fg::PushGoal::path_size)
+      .def_ro("active", &fg::PushGoal::active, "The intent is anchored in the odometry frame.")
+      .def_prop_ro("goal_x", [](const fg::PushGoal& g) { return g.goal_world.x; }, "The goal, odometry frame [m].")
+      .def_prop_ro("goal_y", [](const fg::PushGoal& g) { return g.goal_world.y; })
+      .def_prop_ro("anchor_x", [](const fg::PushGoal& g) { return g.anchor_world.x; },
+                   "The robot's projection on the intent line, odometry frame [m].")
+      .def_prop_ro("anchor_y", [](const fg::PushGoal& g) { return g.anchor_world.y; })
+      .def_ro("heading", &fg::PushGoal::heading, "The intent line's heading, odometry frame [rad].")
       .def_prop_ro("path", [](const fg::PushGoal& g) {
         Matrix path = new_array<Matrix>({g.path_size, 2});
         for (size_t j = 0; j < g.path_size; ++j) {
@@ -612,6 +641,17 @@ void bind_components(nb::module_& m) {
              return goal;
            },
            "wrench"_a)
+      .def("step",
+           [](fg::PushIntent& p, const fg::Wrench& w, std::uint32_t observable, const fg::Pose& pose,
+              bool forward, double dt) {
+             fg::PushGoal goal;
+             p.step(checked_wrench(w), observable, pose, forward, checked_dt(dt), goal);
+             return goal;
+           },
+           "wrench"_a, "observable"_a, "pose"_a, "forward"_a, "dt"_a,
+           "One tick of the world-anchored intent (docs/physics.md) -> PushGoal.")
+      .def("reset", &fg::PushIntent::reset)
+      .def_prop_ro("active", &fg::PushIntent::active)
       .def_prop_ro("params", &fg::PushIntent::params);
   m.def("arc_point", [](double k, double s) { return fg::arc_point(k, s); }, "curvature"_a, "s"_a);
 
@@ -722,16 +762,34 @@ void bind_shared_control(nb::module_& m) {
       .def_ro("evaluated", &fg::Plan::evaluated)
       .def_ro("admissible", &fg::Plan::admissible)
       .def_ro("cost", &fg::Plan::cost)
-      .def_ro("time_free", &fg::Plan::time_free)
+      .def_ro("free_distance", &fg::Plan::free_distance)
+      .def_ro("curvature", &fg::Plan::curvature)
+      .def_ro("return_curvature", &fg::Plan::return_curvature)
       .def_ro("limited", &fg::Plan::limited);
-  nb::class_<fg::LocalPlanner>(m, "LocalPlanner", "DWA with the cost of eq. 4.22.")
-      .def(nb::init<const fg::OccupancyMapParams&, const fg::LocalPlannerParams&>(), "footprint"_a, "params"_a)
+  nb::class_<fg::Footprint>(m, "Footprint", "The robot's footprint as circles (robot frame).")
+      .def_prop_ro("circles", [](const fg::Footprint& f) {
+        Matrix out = new_array<Matrix>({f.count, 3});
+        for (size_t k = 0; k < f.count; ++k) {
+          out.data()[3 * k] = f.centre[k].x;
+          out.data()[3 * k + 1] = f.centre[k].y;
+          out.data()[3 * k + 2] = f.radius[k];
+        }
+        return out;
+      }, nb::rv_policy::move, "(n, 3) array: x, y, radius [m].")
+      .def_ro("outer", &fg::Footprint::outer)
+      .def_ro("inner", &fg::Footprint::inner);
+  m.def("robot_footprint", &fg::robot_footprint, "geometry"_a, "params"_a);
+  nb::class_<fg::LocalPlanner>(m, "LocalPlanner", "The DWA of eq. 4.22 over two-arc shapes, costs through free space.")
+      .def(nb::init<const fg::Geometry&, const fg::OccupancyMapParams&, const fg::LocalPlannerParams&>(),
+           "geometry"_a, "map"_a, "params"_a)
       .def("plan", &fg::LocalPlanner::plan, "map"_a, "current"_a, "user"_a, "goal"_a)
       .def("collides", &fg::LocalPlanner::collides, "map"_a, "x"_a, "y"_a, "yaw"_a)
-      .def("time_free", &fg::LocalPlanner::time_free, "map"_a, "v"_a, "w"_a)
+      .def("time_free", &fg::LocalPlanner::time_free, "map"_a, "twist"_a)
       .def("free_distance", &fg::LocalPlanner::free_distance, "map"_a, "curvature"_a, "reach"_a)
+      .def("goal_distance", &fg::LocalPlanner::goal_distance, "map"_a, "x"_a, "y"_a)
+      .def("path_distance", &fg::LocalPlanner::path_distance, "map"_a, "x"_a, "y"_a)
+      .def_prop_ro("footprint", &fg::LocalPlanner::footprint)
       .def_prop_ro("params", &fg::LocalPlanner::params);
-  m.def("distance_to_arc", &fg::distance_to_arc, "x"_a, "y"_a, "curvature"_a, "length"_a);
   m.attr("SHARED_PLANNER") = static_cast<std::uint32_t>(fg::kSharedPlanner);
   m.attr("SHARED_LIMITED") = static_cast<std::uint32_t>(fg::kSharedLimited);
   m.attr("SHARED_BLOCKED") = static_cast<std::uint32_t>(fg::kSharedBlocked);
@@ -766,6 +824,8 @@ void bind_controller(nb::module_& m) {
       .def_ro("wheels", &fg::Command::wheels)
       .def_ro("estimate", &fg::Command::estimate)
       .def_ro("wrench", &fg::Command::wrench, "The wrench that drove the tick [N, N, N m].")
+      .def_ro("wrench_observable", &fg::Command::wrench_observable, "AXIS_* bits of wrench that are known.")
+      .def_ro("pose", &fg::Command::pose, "Odometry pose: the measured twist integrated since reset.")
       .def_ro("odometry", &fg::Command::odometry)
       .def_ro("goal", &fg::Command::goal)
       .def_ro("shared", &fg::Command::shared, "SHARED_* flags of SharedControl.")

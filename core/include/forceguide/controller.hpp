@@ -99,7 +99,10 @@ struct Command {
   Icr icr{};
   WheelCommand wheels{};
   WrenchEstimate estimate{};  ///< wrench, filtered torques, accelerations, rolling forces
-  Wrench wrench{};      ///< the wrench that drove the tick: the estimate, or the external one
+  Wrench wrench{};      ///< the wrench that drove the tick: the estimate (the last consistent one
+                        ///< while the wheels are not kinematically consistent), or the external one
+  std::uint32_t wrench_observable = 0;  ///< WrenchAxis bits of `wrench` that are known
+  Pose pose{};          ///< odometry pose: the measured twist integrated since reset
   Twist odometry{};     ///< measured twist from the wheel states
   PushGoal goal{};
   std::uint32_t shared = kSharedNone;  ///< SharedControlFlag bits
@@ -156,6 +159,7 @@ class Controller {
   double scan_age() const;
   void actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,
                const Frame& frame, double dt);
+  void integrate_pose(const Twist& twist, double dt);
 
   ControllerParams params_;
   WrenchEstimator estimator_;
@@ -169,6 +173,7 @@ class Controller {
   OccupancyMap map_;
   SharedControl shared_;
   double clock_ = 0.0;
+  Pose pose_{};                 ///< odometry pose, the measured twist integrated
   double last_scan_time_ = 0.0;
   bool has_scan_ = false;
   bool started_ = false;         ///< MotionControl starts from the first frame's wheels

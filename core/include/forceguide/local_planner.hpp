@@ -1,17 +1,34 @@
-// LocalPlanner (thesis section 4.5.5, eq. 4.22): the Dynamic Window Approach adapted to Mode 1.
+// LocalPlanner (thesis section 4.5.5, eq. 4.22): the Dynamic Window Approach for Mode 1, with
+// costs through free space and candidates that can leave the straight line early enough.
 //
-// Samples a translational speed v >= 0 and a rotational speed inside the dynamic window (the
-// speeds reachable within window_time at the acceleration limits, capped by MotionAssistance's
-// twist), rolls each (v, w) out as an arc over the horizon, rejects the arcs whose footprint
-// would touch an occupied or unknown cell too soon (before time_to_collision, or within the
-// braking distance), and scores the rest with
-//     C = C_d_goal * d_goal + C_d_path * d_path + C_speed / (v + 1)            (eq. 4.22)
-// d_goal: from the arc's end to the goal g; d_path: mean distance of the arc's poses to the
-// push path (the circle arc of PushIntent). The best arc's (v, w) is the command.
+// The thesis's DWA rolls out constant (v, w) arcs and scores their end by the straight-line
+// distance to a goal. In front of an obstacle that makes slowing down straight the best choice
+// to the very end: every arc that turns away ends farther from the goal, and by the time the
+// straight one is refused the platform is too slow and too close for any arc to clear it.
+// Here (docs/physics.md argues the design):
+//  - Candidates are shapes, not speeds: a curvature profile that ramps from the curvature the
+//    platform executes now to k1 (at the rate MotionControl's ICR slew allows), holds it to
+//    switch_distance, ramps to k2 and holds it to reach (two arcs joined by ramps: a swerve and
+//    a return). Each is rolled out over distance with the real footprint.
+//  - Its speed follows from its free distance d (the first collision, or reach): the fastest
+//    v <= the user's and the dynamic window's that still leaves time_to_collision and the
+//    braking distance: v = min(v_user, v_now + accel window_time, d / ttc, sqrt(2 accel d)).
+//  - Eq. 4.22 scores it: C = C_d_goal d_goal + C_d_path d_path + C_speed / (v + 1), with d_goal the
+//    distance *through free cells* from the end of its free part to the goal, and d_path the
+//    mean distance through free cells to the push path (wavefronts from the goal and from the
+//    path, computed once per scan as ROS base_local_planner's map_grid does), plus a small
+//    tie-break toward the curvature executed now.
+//  - The footprint is the robot: the chassis rectangle and each wheel's swept circle (the
+//    contact offset L_arm from the steering axis, the tyre's half width and radius), from the
+//    geometry, plus safety_margin.
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
+#include "forceguide/geometry.hpp"
 #include "forceguide/occupancy_map.hpp"
 #include "forceguide/push_intent.hpp"
 #include "forceguide/types.hpp"
@@ -19,63 +36,109 @@
 namespace forceguide {
 
 struct LocalPlannerParams {
-  int v_samples = 20;            ///< translational samples (thesis: not given; 20 x 31 = 620 arcs).
-  int w_samples = 31;            ///< rotational samples (not given).
-  double horizon = 2.0;          ///< roll-out time [s] (not given).
-  double sim_dt = 0.1;           ///< between rolled-out poses [s] (one map cell at 1 m/s).
+  int curvature_samples = 21;    ///< k1 values over [-1/min_turn_radius, 1/min_turn_radius] (not given).
+  int return_samples = 9;        ///< k2 values over the same range (not given): 21 x 9 = 189 shapes.
+  double switch_distance = 0.6;  ///< where the second arc begins [m] (not given).
+  double reach = 2.0;            ///< length of each shape [m] (not given): past a 0.4 m obstacle and back.
+  double step = 0.1;             ///< between rolled-out poses [m] (a map cell; the footprint's circles are wider).
+  double horizon = 2.0;          ///< kept for the time-to-collision scaling of SharedControl [s].
+  double sim_dt = 0.1;           ///< its step [s].
   double accel = 1.0;            ///< translational acceleration and braking limit [m/s^2].
-  double yaw_accel = 2.0;        ///< rotational acceleration limit [rad/s^2].
   double window_time = 0.25;     ///< the dynamic window spans this much acceleration [s].
-  double w_correction = 0.5;     ///< rotation the planner may add to the user's [rad/s].
-  double min_turn_radius = 0.5;  ///< Mode 1: |w| <= v / this, as the Supervisor [m].
-  double time_to_collision = 1.5;  ///< an arc must be free at least this long [s].
-  double safety_margin = 0.08;   ///< footprint inflation; covers the map's cell sampling [m].
+  double min_turn_radius = 0.5;  ///< Mode 1: |k| <= 1 / this, as the Supervisor [m].
+  double curvature_rate = 2.0;   ///< how fast the executed curvature can change [1/(m s)]:
+                                 ///< MotionControl's ICR slew, icr_rate / L_c (0.5 / 0.25).
+  double time_to_collision = 1.5;  ///< a shape must leave this much time before its collision [s].
+  double safety_margin = 0.05;   ///< footprint inflation [m] (the map's clearance is already conservative by half a cell's diagonal).
+  double chassis_half_x = 0.25;  ///< the chassis rectangle [m] (the wheels come from the geometry).
+  double chassis_half_y = 0.25;
+  double wheel_width = 0.04;     ///< tyre width [m] (its swept circle about the steering axis).
+  double traversable = 0.3;      ///< the wavefronts cross cells whose clearance is at least this [m].
   double c_d_goal = 0.8;         ///< table 4.2.
   double c_d_path = 0.6;         ///< table 4.2.
   double c_speed = 0.1;          ///< table 4.2.
+  double c_steer = 0.05;         ///< tie-break per 1/m away from the executed curvature (not given).
+  /// Per metre of shortfall of a shape's least clearance below `comfort` (not given; ROS
+  /// base_local_planner's occdist term in spirit): in a gap, the middle is preferred to a side.
+  double c_clearance = 1.0;
+  double comfort = 0.25;         ///< [m] beyond the footprint's own circles
+  double min_speed = 0.02;       ///< a shape slower than this is not admissible [m/s].
 
   void validate() const;
 };
 
 struct Plan {
   Twist twist{};               ///< the command (vx, 0, wz)
-  bool found = false;          ///< false: no admissible arc in the window, the command is a stop
-  int evaluated = 0;           ///< arcs rolled out
-  int admissible = 0;          ///< arcs kept
-  double cost = 0.0;           ///< of the best arc
-  double time_free = 0.0;      ///< of the best arc: until its first collision, or the horizon [s]
-  bool limited = false;        ///< obstacles hold the speed below the window's top
+  bool found = false;          ///< false: no admissible shape, the command is a stop
+  int evaluated = 0;           ///< shapes rolled out
+  int admissible = 0;          ///< shapes kept
+  double cost = 0.0;           ///< of the best shape
+  double free_distance = 0.0;  ///< of the best shape: until its first collision, or reach [m]
+  double curvature = 0.0;      ///< k1 of the best shape [1/m]
+  double return_curvature = 0.0;  ///< k2 [1/m]
+  bool limited = false;        ///< obstacles hold the speed below the user's
 };
+
+/// The footprint as circles (robot frame), and the circles about P that decide most poses.
+struct Footprint {
+  static constexpr std::size_t kMaxCircles = 16;
+  Vec2 centre[kMaxCircles] = {};
+  double radius[kMaxCircles] = {};
+  std::size_t count = 0;
+  double outer = 0.0;  ///< every circle lies within this of P
+  double inner = 0.0;  ///< the chassis holds the disc of this radius about P
+};
+Footprint robot_footprint(const Geometry& geometry, const LocalPlannerParams& params);
 
 class LocalPlanner {
  public:
-  LocalPlanner(const OccupancyMapParams& footprint, const LocalPlannerParams& params);
+  LocalPlanner(const Geometry& geometry, const OccupancyMapParams& map, const LocalPlannerParams& params);
 
   /// `current`: the twist being executed; `user`: MotionAssistance's (after the Supervisor),
-  /// whose vx > 0 caps the window; `goal`: PushIntent's goal and path.
-  Plan plan(const OccupancyMap& map, const Twist& current, const Twist& user, const PushGoal& goal) const;
+  /// whose vx > 0 caps the speed; `goal`: PushIntent's goal and path (robot frame, now).
+  Plan plan(const OccupancyMap& map, const Twist& current, const Twist& user, const PushGoal& goal);
 
   /// True if the footprint at robot-frame pose (x, y, yaw) is closer than the margin to an
   /// occupied or unknown cell.
   bool collides(const OccupancyMap& map, double x, double y, double yaw) const;
-  /// Time along the arc (v, w) until the footprint first collides, up to the horizon [s].
-  double time_free(const OccupancyMap& map, double v, double w) const;
-  /// Distance along the arc of `curvature` until the footprint first collides, up to `reach` [m].
+  /// Distance along the constant-curvature path from P until the footprint first collides, up
+  /// to `reach` [m] (reach is clamped to what the map can hold).
   double free_distance(const OccupancyMap& map, double curvature, double reach) const;
+  /// Time along the arc (v, w) until the footprint first collides, up to the horizon [s].
+  double time_free(const OccupancyMap& map, const Twist& twist) const;
+
+  /// The wavefront distances [m] through free cells to the goal and to the path, sampled at a
+  /// robot-frame point (as of the last plan); large where no free way leads there.
+  double goal_distance(const OccupancyMap& map, double x, double y) const;
+  double path_distance(const OccupancyMap& map, double x, double y) const;
 
   const LocalPlannerParams& params() const { return params_; }
+  const Footprint& footprint() const { return footprint_; }
 
  private:
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
+  bool clear_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw, double look,
+                double& slack) const;
+  void update_fields(const OccupancyMap& map, const PushGoal& goal);
+  void wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path, const PushGoal& goal);
+  double sample(const OccupancyMap& map, const std::vector<float>& field, double x, double y) const;
 
   LocalPlannerParams params_;
-  // The footprint rectangle as nine covering circles (centres in the robot frame, one radius),
-  // and its circumscribed and inscribed circles about P.
-  Vec2 circles_[9];
-  double circle_radius_ = 0.0, outer_radius_ = 0.0, inner_radius_ = 0.0;
+  Footprint footprint_{};
+  // Wavefront fields over the map's grid (the frame of its last scan), buffers allocated once.
+  std::vector<float> goal_field_, path_field_;
+  std::vector<std::int32_t> cost_;         ///< wavefront costs, 10 per cell step
+  std::vector<std::int32_t> next_, prev_;  ///< bucket queue: doubly linked lists of cells
+  std::vector<std::uint8_t> settled_;
+  std::vector<std::int32_t> bucket_head_;  ///< the first cell of each cost's list
+  std::vector<std::uint8_t> traversable_;
+  std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
+  Vec2 fields_goal_{};                             ///< and the goal (scan frame)
+  bool fields_valid_ = false;
+  bool goal_reached_ = false, path_reached_ = false;  ///< a free way leads from P to them
+  Vec2 goal_point_{};                                 ///< the plan's goal and path (robot frame)
+  std::array<Vec2, kMaxPathPoints> path_{};
+  std::size_t path_size_ = 0;
 };
-
-/// Distance from a robot-frame point to the push path: the arc from P of curvature k and length L.
-double distance_to_arc(double x, double y, double curvature, double length);
 
 }  // namespace forceguide

@@ -91,6 +91,7 @@ class MotionControl {
   WheelArray steer_{};     ///< set points
   WheelArray steer_rate_{};  ///< their rates over the last tick [rad/s]
   bool reconfiguring_ = false;
+  bool configured_ = false;  ///< a reconfiguration has just ended: start by slewing
   Icr reconfigure_to_{};
   MotionControlOutput out_{};
 };

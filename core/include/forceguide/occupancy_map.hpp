@@ -90,6 +90,8 @@ class OccupancyMap {
   double origin() const { return -0.5 * n_ * params_.resolution; }
   const std::vector<CellState>& cells() const { return grid_; }
   const ScanStats& last_stats() const { return stats_; }
+  /// How many scans update() has taken (accepted or not): a new grid when it changes.
+  std::uint64_t scan_count() const { return scan_count_; }
   const std::vector<float>& distance_cells() const { return distance_; }
   std::array<double, 4> to_scan() const { return {to_scan_c_, to_scan_s_, to_scan_x_, to_scan_y_}; }
   const OccupancyMapParams& params() const { return params_; }
@@ -137,6 +139,7 @@ class OccupancyMap {
   // From the robot frame now to the robot frame of the last scan (rotation c, s; translation).
   double to_scan_c_ = 1.0, to_scan_s_ = 0.0, to_scan_x_ = 0.0, to_scan_y_ = 0.0;
   ScanStats stats_{};
+  std::uint64_t scan_count_ = 0;
 };
 
 }  // namespace forceguide

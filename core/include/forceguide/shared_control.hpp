@@ -10,6 +10,7 @@
 
 #include <cstdint>
 
+#include "forceguide/geometry.hpp"
 #include "forceguide/local_planner.hpp"
 #include "forceguide/occupancy_map.hpp"
 #include "forceguide/push_intent.hpp"
@@ -44,7 +45,7 @@ struct SharedControlOutput {
 
 class SharedControl {
  public:
-  SharedControl(const OccupancyMapParams& map, const LocalPlannerParams& planner,
+  SharedControl(const Geometry& geometry, const OccupancyMapParams& map, const LocalPlannerParams& planner,
                 const SharedControlParams& params);
 
   /// `scan_age`: time since the last accepted scan [s] (infinity: none yet).
@@ -54,6 +55,8 @@ class SharedControl {
 
   const SharedControlParams& params() const { return params_; }
   const LocalPlanner& planner() const { return planner_; }
+  /// The twist the wheels actually execute (MotionControl's), for the next plan's window.
+  void executed(const Twist& twist) { executing_ = twist; }
 
  private:
   Twist forward(const Twist& user, const PushGoal& goal, const OccupancyMap& map, double dt);
@@ -65,6 +68,7 @@ class SharedControl {
   Twist executing_{};
   double since_plan_ = 0.0;
   bool has_plan_ = false;
+  std::uint64_t planned_scan_ = 0;  ///< the map's scan the plan was made on
 };
 
 }  // namespace forceguide

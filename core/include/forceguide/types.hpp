@@ -23,6 +23,13 @@ struct Vec2 {
   double y = 0.0;
 };
 
+/// Pose of P in the odometry frame: position [m] and heading [rad].
+struct Pose {
+  double x = 0.0;
+  double y = 0.0;
+  double yaw = 0.0;
+};
+
 /// Planar twist of the chassis at P, in the robot frame [m/s, m/s, rad/s].
 struct Twist {
   double vx = 0.0;

@@ -1,0 +1,746 @@
+"""Is there a collision-free way through? A state-lattice search for the real footprint.
+
+Experiment code, not the controller: the corridor scenario uses it to record, for each layout,
+whether *any* forward motion of the real platform gets from the start pose to the far end
+(``way_exists`` in the summary), so that "stopped" can be told apart from "could not have
+passed", and the sighted person walks the path it finds.
+
+What it searches
+----------------
+Forward motion with a turning radius >= ``min_turn_radius`` (0.5 m, Mode 1's ICR limit): the
+platform as a car, no reversing, no turning on the spot, no crab motion (Modes 2 and 3 can do
+more: a way found here exists for Mode 1 alone; none found means none in Mode 1).
+
+The footprint (:class:`Footprint`, from the PlatformSpec the simulator builds its model from) is
+the chassis box (0.50 x 0.50 m) plus, for each wheel, the disc it sweeps while steering: the
+wheel (a 2R x width rectangle) is centred L_arm from its steering axis A_i along the axle, so it
+stays within ``hypot(L_arm + width/2, R)`` = 0.136 m of A_i, at (+-0.177, +-0.177): the footprint
+reaches 0.313 m from P along x and y whatever the steering (0.287 m over the wheels in Mode 1).
+For the search the footprint is an exact union of discs: the four swept discs and one disc on
+P covering what they leave of the chassis (radius 0.258 m: it bulges 7.6 mm beyond the chassis's
+side faces at their middles, the only over-approximation).
+
+How (a state lattice, every edge exactly feasible)
+--------------------------------------------------
+* States (x, y, heading) on a grid: ``cell`` (5 cm) in x and y from the start pose, ``headings``
+  (16, 22.5 deg) directions.
+* Motion primitives: for each start heading, about ten Dubins paths (the shortest curves with
+  curvature <= 1/min_turn_radius, arcs and straights) from the state to lattice states ahead:
+  straights, one-cell side steps, quarter- and half-bin turns at R and 2R (:func:`primitives`).
+  Each ends exactly on a lattice state, so chains of them are drivable paths, tangent-continuous.
+* Collisions: an exact Euclidean distance field of the obstacle boxes on a ``grid`` (1 cm)
+  raster, computed once per corridor; the walls are the half-planes |y| >= width/2 and are
+  tested exactly. A primitive is free from a state if along it (sampled so that no disc centre
+  moves more than 2 ``slack`` between samples) every disc k keeps distance >= r_k + ``slack`` +
+  grid/sqrt(2) (the distance field is 1-Lipschitz: what is checked at the raster cell bounds the
+  true distance) -- conservative by ~1.5 cm at most. Most edges are decided by one look-up of
+  the primitive's bounding disc; only those near an obstacle are checked sample by sample,
+  all in numpy.
+* Reachability: breadth-first search on the edge graph (scipy.sparse.csgraph) from the start
+  state; a way exists if a state with x >= ``goal_x`` is reached. For a path (the sighted
+  person's) a Dijkstra search on lengths plus a clearance and a turning cost.
+* Before the search, a certificate of no way: P's inscribed disc (radius 0.25 m, inside the
+  chassis) must itself be free, so if the obstacles inflated by it cut the corridor (a 2-D flood
+  fill on the distance field) no motion at all gets through: ``reason`` "blocked".
+* A path found is re-checked exactly (analytic distances to the boxes at 2 mm of travel).
+
+``way_exists`` True is thus a certificate (a drivable, checked path); False means "blocked" (no
+motion of any kind passes) or "no lattice path" (none at this resolution: a way tighter than a
+couple of centimetres might be missed).
+
+Speed: ~20-60 ms per corridor of the thesis's size on one core (see :func:`find_way`'s
+``seconds``), most of it the edge checks; the primitives are built once per parameter set.
+"""
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+__all__ = ["Footprint", "LatticeParams", "Primitive", "WayResult", "dubins_path", "primitives",
+           "find_way", "boxes_of", "distance_to_boxes"]
+
+TWO_PI = 2.0 * math.pi
+
+
+# ----------------------------------------------------------------------------- footprint
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """The platform's footprint as a union of discs in the robot frame: ``discs`` (n, 3) rows
+    (x, y, r) [m]. ``bulge``: how far the union reaches beyond the true shape at most [m];
+    ``inscribed``: the radius of the disc about P inside the true shape [m]; ``reach``: the
+    farthest point of the union from P [m]."""
+
+    discs: tuple[tuple[float, float, float], ...]
+    bulge: float
+    inscribed: float
+    description: str = ""
+
+    @property
+    def array(self) -> np.ndarray:
+        return np.array(self.discs, dtype=float)
+
+    @property
+    def reach(self) -> float:
+        return max(math.hypot(x, y) + r for x, y, r in self.discs)
+
+    def width_y(self) -> float:
+        """Width across the heading [m] (the union of discs)."""
+        return 2.0 * max(abs(y) + r for _, y, r in self.discs)
+
+    @classmethod
+    def from_spec(cls, spec=None, *, margin: float = 0.0) -> "Footprint":
+        """The chassis box and the wheels' swept discs of a PlatformSpec (default: the default
+        configuration's), every disc grown by ``margin`` [m]."""
+        if spec is None:
+            from forceguide.sim.model import platform_spec
+
+            spec = platform_spec()
+        s = spec.sim
+        hx, hy = float(s.chassis_half_x), float(s.chassis_half_y)
+        swept = [(float(w.axis[0]), float(w.axis[1]),
+                  math.hypot(float(w.arm) + s.wheel_width / 2, float(spec.wheel_radius)))
+                 for w in spec.wheels]
+        return cls.of_shape(hx, hy, swept, margin=margin,
+                            description=f"chassis {2 * hx:.3f} x {2 * hy:.3f} m + 4 swept wheel "
+                                        f"discs r = {swept[0][2]:.4f} m at the steering axes")
+
+    @classmethod
+    def of_shape(cls, hx: float, hy: float, swept: Sequence[tuple[float, float, float]], *,
+                 margin: float = 0.0, description: str = "") -> "Footprint":
+        """A rectangle (half sizes hx, hy about P) plus discs (x, y, r): the discs and cover
+        discs for what of the rectangle they leave, on its long axis (as few as keep the bulge
+        under 1 cm)."""
+        swept = [tuple(map(float, d)) for d in swept]
+        # the rectangle's boundary and interior, sampled every 2 mm
+        n = max(50, int(2 * max(hx, hy) / 0.002))
+        gx, gy = np.meshgrid(np.linspace(-hx, hx, n), np.linspace(-hy, hy, n))
+        pts = np.column_stack([gx.ravel(), gy.ravel()])
+        covered = np.zeros(len(pts), dtype=bool)
+        for x, y, r in swept:
+            covered |= np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= r + 1e-12
+        rest = pts[~covered]
+        long_x = hx >= hy
+        covers: list[tuple[float, float, float]] = []
+        if len(rest):
+            for count in range(1, 9):
+                along = max(hx, hy) - min(hx, hy)
+                centres = np.linspace(-along, along, count) if count > 1 else np.zeros(1)
+                cxy = np.column_stack([centres, np.zeros(count)] if long_x else
+                                      [np.zeros(count), centres])
+                d = np.hypot(rest[:, None, 0] - cxy[None, :, 0], rest[:, None, 1] - cxy[None, :, 1])
+                owner = np.argmin(d, axis=1)
+                radii = np.array([d[owner == j, j].max() if np.any(owner == j) else 0.0
+                                  for j in range(count)])
+                covers = [(float(cxy[j, 0]), float(cxy[j, 1]), float(radii[j]))
+                          for j in range(count) if radii[j] > 0.0]
+                if _bulge(covers, hx, hy, swept) < 0.01:
+                    break
+        discs = [(x, y, r + margin) for x, y, r in covers + swept]
+        bulge = _bulge(covers, hx, hy, swept) + margin
+        inscribed = min(hx, hy) + margin
+        return cls(tuple(discs), float(bulge), float(inscribed), description)
+
+
+def _bulge(covers, hx, hy, swept) -> float:
+    """How far the cover discs reach beyond the rectangle and the swept discs [m]."""
+    worst = 0.0
+    a = np.linspace(0.0, TWO_PI, 720, endpoint=False)
+    for x, y, r in covers:
+        px, py = x + r * np.cos(a), y + r * np.sin(a)
+        # distance outside the rectangle
+        dx = np.maximum(np.abs(px) - hx, 0.0)
+        dy = np.maximum(np.abs(py) - hy, 0.0)
+        out = np.hypot(dx, dy)
+        for sx, sy, sr in swept:
+            out = np.minimum(out, np.maximum(np.hypot(px - sx, py - sy) - sr, 0.0))
+        worst = max(worst, float(out.max()))
+    return worst
+
+
+# ----------------------------------------------------------------------------- obstacles
+
+
+def boxes_of(obstacles) -> np.ndarray:
+    """(n, 5) rows (cx, cy, half_x, half_y, yaw) of BoxObstacles (walls included if given)."""
+    rows = []
+    for ob in obstacles:
+        size = getattr(ob, "size", None)
+        if size is None:
+            raise ValueError(f"only box obstacles are supported, got {ob!r}")
+        rows.append((float(ob.center[0]), float(ob.center[1]), float(size[0]) / 2,
+                     float(size[1]) / 2, float(getattr(ob, "yaw", 0.0))))
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+def distance_to_boxes(x: np.ndarray, y: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Euclidean distance from points to the nearest box (0 inside one) [m]; +inf with none."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    out = np.full(np.broadcast(x, y).shape, np.inf)
+    for cx, cy, hx, hy, yaw in boxes:
+        px, py = x - cx, y - cy
+        if yaw:
+            c, s = math.cos(yaw), math.sin(yaw)
+            px, py = c * px + s * py, -s * px + c * py
+        d = np.hypot(np.maximum(np.abs(px) - hx, 0.0), np.maximum(np.abs(py) - hy, 0.0))
+        np.minimum(out, d, out=out)
+    return out
+
+
+# -------------------------------------------------------------------------------- dubins
+
+
+def _mod2pi(a: float) -> float:
+    return a - TWO_PI * math.floor(a / TWO_PI)
+
+
+def dubins_path(q0: Sequence[float], q1: Sequence[float], radius: float):
+    """The shortest Dubins path (forward, curvature <= 1/radius) from pose q0 to q1:
+    ``(word, (t, p, q), length)`` with word e.g. "LSR" and the three segments' lengths in
+    units of ``radius`` (arcs as angles), or None if q0 == q1. (Shkel & Lumelsky 2001.)"""
+    dx, dy = q1[0] - q0[0], q1[1] - q0[1]
+    d = math.hypot(dx, dy) / radius
+    phi = math.atan2(dy, dx)
+    a, b = _mod2pi(q0[2] - phi), _mod2pi(q1[2] - phi)
+    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
+    cab = math.cos(a - b)
+    best = None
+    # LSL
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sa - sb)
+    if p2 >= 0:
+        t1 = math.atan2(cb - ca, d + sa - sb)
+        cand = ("LSL", (_mod2pi(-a + t1), math.sqrt(p2), _mod2pi(b - t1)))
+        best = _better(best, cand)
+    # RSR
+    p2 = 2 + d * d - 2 * cab + 2 * d * (sb - sa)
+    if p2 >= 0:
+        t1 = math.atan2(ca - cb, d - sa + sb)
+        cand = ("RSR", (_mod2pi(a - t1), math.sqrt(p2), _mod2pi(-b + t1)))
+        best = _better(best, cand)
+    # LSR
+    p2 = -2 + d * d + 2 * cab + 2 * d * (sa + sb)
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        t1 = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
+        cand = ("LSR", (_mod2pi(-a + t1), p, _mod2pi(-b + t1)))
+        best = _better(best, cand)
+    # RSL
+    p2 = -2 + d * d + 2 * cab - 2 * d * (sa + sb)
+    if p2 >= 0:
+        p = math.sqrt(p2)
+        t1 = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
+        cand = ("RSL", (_mod2pi(a - t1), p, _mod2pi(b - t1)))
+        best = _better(best, cand)
+    # RLR
+    tmp = (6.0 - d * d + 2 * cab + 2 * d * (sa - sb)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = _mod2pi(TWO_PI - math.acos(tmp))
+        t = _mod2pi(a - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
+        cand = ("RLR", (t, p, _mod2pi(a - b - t + p)))
+        best = _better(best, cand)
+    # LRL
+    tmp = (6.0 - d * d + 2 * cab + 2 * d * (sb - sa)) / 8.0
+    if abs(tmp) <= 1.0:
+        p = _mod2pi(TWO_PI - math.acos(tmp))
+        t = _mod2pi(-a - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
+        cand = ("LRL", (t, p, _mod2pi(_mod2pi(b) - a - t + p)))
+        best = _better(best, cand)
+    if best is None:
+        return None
+    word, params = best
+    # check by integration (a formula slip would show here, not as a wrong path)
+    end = _dubins_sample(q0, word, params, radius, np.array([sum(params) * radius]))[-1]
+    if math.hypot(end[0] - q1[0], end[1] - q1[1]) > 1e-6 * max(1.0, radius) or \
+            abs(math.remainder(end[2] - q1[2], TWO_PI)) > 1e-6:
+        raise AssertionError(f"dubins_path: {word} {params} misses {q1} (ends at {end})")
+    return word, params, sum(params) * radius
+
+
+def _better(best, cand):
+    if best is None or sum(cand[1]) < sum(best[1]) - 1e-12:
+        return cand
+    return best
+
+
+def _dubins_sample(q0, word, params, radius, s: np.ndarray) -> np.ndarray:
+    """Poses (n, 3) at arc lengths s along a Dubins path."""
+    x, y, th = float(q0[0]), float(q0[1]), float(q0[2])
+    out = np.empty((len(s), 3))
+    starts = []
+    seg_len = [p * radius for p in params]
+    # pose at each segment start
+    poses = [(x, y, th)]
+    for kind, L in zip(word, seg_len):
+        poses.append(_advance(poses[-1], kind, L, radius))
+    bounds = np.cumsum([0.0] + seg_len)
+    for i, si in enumerate(s):
+        k = min(int(np.searchsorted(bounds, si, side="right")) - 1, 2)
+        k = max(k, 0)
+        out[i] = _advance(poses[k], word[k], si - bounds[k], radius)
+    del starts
+    return out
+
+
+def _advance(q, kind: str, length: float, radius: float):
+    x, y, th = q
+    if kind == "S":
+        return (x + length * math.cos(th), y + length * math.sin(th), th)
+    sign = 1.0 if kind == "L" else -1.0
+    dth = sign * length / radius
+    # exact arc
+    return (x + sign * radius * (math.sin(th + dth) - math.sin(th)),
+            y - sign * radius * (math.cos(th + dth) - math.cos(th)), th + dth)
+
+
+# ---------------------------------------------------------------------------- primitives
+
+
+@dataclass(frozen=True)
+class LatticeParams:
+    """The lattice's resolution (defaults: see the module docstring)."""
+
+    cell: float = 0.05             #: x, y spacing of the lattice states [m]
+    headings: int = 16             #: heading directions (22.5 deg)
+    min_turn_radius: float = 0.5   #: [m] Mode 1's ICR limit (forward arcs only)
+    grid: float = 0.01             #: distance-field raster [m]; cell must be a multiple of it
+    slack: float = 0.006           #: collision sampling slack [m] (see the module docstring)
+    margin: float = 0.0            #: grown on every footprint disc [m] (0: the real robot)
+
+    def validate(self) -> None:
+        if not (self.cell > 0 and self.grid > 0 and self.min_turn_radius > 0 and self.slack > 0):
+            raise ValueError(f"LatticeParams needs positive cell, grid, min_turn_radius, slack: {self}")
+        ratio = self.cell / self.grid
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(f"LatticeParams.cell ({self.cell}) must be a whole multiple of grid "
+                             f"({self.grid})")
+        if self.headings < 4 or self.headings % 4:
+            raise ValueError(f"LatticeParams.headings must be a multiple of 4, got {self.headings}")
+
+
+@dataclass(frozen=True)
+class Primitive:
+    """A Dubins path from lattice state (0, 0, heading i) to (dx, dy, heading j) [cells]."""
+
+    i: int
+    j: int
+    dx: int
+    dy: int
+    length: float                #: [m]
+    word: str
+    samples: np.ndarray = field(repr=False, compare=False)  #: (n, 3) poses, from the start
+    turn: float = 0.0            #: total absolute heading change [rad]
+
+
+def _templates(params: LatticeParams):
+    """(heading change in bins, arc radius or inf, nominal length, lateral offset [m])."""
+    R = params.min_turn_radius
+    dth = TWO_PI / params.headings
+    c = params.cell
+    out = [(0, math.inf, 2 * c, 0.0), (0, math.inf, 5 * c, 0.0),
+           (0, math.inf, 6 * c, c), (0, math.inf, 6 * c, -c)]
+    for sign in (1, -1):
+        for radius in (R, 2 * R):
+            out.append((sign, radius, radius * dth, 0.0))
+        out.append((2 * sign, R, R * 2 * dth, 0.0))
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def primitives(params: LatticeParams = LatticeParams()) -> tuple[tuple[Primitive, ...], ...]:
+    """For each start heading, its primitives (Dubins paths to lattice states near the ideal
+    ends of :func:`_templates`: straights, side steps, turns of one and two heading bins at R
+    and 2R). Sampled every grid/3 of travel (the checks use a subset)."""
+    params.validate()
+    n, c, R = params.headings, params.cell, params.min_turn_radius
+    dth = TWO_PI / n
+    out = []
+    for i in range(n):
+        th = i * dth
+        prims: dict[tuple[int, int, int], Primitive] = {}
+        for dj, radius, length, lateral in _templates(params):
+            j = (i + dj) % n
+            th1 = th + dj * dth
+            if math.isinf(radius):
+                ex, ey = length, lateral
+            else:
+                ang = dj * dth
+                ex, ey = radius * math.sin(abs(ang)), math.copysign(radius * (1 - math.cos(ang)), ang)
+            wx = ex * math.cos(th) - ey * math.sin(th)
+            wy = ex * math.sin(th) + ey * math.cos(th)
+            best = None
+            for ddx in (-1, 0, 1):
+                for ddy in (-1, 0, 1):
+                    gx, gy = int(round(wx / c)) + ddx, int(round(wy / c)) + ddy
+                    if gx == 0 and gy == 0:
+                        continue
+                    res = dubins_path((0.0, 0.0, th), (gx * c, gy * c, th1), R)
+                    if res is None:
+                        continue
+                    word, seg, plen = res
+                    turn = sum(p for k, p in zip(word, seg) if k != "S")
+                    # no loops: turning at most the heading change plus 30 deg
+                    if turn > abs(dj) * dth + math.pi / 6:
+                        continue
+                    score = abs(plen - math.hypot(ex, ey) if math.isinf(radius) else plen - length) \
+                        + 0.5 * turn * R
+                    if best is None or score < best[0]:
+                        best = (score, gx, gy, word, seg, plen, turn)
+            if best is None:
+                continue
+            _, gx, gy, word, seg, plen, turn = best
+            if plen > 2.0 * max(length, math.hypot(ex, ey)) + 2 * c:
+                continue
+            key = (j, gx, gy)
+            if key in prims:
+                continue
+            ns = max(2, int(math.ceil(plen / (params.grid / 3))) + 1)
+            s = np.linspace(0.0, plen, ns)
+            samples = _dubins_sample((0.0, 0.0, th), word, seg, R, s)
+            prims[key] = Primitive(i, j, gx, gy, plen, word, samples, turn)
+        out.append(tuple(prims.values()))
+    return tuple(out)
+
+
+# ------------------------------------------------------------------------------- checks
+
+
+@dataclass
+class _Check:
+    """A primitive's collision test, in distance-field cells from the start state: the disc
+    centres' raster offsets and the distance each needs, grouped in chunks of consecutive
+    samples of one disc, each chunk with a bounding disc."""
+
+    prim: Primitive
+    ox: np.ndarray          #: (m,) raster offsets of the disc centres, x
+    oy: np.ndarray
+    need: np.ndarray        #: (m,) distance each needs [m]
+    cbx: np.ndarray         #: (c,) each chunk's bounding disc: raster offsets of its centre,
+    cby: np.ndarray
+    cbrad: np.ndarray       #: ... and the distance it needs [m]
+    disc_bounds: tuple[tuple[int, int], ...]  #: each footprint disc's slice of ox, oy, need
+    disc_chunks: tuple[tuple[int, int], ...]  #: ... and of cbx, cby, cbrad
+    ymax: float             #: the highest point of the swept discs above the start's y [m]
+    ymin: float
+    bx: int                 #: the whole primitive's bounding disc, raster offsets
+    by: int
+    brad: float             #: ... and the distance it needs [m]
+
+
+#: chunk length along a disc's track for the two-level check [m]
+_CHUNK = 0.08
+
+
+@functools.lru_cache(maxsize=8)
+def _checks(params: LatticeParams, footprint: Footprint) -> tuple[tuple[_Check, ...], ...]:
+    discs = footprint.array
+    g = params.grid
+    round_err = g / math.sqrt(2.0)
+    out = []
+    for prims in primitives(params):
+        row = []
+        for p in prims:
+            poses = p.samples
+            c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+            # disc centres along the path (n, k)
+            X = poses[:, :1] + c[:, None] * discs[None, :, 0] - s[:, None] * discs[None, :, 1]
+            Y = poses[:, 1:2] + s[:, None] * discs[None, :, 0] + c[:, None] * discs[None, :, 1]
+            ox_l, oy_l, need_l, cbx, cby, cbrad = [], [], [], [], [], []
+            disc_bounds, disc_chunks = [], []
+            start = 0
+            for k in range(len(discs)):
+                start_k, chunk_k = start, len(cbx)
+                r = float(discs[k, 2])
+                xs, ys = X[:, k], Y[:, k]
+                # samples so that the disc centre moves at most 2 slack between two kept (its
+                # travel between the dense samples is at most the largest step)
+                step = np.hypot(np.diff(xs), np.diff(ys))
+                stride = max(1, int(2 * params.slack / max(float(step.max()), 1e-12)))
+                keep = np.unique(np.concatenate([np.arange(0, len(xs), stride), [len(xs) - 1]]))
+                travel = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(xs[keep]), np.diff(ys[keep])))])
+                chunk_of = np.floor(travel / _CHUNK).astype(int)
+                for q in np.unique(chunk_of):
+                    sel = keep[chunk_of == q]
+                    px, py = xs[sel], ys[sel]
+                    ox = np.rint(px / g).astype(np.int64)
+                    oy = np.rint(py / g).astype(np.int64)
+                    cells = np.unique(np.column_stack([ox, oy]), axis=0)
+                    ox_l.append(cells[:, 0])
+                    oy_l.append(cells[:, 1])
+                    need_l.append(np.full(len(cells), r + params.slack + round_err))
+                    bxq, byq = int(round(px.mean() / g)), int(round(py.mean() / g))
+                    cbx.append(bxq)
+                    cby.append(byq)
+                    cbrad.append(float(np.max(np.hypot(px - bxq * g, py - byq * g))) + r
+                                 + params.slack + round_err)
+                    start += len(cells)
+                disc_bounds.append((start_k, start))
+                disc_chunks.append((chunk_k, len(cbx)))
+            rr = discs[None, :, 2]
+            cx, cy = 0.5 * (X.max() + X.min()), 0.5 * (Y.max() + Y.min())
+            bxr, byr = int(round(cx / g)), int(round(cy / g))
+            brad = float(np.max(np.hypot(X - bxr * g, Y - byr * g) + rr)) + params.slack + round_err
+            ymax = float(np.max(Y + rr)) + params.slack
+            ymin = float(np.min(Y - rr)) - params.slack
+            row.append(_Check(p, np.concatenate(ox_l), np.concatenate(oy_l), np.concatenate(need_l),
+                              np.array(cbx), np.array(cby), np.array(cbrad), tuple(disc_bounds),
+                              tuple(disc_chunks),
+                              ymax, ymin, bxr, byr, brad))
+        out.append(tuple(row))
+    return tuple(out)
+
+
+# ------------------------------------------------------------------------------- search
+
+
+@dataclass
+class WayResult:
+    """What :func:`find_way` found."""
+
+    way_exists: bool
+    reason: str                  #: "path", "blocked", "no lattice path", "start in collision"
+    seconds: float               #: wall time of the search [s]
+    states: int = 0              #: lattice states (free ones)
+    edges: int = 0               #: free edges
+    reached: int = 0             #: states reachable from the start
+    path: np.ndarray | None = None   #: (n, 3) poses x, y, yaw every ~1 cm, if asked for
+    path_length: float | None = None
+    path_clearance: float | None = None  #: the path's smallest footprint-obstacle distance [m]
+    params: LatticeParams = field(default_factory=LatticeParams)
+    footprint: Footprint | None = None
+
+    def describe(self) -> dict[str, Any]:
+        out = {"way_exists": self.way_exists, "reason": self.reason,
+               "seconds": self.seconds, "states": self.states, "edges": self.edges,
+               "reached": self.reached,
+               "lattice": {"cell": self.params.cell, "headings": self.params.headings,
+                           "min_turn_radius": self.params.min_turn_radius,
+                           "grid": self.params.grid, "slack": self.params.slack,
+                           "margin": self.params.margin}}
+        if self.footprint is not None:
+            out["footprint"] = {"discs": [list(d) for d in self.footprint.discs],
+                                "bulge": self.footprint.bulge,
+                                "inscribed": self.footprint.inscribed,
+                                "reach": self.footprint.reach,
+                                "description": self.footprint.description}
+        if self.path is not None:
+            out["path_length"] = self.path_length
+            out["path_clearance"] = self.path_clearance
+        return out
+
+
+def find_way(boxes: np.ndarray, *, width: float, start: Sequence[float], goal_x: float,
+             footprint: Footprint | None = None, params: LatticeParams = LatticeParams(),
+             want_path: bool = False, clearance_weight: float = 0.0,
+             turn_weight: float = 0.0, y_center: float = 0.0) -> WayResult:
+    """Search forward motions from ``start`` (x, y, yaw; yaw must be on a lattice heading) to
+    any pose with x >= ``goal_x`` in a corridor |y - y_center| < width/2 with the obstacle
+    ``boxes`` ((n, 5): cx, cy, half_x, half_y, yaw; see :func:`boxes_of`; the walls are the
+    corridor's sides, not boxes). ``want_path``: also return the path, the shortest under
+    length + ``clearance_weight`` * sum(1 / clearance) * cell + ``turn_weight`` * |turn| [m]."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order, dijkstra
+
+    wall0 = time.perf_counter()
+    params.validate()
+    if footprint is None:
+        footprint = Footprint.from_spec()
+    if params.margin:
+        footprint = Footprint(tuple((x, y, r + params.margin) for x, y, r in footprint.discs),
+                              footprint.bulge + params.margin, footprint.inscribed + params.margin,
+                              footprint.description + f" + margin {params.margin:g} m")
+    boxes = np.asarray(boxes, dtype=float).reshape(-1, 5)
+    n_head, c, g = params.headings, params.cell, params.grid
+    m = int(round(c / g))
+    x0, y0, yaw0 = (float(v) for v in start)
+    i0 = yaw0 / (TWO_PI / n_head)
+    if abs(i0 - round(i0)) > 1e-6:
+        raise ValueError(f"the start heading {yaw0} rad is not one of the {n_head} lattice headings")
+    i0 = int(round(i0)) % n_head
+    half = width / 2.0
+    y_lo, y_hi = y_center - half, y_center + half
+    checks = _checks(params, footprint)
+    reach = max(max(ch.brad for ch in row) for row in checks) + c
+    # lattice: x from a little behind the start to past the goal line; y across the corridor
+    nx = int(math.ceil((goal_x - x0) / c)) + 3
+    ix_lo = -2
+    iy_lo = int(math.floor((y_lo - y0) / c))
+    iy_hi = int(math.ceil((y_hi - y0) / c))
+    ny = iy_hi - iy_lo + 1
+    nxl = nx - ix_lo
+    # distance field, raster aligned with the lattice (lattice cell (ix, iy) = raster
+    # (ix * m + pad, iy * m + pad) after the shift), padded by the primitives' reach
+    pad = int(math.ceil(reach / g)) + 2
+    rx = (nxl - 1) * m + 2 * pad + 1
+    ry = (ny - 1) * m + 2 * pad + 1
+    gx = x0 + (ix_lo * m - pad + np.arange(rx)) * g
+    gy = y0 + (iy_lo * m - pad + np.arange(ry)) * g
+    if len(boxes):
+        field_d = distance_to_boxes(gx[:, None], gy[None, :], boxes)
+    else:
+        field_d = np.full((rx, ry), np.inf)
+    result = WayResult(False, "", 0.0, params=params, footprint=footprint)
+
+    # certificate of no way: P's inscribed disc must be free; flood fill of {d >= inscribed}
+    # within the corridor from the start
+    blocked = _inscribed_barrier(field_d, gx, gy, x0, y0, goal_x, y_lo, y_hi, footprint.inscribed)
+    if blocked is not None:
+        result.reason = blocked
+        result.seconds = time.perf_counter() - wall0
+        return result
+
+    # free lattice states: P's disc clear of the boxes and the walls; then edges
+    lx = x0 + (ix_lo + np.arange(nxl)) * c
+    ly = y0 + (iy_lo + np.arange(ny)) * c
+    rxi = (np.arange(nxl) * m + pad)[:, None]          # raster index of lattice x
+    ryi = (np.arange(ny) * m + pad)[None, :]
+    d_state = field_d[rxi, ryi]                          # (nxl, ny)
+    ok_state = (d_state >= footprint.inscribed) & (ly[None, :] - footprint.inscribed >= y_lo) \
+        & (ly[None, :] + footprint.inscribed <= y_hi)
+    n_cells = nxl * ny
+    src_all, dst_all, prim_all = [], [], []
+    flat = [ch for row in checks for ch in row]
+    index = {id(ch): k for k, ch in enumerate(flat)}
+    cand_x, cand_y = np.nonzero(ok_state)
+    dflat = np.ascontiguousarray(field_d).ravel()
+    for i in range(n_head):
+        for ch in checks[i]:
+            p = ch.prim
+            ex, ey = cand_x + p.dx, cand_y + p.dy
+            inside = (ex >= 0) & (ex < nxl) & (ey >= 0) & (ey < ny)
+            sx, sy = cand_x[inside], cand_y[inside]
+            ex, ey = ex[inside], ey[inside]
+            yy = ly[sy]
+            ok = (yy + ch.ymax <= y_hi) & (yy + ch.ymin >= y_lo) & ok_state[ex, ey]
+            sx, sy, ex, ey = sx[ok], sy[ok], ex[ok], ey[ok]
+            if not len(sx):
+                continue
+            # one look-up decides most edges: the bounding disc of all that the path sweeps
+            base = (sx * m + pad) * ry + (sy * m + pad)
+            easy = dflat.take(base + (ch.bx * ry + ch.by)) >= ch.brad
+            hard = np.flatnonzero(~easy)
+            if len(hard):
+                easy[hard[_hard_edges(dflat, ry, base[hard], ch)]] = True
+            sx, sy, ex, ey = sx[easy], sy[easy], ex[easy], ey[easy]
+            src_all.append(i * n_cells + sx * ny + sy)
+            dst_all.append(p.j * n_cells + ex * ny + ey)
+            prim_all.append(np.full(len(sx), index[id(ch)], dtype=np.int64))
+    src = np.concatenate(src_all) if src_all else np.zeros(0, dtype=np.int64)
+    dst = np.concatenate(dst_all) if dst_all else np.zeros(0, dtype=np.int64)
+    prim = np.concatenate(prim_all) if prim_all else np.zeros(0, dtype=np.int64)
+    result.states = int(ok_state.sum()) * n_head
+    result.edges = int(len(src))
+    sx0, sy0 = -ix_lo, -iy_lo
+    start_id = i0 * n_cells + sx0 * ny + sy0
+    if not ok_state[sx0, sy0] or _footprint_distance(np.array([[x0, y0, yaw0]]), boxes,
+                                                     footprint, y_lo, y_hi)[0] < 0.0:
+        result.reason = "start in collision"
+        result.seconds = time.perf_counter() - wall0
+        return result
+    n_nodes = n_head * n_cells
+    goal_ix = int(np.searchsorted(lx, goal_x - 1e-9))
+    # each edge's primitive, by (source, destination): one per pair (primitives of a heading
+    # end on distinct states)
+    ones = np.ones(len(src))
+    graph = csr_matrix((ones, (src, dst)), shape=(n_nodes, n_nodes))
+    order, pred = breadth_first_order(graph, start_id, directed=True, return_predecessors=True)
+    result.reached = int(len(order))
+    goals = order[(order % n_cells) // ny >= goal_ix]
+    if not len(goals):
+        result.reason = "no lattice path"
+        result.seconds = time.perf_counter() - wall0
+        return result
+    if want_path:  # the shortest under the costs, not BFS's fewest primitives
+        lengths = np.array([ch.prim.length for ch in flat])[prim]
+        weights = lengths + turn_weight * np.array([ch.prim.turn for ch in flat])[prim]
+        if clearance_weight:  # the clearance of the destination, to the boxes and the walls
+            wall = np.minimum(y_hi - ly, ly - y_lo)[None, :]
+            near = np.minimum(d_state, wall).ravel()
+            cl = np.maximum(near[dst % n_cells] - footprint.reach, 0.02)
+            weights = weights + clearance_weight * c / cl
+        graph = csr_matrix((weights, (src, dst)), shape=(n_nodes, n_nodes))
+        dist, pred = dijkstra(graph, indices=start_id, return_predecessors=True)
+        goal_nodes = goals[np.isfinite(dist[goals])]
+        end = int(goal_nodes[np.argmin(dist[goal_nodes])])
+    else:
+        end = int(goals[0])
+    nodes = [end]
+    while nodes[-1] != start_id:
+        nodes.append(int(pred[nodes[-1]]))
+    nodes.reverse()
+    by_key = {(ch.prim.i, ch.prim.j, ch.prim.dx, ch.prim.dy): ch.prim for ch in flat}
+    poses = [np.array([[x0, y0, yaw0]])]
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        ia, ib = a // n_cells, b // n_cells
+        ax_, ay_ = (a % n_cells) // ny, (a % n_cells) % ny
+        bx_, by_ = (b % n_cells) // ny, (b % n_cells) % ny
+        p = by_key[(ia, ib, bx_ - ax_, by_ - ay_)]
+        poses.append(p.samples[1:] + np.array([lx[ax_], ly[ay_], 0.0]))
+    path = np.vstack(poses)
+    path[:, 2] = np.unwrap(path[:, 2])
+    clearance = float(np.min(_footprint_distance(path, boxes, footprint, y_lo, y_hi)))
+    if clearance < 0.0:  # the conservative checks make this impossible: a bug if it happens
+        raise AssertionError(f"find_way: the lattice path touches an obstacle ({clearance:.4f} m)")
+    result.way_exists, result.reason = True, "path"
+    result.path_clearance = clearance
+    result.path_length = float(np.hypot(np.diff(path[:, 0]), np.diff(path[:, 1])).sum())
+    if want_path:
+        result.path = path
+    result.seconds = time.perf_counter() - wall0
+    return result
+
+
+def _hard_edges(flat: np.ndarray, ry_size: int, base: np.ndarray, ch: _Check) -> np.ndarray:
+    """Which of the edges from raster cells ``base`` (flat indices into the distance field
+    ``flat``, ``ry_size`` cells per row) are free: the bounding discs of each disc's chunks
+    first; a disc's samples only where one of its chunks fails that."""
+    coarse = flat.take(base[:, None] + (ch.cbx * ry_size + ch.cby)[None, :]) >= ch.cbrad[None, :]
+    alive = np.ones(len(base), dtype=bool)
+    lin = ch.ox * ry_size + ch.oy
+    for (a, b), (qa, qb) in zip(ch.disc_bounds, ch.disc_chunks):
+        sel = np.flatnonzero(alive & ~coarse[:, qa:qb].all(axis=1))
+        if not len(sel):
+            continue
+        ok = (flat.take(base[sel, None] + lin[None, a:b]) >= ch.need[None, a:b]).all(axis=1)
+        alive[sel[~ok]] = False
+    return alive
+
+
+def _footprint_distance(poses: np.ndarray, boxes: np.ndarray, footprint: Footprint,
+                        y_lo: float, y_hi: float) -> np.ndarray:
+    """Exact smallest distance of the footprint's discs to the boxes and walls at each pose."""
+    d = footprint.array
+    c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
+    X = poses[:, :1] + c * d[None, :, 0] - s * d[None, :, 1]
+    Y = poses[:, 1:2] + s * d[None, :, 0] + c * d[None, :, 1]
+    r = d[None, :, 2]
+    walls = np.minimum(y_hi - (Y + r), (Y - r) - y_lo)
+    if len(boxes):
+        dist = distance_to_boxes(X, Y, boxes) - r
+        dist = np.minimum(dist, walls)
+    else:
+        dist = walls
+    return dist.min(axis=1)
+
+
+def _inscribed_barrier(field_d, gx, gy, x0, y0, goal_x, y_lo, y_hi, radius) -> str | None:
+    """"blocked" if P (whose disc of ``radius`` must be free) cannot reach x >= goal_x through
+    the raster, "start in collision" if it is not free at the start, else None."""
+    from scipy import ndimage
+
+    free = (field_d >= radius) & (gy[None, :] - radius >= y_lo) & (gy[None, :] + radius <= y_hi)
+    ix0 = int(np.argmin(np.abs(gx - x0)))
+    iy0 = int(np.argmin(np.abs(gy - y0)))
+    if not free[ix0, iy0]:
+        return "start in collision"
+    labels, _ = ndimage.label(free)
+    lab = labels[ix0, iy0]
+    goal_cols = gx >= goal_x
+    if not np.any(labels[goal_cols] == lab):
+        return "blocked"
+    return None
