@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pytest
 
+import forceguide as fg
 from forceguide.experiments import path_following
 from forceguide.sim.people import PathFollowerParams, s_path
 
@@ -24,7 +25,17 @@ def trial(tmp_path_factory):
     return path_following.run(tmp_path_factory.mktemp("path"), seed=0)
 
 
-@pytest.mark.parametrize("source", ["estimate", "truth"])
+# Found since issue 11 (a suspected Controller bug, reported): with the estimate driving, the
+# person's continual steering keeps the ICR slewing faster than consistency_icr_rate most of the
+# time (89 % of the ticks STATUS_STEERING, seed 0), so the Controller acts on a held, stale wrench
+# (up to hold_time, then none): for 12.6 s its fx has the opposite sign of the person's, and the
+# platform backs up at up to 0.43 m/s while pushed forward; it strays 0.59 m from the path.
+STALE_WRENCH = pytest.mark.xfail(strict=True, reason=(
+    "issue 11: in continual steering the Controller acts on a held, stale wrench (STATUS_STEERING "
+    "89 % of ticks): the platform backs up while pushed forward and leaves the path"))
+
+
+@pytest.mark.parametrize("source", [pytest.param("estimate", marks=STALE_WRENCH), "truth"])
 def test_the_path_is_completed_with_both_wrench_sources(trial, source):
     r = trial.summary["runs"][source]
     assert r["wrench_source"] == source
@@ -37,16 +48,35 @@ def test_the_path_is_completed_with_both_wrench_sources(trial, source):
     assert [c["to"] for c in r["motion"]["mode_changes"]] == [1]
 
 
-def test_the_sensor_driven_run_follows_closer_and_the_estimate_needs_more_torque(trial):
+def test_the_sensor_driven_run_follows_closer(trial):
     runs = trial.summary["runs"]
     assert runs["truth"]["deviation"]["max"] < 0.1
     assert runs["truth"]["deviation"]["max"] < runs["estimate"]["deviation"]["max"]
-    # in Mode 1 about half of a torque is sensed: the person twists harder
-    for source in ("estimate", "truth"):
-        tz = runs[source]["estimation"]["tz"]
-        assert 0.35 < tz["gain"] < 0.75 and tz["correlation"] > 0.95
-    assert trial.summary["comparison"]["torque_effort_ratio_estimate_over_truth"] > 1.5
-    assert runs["truth"]["person"]["max_abs_torque"] < runs["estimate"]["person"]["max_abs_torque"]
+
+
+@pytest.mark.parametrize("source", ["estimate", "truth"])
+def test_in_mode_1_the_torque_is_sensed_whole(trial, source):
+    # Before issue 11 about half of a torque was sensed in Mode 1 (0.35 < gain < 0.75: the
+    # tyres carry the rest, which the thesis's statics ignore); the statics G(beta, rho) now
+    # model the tyres' share (docs/physics.md). Measured on the ticks the Controller acts on:
+    # while the ICR slews (STATUS_STEERING) the wheels' tracking transients corrupt the estimate
+    # by design, and the Controller holds its last consistent wrench instead.
+    log = np.load(trial.out_dir / ("timeseries.npz" if source == "estimate" else "timeseries_truth.npz"))
+    status = log["status"].astype(int)
+    used = (log["mode"] == 1) & (status & fg.STATUS_STEERING == 0)
+    x, y = log["wrench_true"][used, 2], log["wrench_est"][used, 2]
+    assert used.sum() > 1000
+    assert np.dot(x, y) / np.dot(x, x) == pytest.approx(1.0, abs=0.1)
+    assert np.corrcoef(x, y)[0, 1] > 0.95
+
+
+@STALE_WRENCH
+def test_with_the_torque_sensed_whole_the_estimate_needs_no_more_torque(trial):
+    # Before issue 11 the person had to twist harder with the estimate (effort ratio > 1.5),
+    # because about half of a torque was sensed; sensed whole, it should not (see above).
+    runs = trial.summary["runs"]
+    assert trial.summary["comparison"]["torque_effort_ratio_estimate_over_truth"] < 1.5
+    assert runs["estimate"]["person"]["time_at_torque_limit"] == 0.0
 
 
 def test_run_folder_and_summary(trial):

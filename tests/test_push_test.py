@@ -11,6 +11,7 @@ import json
 import numpy as np
 import pytest
 
+import forceguide as fg
 from forceguide.experiments import push_test
 from forceguide.sim.people import ScriptedPush, Segment
 
@@ -34,18 +35,41 @@ def test_default_script_meets_the_bounds_in_mode_1(default_run):
 
 
 def test_the_other_windows_show_what_the_wheels_can_sense(default_run):
-    w = default_run.summary["windows"]
+    s = default_run.summary
+    w = s["windows"]
+    log = np.load(default_run.out_dir / "timeseries.npz")
+    t, est, true = log["t"], log["wrench_est"], log["wrench_true"]
+    status = log["status"].astype(int)
     # Mode 3 (rotation in place): a pure torque is carried by the rolling forces only
     assert w["mode3"]["tz"]["gain"] == pytest.approx(1.0, abs=0.15)
     assert w["mode3"]["tz"]["correlation"] > 0.95
     assert abs(w["mode3"]["tz"]["delay_s"]) <= 0.010
     # Mode 1: a lateral force passes through the steering axes (not observable) ...
     assert w["mode1"]["fy"]["nrmse"] > 0.9 and abs(w["mode1"]["fy"]["gain"]) < 0.1
-    # ... and tyre friction carries part of a torque: sensed in part, in the right direction
-    assert 0.3 < w["mode1"]["tz"]["gain"] < 0.8 and w["mode1"]["tz"]["correlation"] > 0.95
-    # the wheels turning under the first push are the estimator's worst moment, and "all"
-    # (reported, not bounded) includes it
-    assert w["reorientation"]["fx"]["rms_error"] > 5 * w["mode1"]["fx"]["rms_error"]
+    # ... and is now reported as unknown, never a guess (issue 11): 0, its bit clear
+    mode1 = t >= w["mode1"]["start"]
+    assert np.all(est[mode1, 1] == 0.0) and not np.any(log["observable"][mode1] & fg.AXIS_FY)
+    # ... while the torque is sensed whole: the statics G(beta, rho) now model the tyres'
+    # share, which made the thesis's statics read about half of it (old bound: 0.3 < gain < 0.8).
+    # On the ticks the Controller acts on; while the ICR slews (STATUS_STEERING) the wheels'
+    # tracking transients corrupt it (docs/physics.md), and the Controller holds its last wrench.
+    consistent = mode1 & (status & fg.STATUS_STEERING == 0)
+    x, y = true[consistent, 2], est[consistent, 2]
+    assert np.dot(x, y) / np.dot(x, x) == pytest.approx(1.0, abs=0.1)
+    assert np.corrcoef(x, y)[0, 1] > 0.95
+    slewing = mode1 & ~consistent
+    assert slewing.any()
+    rms = lambda m: np.sqrt(np.mean((est[m, 2] - true[m, 2]) ** 2))  # noqa: E731
+    assert rms(slewing) > rms(consistent)
+    # The wheels turning under the first push: no longer the estimator's worst moment (they now
+    # reconfigure at rest on a trapezoid, the drive rolling with their steering-coupled spin;
+    # old bound: rms error > 5 x Mode 1's), but the statics do not hold then and the Controller
+    # does not act on it: from the tick after the switch, the wrench used is the estimate of the
+    # switch, held
+    turning = (t > s["events"]["mode1_at"]) & (t < w["mode1"]["start"])
+    switch = np.argmin(np.abs(t - s["events"]["mode1_at"]))
+    assert np.all(status[turning] & fg.STATUS_STEERING)
+    assert np.all(log["wrench_used"][turning] == est[switch])
     assert w["all"]["fx"]["nrmse"] > w["mode1"]["fx"]["nrmse"]
 
 
@@ -85,11 +109,20 @@ def test_a_push_ahead_from_rest_is_estimated_forward_then_close_to_the_truth(tmp
     log = np.load(tmp_path / "timeseries.npz")
     est, true = log["wrench_est"], log["wrench_true"]
     ev = s["events"]
-    # Mode 3 (tangent wheels): the push's direction is sensed, biased low -- enough for the FSM
-    k = int(round(ev["mode1_at"] / 1e-3))  # the tick whose estimate crossed C_tf = 1.5 N
+    # Mode 3 (tangent wheels): the push's direction is sensed -- enough for the FSM
+    k = int(round(ev["mode1_at"] / 1e-3))  # the tick Mode 1 is chosen
+    first = int(round(ev["first_push"] / 1e-3))
     assert ev["first_push"] < ev["mode1_at"] < ev["first_push"] + 0.5
-    assert np.all(est[int(round(ev["first_push"] / 1e-3)):k, 0] > -0.05)  # never backwards
-    assert np.hypot(est[k, 0], est[k, 1]) > 1.5 and est[k, 0] < 0.6 * true[k, 0]
+    assert np.all(est[first:k, 0] > -0.05)  # never backwards
+    # chosen only after the force has stayed above C_tf for c_dwell (issue 11), counting the
+    # tick it crossed
+    params = fg.ControllerParams()
+    crossed = first + int(np.argmax(np.hypot(est[first:, 0], est[first:, 1]) > params.mode_selector.c_tf))
+    assert np.all(np.hypot(est[crossed:k + 1, 0], est[crossed:k + 1, 1]) > params.mode_selector.c_tf)
+    assert (k - crossed + 1) * 1e-3 == pytest.approx(params.mode_selector.c_dwell)
+    # no longer biased low (old: < 0.6 of the push, the tyres carrying two thirds of it): the
+    # statics G(beta, rho) model their share (issue 11)
+    assert 0.6 * true[k, 0] < est[k, 0] < 1.05 * true[k, 0]
     assert 0.0 < abs(est[k, 1]) < 0.2 * est[k, 0]  # mostly forward: Mode 1 (not 2) is chosen
     # Mode 1 (parallel wheels) from near rest: within 10 % of the 10 N push
     a = int(round(ev["aligned_at"] / 1e-3))

@@ -198,15 +198,24 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
   Command& c = command_;
   const ControllerOptions& o = params_.options;
   since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
-  const bool consistent = !motion_control_.last().reconfiguring && since_slew_ >= o.settle_time &&
-                          c.odometry_residual <= o.consistency_residual && tracking_ok_;
-  if (consistent) {
+  const bool steady = !motion_control_.last().reconfiguring && c.odometry_residual <= o.consistency_residual &&
+                      tracking_ok_;
+  const bool slewing = since_slew_ < o.settle_time;
+  if (steady && !slewing) {
     consistent_ = c.estimate;
     inconsistent_time_ = 0.0;
   } else {
     c.status |= kStatusSteering;
     inconsistent_time_ += dt;
     if (inconsistent_time_ > o.hold_time) consistent_ = {};
+    // While the ICR slews (the wheels otherwise steady) the transients fight mostly across the
+    // axles and about z: the forward force stays the live estimate, the rest is held.
+    if (steady && slewing) {
+      consistent_.wrench.fx = c.estimate.wrench.fx;
+      consistent_.std.fx = c.estimate.std.fx;
+      const std::uint32_t fx_bit = static_cast<std::uint32_t>(kAxisFx);
+      consistent_.observable = (consistent_.observable & ~fx_bit) | (c.estimate.observable & fx_bit);
+    }
   }
   c.wrench = external != nullptr ? *external : consistent_.wrench;
   c.wrench_observable = external != nullptr ? static_cast<std::uint32_t>(kAxesAll) : consistent_.observable;

@@ -490,8 +490,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("local_planner", "traversable", 0.3, "m", "chosen",
        "the wavefronts (d_goal, d_path through free space) cross cells this far from occupied ones",
        check=non_negative),
-    _p("local_planner", "c_steer", 0.05, "1/(1/m)", "chosen",
-       "tie-break per 1/m of curvature away from the executed one", check=non_negative),
+    _p("local_planner", "c_steer", 0.2, "1/(1/m)", "chosen",
+       "per 1/m of curvature away from the executed one: every change slews the ICR, whose "
+       "transients blur the estimate", check=non_negative),
     _p("local_planner", "min_speed", 0.02, "m/s", "chosen", "a shape slower than this is not admissible",
        check=non_negative),
     _p("local_planner", "c_clearance", 1.0, "1/m", "chosen",
