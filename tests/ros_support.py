@@ -89,9 +89,12 @@ def wall_ranges(distance: float | None, beams: int = 683, fov: float = math.radi
 
 
 class FakeRobot:
-    """A test node: ideal wheels (the measured angles and speeds are the last /wheel_commands)
+    """A test node: ideal wheels (the measured angles and speeds are the last /wheel_commands,
+    the speeds less the spin the commanded steering causes: test_controller.ideal_wheels)
     pushed with ``fx`` [N], at 1 kHz, with a 10 Hz laser seeing ``wall`` (None: open space).
-    It records every /cmd_vel and /diagnostics it hears, with the wall time of arrival."""
+    The wheels start at the Controller's rest configuration (Mode 3's), as the graph's
+    Controller does after a reset. It records every /cmd_vel and /diagnostics it hears, with
+    the wall time of arrival."""
 
     def __init__(self, context):
         from diagnostic_msgs.msg import DiagnosticArray
@@ -111,8 +114,11 @@ class FakeRobot:
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, QoSProfile(depth=100))
         self.node.create_subscription(JointState, "/wheel_commands", self._on_wheels, QoSProfile(depth=10))
         self._JointState, self._LaserScan = JointState, LaserScan
-        self.steer = np.zeros(4)
+        params = fg.load_config().to_params()
+        self.steer = np.array(fg.Supervisor(params.geometry, params.supervisor).default_steer(fg.Mode.ROTATION))
         self.speed = np.zeros(4)
+        # each /wheel_commands answers one /joint_states, 1 ms of the core's clock after the last
+        self._spin = np.array([w.arm_side * w.arm for w in self.geometry.wheels]) / 1e-3 / self.geometry.wheel_radius
         self.fx = 0.0
         self.wall: float | None = None
         self.joints_on = self.scan_on = True
@@ -135,8 +141,9 @@ class FakeRobot:
 
     def _on_wheels(self, msg) -> None:
         with self.lock:
-            self.steer = np.array(msg.position[:4])
-            self.speed = np.array(msg.velocity[4:8])
+            steer = np.array(msg.position[:4])
+            self.speed = np.array(msg.velocity[4:8]) - self._spin * (steer - self.steer)
+            self.steer = steer
 
     def wait_for_graph(self, timeout: float = 10.0) -> None:
         deadline = time.monotonic() + timeout

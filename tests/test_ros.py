@@ -6,12 +6,15 @@ separate ROS 2 participant: a fake robot with ideal wheels, pushed forward.
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 
 import numpy as np
 import pytest
 from conftest import require_extra
+
+import forceguide as fg
 
 rclpy = require_extra("rclpy", "ros")
 
@@ -20,6 +23,22 @@ from ros_support import JOINTS, FakeRobot, Graph, fresh_domain, ros_environment 
 READY = "Ctrl-C or SIGTERM stops."
 ERROR = 2
 PUSH = 20.0  # [N] forward: the virtual damper's steady speed F/D_TTF is far above v_max
+
+
+def _restart_time() -> float:
+    """Core time [s] from a (re)start with the wheels parallel to the first forward twist, since
+    issue 11: the Controller starts in Mode 3 and first turns the wheels at rest to its tangent
+    configuration (45 deg, a trapezoid at steer_rate and steer_accel), meanwhile holding the
+    wrench (none is known yet), then sees the push for c_dwell and turns them back for Mode 1."""
+    mc = fg.MotionControlParams()
+    turn = (math.pi / 4) / mc.steer_rate + mc.steer_rate / mc.steer_accel
+    return 2 * turn + fg.ModeSelectorParams().c_dwell
+
+
+# A robot that restarts (each test's new one, after a silence, after bad joint states) has its
+# wheels where the last test's Mode 1 left them, parallel: it moves after _restart_time() (1.73 s),
+# no longer within 2 s once DDS and the 1 kHz loops' scheduling are added.
+RESTART_TIMEOUT = _restart_time() + 1.0
 
 
 @pytest.fixture(scope="module")
@@ -57,14 +76,16 @@ def _forward(cmd: np.ndarray) -> bool:
 
 
 def _push_until_moving(robot) -> None:
-    """Start the robot pushed forward in open space; return once /cmd_vel moves it (<= 2 s)."""
+    """Start the robot pushed forward in open space; return once /cmd_vel moves it."""
     robot.fx = PUSH
     robot.start()
     t0 = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=2.0) is not None
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=RESTART_TIMEOUT) is not None
 
 
 def test_a_forward_push_in_open_space_moves_forward_within_2_s(robot, graph):
+    # the first robot starts at rest in Mode 3's configuration, as the graph's fresh Controller:
+    # c_dwell and one turn of the wheels at rest to Mode 1's (issue 11), about 0.9 s of core time
     robot.fx = PUSH
     robot.start()
     t0 = time.monotonic()
@@ -102,7 +123,7 @@ def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):
     assert later.size and np.all(later == 0.0), "the watchdog must keep the twist zero"
     robot.joints_on = True
     t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=2.0) is not None
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
 
 
 def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
@@ -118,7 +139,7 @@ def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
     assert cmd.size and np.all(cmd == 0.0)
     robot.scan_on = True
     t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=2.0) is not None
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
 
 
 def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):
@@ -133,7 +154,7 @@ def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):
     assert cmd.size and np.all(cmd == 0.0)
     robot.joint_names = list(JOINTS)
     t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=2.0) is not None
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
 
 
 @pytest.fixture

@@ -97,6 +97,7 @@ void Controller::safe_stop(std::uint32_t faults) {
   // that the platform restarts from rest, as it really is, on the next good frame.
   motion_assistance_.reset();
   motion_control_.halt();
+  consistent_ = {};  // a push held from before the stop must not restart the platform
   command_.faults = faults;
   command_.status = kStatusNone;
   command_.twist = {};
@@ -199,7 +200,7 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
   const ControllerOptions& o = params_.options;
   since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
   const bool steady = !motion_control_.last().reconfiguring && c.odometry_residual <= o.consistency_residual &&
-                      tracking_ok_;
+                      tracking_ok_ && !estimator_.model_mismatch();
   const bool slewing = since_slew_ < o.settle_time;
   if (steady && !slewing) {
     consistent_ = c.estimate;

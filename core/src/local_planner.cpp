@@ -68,6 +68,7 @@ void LocalPlannerParams::validate() const {
   detail::require_non_negative(c_speed, "LocalPlannerParams.c_speed");
   detail::require_non_negative(c_steer, "LocalPlannerParams.c_steer");
   detail::require_non_negative(c_clearance, "LocalPlannerParams.c_clearance");
+  if (unknown_cost < 1 || unknown_cost > 20) detail::fail("LocalPlannerParams.unknown_cost", "in [1, 20]", unknown_cost);
   detail::require_non_negative(comfort, "LocalPlannerParams.comfort");
   detail::require_non_negative(min_speed, "LocalPlannerParams.min_speed");
 }
@@ -246,7 +247,8 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
           if ((dx == 0 && dy == 0) || ix + dx < 0 || iy + dy < 0 || ix + dx >= n || iy + dy >= n) continue;
-          push((iy + dy) * n + ix + dx, here + ((dx != 0 && dy != 0) ? 14 : 10));
+          const int to = (iy + dy) * n + ix + dx;
+          push(to, here + ((dx != 0 && dy != 0) ? 14 : 10) * traversable_[static_cast<std::size_t>(to)]);
         }
     }
   }
@@ -266,12 +268,15 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
   fields_scan_ = map.scan_count();
   fields_goal_ = g;
   // Where P can be: not within `traversable` of an occupied (seen or remembered) cell. Unknown
-  // cells are crossed: the wavefront is the plan's optimism about the shadow behind an
-  // obstacle; the footprint check, which treats unknown in view as blocking, is its safety.
+  // cells are crossed, but each step into one costs unknown_cost steps: a way through what has
+  // been seen is preferred to one through a shadow, where something may hide (the footprint
+  // check, which treats unknown in view as blocking, stays the safety).
   const int n = map.cells_per_side();
   const int r = static_cast<int>(std::ceil(params_.traversable / res - 1e-9));
-  std::fill(traversable_.begin(), traversable_.end(), std::uint8_t{1});
   const std::vector<CellState>& cells = map.cells();
+  const auto unknown = static_cast<std::uint8_t>(params_.unknown_cost);
+  for (std::size_t k = 0; k < traversable_.size(); ++k)
+    traversable_[k] = cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
   for (int iy = 0; iy < n; ++iy)
     for (int ix = 0; ix < n; ++ix) {
       if (cells[static_cast<std::size_t>(iy * n + ix)] != CellState::kOccupied) continue;

@@ -95,6 +95,26 @@ bool MotionControl::follow(const Icr& h, WheelArray& steer, double dt) const {
   return true;
 }
 
+bool MotionControl::concurrent_with(const Icr& h) const {
+  const WheelArray ideal = steer_for(h, steer_);
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    if (std::abs(ideal[i] - steer_[i]) > 1e-6) return false;
+  return true;
+}
+
+double MotionControl::speed_preserving(const Icr& goal, const Twist& target, double eta_goal) const {
+  // While the ICR lags the target's, the speed along it is chosen so that P moves at the
+  // target's speed (or turns at its rate, in place), not so that the sphere's norm matches:
+  // that would overshoot the speed when the ICR is straighter than the target's.
+  (void)goal;
+  const double planar = std::hypot(icr_.x, icr_.y);
+  const double speed = std::hypot(target.vx, target.vy);
+  double eta = std::abs(eta_goal);
+  if (speed > 1e-9 && planar > 1e-6) eta = speed / planar;
+  else if (std::abs(icr_.z) > 1e-6) eta = std::abs(target.wz) * kinematics_.icr_length_scale / std::abs(icr_.z);
+  return std::copysign(std::min(eta, 2.0 * std::abs(eta_goal) + 1e-9), eta_goal);
+}
+
 void MotionControl::halt() {
   configured_ = false;
   eta_ = eta_inner_ = 0.0;
@@ -215,10 +235,15 @@ const MotionControlOutput& MotionControl::step(const Twist& target, const Icr& r
     // Only once per start: a target that keeps moving while the wheels turn (a planner's choice
     // at walking pace) must not keep the platform reconfiguring forever.
     if (std::abs(eta_) >= kStopped) configured_ = false;
-    if (!configured_ && std::abs(eta_) < kStopped && standstill && icr_angle(icr_, goal) > params_.start_slew) {
+    // Set points that are not the current ICR's (the wheels as found at a reset) are made so
+    // at rest first: no motion on axles that do not meet.
+    const bool concurrent = concurrent_with(icr_);
+    if (!concurrent && std::abs(eta_) < kStopped && standstill) {
+      start_reconfiguring(icr_angle(icr_, goal) > params_.start_slew ? goal : icr_, measured, dt);
+    } else if (!configured_ && std::abs(eta_) < kStopped && standstill && icr_angle(icr_, goal) > params_.start_slew) {
       start_reconfiguring(goal, measured, dt);
     } else {
-      run(goal, eta_goal, dt);
+      run(goal, speed_preserving(goal, target, eta_goal), dt);
       // Held at the edge of the wheels' range with the target out of reach: at rest, the
       // wheels reconfigure for it (the motion waits, as after a mode change).
       if (!configured_ && icr_speed_ == 0.0 && std::abs(eta_) < kStopped && standstill &&

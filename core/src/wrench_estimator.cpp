@@ -22,6 +22,7 @@ void WrenchEstimatorParams::validate() const {
   detail::require_positive(prior_force, "WrenchEstimatorParams.prior_force");
   detail::require_positive(prior_torque, "WrenchEstimatorParams.prior_torque");
   detail::require_in_open_interval(min_resolution, 0.0, 1.0, "WrenchEstimatorParams.min_resolution");
+  detail::require_positive(model_tolerance, "WrenchEstimatorParams.model_tolerance");
 
 }
 
@@ -33,12 +34,17 @@ constexpr double kStaticsTolerance = 2e-3;  // [rad] G is recomputed when a whee
 // A symmetric 3x3 matrix, inverted by its adjugate (positive definite here: no pivoting needed).
 struct Sym3 {
   double m[3][3] = {};
-  bool invert(Sym3& out) const {
+  /// relative: the determinant must exceed this times the cube of the trace (round-off of an
+  /// exactly singular matrix); 0 accepts any non-zero finite determinant.
+  bool invert(Sym3& out, double relative = 0.0) const {
     const double c00 = m[1][1] * m[2][2] - m[1][2] * m[2][1];
     const double c01 = m[1][2] * m[2][0] - m[1][0] * m[2][2];
     const double c02 = m[1][0] * m[2][1] - m[1][1] * m[2][0];
     const double det = m[0][0] * c00 + m[0][1] * c01 + m[0][2] * c02;
-    if (!(std::abs(det) > 1e-300) || !std::isfinite(det)) return false;
+    // Singular to round-off, relative to the matrix's scale (a fixed bound would pass the
+    // round-off determinant of an exactly singular matrix).
+    const double scale = std::abs(m[0][0]) + std::abs(m[1][1]) + std::abs(m[2][2]);
+    if (!std::isfinite(det) || !(std::abs(det) > std::max(1e-300, relative * scale * scale * scale))) return false;
     const double inv = 1.0 / det;
     out.m[0][0] = c00 * inv;
     out.m[0][1] = out.m[1][0] = c01 * inv;
@@ -98,7 +104,7 @@ ContactRows rows_of(const Geometry& geometry, const WheelArray& steer_angle) {
 }
 
 // G for the rows, with wheel i's lateral stiffness rho * lateral[i].
-Statics statics_of(const ContactRows& rows, double rho, const WheelArray& lateral) {
+Statics statics_of(const ContactRows& rows, double rho, const WheelArray& weights) {
   // Quasi-statics of the chassis on four contacts of stiffness k (rolling) and rho k (axle):
   // a small displacement d (in twist coordinates) moves contact i by a_i.d along u_i and l_i.d
   // along n_i, the ground answers -k (a_i.d) and -rho k (l_i.d), and equilibrium with the
@@ -106,19 +112,28 @@ Statics statics_of(const ContactRows& rows, double rho, const WheelArray& latera
   // f = -k A d = -A S^-1 w = G w (k cancels).
   const auto& a = rows.a;
   const auto& l = rows.l;
-  Sym3 s;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double k = rho * lateral[i];
+  Sym3 rolling, lateral;
+  for (std::size_t i = 0; i < kNumWheels; ++i)
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) s.m[r][c] += a[i][r] * a[i][c] + k * l[i][r] * l[i][c];
-  }
+      for (int c = 0; c < 3; ++c) {
+        rolling.m[r][c] += a[i][r] * a[i][c];
+        lateral.m[r][c] += weights[i] * l[i][r] * l[i][c];
+      }
+  auto combine = [&](double k) {
+    Sym3 s;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) s.m[r][c] = rolling.m[r][c] + k * lateral.m[r][c];
+    return s;
+  };
   Statics out;
   Sym3 inv;
-  if (!s.invert(inv)) {
+  if (!combine(rho).invert(inv, 1e-12)) {
     // rho = 0 with parallel wheels: S is singular along the axles' common direction, which no
-    // rolling force can see. Regularise that direction only (the rolling part is unchanged).
-    for (int r = 0; r < 3; ++r) s.m[r][r] += 1e-12;
-    if (!s.invert(inv)) return out;
+    // rolling force can see. A vanishing lateral stiffness regularises that direction only:
+    // the limit rho -> 0 of G, to ~1e-9.
+    const double trace_a = rolling.m[0][0] + rolling.m[1][1] + rolling.m[2][2];
+    const double trace_l = lateral.m[0][0] + lateral.m[1][1] + lateral.m[2][2];
+    if (!(trace_l > 0.0) || !combine(std::max(rho, 1e-12 * trace_a / trace_l)).invert(inv)) return out;
   }
   for (std::size_t i = 0; i < kNumWheels; ++i)
     for (int c = 0; c < 3; ++c)
@@ -170,6 +185,7 @@ void WrenchEstimator::reset() {
   steer_model_rate_ = {};
   twist_model_ = {};
   accel_raw_ = {};
+  model_mismatch_ = false;
   started_ = false;
   has_statics_ = false;
   estimate_ = {};
@@ -212,6 +228,19 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
   const Twist measured = odometry != nullptr ? *odometry : before;
   twist_model_ = {follow(before.vx, twist.vx, measured.vx), follow(before.vy, twist.vy, measured.vy),
                   follow(before.wz, twist.wz, measured.wz)};
+  // The model holds only while the platform does what it was told. When it does not (a safe
+  // stop on wheels that brake at their own rate, a stalled or slipping wheel), the model would
+  // invent an acceleration, and eq. 4.3 a push: it is re-synchronised to the odometry, and
+  // the estimate is flagged (the Controller does not act on it).
+  model_mismatch_ = false;
+  if (odometry != nullptr) {
+    const double off = std::max(std::hypot(twist_model_.vx - measured.vx, twist_model_.vy - measured.vy),
+                                std::abs(twist_model_.wz - measured.wz) * kinematics_scale_);
+    if (off > params_.model_tolerance) {
+      model_mismatch_ = true;
+      twist_model_ = measured;
+    }
+  }
   accel_raw_ = started_ ? Twist{(twist_model_.vx - before.vx) / dt, (twist_model_.vy - before.vy) / dt,
                                 (twist_model_.wz - before.wz) / dt}
                         : Twist{};

@@ -120,23 +120,6 @@ struct Robot {
   }
 };
 
-// The ideal platform for drive(): angles and speeds as commanded, no torque.
-struct IdealPlatformForDrive {
-  WheelArray steer;
-  WheelArray speed{};
-  explicit IdealPlatformForDrive(const WheelArray& initial) : steer(initial) {}
-  Frame sense() const {
-    Frame f;
-    f.steer_angle = steer;
-    f.wheel_speed = speed;
-    return f;
-  }
-  void follow(const Command& c) {
-    steer = c.wheels.steer_angle;
-    speed = c.wheels.wheel_speed;
-  }
-};
-
 double mass_damper(double F, double M, double D, double t) { return F / D * (1.0 - std::exp(-D * t / M)); }
 
 // Same outputs; `twist_tol` allows for the virtual velocity a fault resets (round-off sized).
@@ -223,7 +206,9 @@ TEST(Controller, ForwardPushFromRestEndsInMode1AtMassDamperSpeed) {
     if (n == 0) saw_standstill = (c.status & forceguide::kStatusStandstill) != 0;
     if (c.status & forceguide::kStatusAligning) aligning = true;
     if (aligning && aligned_at < 0 && !(c.status & forceguide::kStatusAligning)) aligned_at = n;
-    if (aligned_at < 0) EXPECT_EQ(c.twist.vx, 0.0) << n;  // no motion before the wheels are there
+    if (aligned_at < 0) {
+      EXPECT_EQ(c.twist.vx, 0.0) << n;  // no motion before the wheels are there
+    }
   }
   EXPECT_TRUE(saw_standstill);
   ASSERT_GT(aligned_at, 0);
@@ -292,7 +277,9 @@ TEST(Controller, LateralPushFromRestEndsInMode2) {
   EXPECT_GT(c.twist.vy, 0.0);
   EXPECT_NEAR(c.twist.vx / c.twist.vy, std::tan(m), 1e-9);  // along e = (sin m, cos m)
   EXPECT_NEAR(c.twist.wz, 0.0, 1e-6);
-  for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(c.wheels.steer_angle[i], kPi / 2 - m, 1e-6);
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    EXPECT_NEAR(c.wheels.steer_angle[i], kPi / 2 - m, 1e-6);
+  }
 }
 
 // A pure torque in Mode 3 (equal torques a T / (4 (L + a)) on the tangent wheels, no force)
@@ -342,7 +329,9 @@ TEST(Controller, ReleaseCoastsDownAndReturnsToMode3) {
   const Command& c = controller.last();
   EXPECT_EQ(c.mode, Mode::kRotation);
   EXPECT_EQ(c.twist.vx, 0.0);
-  for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(c.wheels.steer_angle[i], kTangent[i], 1e-12);
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    EXPECT_NEAR(c.wheels.steer_angle[i], kTangent[i], 1e-12);
+  }
 }
 
 // Safety: if the wheels do not turn to their new set points (stuck at the Mode-3 angles), the
@@ -355,7 +344,9 @@ TEST(Controller, NoMotionWhileWheelsMisaligned) {
     const Command& c = controller.step(robot.sense({3.0, 0.0, 0.0}, kDt), kDt);  // wheels never follow
     EXPECT_EQ(c.twist.vx, 0.0);
     EXPECT_EQ(c.twist.vy, 0.0);
-    for (double w : c.wheels.wheel_speed) EXPECT_EQ(w, 0.0);
+    for (double w : c.wheels.wheel_speed) {
+      EXPECT_EQ(w, 0.0);
+    }
   }
   EXPECT_EQ(controller.last().mode, Mode::kForward);
   EXPECT_NE(controller.last().status & forceguide::kStatusAligning, 0u);
@@ -389,7 +380,9 @@ TEST(Controller, NanTorqueFaultsAndLeavesNoTrace) {
   EXPECT_EQ(c.twist.vx, 0.0);
   EXPECT_EQ(c.twist.vy, 0.0);
   EXPECT_EQ(c.twist.wz, 0.0);
-  for (double w : c.wheels.wheel_speed) EXPECT_EQ(w, 0.0);
+  for (double w : c.wheels.wheel_speed) {
+    EXPECT_EQ(w, 0.0);
+  }
   for (int n = 300; n < 600; ++n) {
     const Command& ca = a.step(good[n], kDt);
     const Command& cb = b.step(good[n], kDt);
@@ -420,7 +413,9 @@ TEST(Controller, FaultWhileMovingStopsThenRecovers) {
   const Command& c = controller.step(bad, kDt);
   EXPECT_NE(c.faults & forceguide::kFaultWheelSpeed, 0u);
   EXPECT_EQ(c.twist.vx, 0.0);
-  for (double w : c.wheels.wheel_speed) EXPECT_EQ(w, 0.0);
+  for (double w : c.wheels.wheel_speed) {
+    EXPECT_EQ(w, 0.0);
+  }
   EXPECT_EQ(controller.motion_assistance().speed(), 0.0);
   robot.follow(c);
   const double M = p.motion_assistance.m_ttf, D = p.motion_assistance.d_ttf;
@@ -428,7 +423,9 @@ TEST(Controller, FaultWhileMovingStopsThenRecovers) {
     const Command& g = robot.tick(controller, push);
     // The ideal stop itself (3.5 rad/s within a tick, 25 g) is implausible to the monitor until
     // the gap since the last accepted frame allows it: rejected frames for a few ticks, no latch.
-    if (n > 40) ASSERT_EQ(g.faults, 0u) << n;
+    if (n > 40) {
+      ASSERT_EQ(g.faults, 0u) << n;
+    }
     ASSERT_EQ(g.faults & ~static_cast<std::uint32_t>(forceguide::kFaultWheelSpeedImplausible |
                                                       forceguide::kFaultSteerTorqueImplausible),
               0u) << n;
@@ -473,7 +470,9 @@ TEST(Controller, DISABLED_FaultWhileMovingOnBrakingWheelsStaysSafe) {
     EXPECT_GE(backward, -0.01) << "push " << after;
     EXPECT_LE(lurch, 0.01) << "push " << after;
     EXPECT_LT(phantom, p.mode_selector.c_tf) << "push " << after;
-    if (after == 0.0) EXPECT_LT(moving, 0.02) << "nobody pushing, 0.5 s after the stop";
+    if (after == 0.0) {
+      EXPECT_LT(moving, 0.02) << "nobody pushing, 0.5 s after the stop";
+    }
   }
 }
 
@@ -539,11 +538,11 @@ TEST(Controller, ResetRestoresInitialState) {
 TEST(Controller, DriveIsAnOpenLoopTick) {
   const ControllerParams p;
   Controller controller(p);
-  IdealPlatformForDrive robot(kTangent);
+  Robot robot(p, kTangent);  // with the spin of the offset wheels as they reconfigure
   const Twist target{0.2, 0.0, 0.1};
   bool reconfiguring = false, limited = false;
   for (int n = 0; n < 3000; ++n) {
-    const Command& c = controller.drive(robot.sense(), Mode::kForward, target, kDt);
+    const Command& c = controller.drive(robot.sense({}, kDt), Mode::kForward, target, kDt);
     ASSERT_EQ(c.faults, 0u) << n;
     EXPECT_EQ(c.mode, Mode::kForward);
     EXPECT_EQ(c.user_twist.vx, target.vx);

@@ -107,7 +107,9 @@ TEST(InputMonitor, SingleGlitchIsRejectedAndTheNextFrameAccepted) {
     for (std::size_t i = 0; i < kNumWheels; ++i) {
       const std::string what = std::string(name_of(glitch.sensor)) + " " + std::to_string(glitch.size) + " wheel " + std::to_string(i);
       InputMonitor m(g, forceguide::KinematicsParams{}, p);
-      for (int n = 0; n < 50; ++n) ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+      for (int n = 0; n < 50; ++n) {
+        ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+      }
       Frame bad = base;
       reading(bad, glitch.sensor, i) += glitch.size;
       const InputCheck& c = check(m, bad, base.steer_angle);
@@ -119,7 +121,9 @@ TEST(InputMonitor, SingleGlitchIsRejectedAndTheNextFrameAccepted) {
       EXPECT_FALSE(next.reject) << what;
       EXPECT_EQ(next.faults, 0u) << what;
       EXPECT_EQ(next.wheels, 0u) << what;
-      for (int n = 0; n < 300; ++n) EXPECT_EQ(check(m, base, base.steer_angle).faults, 0u) << what;
+      for (int n = 0; n < 300; ++n) {
+        EXPECT_EQ(check(m, base, base.steer_angle).faults, 0u) << what;
+      }
     }
   }
 }
@@ -145,7 +149,9 @@ TEST(InputMonitor, PersistentStepLatchesThenClears) {
     ASSERT_GT(std::abs(step.size), rate * (p.latch_time + 2 * kDt) + noise);  // the premise
     const std::string what = name_of(step.sensor);
     InputMonitor m(g, forceguide::KinematicsParams{}, p);
-    for (int n = 0; n < 50; ++n) ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+    for (int n = 0; n < 50; ++n) {
+      ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+    }
     Frame stepped = base;
     reading(stepped, step.sensor, 1) += step.size;
     if (step.sensor == Sensor::kSpeed) {  // a wheel speed off the ICR is also an odometry misfit:
@@ -163,7 +169,9 @@ TEST(InputMonitor, PersistentStepLatchesThenClears) {
       }
       if (latched_at < 0 && c.latched) latched_at = j;
       if (latched_at >= 0 && cleared_at < 0 && !c.latched) cleared_at = j;
-      if (c.latched) EXPECT_NE(c.faults & forceguide::kInputLatched, 0u) << what << " " << j;
+      if (c.latched) {
+        EXPECT_NE(c.faults & forceguide::kInputLatched, 0u) << what << " " << j;
+      }
     }
     // Rejected for frames 0 .. latch-1: latched on the latch-th rejected frame.
     EXPECT_NEAR(latched_at, latch - 1, 1) << what;
@@ -182,7 +190,9 @@ TEST(InputMonitor, StuckOutOfRangeLatchesUntilHealthy) {
   const int latch = static_cast<int>(std::lround(p.latch_time / kDt));
   const int recover = static_cast<int>(std::lround(p.recovery_time / kDt));
   InputMonitor m(g, forceguide::KinematicsParams{}, p);
-  for (int n = 0; n < 50; ++n) ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+  for (int n = 0; n < 50; ++n) {
+    ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+  }
   Frame stuck = base;
   stuck.steer_torque[0] = 1.2 * p.torque_max;
   for (int j = 0; j < 500; ++j) {
@@ -190,13 +200,19 @@ TEST(InputMonitor, StuckOutOfRangeLatchesUntilHealthy) {
     EXPECT_TRUE(c.reject) << j;
     EXPECT_NE(c.faults & forceguide::kInputTorqueImplausible, 0u) << j;
     EXPECT_EQ(c.wheels, 1u) << j;
-    if (j < latch - 2) EXPECT_FALSE(c.latched) << j;
-    if (j > latch) EXPECT_TRUE(c.latched) << j;
+    if (j < latch - 2) {
+      EXPECT_FALSE(c.latched) << j;
+    }
+    if (j > latch) {
+      EXPECT_TRUE(c.latched) << j;
+    }
   }
   for (int j = 0; j < recover + 10; ++j) {
     const InputCheck& c = check(m, base, base.steer_angle);
     EXPECT_FALSE(c.reject) << j;
-    if (j < recover - 2) EXPECT_TRUE(c.latched) << j;
+    if (j < recover - 2) {
+      EXPECT_TRUE(c.latched) << j;
+    }
     if (j > recover + 1) {
       EXPECT_FALSE(c.latched) << j;
       EXPECT_EQ(c.faults, 0u) << j;
@@ -214,7 +230,9 @@ TEST(InputMonitor, SmallStepIsAcceptedOnceThePhysicsAllowsIt) {
   ASSERT_GT(size, p.torque_rate_max * kDt + p.torque_noise);
   ASSERT_LT(size, p.torque_rate_max * (p.latch_time - 2 * kDt) + p.torque_noise);
   InputMonitor m(g, forceguide::KinematicsParams{}, p);
-  for (int n = 0; n < 50; ++n) ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+  for (int n = 0; n < 50; ++n) {
+    ASSERT_EQ(check(m, base, base.steer_angle).faults, 0u);
+  }
   Frame stepped = base;
   stepped.steer_torque[2] += size;
   int accepted_at = -1;
@@ -222,7 +240,9 @@ TEST(InputMonitor, SmallStepIsAcceptedOnceThePhysicsAllowsIt) {
     const InputCheck& c = check(m, stepped, stepped.steer_angle);
     EXPECT_FALSE(c.latched) << j;
     if (accepted_at < 0 && !c.reject) accepted_at = j;
-    if (accepted_at >= 0) EXPECT_FALSE(c.reject) << j;
+    if (accepted_at >= 0) {
+      EXPECT_FALSE(c.reject) << j;
+    }
   }
   // accepted on the first frame whose gap to the last accepted one, (j + 1) dt, allows it
   const double gap = (size - p.torque_noise) / p.torque_rate_max;
@@ -291,8 +311,12 @@ TEST(InputMonitor, WheelSpeedsThatFitNoIcrRaiseOdometry) {
     const InputCheck& c = check(m, f, f.steer_angle);
     const bool over = g.wheel_radius * s / std::sqrt(2.0) > p.odometry_residual_max * (1 + 1e-9);
     const bool under = g.wheel_radius * s / std::sqrt(2.0) < p.odometry_residual_max * (1 - 1e-9);
-    if (under) EXPECT_FALSE(c.reject) << n;
-    if (over) EXPECT_NE(c.faults & forceguide::kInputOdometry, 0u) << n;
+    if (under) {
+      EXPECT_FALSE(c.reject) << n;
+    }
+    if (over) {
+      EXPECT_NE(c.faults & forceguide::kInputOdometry, 0u) << n;
+    }
     flagged = flagged || over;
     latched = latched || c.latched;
   }
@@ -315,7 +339,9 @@ TEST(InputMonitor, WheelOffItsSetPointLatchesSteerTracking) {
     const InputCheck& c = check(m, f, model);
     EXPECT_FALSE(c.reject) << n;
     EXPECT_NE(c.wheels & (1u << 3), 0u) << n;
-    if ((n + 1) * kDt < p.latch_time - 1.5 * kDt) EXPECT_EQ(c.faults, 0u) << n;
+    if ((n + 1) * kDt < p.latch_time - 1.5 * kDt) {
+      EXPECT_EQ(c.faults, 0u) << n;
+    }
     if ((n + 1) * kDt > p.latch_time + 1.5 * kDt) {
       EXPECT_NE(c.faults & forceguide::kInputSteerTracking, 0u) << n;
       EXPECT_TRUE(c.latched) << n;
@@ -325,7 +351,9 @@ TEST(InputMonitor, WheelOffItsSetPointLatchesSteerTracking) {
   EXPECT_TRUE(tracking);
   // model_valid = false (no model yet): no tracking check at all.
   InputMonitor fresh(g, forceguide::KinematicsParams{}, p);
-  for (int n = 0; n < 100; ++n) EXPECT_EQ(fresh.check(f, model, WheelArray{}, false, kDt).faults, 0u);
+  for (int n = 0; n < 100; ++n) {
+    EXPECT_EQ(fresh.check(f, model, WheelArray{}, false, kDt).faults, 0u);
+  }
 }
 
 // Non-finite frames (found by the caller) count as rejected: latch_time of them latches, and
@@ -342,10 +370,14 @@ TEST(InputMonitor, NonFiniteFramesLatchAndRecover) {
     const InputCheck& c = m.reject_non_finite(forceguide::kInputSpeedNonFinite, kDt);
     EXPECT_TRUE(c.reject);
     EXPECT_NE(c.faults & forceguide::kInputSpeedNonFinite, 0u);
-    if (n < latch - 2) EXPECT_FALSE(c.latched) << n;
+    if (n < latch - 2) {
+      EXPECT_FALSE(c.latched) << n;
+    }
   }
   EXPECT_TRUE(m.last().latched);
-  for (int n = 0; n < recover - 2; ++n) EXPECT_TRUE(check(m, f, f.steer_angle).latched) << n;
+  for (int n = 0; n < recover - 2; ++n) {
+    EXPECT_TRUE(check(m, f, f.steer_angle).latched) << n;
+  }
   for (int n = 0; n < 3; ++n) check(m, f, f.steer_angle);
   EXPECT_FALSE(m.last().latched);
   EXPECT_EQ(m.last().faults, 0u);

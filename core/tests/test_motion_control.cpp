@@ -90,8 +90,9 @@ struct Checker {
         const double moved = std::abs(b[i] - previous.wheels.steer_angle[i]);
         EXPECT_LE(moved, p.steer_rate * kDt + 1e-9) << what << " wheel " << i;
         const double before = previous.wheels.wheel_speed[i], now = o.wheels.wheel_speed[i];
-        if (speed > 1e-6 && std::abs(before) > 1e-3 && std::abs(now) > 1e-3)
+        if (speed > 1e-6 && std::abs(before) > 1e-3 && std::abs(now) > 1e-3) {
           EXPECT_GT(before * now, 0.0) << what << " wheel " << i << " reversed";
+        }
       }
       if (!o.reconfiguring && !previous.reconfiguring) {
         const double step = sphere_angle(o.icr, previous.icr);
@@ -152,10 +153,14 @@ TEST(MotionControl, SlewBetweenTurnsKeepsTheAxlesConcurrent) {
     EXPECT_FALSE(o.limited);
     EXPECT_TRUE(limited);
     const WheelArray want = leg.icr_y > 1e8 ? WheelArray{} : angles_for_icr(g, leg.icr_x, leg.icr_y);
-    for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(o.wheels.steer_angle[i], want[i], 1e-6) << i;
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      EXPECT_NEAR(o.wheels.steer_angle[i], want[i], 1e-6) << i;
+    }
     // The ICR travelled at the rate limit (it slewed, it did not jump), except on the first leg.
     const Icr start = sphere_point(straight), end = sphere_point(leg.target);
-    if (sphere_angle(start, end) > 0.1) EXPECT_GT(check.max_icr_step, 0.99 * p.icr_rate * kDt);
+    if (sphere_angle(start, end) > 0.1) {
+      EXPECT_GT(check.max_icr_step, 0.99 * p.icr_rate * kDt);
+    }
   }
 }
 
@@ -216,7 +221,9 @@ TEST(MotionControl, FromRestTowardAFarIcrWaitsForTheWheels) {
     if (!was_aligned) {
       EXPECT_EQ(o.twist.vx, 0.0) << n;
       EXPECT_EQ(o.twist.wz, 0.0) << n;
-      for (double s : o.wheels.wheel_speed) EXPECT_EQ(s, 0.0) << n;
+      for (double s : o.wheels.wheel_speed) {
+        EXPECT_EQ(s, 0.0) << n;
+      }
     }
     if (moved_at < 0 && o.twist.vx > 0.0) moved_at = n;
     for (std::size_t i = 0; i < kNumWheels; ++i)
@@ -293,7 +300,9 @@ TEST(MotionControl, AStepNeedingAFlipIsRefused) {
       EXPECT_EQ(o.twist.wz, 0.0);
     }
     stopped = stopped || (o.twist.vx == 0.0 && o.twist.wz == 0.0);
-    if (!stopped) EXPECT_GT(o.twist.vx, 0.0) << n;  // forward until stopped: never reversed
+    if (!stopped) {
+      EXPECT_GT(o.twist.vx, 0.0) << n;  // forward until stopped: never reversed
+    }
     measured = o.wheels.steer_angle;
     if (::testing::Test::HasFailure()) return;
   }
@@ -369,7 +378,9 @@ TEST(MotionControl, SteerForPutsEveryAxleThroughTheIcr) {
   // The ICR of the unit twist (0, 0, 1) is P: the tangent angles.
   const WheelArray tangent = mc.steer_for({0.0, 0.0, 1.0, 0.0}, WheelArray{});
   const double want[4] = {-kPi / 4, kPi / 4, -kPi / 4, kPi / 4};
-  for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(tangent[i], want[i], 1e-12);
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    EXPECT_NEAR(tangent[i], want[i], 1e-12);
+  }
 }
 
 // icr_angle is the angle between unit vectors, accurate near 0 and near pi.

@@ -293,6 +293,10 @@ SCHEMA: tuple[Param, ...] = (
     _p("estimator", "speed_correction_hz", 2.0, "Hz", "chosen",
        "bandwidth of the measured wheel speed's correction of the drive model: low, because a "
        "differentiated speed's noise becomes torque", check=non_negative),
+    _p("estimator", "model_tolerance", 0.05, "m/s", "chosen",
+       "the measured twist farther than this from the model of the commanded motion (a safe stop "
+       "on braking wheels, a stalled wheel): the model is re-synchronised, the estimate not acted on",
+       check=positive),
     _p("estimator", "rho", 2.0, "-", "chosen",
        "lateral (tyre) over rolling (drive) contact stiffness of the statics G(beta, rho); "
        "0 is the thesis's rigid model; `forceguide calibrate` fits it (the simulated AZIMUT-3: 1.96)",
@@ -490,6 +494,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("local_planner", "traversable", 0.3, "m", "chosen",
        "the wavefronts (d_goal, d_path through free space) cross cells this far from occupied ones",
        check=non_negative),
+    _p("local_planner", "unknown_cost", 3, "-", "chosen",
+       "a wavefront step into an unknown cell costs this many: a seen way beats a shadow",
+       kind="integer", check=_check("in [1, 20]", lambda v: 1 <= v <= 20)),
     _p("local_planner", "c_steer", 0.2, "1/(1/m)", "chosen",
        "per 1/m of curvature away from the executed one: every change slews the ICR, whose "
        "transients blur the estimate", check=non_negative),
@@ -545,7 +552,7 @@ SCHEMA: tuple[Param, ...] = (
        check=positive),
     _p("controller", "settle_time", 0.15, "s", "chosen",
        "after a fast ICR slew, the estimate is held this long more", check=non_negative),
-    _p("controller", "hold_time", 1.5, "s", "chosen",
+    _p("controller", "hold_time", 2.5, "s", "chosen",
        "an inconsistent estimate is replaced by the last consistent one this long at most, "
        "then the wrench is unknown", check=non_negative),
     _p("controller", "steer_tolerance_deg", 20.0, "deg", "chosen",

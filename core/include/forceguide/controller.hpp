@@ -69,7 +69,7 @@ struct ControllerOptions {
   double settle_time = 0.15;  ///< [s]
   /// An inconsistent estimate is replaced by the last consistent one for at most this long;
   /// then the wrench is unknown (zero, no component observable) [s].
-  double hold_time = 1.5;
+  double hold_time = 2.5;
 
   void validate() const;
 };

@@ -53,7 +53,8 @@ struct LocalPlannerParams {
   double chassis_half_x = 0.25;  ///< the chassis rectangle [m] (the wheels come from the geometry).
   double chassis_half_y = 0.25;
   double wheel_width = 0.04;     ///< tyre width [m] (its swept circle about the steering axis).
-  double traversable = 0.3;      ///< the wavefronts cross cells whose clearance is at least this [m].
+  double traversable = 0.3;      ///< the wavefronts cross cells at least this far from occupied ones [m].
+  int unknown_cost = 3;          ///< a wavefront step into an unknown cell costs this many (not given).
   double c_d_goal = 0.8;         ///< table 4.2.
   double c_d_path = 0.6;         ///< table 4.2.
   double c_speed = 0.1;          ///< table 4.2.
@@ -132,7 +133,7 @@ class LocalPlanner {
   std::vector<std::int32_t> next_, prev_;  ///< bucket queue: doubly linked lists of cells
   std::vector<std::uint8_t> settled_;
   std::vector<std::int32_t> bucket_head_;  ///< the first cell of each cost's list
-  std::vector<std::uint8_t> traversable_;
+  std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: not crossed)
   std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
   Vec2 fields_goal_{};                             ///< and the goal (scan frame)
   bool fields_valid_ = false;

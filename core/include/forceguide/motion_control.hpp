@@ -79,6 +79,8 @@ class MotionControl {
   void run(const Icr& target, double eta_target, double dt);
   void output();
   double smooth(double eta, double target, double dt);
+  bool concurrent_with(const Icr& h) const;
+  double speed_preserving(const Icr& goal, const Twist& target, double eta_goal) const;
 
   Geometry geometry_;
   KinematicsParams kinematics_;

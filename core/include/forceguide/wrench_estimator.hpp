@@ -54,6 +54,10 @@ struct WrenchEstimatorParams {
   /// Bandwidth of the measured wheel speed's correction of that model [Hz]: low, because
   /// differentiating a measured speed turns its noise into acceleration (and torque) noise.
   double speed_correction_hz = 2.0;
+  /// The measured twist farther than this from the model's [m/s; yaw rates times 0.25 m]:
+  /// the platform is not doing what it was told, the model is re-synchronised and the
+  /// estimate flagged (WrenchEstimator::model_mismatch).
+  double model_tolerance = 0.05;
   /// rho of G: lateral (tyre) over rolling (drive) stiffness of the contacts (calibrated by
   /// `forceguide calibrate`; 0 is the thesis's rigid model) [-].
   double rho = 2.0;
@@ -124,6 +128,8 @@ class WrenchEstimator {
   /// The model of the chassis's twist [m/s, m/s, rad/s].
   const Twist& twist_model() const { return twist_model_; }
   bool started() const { return started_; }
+  /// The last step found the platform off the model of its commanded motion.
+  bool model_mismatch() const { return model_mismatch_; }
 
  private:
   void advance_models(const Frame* frame, const WheelCommand& executing, const Twist& twist,
@@ -143,6 +149,8 @@ class WrenchEstimator {
   WheelArray steer_model_rate_{};
   Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
   Twist accel_raw_{};               ///< its rate of change over the last step
+  bool model_mismatch_ = false;
+  double kinematics_scale_ = 0.25;  ///< [m] makes yaw rates commensurable with speeds
   bool started_ = false;
   bool has_statics_ = false;        ///< the statics below are those of statics_steer_
   WheelArray statics_steer_{};

@@ -73,6 +73,7 @@ and yaw torque) and, when ``layout`` is None, the layout; same seed and layout -
 from __future__ import annotations
 
 import csv
+import functools
 import itertools
 import math
 import sys
@@ -88,7 +89,9 @@ from .runs import ScenarioResult, atomic_path, bag_target, run_dir, write_bag, w
 __all__ = [
     "CORRIDOR_WIDTH", "CORRIDOR_LENGTH", "ROWS", "LANES", "OBSTACLE_SIZE", "START_POSE",
     "N_LAYOUTS", "LAYOUTS", "OUTCOMES", "CorridorLayout", "layout_positions", "layout_for_seed",
-    "default_planner", "simulate", "run", "run_all",
+    "default_planner", "simulate", "run", "run_all", "run_random", "random_layouts",
+    "RANDOM_CORRIDORS", "PERSONS", "person_params", "way_through", "way_table", "sighted_path",
+    "thesis_figures", "THESIS_FIGURES",
 ]
 
 NAME = "corridor"
@@ -135,26 +138,59 @@ def layout_for_seed(seed: int) -> int:
 
 @dataclass(frozen=True)
 class CorridorLayout:
-    """One corridor: the walls and the three obstacles of layout ``index``."""
+    """One corridor: the walls and the obstacles -- the three of the thesis's layout ``index``
+    (``source`` "thesis"), or any boxes (``boxes``, e.g. a random draw: ``source`` "random",
+    ``index`` the draw's number, ``positions`` empty)."""
 
     index: int
-    positions: tuple[int, int, int]
+    positions: tuple[int, ...]
     width: float = CORRIDOR_WIDTH
     length: float = CORRIDOR_LENGTH
     entrance_x: float = ENTRANCE_X
     obstacle_size: tuple[float, float, float] = OBSTACLE_SIZE
+    #: obstacles placed freely instead of at ``positions``: ((cx, cy), (size_x, size_y, height))
+    #: each, world frame [m], axis-aligned
+    boxes: tuple[tuple[tuple[float, float], tuple[float, float, float]], ...] | None = None
+    source: str = "thesis"
 
     @classmethod
     def of(cls, layout: int, **kw: Any) -> "CorridorLayout":
         return cls(int(layout), layout_positions(layout), **kw)
 
+    @classmethod
+    def random(cls, rng: np.random.Generator, index: int = 0) -> "CorridorLayout":
+        """A corridor drawn at random (see :data:`RANDOM_CORRIDORS` for the ranges, in the order
+        drawn): width, obstacle count, then each obstacle's size and position."""
+        r = RANDOM_CORRIDORS
+        width = float(rng.uniform(*r["width"]))
+        count = int(rng.integers(r["count"][0], r["count"][1] + 1))
+        boxes = []
+        for _ in range(count):
+            sx, sy = (float(v) for v in rng.uniform(*r["size"], size=2))
+            lo_x, hi_x = r["x_margin"] + sx / 2, CORRIDOR_LENGTH - r["x_margin"] - sx / 2
+            cx = ENTRANCE_X + float(rng.uniform(lo_x, hi_x))
+            cy = float(rng.uniform(-width / 2 + sy / 2, width / 2 - sy / 2))
+            boxes.append(((round(cx, 4), round(cy, 4)),
+                          (round(sx, 4), round(sy, 4), OBSTACLE_SIZE[2])))
+        return cls(int(index), (), width=round(width, 4), boxes=tuple(boxes), source="random")
+
     @property
     def end_x(self) -> float:
         return self.entrance_x + self.length
 
+    @property
+    def label(self) -> str:
+        if self.source == "random":
+            return f"random corridor {self.index} ({len(self.boxes or ())} obstacles, " \
+                   f"{self.width:.2f} m wide)"
+        return f"corridor layout {self.index} {tuple(self.positions)}"
+
     def obstacle_boxes(self):
         from forceguide.sim import BoxObstacle
 
+        if self.boxes is not None:
+            return [BoxObstacle(tuple(c), tuple(sz), name=f"obstacle{k}")
+                    for k, (c, sz) in enumerate(self.boxes)]
         return [BoxObstacle(position(p), self.obstacle_size, name=f"obstacle_p{p}")
                 for p in self.positions]
 
@@ -165,12 +201,15 @@ class CorridorLayout:
                               thickness=WALL_THICKNESS, height=WALL_HEIGHT)
 
     def obstacles(self):
-        """Everything placed in the MuJoCo model: the three boxes, then the two walls."""
+        """Everything placed in the MuJoCo model: the obstacle boxes, then the two walls."""
         return self.obstacle_boxes() + self.walls()
 
-    def passable(self, robot_width: float) -> bool:
+    def passable(self, robot_width: float) -> bool | None:
         """Necessary condition for getting through: every row leaves a free interval across the
-        corridor wider than the robot (the rows are 0.9 m apart, free between them)."""
+        corridor wider than the robot (the rows are 0.9 m apart, free between them). None for
+        boxes placed freely (no rows: see :func:`way_through`)."""
+        if self.boxes is not None:
+            return None
         half = self.width / 2
         for row in range(len(ROWS)):
             ys = sorted(LANES[p % len(LANES)] for p in self.positions if p // len(LANES) == row)
@@ -182,19 +221,124 @@ class CorridorLayout:
         return True
 
     def describe(self) -> dict[str, Any]:
+        positions = list(self.positions) if self.boxes is None else [None] * len(self.boxes)
+        corridor = {"width": self.width, "length": self.length,
+                    "entrance_x": self.entrance_x, "end_x": self.end_x}
+        if self.boxes is None:
+            corridor.update({"rows_x": [self.entrance_x + r for r in ROWS], "lanes_y": list(LANES),
+                             "obstacle_size": list(self.obstacle_size)})
         return {
             "index": self.index,
+            "source": self.source,
             "positions": list(self.positions),
             "obstacles": [{"name": b.name, "position_index": p, "center": list(b.center),
                            "size": list(b.size)}
-                          for p, b in zip(self.positions, self.obstacle_boxes())],
+                          for p, b in zip(positions, self.obstacle_boxes())],
             "walls": [{"name": w.name, "center": list(w.center), "size": list(w.size)}
                       for w in self.walls()],
-            "corridor": {"width": self.width, "length": self.length,
-                         "entrance_x": self.entrance_x, "end_x": self.end_x,
-                         "rows_x": [self.entrance_x + r for r in ROWS], "lanes_y": list(LANES),
-                         "obstacle_size": list(self.obstacle_size)},
+            "corridor": corridor,
         }
+
+
+#: What :meth:`CorridorLayout.random` draws, uniformly: the width [m] (the thesis's is 2.64);
+#: the obstacle count (integers, both ends included; the thesis has 3); each obstacle's size
+#: along x and y [m] (the thesis's 0.4; height 0.5 m, above the laser's plane); its centre
+#: ``x_margin`` [m] or more inside the corridor's ends, anywhere across (touching a wall is
+#: allowed). Chosen so that about half the draws leave a way for the real footprint.
+RANDOM_CORRIDORS: dict[str, Any] = {"width": (1.8, 3.2), "count": (1, 6), "size": (0.2, 0.7),
+                                    "x_margin": 0.3}
+
+
+def random_layouts(n: int, seed: int = 0) -> list[tuple[CorridorLayout, int]]:
+    """``n`` random corridors and their simulation seeds: corridor i is drawn from
+    ``default_rng(SeedSequence(seed).spawn(n)[i])`` and simulated with that child's first
+    32-bit state word as the run's seed (so corridor i is the same whatever n)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"the number of random corridors must be a positive integer, got {n!r}")
+    out = []
+    for i in range(int(n)):
+        child = np.random.SeedSequence(int(seed), spawn_key=(i,))
+        out.append((CorridorLayout.random(np.random.default_rng(child), i),
+                    int(child.generate_state(1)[0])))
+    return out
+
+
+# ------------------------------------------------------------------------ a way through?
+
+
+def _lattice_boxes(layout: CorridorLayout) -> np.ndarray:
+    from .lattice import boxes_of
+
+    return boxes_of(layout.obstacle_boxes())
+
+
+@functools.lru_cache(maxsize=256)
+def _way(layout: CorridorLayout, footprint, params, start: tuple[float, float, float]):
+    from .lattice import find_way
+
+    return find_way(_lattice_boxes(layout), width=layout.width, start=start,
+                    goal_x=layout.end_x, footprint=footprint, params=params)
+
+
+def way_through(layout: CorridorLayout, spec=None, *, params=None,
+                start: Sequence[float] = START_POSE):
+    """Whether a collision-free forward way exists for the real footprint (the chassis and the
+    wheels' swept discs, from ``spec``, the PlatformSpec; default: the default
+    configuration's) from ``start`` to the far end (P's x >= end_x): a
+    :class:`~forceguide.experiments.lattice.WayResult` (``way_exists``, ``reason``,
+    ``describe()`` for the summary). Experiment code, not the controller (see
+    :mod:`.lattice`). Cached per layout."""
+    from .lattice import Footprint, LatticeParams
+
+    footprint = Footprint.from_spec(spec)
+    return _way(layout, footprint, params or LatticeParams(), tuple(float(v) for v in start))
+
+
+def way_table(spec=None) -> list[dict[str, Any]]:
+    """For the thesis's 20 layouts: layout, positions, way_exists, reason, search time [s]."""
+    rows = []
+    for k in range(N_LAYOUTS):
+        layout = CorridorLayout.of(k)
+        way = way_through(layout, spec)
+        rows.append({"layout": k, "positions": list(layout.positions),
+                     "way_exists": way.way_exists, "reason": way.reason, "seconds": way.seconds})
+    return rows
+
+
+def sighted_path(layout: CorridorLayout, spec=None, start: Sequence[float] = START_POSE,
+                 beyond: float = 0.8):
+    """The path a sighted person walks (a :class:`~forceguide.sim.people.ReferencePath`) and how
+    it was found: the lattice's path through the corridor for the footprint grown by 0.1 m,
+    with a turning radius of 1 m, kept away from obstacles and walls (a clearance cost) and
+    with few turns; failing that 0.5 m, failing that the real footprint; with no way at all,
+    straight ahead. Continued straight ``beyond`` the far end, so that the walker lets go
+    past it."""
+    from forceguide.sim.people import ReferencePath
+
+    from .lattice import Footprint, LatticeParams, find_way
+
+    footprint = Footprint.from_spec(spec)
+    boxes = _lattice_boxes(layout)
+    path, how = None, "straight (no way found)"
+    for margin, radius in ((0.1, 1.0), (0.1, 0.5), (0.0, 0.5)):
+        res = find_way(boxes, width=layout.width, start=start, goal_x=layout.end_x,
+                       footprint=footprint, want_path=True, clearance_weight=0.3, turn_weight=0.2,
+                       params=LatticeParams(margin=margin, min_turn_radius=radius))
+        if res.way_exists:
+            path = res.path[:, :2]
+            how = f"lattice: footprint + {margin:g} m, turning radius >= {radius:g} m"
+            break
+    if path is None:
+        path = np.array([[start[0], start[1]], [layout.end_x, start[1]]])
+    # ~2 cm spacing, then straight on beyond the end
+    step = np.hypot(*np.diff(path, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    keep = np.unique(np.concatenate([np.searchsorted(s, np.arange(0.0, s[-1], 0.02)), [len(s) - 1]]))
+    path = path[keep]
+    d = path[-1] - path[-2]
+    d = d / max(float(np.hypot(*d)), 1e-12)
+    path = np.vstack([path, path[-1] + beyond * d])
+    return ReferencePath(path), how
 
 
 # --------------------------------------------------------------------------------- planner
@@ -323,7 +467,8 @@ class _Monitor:
 _OPTIONS = {
     "time_limit": TIME_LIMIT,          # [s] simulated
     "start_pose": START_POSE,          # (x, y, yaw) of P at rest
-    "pusher": None,                    # BlindfoldedParams, a dict of its fields, or None
+    "person": None,                    # "walker" (default), "blindfolded", "sighted": PERSONS
+    "pusher": None,                    # the person's parameters: a params object, a dict, None
     "planner": None,                   # see the module docstring
     "clearance_rate_hz": CLEARANCE_RATE_HZ,
     "laser": True,                     # cast the 10 Hz scan (the planner needs it)
@@ -332,7 +477,15 @@ _OPTIONS = {
     "figure": True,                    # write corridor.png
     "keep_scans": False,               # keep every scan in the log (timeseries.npz)
     "bag": None,                       # run(): also write the run as a rosbag2 bag (a new folder)
+    "way_check": True,                 # search for a way through (lattice.py): way_exists
 }
+
+#: The corridor's people (the ``person`` option): "walker" :class:`~forceguide.sim.people.
+#: WalkingPusher` (blindfolded, a spring-damper arm, pushes toward the far end in the world,
+#: 8 s patience: the default), "blindfolded" :class:`~forceguide.sim.people.BlindfoldedPusher`
+#: (the pusher before issue 12: straight ahead in the robot frame, 3 s patience), "sighted"
+#: :class:`~forceguide.sim.people.SightedWalker` (walks the lattice's collision-free path).
+PERSONS = ("walker", "blindfolded", "sighted")
 
 
 def _options(options: dict[str, Any]) -> dict[str, Any]:
@@ -345,19 +498,84 @@ def _options(options: dict[str, Any]) -> dict[str, Any]:
         raise ValueError(f"time_limit must be a positive number of seconds, got {out['time_limit']!r}")
     if not out["clearance_rate_hz"] > 0:
         raise ValueError(f"clearance_rate_hz must be > 0, got {out['clearance_rate_hz']!r}")
+    if out["person"] is not None and out["person"] not in PERSONS:
+        raise ValueError(f"person must be one of {', '.join(PERSONS)}, got {out['person']!r}")
     return out
 
 
-def _pusher_params(value):
-    from forceguide.sim.people import BlindfoldedParams
+def _params_classes():
+    from forceguide.sim.people import BlindfoldedParams, SightedParams, WalkingPusherParams
 
-    if value is None:
-        return BlindfoldedParams()
-    if isinstance(value, BlindfoldedParams):
-        return value
-    if isinstance(value, dict):
-        return replace(BlindfoldedParams(), **value)
-    raise TypeError(f"pusher must be BlindfoldedParams, a dict of its fields or None, got {value!r}")
+    return {"walker": WalkingPusherParams, "blindfolded": BlindfoldedParams,
+            "sighted": SightedParams}
+
+
+def person_params(person: str | None = None, value: Any = None):
+    """(kind, parameters) of the corridor's person from the ``person`` and ``pusher`` options.
+
+    ``value`` is None (the defaults), a parameters object (its class names the kind:
+    WalkingPusherParams, BlindfoldedParams, SightedParams), or a dict of fields of the kind's
+    parameters (``person``; default "walker"). For compatibility with what the sweeps and the
+    summaries before issue 12 pass -- ``asdict(BlindfoldedParams(...))``, every field of it --
+    a dict with exactly BlindfoldedParams's fields and no ``person`` means "blindfolded".
+    TypeError for an unknown field, ValueError for a bad value."""
+    classes = _params_classes()
+    if person is not None and person not in classes:
+        raise ValueError(f"person must be one of {', '.join(PERSONS)}, got {person!r}")
+    for kind, cls in classes.items():
+        if type(value) is cls:
+            if person is not None and person != kind:
+                raise ValueError(f"pusher is a {cls.__name__}, which is the {kind!r} person's, "
+                                 f"not the {person!r} person's")
+            break
+    else:
+        if value is None:
+            kind = person or "walker"
+            value = classes[kind]()
+        elif isinstance(value, dict):
+            from dataclasses import fields as _fields
+
+            legacy = {f.name for f in _fields(classes["blindfolded"])}
+            kind = person or ("blindfolded" if set(value) == legacy else "walker")
+            cls = classes[kind]
+            known = {f.name for f in _fields(cls)}
+            bad = sorted(set(value) - known)
+            if bad:
+                raise TypeError(f"the {kind} person ({cls.__name__}) has no parameter(s) {bad}; "
+                                f"it has: {', '.join(sorted(known))}")
+            value = replace(cls(), **value)
+        else:
+            raise TypeError(f"pusher must be a person's parameters (WalkingPusherParams, "
+                            f"BlindfoldedParams, SightedParams), a dict of their fields or None, "
+                            f"got {value!r}")
+    if hasattr(value, "validate"):
+        value.validate()
+    return kind, value
+
+
+def _pusher_params(value):
+    """The parameters of the ``pusher`` option (see :func:`person_params`)."""
+    return person_params(None, value)[1]
+
+
+def _make_person(kind: str, params, layout: "CorridorLayout", spec, start_pose):
+    """The person object and what the summary records about how it was set up."""
+    from forceguide.sim.people import BlindfoldedPusher, SightedWalker, WalkingPusher
+
+    if kind == "blindfolded":
+        return BlindfoldedPusher(params), {}
+    if kind == "walker":
+        return WalkingPusher(params, goal=(layout.end_x, float(start_pose[1]))), {}
+    path, how = sighted_path(layout, spec, start=start_pose)
+    return SightedWalker(path, params), {"path_source": how,
+                                         "path": np.round(path.points[::5], 4).tolist()}
+
+
+def _describe_person(kind: str, pusher, params) -> dict[str, Any]:
+    if kind == "blindfolded":
+        return {"kind": kind, "force": pusher.force, "gave_up_at": pusher.gave_up_at,
+                "params": asdict(params)}
+    return pusher.describe()
 
 
 @dataclass
@@ -379,20 +597,25 @@ def robot_width(spec) -> float:
     return 2.0 * max(s.chassis_half_y, wheel_out)
 
 
-def simulate(*, config=None, seed: int = 0, layout: int | None = None,
+def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None" = None,
              shared_control: bool = True, progress: bool = False, **options) -> Simulation:
-    """Run one corridor trial without writing anything (see :func:`run`)."""
+    """Run one corridor trial without writing anything (see :func:`run`). ``layout``: a
+    thesis layout K, None (drawn from the seed) or a :class:`CorridorLayout` (e.g. a random
+    one)."""
     import forceguide as fg
     from forceguide.sim import SimLoop, SimParams
-    from forceguide.sim.people import BlindfoldedPusher
+    from forceguide.sim.model import platform_spec
 
     opts = _options(options)
-    if layout is None:
-        layout = layout_for_seed(seed)
-        layout_source = "seed"
+    if isinstance(layout, CorridorLayout):
+        corridor, layout_source = layout, layout.source
     else:
-        layout_source = "given"
-    corridor = CorridorLayout.of(layout)
+        if layout is None:
+            layout = layout_for_seed(seed)
+            layout_source = "seed"
+        else:
+            layout_source = "given"
+        corridor = CorridorLayout.of(layout)
     if config is None:
         config = fg.load_config()
     planner = None
@@ -401,9 +624,11 @@ def simulate(*, config=None, seed: int = 0, layout: int | None = None,
         sc_state = "on" if planner is not None else "unavailable"
     else:
         sc_state = "off"
-    pusher_params = _pusher_params(opts["pusher"])
-    pusher = BlindfoldedPusher(pusher_params)
     sim = opts["sim"] or SimParams()
+    spec = platform_spec(config, sim)
+    kind, pusher_params = person_params(opts["person"], opts["pusher"])
+    pusher, person_setup = _make_person(kind, pusher_params, corridor, spec, opts["start_pose"])
+    way = way_through(corridor, spec, start=opts["start_pose"]) if opts["way_check"] else None
     controller = getattr(planner, "controller", None) if planner is not None else None
     if controller is not None and hasattr(controller, "reset"):
         controller.reset()  # a planner's controller is reused from run to run
@@ -416,7 +641,8 @@ def simulate(*, config=None, seed: int = 0, layout: int | None = None,
     if planner is not None and hasattr(planner, "reset"):
         planner.reset(loop)
     every = max(1, int(round(1.0 / (opts["clearance_rate_hz"] * loop.dt))))
-    monitor = _Monitor(loop, corridor, pusher, every, progress, f"{NAME} K={corridor.index} seed={seed}")
+    tag = f"K={corridor.index}" if corridor.source != "random" else f"random {corridor.index}"
+    monitor = _Monitor(loop, corridor, pusher, every, progress, f"{NAME} {tag} seed={seed}")
     wall0 = time.perf_counter()
     log = loop.run(float(opts["time_limit"]), stop=monitor)
     wall = time.perf_counter() - wall0
@@ -449,6 +675,8 @@ def simulate(*, config=None, seed: int = 0, layout: int | None = None,
         "layout_source": layout_source,
         **{k: v for k, v in corridor.describe().items() if k != "index"},
         "passable": corridor.passable(width),
+        "way_exists": None if way is None else way.way_exists,
+        "way": None if way is None else way.describe(),
         "robot_width": width,
         "start_pose": list(opts["start_pose"]),
         "config_path": None if getattr(config, "path", None) is None else str(config.path),
@@ -469,8 +697,8 @@ def simulate(*, config=None, seed: int = 0, layout: int | None = None,
         "mean_speed": float(step.sum() / sim_time) if sim_time > 0 else 0.0,
         "max_abs_y": float(np.max(np.abs(pose[:, 1]))) if len(pose) else 0.0,
         "mode1_time": float(log.t[mode1[0]]) if mode1.size else None,
-        "pusher": {"force": pusher.force, "gave_up_at": pusher.gave_up_at,
-                   "params": asdict(pusher_params)},
+        "person": kind,
+        "pusher": {**_describe_person(kind, pusher, pusher_params), **person_setup},
         "sim": meta,
     }
     return Simulation(summary, log, corridor, spec)
@@ -478,15 +706,23 @@ def simulate(*, config=None, seed: int = 0, layout: int | None = None,
 
 def _line(summary: dict[str, Any]) -> str:
     s = summary
-    text = (f"corridor layout {s['layout']:2d} {tuple(s['positions'])} seed {s['seed']}: "
-            f"{s['outcome']}")
+    text = f"{_name(s)} seed {s['seed']}: {s['outcome']}"
     if s["outcome"] == "collided" and s["collision"]["contacts"]:
         c = s["collision"]["contacts"][0]
         text += f" ({c['robot_geom']} -> {c['obstacle_geom']})"
     elif s["stop_reason"]:
         text += f" ({s['stop_reason']})"
     text += f" at {s['time']:.2f} s, min clearance {s['min_clearance']:.3f} m"
+    if s.get("way_exists") is not None:
+        text += "; a way exists" if s["way_exists"] else f"; no way ({s['way']['reason']})"
     return text
+
+
+def _name(s: dict[str, Any]) -> str:
+    if s.get("source") == "random":
+        return (f"random corridor {s['layout']} ({len(s['obstacles'])} obstacles, "
+                f"{s['corridor']['width']:.2f} m wide)")
+    return f"corridor layout {s['layout']:2d} {tuple(s['positions'])}"
 
 
 def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
@@ -496,14 +732,17 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
     video if ``video`` is a path: .gif always, .mp4 with ffmpeg) into ``out_dir``.
 
     ``options`` (all optional): ``time_limit`` [s] (40), ``start_pose`` (x, y, yaw),
-    ``pusher`` (BlindfoldedParams or a dict of its fields), ``planner`` (the shared-control
-    hook, see the module docstring), ``clearance_rate_hz`` (100), ``laser`` (True), ``sim``
-    (SimParams), ``wrench_source`` ("estimate" | "truth"), ``figure`` (True), ``keep_scans``,
-    ``bag`` (a new folder: the run as a rosbag2 bag, see forceguide.bag; keeps the scans).
+    ``person`` (one of :data:`PERSONS`, default "walker"), ``pusher`` (the person's parameters:
+    WalkingPusherParams, BlindfoldedParams, SightedParams or a dict of fields, see
+    :func:`person_params`), ``planner`` (the shared-control hook, see the module docstring),
+    ``clearance_rate_hz`` (100), ``laser`` (True), ``sim`` (SimParams), ``wrench_source``
+    ("estimate" | "truth"), ``figure`` (True), ``keep_scans``, ``bag`` (a new folder: the run
+    as a rosbag2 bag, see forceguide.bag; keeps the scans), ``way_check`` (True: the lattice
+    search's ``way_exists`` in the summary). ``layout`` may also be a CorridorLayout.
     Raises ValueError for a layout outside 0..19 or an existing bag folder."""
     import forceguide as fg
 
-    if layout is not None:
+    if layout is not None and not isinstance(layout, CorridorLayout):
         layout_positions(layout)  # validate before any work
     opts = _options(options)
     bag = bag_target(opts["bag"])
@@ -520,8 +759,11 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
     if opts["figure"]:
         from .corridor_figures import plot_corridor_run
 
+        from .corridor_figures import _person_path
+
         plot_corridor_run(result.log, out / "corridor.png", layout=result.layout, spec=result.spec,
-                          title=_title(summary), collision=summary["collision"])
+                          title=_title(summary), collision=summary["collision"],
+                          path=_person_path(summary))
         files["figure"] = "corridor.png"
     if video is not None:
         from .video import render_for_run
@@ -552,17 +794,21 @@ def _title(summary: dict[str, Any]) -> str:
         extra = f" ({s['stop_reason'].replace('_', ' ')})"
     clear = s["min_clearance"]
     clear_text = "0 m (contact)" if clear <= 0.0 else f"{clear:.2f} m"
-    return (f"corridor layout {s['layout']} {tuple(s['positions'])}, seed {s['seed']}: "
+    way = ""
+    if s.get("way_exists") is not None:
+        way = ", a way exists" if s["way_exists"] else f", no way ({s['way']['reason']})"
+    return (f"{_name(s).replace('  ', ' ')}, seed {s['seed']}: "
             f"{s['outcome'].replace('_', ' ')}{extra} at {s['time']:.1f} s\n"
-            f"shared control {s['shared_control']}, min clearance {clear_text}")
+            f"{s.get('person', 'blindfolded')} person, shared control {s['shared_control']}, "
+            f"min clearance {clear_text}{way}")
 
 
 # ---------------------------------------------------------------------------------- all runs
 
 
-_ROW_KEYS = ("layout", "seed", "positions", "passable", "outcome", "stop_reason", "time",
-             "min_clearance", "min_clearance_walls", "collision_robot_geom",
-             "collision_obstacle_geom", "shared_control", "wall_time")
+_ROW_KEYS = ("layout", "seed", "positions", "passable", "way_exists", "way_reason", "person",
+             "outcome", "stop_reason", "time", "min_clearance", "min_clearance_walls",
+             "collision_robot_geom", "collision_obstacle_geom", "shared_control", "wall_time")
 
 
 def _row(summary: dict[str, Any]) -> dict[str, Any]:
@@ -570,7 +816,9 @@ def _row(summary: dict[str, Any]) -> dict[str, Any]:
     first = c["contacts"][0] if c and c["contacts"] else {}
     return {"layout": summary["layout"], "seed": summary["seed"],
             "positions": "-".join(str(p) for p in summary["positions"]),
-            "passable": summary["passable"], "outcome": summary["outcome"],
+            "passable": summary["passable"], "way_exists": summary.get("way_exists"),
+            "way_reason": (summary.get("way") or {}).get("reason"),
+            "person": summary.get("person"), "outcome": summary["outcome"],
             "stop_reason": summary["stop_reason"], "time": summary["time"],
             "min_clearance": summary["min_clearance"],
             "min_clearance_walls": summary["min_clearance_walls"],
@@ -685,6 +933,11 @@ def run_all(out_dir: Path, *, config=None, seeds: int = 1, shared_control: bool 
         "counts": counts,
         "counts_passable": {o: sum(r["outcome"] == o and r["passable"] for r in rows)
                             for o in OUTCOMES},
+        "counts_way": {o: sum(r["outcome"] == o and r["way_exists"] is True for r in rows)
+                       for o in OUTCOMES},
+        "counts_no_way": {o: sum(r["outcome"] == o and r["way_exists"] is False for r in rows)
+                          for o in OUTCOMES},
+        "ways": {str(r["layout"]): r["way_exists"] for r in rows},
         "rows": rows,
         "sim": {"wall_time": wall, "sim_time": sim_time,
                 "real_time_factor": sim_time / wall if wall > 0 else math.inf,
@@ -706,3 +959,212 @@ def run_all(out_dir: Path, *, config=None, seeds: int = 1, shared_control: bool 
              + ", ".join(f"{o} {n}" for o, n in counts.items()),
              f"wall time {wall:.1f} s ({summary['sim']['real_time_factor']:.1f}x real time); wrote {out}"]
     return ScenarioResult(f"{NAME}_all", summary, lines, out)
+
+
+# ---------------------------------------------------------------------- random corridors
+
+
+def run_random(out_dir: Path, n: int, *, config=None, seed: int = 0, shared_control: bool = True,
+               progress: bool = False, workers: int = 1, figures: bool = True,
+               **options) -> ScenarioResult:
+    """``n`` random corridors (:func:`random_layouts` from ``seed``: width, obstacle count,
+    sizes and positions, see :data:`RANDOM_CORRIDORS`), one trial each. Writes, per trial,
+    ``<i>/summary.json`` (the run's summary: the obstacle geometry, ``way_exists`` and the
+    lattice search's ``way``, the outcome) and with ``figures`` ``<i>/corridor.png``; and over
+    all of them summary.json (rows and counts, split by whether a way exists), results.csv and
+    corridor_random.png (the first 40). ``options`` as for :func:`run` (no bag)."""
+    if options.get("bag") is not None:
+        raise ValueError("run_random writes no bag")
+    options = dict(options)
+    options.pop("figure", None)
+    _options(options)
+    draws = random_layouts(n, seed)
+    out = run_dir(out_dir, f"{NAME}_random")
+    job_config = config
+    if workers > 1:
+        import pickle
+
+        ok = options.get("planner") is None
+        job_config = _portable(config)
+        if config is not None and job_config is None:
+            ok = False
+        try:
+            pickle.dumps(options)
+        except Exception:
+            ok = False
+        if not ok:
+            workers, job_config = 1, config
+    jobs = [(job_config, sim_seed, layout, shared_control, options) for layout, sim_seed in draws]
+    wall0 = time.perf_counter()
+    results: list[tuple[dict[str, Any], np.ndarray, Any]] = []
+
+    def done(i: int, res) -> None:
+        summary, trail, log = res
+        folder = out / f"{i:03d}"
+        folder.mkdir(parents=True, exist_ok=True)
+        summary["random"] = {"seed": int(seed), "index": i, "sim_seed": summary["seed"]}
+        files = {"summary": "summary.json"}
+        if figures and log is not None:
+            from .corridor_figures import _person_path, plot_corridor_run
+
+            plot_corridor_run(log, folder / "corridor.png", layout=draws[i][0],
+                              title=_title(summary), collision=summary["collision"],
+                              path=_person_path(summary), dpi=80)
+            files["figure"] = "corridor.png"
+        summary["files"] = files
+        write_json(folder / "summary.json", summary)
+        results.append((summary, trail, None))
+        if progress:
+            print(_line(summary), file=sys.stderr, flush=True)
+
+    keep_log = figures
+    if workers > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(workers) as pool:
+            for i, res in enumerate(pool.imap(_one_logged if keep_log else _one_trail, jobs)):
+                done(i, res)
+    else:
+        for i, job in enumerate(jobs):
+            done(i, (_one_logged if keep_log else _one_trail)(job))
+    wall = time.perf_counter() - wall0
+    rows = [_row(s) for s, _, _ in results]
+    for r, (s, _, _) in zip(rows, results):
+        r["positions"] = ""
+        r["obstacles"] = len(s["obstacles"])
+        r["width"] = s["corridor"]["width"]
+    counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
+    with_way = [r for r in rows if r["way_exists"] is True]
+    without = [r for r in rows if r["way_exists"] is False]
+    sim_time = sum(s["sim"]["sim_time"] for s, _, _ in results)
+    summary = {
+        "scenario": f"{NAME}_random",
+        "seed": int(seed),
+        "corridors": len(rows),
+        "draw": {k: list(v) if isinstance(v, tuple) else v for k, v in RANDOM_CORRIDORS.items()},
+        "shared_control": sorted({r["shared_control"] for r in rows}),
+        "counts": counts,
+        "with_way": {"corridors": len(with_way),
+                     **{o: sum(r["outcome"] == o for r in with_way) for o in OUTCOMES}},
+        "without_way": {"corridors": len(without),
+                        **{o: sum(r["outcome"] == o for r in without) for o in OUTCOMES}},
+        "way_search_seconds": {"median": float(np.median([s["way"]["seconds"] for s, _, _ in results
+                                                         if s.get("way")] or [math.nan])),
+                               "max": float(max([s["way"]["seconds"] for s, _, _ in results
+                                                 if s.get("way")] or [math.nan]))},
+        "rows": rows,
+        "sim": {"wall_time": wall, "sim_time": sim_time,
+                "real_time_factor": sim_time / wall if wall > 0 else math.inf, "workers": workers},
+        "files": {"summary": "summary.json", "table": "results.csv",
+                  "figure": "corridor_random.png", "runs": [f"{i:03d}/summary.json"
+                                                            for i in range(len(rows))]},
+    }
+    keys = ("layout", "seed", "width", "obstacles") + tuple(k for k in _ROW_KEYS
+                                                            if k not in ("layout", "seed", "positions",
+                                                                         "passable"))
+    with atomic_path(out / "results.csv") as tmp:
+        with open(tmp, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(keys), extrasaction="ignore")
+            writer.writeheader()
+            for r in rows:
+                writer.writerow({k: (f"{v:.4f}" if isinstance(v, float) else v) for k, v in r.items()})
+    from .corridor_figures import plot_corridor_random
+
+    plot_corridor_random([s for s, _, _ in results], [tr for _, tr, _ in results],
+                         out / "corridor_random.png")
+    write_json(out / "summary.json", summary)
+    lines = [f"corridor: {len(rows)} random corridors (seed {seed}), shared control "
+             f"{', '.join(summary['shared_control'])}: "
+             + ", ".join(f"{o} {k}" for o, k in counts.items()),
+             f"  with a way ({len(with_way)}): " + ", ".join(
+                 f"{o} {summary['with_way'][o]}" for o in OUTCOMES),
+             f"  without a way ({len(without)}): " + ", ".join(
+                 f"{o} {summary['without_way'][o]}" for o in OUTCOMES),
+             f"wall time {wall:.1f} s ({summary['sim']['real_time_factor']:.1f}x real time); wrote {out}"]
+    return ScenarioResult(f"{NAME}_random", summary, lines, out)
+
+
+def _one_trail(args):
+    summary, trail = _one(args)
+    return summary, trail, None
+
+
+def _one_logged(args):
+    """A trial's summary, trail and a light log for its figure (what the figure reads)."""
+    from types import SimpleNamespace
+
+    config, seed, layout, shared_control, options = args
+    if isinstance(config, _PortableConfig):
+        config = config.restore()
+    result = simulate(config=config, seed=seed, layout=layout, shared_control=shared_control,
+                      **options)
+    log = result.log
+    pose = log.pose
+    trail = np.vstack([pose[::50, :], pose[-1:]]) if len(pose) else pose[::50, :].copy()
+    light = SimpleNamespace(**{k: getattr(log, k) for k in (
+        "t", "pose", "steer_angle", "shared", "goal", "goal_odom", "odom_pose", "user_twist",
+        "cmd_twist")})
+    return result.summary, trail, light
+
+
+# ------------------------------------------------------------------- thesis figs 4.17-4.19
+
+
+#: The three trials behind :func:`thesis_figures`, chosen to show what each figure of the
+#: thesis shows (the thesis gives neither the layouts nor the people): (figure, layout,
+#: person, the person's parameters, caption).
+#:
+#: * fig. 4.17 "going through the corridor and avoiding the obstacles": layout 14 (1, 3, 5),
+#:   an obstacle on the centre line in the first row and the side lanes of the second: the
+#:   way goes around the first and back to the centre; the default blindfolded walker.
+#: * fig. 4.18 "avoiding the obstacles, but blocked at the end": the thesis's explanation of
+#:   its stops is a slow push toward an obstacle; layout 10 (1, 2, 3): around the first row on
+#:   the right, then the second row's obstacle ahead on the right; a slow (0.2 m/s), weak
+#:   (10 N) walker.
+#: * fig. 4.19 "stopped by the wall and an obstacle, assuming that the user wanted to park the
+#:   platform against the wall": layout 3 (0, 1, 5), the way on the left, the second row's
+#:   obstacle against the left wall; a walker whose sense of direction veers 0.2 rad (11 deg)
+#:   left, toward that wall.
+THESIS_FIGURES = (
+    ("4.17", 14, "walker", {}, "fig. 4.17: through the corridor, avoiding the obstacles"),
+    ("4.18", 10, "walker", {"speed": 0.2, "max_force": 10.0},
+     "fig. 4.18: a slow push, blocked at the end"),
+    ("4.19", 3, "walker", {"aim_offset": 0.2},
+     "fig. 4.19: veering left, stopped by the wall and an obstacle"),
+)
+
+
+def thesis_figures(out_dir: Path, *, config=None, seed: int = 0, shared_control: bool = True,
+                   progress: bool = False, **options) -> ScenarioResult:
+    """Figs. 4.17-4.19 as one command: the three trials of :data:`THESIS_FIGURES` (seed
+    ``seed``), each drawn as its own figure (fig_4_17.png, fig_4_18.png, fig_4_19.png: the
+    trajectory, the obstacles, the push goal in the world, where the planner slowed) and all
+    three side by side (thesis_figures.png); summary.json holds the three runs' summaries."""
+    from .corridor_figures import _person_path, plot_corridor_run, plot_thesis_figures
+
+    for key in ("person", "pusher", "figure", "bag"):
+        if options.get(key) is not None:
+            raise ValueError(f"thesis_figures chooses the layouts and people itself: no {key} option")
+    options = {k: v for k, v in options.items() if k not in ("person", "pusher", "figure", "bag")}
+    out = run_dir(out_dir, f"{NAME}_thesis")
+    runs, summaries, lines = [], [], []
+    for fig, layout, person, params, caption in THESIS_FIGURES:
+        result = simulate(config=config, seed=seed, layout=layout, shared_control=shared_control,
+                          progress=progress, person=person, pusher=dict(params), **options)
+        s = result.summary
+        s["figure"] = fig
+        name = f"fig_{fig.replace('.', '_')}.png"
+        title = f"{caption}\n{_title(s)}"
+        plot_corridor_run(result.log, out / name, layout=result.layout, spec=result.spec,
+                          title=title, collision=s["collision"], path=_person_path(s))
+        s["files"] = {"figure": name}
+        runs.append((result.log, result.layout, s, f"{caption}\n{_line(s)}"))
+        summaries.append(s)
+        lines.append(f"fig. {fig}: {_line(s)} -> {name}")
+    plot_thesis_figures(runs, out / "thesis_figures.png")
+    summary = {"scenario": f"{NAME}_thesis", "seed": int(seed), "runs": summaries,
+               "files": {"summary": "summary.json", "figures": [s["files"]["figure"] for s in summaries],
+                         "combined": "thesis_figures.png"}}
+    write_json(out / "summary.json", summary)
+    lines.append(f"wrote {out}")
+    return ScenarioResult(f"{NAME}_thesis", summary, lines, out)

@@ -51,7 +51,7 @@ from .lidar import Laser
 from .model import SimParams
 from .platform import Platform, Push
 
-__all__ = ["SimLoop", "SimLog", "ConstantPush", "measure_speed"]
+__all__ = ["SimLoop", "SimLog", "ConstantPush", "measure_speed", "goal_world"]
 
 # Scalar columns of the per-tick log, in order.
 _COLS = (
@@ -69,6 +69,8 @@ _COLS = (
     "goal_rho", "goal_gamma",             # PushIntent's goal (nan: the Command has none)
     "observable",                         # WrenchEstimate.observable: AXIS_* bits reported
     "fx_used", "fy_used", "tz_used",      # Command.wrench: the wrench the tick acted on
+    "goal_x", "goal_y", "goal_heading", "goal_active",  # Command.goal in odometry (nan: none)
+    "odom_x", "odom_y", "odom_yaw",       # Command.pose: the odometry pose (nan: none)
 )
 _WHEEL_COLS = ("steer_torque", "steer_angle", "wheel_speed", "cmd_steer", "cmd_wheel_speed")
 
@@ -105,10 +107,21 @@ class SimLog:
     #: one while the wheels are not kinematically consistent; the true one with wrench_source
     #: "truth")
     wrench_used: np.ndarray | None = None
+    #: (N, 4) Command.goal in the odometry frame: goal_x, goal_y [m], heading [rad] (the
+    #: intent's), active (1/0); nan where the Command does not carry them (cores before issue
+    #: 12): see :meth:`goal_world`
+    goal_odom: np.ndarray | None = None
+    #: (N, 3) Command.pose: x, y [m], yaw [rad] of P in the odometry frame (nan: none)
+    odom_pose: np.ndarray | None = None
     #: (M, n, n) uint8 the controller's occupancy grid right after each scan's on_scan hook
     #: ([iy, ix], 0 unknown, 1 free, 2 occupied; see meta["map"]), if kept
     maps: np.ndarray | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+
+    def goal_world(self) -> np.ndarray:
+        """(N, 3) the push goal in the world: x, y [m] and the intent's heading [rad]; nan
+        where there is none (see :func:`goal_world`)."""
+        return goal_world(self.pose, self.goal, self.goal_odom, self.odom_pose)
 
     def as_dict(self) -> dict[str, np.ndarray]:
         out = {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
@@ -252,6 +265,7 @@ class SimLoop:
         last_cmd = None
         no_push = (0.0, 0.0, 0.0)
         no_goal = _NoGoal()
+        no_goal_xy, no_pose = _NoGoalXY(), _NoPose()
         atan2, cos, sin = math.atan2, math.cos, math.sin
         # the state at the start: does the robot touch an obstacle? (then after every step)
         self.collision = collided = has_obstacles and in_collision()
@@ -305,6 +319,12 @@ class SimLoop:
                     estimate = cmd.estimate
                     est, tw, ut, od = estimate.wrench, cmd.twist, cmd.user_twist, cmd.odometry
                     goal, used = cmd.goal, cmd.wrench
+                    # the world-anchored goal and the odometry pose (issue 12), if this core's
+                    # Command has them
+                    goal_xy = goal if hasattr(goal, "goal_x") else no_goal_xy
+                    odom_pose = getattr(cmd, "pose", None)
+                    if odom_pose is None or not hasattr(odom_pose, "yaw"):
+                        odom_pose = no_pose
                 else:
                     last_cmd = None
             if last_cmd is None:
@@ -315,6 +335,10 @@ class SimLoop:
                 goal = getattr(cmd, "goal", no_goal)
                 used = getattr(cmd, "wrench", est)
                 shared = getattr(cmd, "shared", 0)
+                goal_xy = goal if hasattr(goal, "goal_x") else no_goal_xy
+                odom_pose = getattr(cmd, "pose", None)
+                if odom_pose is None or not hasattr(odom_pose, "yaw"):
+                    odom_pose = no_pose
             else:
                 shared = cmd.shared
             cmd_steer, cmd_speed = steer_view.tolist(), speed_view.tolist()
@@ -332,6 +356,8 @@ class SimLoop:
                      tw.vx, tw.vy, tw.wz, ut.vx, ut.vy, ut.wz, od.vx, od.vy, od.wz,
                      cmd.status, cmd.faults, collided, shared, goal.rho, goal.gamma,
                      getattr(estimate, "observable", 7), used.fx, used.fy, used.tz,
+                     goal_xy.goal_x, goal_xy.goal_y, goal_xy.heading, goal_xy.active,
+                     odom_pose.x, odom_pose.y, odom_pose.yaw,
                      *torque, *angle, *speed, *cmd_steer, *cmd_speed)
             # 6. physics
             if inline_step:
@@ -363,6 +389,7 @@ class SimLoop:
             collision=rows[:, 25].astype(bool),
             shared=rows[:, 26].astype(np.uint32), goal=rows[:, 27:29].copy(),
             observable=rows[:, 29].astype(np.uint8), wrench_used=rows[:, 30:33].copy(),
+            goal_odom=rows[:, 33:37].copy(), odom_pose=rows[:, 37:40].copy(),
             steer_torque=wheels[0].copy(), steer_angle=wheels[1].copy(),
             wheel_speed=wheels[2].copy(), cmd_steer=wheels[3].copy(),
             cmd_wheel_speed=wheels[4].copy(),
@@ -382,10 +409,60 @@ class SimLoop:
         return log
 
 
+def goal_world(pose: np.ndarray, goal: np.ndarray | None, goal_odom: np.ndarray | None = None,
+               odom_pose: np.ndarray | None = None) -> np.ndarray:
+    """(N, 3) the push goal in the world: x, y [m] and the intent's heading [rad]; nan where
+    there is none. From Command.goal in the odometry frame (``goal_odom``: goal_x, goal_y,
+    heading, active) and Command.pose (``odom_pose``) when logged: the odometry frame is placed
+    on the world by matching the first logged odometry pose to the true ``pose`` at that tick
+    (whatever origin the core's odometry starts from; the odometry's own drift is then what
+    the figure shows). Without them (a core before issue 12), from the robot-frame goal
+    ``goal`` (rho, gamma) and the true pose: x + rho cos(yaw + gamma), y + rho sin(yaw +
+    gamma), heading yaw + gamma."""
+    pose = np.asarray(pose, dtype=float)
+    n = len(pose)
+    out = np.full((n, 3), np.nan)
+    go = None if goal_odom is None else np.asarray(goal_odom, dtype=float)
+    od = None if odom_pose is None else np.asarray(odom_pose, dtype=float)
+    if go is not None and od is not None and len(go) == n and len(od) == n and \
+            np.isfinite(go[:, 0]).any() and np.isfinite(od[:, 0]).any():
+        k = int(np.flatnonzero(np.isfinite(od[:, 0]))[0])
+        dyaw = pose[k, 2] - od[k, 2]
+        c, s = math.cos(dyaw), math.sin(dyaw)
+        tx = pose[k, 0] - (c * od[k, 0] - s * od[k, 1])
+        ty = pose[k, 1] - (s * od[k, 0] + c * od[k, 1])
+        active = np.isfinite(go[:, 0]) & (np.nan_to_num(go[:, 3]) > 0.5)
+        out[active, 0] = tx + c * go[active, 0] - s * go[active, 1]
+        out[active, 1] = ty + s * go[active, 0] + c * go[active, 1]
+        out[active, 2] = go[active, 2] + dyaw
+        return out
+    if goal is not None and len(goal) == n:
+        goal = np.asarray(goal, dtype=float)
+        rho, gamma = goal[:, 0], goal[:, 1]
+        ok = np.isfinite(rho) & np.isfinite(gamma) & (rho != 0.0)  # 0: no push, no goal
+        a = pose[ok, 2] + gamma[ok]
+        out[ok, 0] = pose[ok, 0] + rho[ok] * np.cos(a)
+        out[ok, 1] = pose[ok, 1] + rho[ok] * np.sin(a)
+        out[ok, 2] = a
+    return out
+
+
 class _NoGoal:
     """The goal of a Command that has none."""
 
     rho = gamma = math.nan
+
+
+class _NoGoalXY:
+    """The odometry-frame goal of a Command whose goal has no goal_x, goal_y, heading, active."""
+
+    goal_x = goal_y = heading = active = math.nan
+
+
+class _NoPose:
+    """The odometry pose of a Command that has none."""
+
+    x = y = yaw = math.nan
 
 
 def _map_meta(occupancy) -> dict[str, Any]:

@@ -617,7 +617,7 @@ class WalkingPusherParams:
       * ``variability`` 0.1: seeded relative spread of ``speed``, the arm's K and D and
         ``max_force`` (uniform +-10 %).
     Rates
-      * ``update_rate_hz`` 500 Hz: the arm's force is recomputed at this rate and held in
+      * ``update_rate_hz`` 250 Hz: the arm's force is recomputed at this rate and held in
         between (the spring-damper on the platform is slow: sqrt(K / M_TTF) = 5.5 rad/s).
     """
 
@@ -655,7 +655,7 @@ class WalkingPusherParams:
     still_speed: float = 0.03       #: "held still": P slower than this [m/s] ...
     still_yaw_rate: float = 0.05    #: ... and turning slower than this [rad/s]
     variability: float = 0.1        #: seeded relative spread between people
-    update_rate_hz: float = 500.0   #: the arm's force update rate [Hz]
+    update_rate_hz: float = 250.0   #: the arm's force update rate [Hz]
 
     def validate(self) -> None:
         name = "WalkingPusherParams"
@@ -901,11 +901,8 @@ class SightedParams(PathFollowerParams):
     """A sighted participant: a :class:`PathFollowerParams` walker (every field of it) who
     also gives up when held still (as :class:`WalkingPusherParams`: ``give_up_after`` 8 s,
     ``still_speed``, ``still_yaw_rate``, counted from ``start`` + 1 s; the path follower starts
-    at once, ``start`` 0). ``turn_yaw_rate`` 0.3 rad/s (the path follower's 0.15 is tuned to
-    the 1.25 m bends of the 5 m path; a corridor path bends at 1 m): in bends the walker slows
-    to turn_yaw_rate / curvature."""
+    at once, ``start`` 0)."""
 
-    turn_yaw_rate: float = 0.3
     give_up_after: float = 8.0
     still_speed: float = 0.03
     still_yaw_rate: float = 0.05
