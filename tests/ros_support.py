@@ -89,11 +89,17 @@ def wall_ranges(distance: float | None, beams: int = 683, fov: float = math.radi
 
 
 class FakeRobot:
-    """A test node: ideal wheels (the measured angles and speeds are the last /wheel_commands,
-    the speeds less the spin the commanded steering causes: test_controller.ideal_wheels)
+    """A test node: ideal wheels (the measured angles and speeds are the last /wheel_commands)
     pushed with ``fx`` [N], at 1 kHz, with a 10 Hz laser seeing ``wall`` (None: open space).
-    The wheels start at the Controller's rest configuration (Mode 3's), as the graph's
-    Controller does after a reset. It records every /cmd_vel and /diagnostics it hears, with
+    Since issue 11 the core checks the readings against physics, so the wheels are ideal within
+    it: each tick a steering angle moves toward its command at most at the DEA's 2 rad/s (DDS
+    delivers commands late and in bursts: angles that jumped to them would turn faster than any
+    steering), and the drive adds to the commanded rolling speed the spin of the commanded
+    steering (test_controller.ideal_wheels; a feedforward on the set points' rate over their
+    stamps, as the simulated platform's drive does; DDS may drop or repeat a command).
+    The wheels start where the graph's watchdog holds them (a graph that has driven a robot
+    before holds its last steering), else at the Controller's rest configuration (Mode 3's),
+    as a fresh graph's Controller. It records every /cmd_vel and /diagnostics it hears, with
     the wall time of arrival."""
 
     def __init__(self, context):
@@ -117,11 +123,14 @@ class FakeRobot:
         params = fg.load_config().to_params()
         self.steer = np.array(fg.Supervisor(params.geometry, params.supervisor).default_steer(fg.Mode.ROTATION))
         self.speed = np.zeros(4)
-        # each /wheel_commands answers one /joint_states, 1 ms of the core's clock after the last
-        self._spin = np.array([w.arm_side * w.arm for w in self.geometry.wheels]) / 1e-3 / self.geometry.wheel_radius
+        self.steer_cmd, self.speed_cmd = self.steer.copy(), np.zeros(4)
+        self._cmd_stamp: int | None = None
+        self._steer_rate = np.zeros(4)
+        self._spin = np.array([w.arm_side * w.arm for w in self.geometry.wheels]) / self.geometry.wheel_radius
         self.fx = 0.0
         self.wall: float | None = None
         self.joints_on = self.scan_on = True
+        self.heard_wheels = False
         self.joint_names = list(JOINTS)
         self.lock = threading.Lock()
         self._stop = threading.Event()
@@ -140,10 +149,17 @@ class FakeRobot:
                                      else int(status.level), status.message))
 
     def _on_wheels(self, msg) -> None:
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         with self.lock:
             steer = np.array(msg.position[:4])
-            self.speed = np.array(msg.velocity[4:8]) - self._spin * (steer - self.steer)
-            self.steer = steer
+            gap = (stamp - self._cmd_stamp) * 1e-9 if self._cmd_stamp is not None else 0.0
+            if gap > 0.0:  # the set points' rate since the last command (0 for a jump: a hold)
+                rate = (steer - self.steer_cmd) / gap
+                self._steer_rate = rate if np.max(np.abs(rate)) <= 3.0 else np.zeros(4)
+            self._cmd_stamp = stamp
+            self.steer_cmd = steer
+            self.speed_cmd = np.array(msg.velocity[4:8]) - self._spin * self._steer_rate
+            self.heard_wheels = True
 
     def wait_for_graph(self, timeout: float = 10.0) -> None:
         deadline = time.monotonic() + timeout
@@ -153,6 +169,13 @@ class FakeRobot:
             time.sleep(0.05)
 
     def start(self) -> None:
+        deadline = time.monotonic() + 0.2  # the watchdog holds the wheels every 10 ms
+        while not self.heard_wheels and time.monotonic() < deadline:
+            time.sleep(0.005)
+        with self.lock:
+            if self.heard_wheels:  # where the graph holds them
+                self.steer = self.steer_cmd.copy()
+            self.speed_cmd = np.zeros(4)  # at rest
         self._loop.start()
 
     def _run(self) -> None:
@@ -178,8 +201,9 @@ class FakeRobot:
                 self.pub_scan.publish(scan)
             if not self.joints_on:
                 continue
-            with self.lock:
-                steer, speed = self.steer.copy(), self.speed.copy()
+            with self.lock:  # one 1 ms tick of the wheels toward their commands
+                self.steer = self.steer + np.clip(self.steer_cmd - self.steer, -2.0e-3, 2.0e-3)
+                steer, speed = self.steer.copy(), self.speed_cmd.copy()
             torque = push_torques(self.geometry, steer, self.fx)
             js.header.stamp.sec, js.header.stamp.nanosec = divmod(ns, 1_000_000_000)
             js.name = self.joint_names

@@ -104,8 +104,19 @@ def test_a_wall_0_3_m_ahead_stops_forward_motion(robot):
     time.sleep(1.0)
     cmd = robot.cmd_since(t_check)
     assert len(cmd) > 500, "the graph stopped answering"
-    assert np.max(cmd[:, 0]) <= 0.0, f"forward speed {np.max(cmd[:, 0]):.3f} m/s with a wall 0.3 m ahead"
+    # Since issue 11 the stop goes through MotionControl's two 50 ms lags, whose tail
+    # v0 (1 + s/tau) exp(-s/tau) is cut to zero below 1e-4 m/s (~12 tau): below 1e-3 m/s here,
+    # exactly zero 0.6 s later (it was exactly zero here before).
+    assert np.max(cmd[:, 0]) < 1e-3, f"forward speed {np.max(cmd[:, 0]):.4f} m/s with a wall 0.3 m ahead"
+    late = robot.cmd_since(t_check + 0.6)
+    assert late.size and np.max(late[:, 0]) <= 0.0
     assert t_check - t_wall < 1.0
+    # stopped in front: from the wall's appearance the commanded motion covers less than the gap
+    # between the footprint's front and the wall
+    since = np.array([c[:2] for c in list(robot.cmd) if c[0] >= t_wall])  # (arrival, vx)
+    travelled = np.sum(since[:-1, 1] * np.diff(since[:, 0]))
+    grid = fg.load_config().occupancy_map
+    assert travelled < 0.3 - (grid.footprint_half_x - grid.laser_x)
 
 
 def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):
@@ -263,8 +274,16 @@ def test_sim_graph_record_and_replay(own_domain, tmp_path):
     speeds = np.stack([replayed[f"wheel_speed_cmd_{i}"] for i in range(4)], axis=1)
     same = [np.allclose(speeds[k], live[t_ns[k]], rtol=1e-8, atol=1e-9) for k in range(k0, k1)]
     assert all(same), f"the replay departs from the live run {same.index(False)} ticks into episode 2"
-    moving = np.mean([np.any(live[t_ns[k]] != 0.0) for k in range(k0, k1)])
-    assert moving > 0.2, "the simulated person never moved the robot"
+    # Since issue 11 a restart from rest moves only after up to _restart_time() (1.73 s) of the
+    # episode's 3 s (the mode's dwell, the wheels reconfiguring at rest), so the share of moving
+    # ticks in a window cut to 2 s can be 13 % (was: > 20 % of the window). Past it, the
+    # simulated person moves the robot
+    starts = [t_ns[int(i)] for i in gaps]
+    late = [k for k in range(k0, k1)
+            if (t_ns[k] - max(s for s in starts if s <= t_ns[k])) * 1e-9 > _restart_time() + 0.2]
+    assert len(late) > 50, "no tick late enough in an episode to compare"
+    moving = np.mean([np.any(live[t_ns[k]] != 0.0) for k in late])
+    assert moving > 0.8, "the simulated person never moved the robot"
 
 
 def test_ctrl_c_stops_the_graph_cleanly(own_domain, tmp_path):

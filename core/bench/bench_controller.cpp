@@ -10,6 +10,6 @@ int main() {
   const double map_ns = forceguide::bench::median_map_update_ns(1081, 201);
   const double plan_ns = forceguide::bench::median_plan_ns(101, &evaluated);
   std::printf("{\"controller_tick_ns_cpp\": %.1f, \"map_update_1081_beams_ns\": %.1f, "
-              "\"plan_ns\": %.1f, \"plan_trajectories\": %d}\n", ns, map_ns, plan_ns, evaluated);
+              "\"plan_ns\": %.1f, \"plan_candidates\": %d}\n", ns, map_ns, plan_ns, evaluated);
   return 0;
 }

@@ -98,6 +98,10 @@ void Controller::safe_stop(std::uint32_t faults) {
   motion_assistance_.reset();
   motion_control_.halt();
   consistent_ = {};  // a push held from before the stop must not restart the platform
+  const Twist& was = command_.twist;
+  if (was.vx != 0.0 || was.vy != 0.0 || was.wz != 0.0) {
+    estimator_.expect_mismatch();  // it stops at its own rate, not the command's
+  }
   command_.faults = faults;
   command_.status = kStatusNone;
   command_.twist = {};
@@ -208,7 +212,9 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
   } else {
     c.status |= kStatusSteering;
     inconsistent_time_ += dt;
-    if (inconsistent_time_ > o.hold_time) consistent_ = {};
+    // Off the model of its own motion the platform is not doing what it is told: nothing it
+    // senses is a push, and nothing from before is to be continued.
+    if (inconsistent_time_ > o.hold_time || estimator_.model_mismatch()) consistent_ = {};
     // While the ICR slews (the wheels otherwise steady) the transients fight mostly across the
     // axles and about z: the forward force stays the live estimate, the rest is held.
     if (steady && slewing) {

@@ -23,6 +23,7 @@ void WrenchEstimatorParams::validate() const {
   detail::require_positive(prior_torque, "WrenchEstimatorParams.prior_torque");
   detail::require_in_open_interval(min_resolution, 0.0, 1.0, "WrenchEstimatorParams.min_resolution");
   detail::require_positive(model_tolerance, "WrenchEstimatorParams.model_tolerance");
+  detail::require_non_negative(model_settle_time, "WrenchEstimatorParams.model_settle_time");
 
 }
 
@@ -125,19 +126,29 @@ Statics statics_of(const ContactRows& rows, double rho, const WheelArray& weight
       for (int c = 0; c < 3; ++c) s.m[r][c] = rolling.m[r][c] + k * lateral.m[r][c];
     return s;
   };
+  auto g_of = [&](double k, Statics& g) {
+    Sym3 inv;
+    if (!combine(k).invert(inv, 1e-9)) return false;
+    for (std::size_t i = 0; i < kNumWheels; ++i)
+      for (int c = 0; c < 3; ++c)
+        g.g[i][c] = -(a[i][0] * inv.m[0][c] + a[i][1] * inv.m[1][c] + a[i][2] * inv.m[2][c]);
+    return true;
+  };
   Statics out;
-  Sym3 inv;
-  if (!combine(rho).invert(inv, 1e-12)) {
-    // rho = 0 with parallel wheels: S is singular along the axles' common direction, which no
-    // rolling force can see. A vanishing lateral stiffness regularises that direction only:
-    // the limit rho -> 0 of G, to ~1e-9.
-    const double trace_a = rolling.m[0][0] + rolling.m[1][1] + rolling.m[2][2];
-    const double trace_l = lateral.m[0][0] + lateral.m[1][1] + lateral.m[2][2];
-    if (!(trace_l > 0.0) || !combine(std::max(rho, 1e-12 * trace_a / trace_l)).invert(inv)) return out;
-  }
+  if (g_of(rho, out)) return out;
+  // rho ~ 0 with parallel wheels: S is (nearly) singular along the axles' common direction,
+  // which no rolling force sees, yet G has a finite limit there (set by the lateral rows).
+  // G is smooth in rho: evaluated at two small stiffnesses and extrapolated linearly to rho,
+  // the truncation error is O(eps^2) and the round-off O(1e-16 / eps).
+  const double trace_a = rolling.m[0][0] + rolling.m[1][1] + rolling.m[2][2];
+  const double trace_l = lateral.m[0][0] + lateral.m[1][1] + lateral.m[2][2];
+  if (!(trace_l > 0.0)) return Statics{};
+  const double eps = 1e-5 * trace_a / trace_l;
+  Statics g1, g2;
+  if (!g_of(eps, g1) || !g_of(2.0 * eps, g2)) return Statics{};
+  const double t = (rho - eps) / eps;
   for (std::size_t i = 0; i < kNumWheels; ++i)
-    for (int c = 0; c < 3; ++c)
-      out.g[i][c] = -(a[i][0] * inv.m[0][c] + a[i][1] * inv.m[1][c] + a[i][2] * inv.m[2][c]);
+    for (int c = 0; c < 3; ++c) out.g[i][c] = g1.g[i][c] + t * (g2.g[i][c] - g1.g[i][c]);
   return out;
 }
 }  // namespace
@@ -186,6 +197,8 @@ void WrenchEstimator::reset() {
   twist_model_ = {};
   accel_raw_ = {};
   model_mismatch_ = false;
+  mismatch_left_ = 0.0;
+  expect_mismatch_ = false;
   started_ = false;
   has_statics_ = false;
   estimate_ = {};
@@ -230,20 +243,25 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
                   follow(before.wz, twist.wz, measured.wz)};
   // The model holds only while the platform does what it was told. When it does not (a safe
   // stop on wheels that brake at their own rate, a stalled or slipping wheel), the model would
-  // invent an acceleration, and eq. 4.3 a push: it is re-synchronised to the odometry, and
-  // the estimate is flagged (the Controller does not act on it).
-  model_mismatch_ = false;
+  // invent an acceleration, and eq. 4.3 a push: the model follows the odometry instead, adds
+  // no acceleration (a re-synchronisation is no motion), and the estimate is flagged (the
+  // Controller does not act on it) until the platform does what it is told again.
   if (odometry != nullptr) {
     const double off = std::max(std::hypot(twist_model_.vx - measured.vx, twist_model_.vy - measured.vy),
                                 std::abs(twist_model_.wz - measured.wz) * kinematics_scale_);
-    if (off > params_.model_tolerance) {
-      model_mismatch_ = true;
+    const bool off_model = off > params_.model_tolerance || expect_mismatch_;
+    expect_mismatch_ = false;
+    if (off_model) {
+      mismatch_left_ = params_.model_settle_time + dt;
       twist_model_ = measured;
     }
+    mismatch_left_ = std::max(0.0, mismatch_left_ - dt);
+    model_mismatch_ = off_model || mismatch_left_ > 0.0;
   }
-  accel_raw_ = started_ ? Twist{(twist_model_.vx - before.vx) / dt, (twist_model_.vy - before.vy) / dt,
-                                (twist_model_.wz - before.wz) / dt}
-                        : Twist{};
+  accel_raw_ = started_ && !model_mismatch_
+                   ? Twist{(twist_model_.vx - before.vx) / dt, (twist_model_.vy - before.vy) / dt,
+                           (twist_model_.wz - before.wz) / dt}
+                   : Twist{};
   started_ = true;
 }
 

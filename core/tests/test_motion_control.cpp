@@ -320,7 +320,7 @@ TEST(MotionControl, AStepNeedingAFlipIsRefused) {
 // reconfiguration is due), the first motion must still come from the one ICR: every moving
 // tick's set points concurrent, no contact sliding.
 // BUG: run() leaves the set points as reset() took them (the measured angles) while the ICR does not move, so the platform rotates on non-concurrent wheels.
-TEST(MotionControl, DISABLED_MotionFromAnOffStartIsConcurrent) {
+TEST(MotionControl, MotionFromAnOffStartIsConcurrent) {
   const Geometry g = forceguide::azimut3_geometry();
   const MotionControlParams p;
   const forceguide::Supervisor sup(g, forceguide::SupervisorParams{});

@@ -532,7 +532,7 @@ TEST(OccupancyMap, ClearanceFollowsTheRobotBetweenScans) {
 // BUG (reported, not fixed): far outside the grid (or NaN) clearance() converts an out-of-range
 // double to int (undefined behaviour; seen with -fsanitize=float-cast-overflow, which GCC's
 // -fsanitize=undefined does not include) before its "0 outside the grid" test.
-TEST(OccupancyMap, DISABLED_ClearanceFarOutsideTheGridIsZero) {
+TEST(OccupancyMap, ClearanceFarOutsideTheGridIsZero) {
   const OccupancyMap map(OccupancyMapParams{});
   EXPECT_EQ(map.clearance(1e12, 0.0), 0.0);
   EXPECT_EQ(map.clearance(0.0, -1e300), 0.0);

@@ -161,10 +161,9 @@ TEST(Statics, RhoZeroParallelWheelsAlongX) {
 
 // The same for parallel wheels at any other common angle (Mode 2's 88 deg, or 0.3 rad): the
 // wrenches the rolling forces can carry are (F cos b, F sin b, T); G at rho = 0 must give
-// rolling forces that balance them. BUG: statics_of's singularity test (|det| > 1e-300) lets
-// the round-off-sized determinant of the singular A^T A through, so G is garbage here (all
-// zeros at 88 deg, ~1e15 at exactly 90 deg).
-TEST(Statics, DISABLED_RhoZeroParallelWheelsAtAnyAngle) {
+// rolling forces that balance them (the singular A^T A must not pass for invertible: its
+// round-off determinant once gave all zeros at 88 deg and ~1e15 at exactly 90 deg).
+TEST(Statics, RhoZeroParallelWheelsAtAnyAngle) {
   const Geometry g = forceguide::azimut3_geometry();
   for (double b : {0.3, -1.1, kPi / 2 - 0.03490658503988659, kPi / 2}) {
     const WheelArray beta{b, b, b, b};

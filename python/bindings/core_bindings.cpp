@@ -331,6 +331,7 @@ void bind_params(nb::module_& m) {
       .def_rw("drive_time_constant", &fg::WrenchEstimatorParams::drive_time_constant)
       .def_rw("speed_correction_hz", &fg::WrenchEstimatorParams::speed_correction_hz)
       .def_rw("model_tolerance", &fg::WrenchEstimatorParams::model_tolerance)
+      .def_rw("model_settle_time", &fg::WrenchEstimatorParams::model_settle_time)
       .def_rw("rho", &fg::WrenchEstimatorParams::rho)
       .def_rw("force_noise", &fg::WrenchEstimatorParams::force_noise)
       .def_rw("prior_force", &fg::WrenchEstimatorParams::prior_force)

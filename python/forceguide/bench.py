@@ -61,36 +61,12 @@ def controller_figures(config=None) -> dict:
 
 
 def shared_control_figures() -> dict:
-    """Map update from a 1081-beam scan and one plan over >= 600 arcs, in C++; the same plan in
-    a straightforward Python DWA (forceguide.dwa_reference) on identical inputs, as a ratio.
-    Targets (issue 4): map <= 50 us, plan <= 1 ms."""
-    import math
-
-    from . import dwa_reference
-
-    plan_ns, arcs = _core.bench_plan_ns(101)
-    # The benchmark's planning problem, rebuilt here for the Python yardstick.
-    map_params, planner_params = _core.OccupancyMapParams(), _core.LocalPlannerParams()
-    occupancy = _core.OccupancyMap(map_params)
-    fov = math.radians(240.0)
-    angles = -fov / 2 + fov * np.arange(683) / 682
-    ranges = _corridor_scan(angles, map_params.max_range)
-    occupancy.update(ranges, -fov / 2, fov / 2, fov / 682, 0.0)
-    goal = _core.PushIntent(_core.PushIntentParams()).compute(_core.Wrench(3.0, 0.0, 0.05))
-    current, user = _core.Twist(0.4, 0.0, 0.0), _core.Twist(0.5, 0.0, 0.05)
-    args = (np.asarray(occupancy.distance_field), occupancy.origin, map_params.resolution,
-            occupancy.scan_frame, (map_params.footprint_half_x, map_params.footprint_half_y),
-            planner_params, current, user, goal)
-    timings = []
-    for _ in range(3):
-        start = time.perf_counter_ns()
-        _, _, python_arcs = dwa_reference.plan(*args)
-        timings.append(time.perf_counter_ns() - start)
-    python_ns = statistics.median(timings)
+    """Map update from a 1081-beam scan, and one full plan in C++: the free-space wavefronts of a
+    new scan plus every candidate shape (issue 12: plan <= 1 ms median, with its candidates)."""
+    plan_ns, candidates = _core.bench_plan_ns(101)
     return {"map_update_1081_beams_ns_cpp": _core.bench_map_update_ns(1081, 201),
-            "plan_ns_cpp": plan_ns, "plan_trajectories": arcs,
-            "plan_ns_python_reference": python_ns, "python_over_cpp": python_ns / plan_ns,
-            "python_reference_trajectories": python_arcs,
+            "plan_ns_cpp": plan_ns, "plan_candidates": candidates,
+            "plan_includes": "free-space wavefronts from the goal and the path + every candidate",
             "targets_ns": {"map_update": 50_000, "plan": 1_000_000}}
 
 

@@ -8,7 +8,8 @@
     forceguide demo [--out DIR] [--recording FILE] [--config FILE]
     forceguide bench [--json]
     forceguide sim push-test|path|corridor [--seed N] [--out DIR] [--json] [--video FILE] [--bag DIR]
-    forceguide sim corridor [--layout K | --all [--seeds N]] [--no-shared-control]
+    forceguide sim corridor [--layout K | --all [--seeds N] | --random N | --thesis-figures | --ways]
+                            [--person walker|blindfolded|sighted] [--person-param K=V] [--no-shared-control]
     forceguide ros up|sim|watch|params|record ...     ROS 2 (pip install 'forceguide[ros]')
     forceguide sweep SPEC.toml [--out DIR] [--backend local|ray] [--workers N] [--dry-run]
 
@@ -322,24 +323,115 @@ def sim_path(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
 @click.option("--all", "all_layouts", is_flag=True, help="Run the 20 layouts and print a table.")
 @click.option("--seeds", type=click.IntRange(min=1), default=1, show_default=True,
               help="With --all: seeds per layout.")
+@click.option("--random", "random_n", type=click.IntRange(min=1), default=None, metavar="N",
+              help="Run N corridors drawn at random from --seed (width, obstacle count, sizes, "
+                   "positions); each run's summary records the obstacles and whether a way "
+                   "exists for the real footprint.")
+@click.option("--thesis-figures", is_flag=True,
+              help="Figs. 4.17-4.19: three chosen layouts and people, three figures.")
+@click.option("--ways", is_flag=True,
+              help="Only the lattice search: which of the 20 layouts have a collision-free way "
+                   "for the real footprint (no simulation).")
+@click.option("--person", type=click.Choice(["walker", "blindfolded", "sighted"]), default=None,
+              help="The person: walker (blindfolded, spring-damper arm, pushes toward the far "
+                   "end; the default), blindfolded (straight ahead in the robot frame, before "
+                   "issue 12), sighted (walks the lattice's path).")
+@click.option("--person-param", "person_params", multiple=True, metavar="KEY=VALUE",
+              help="A parameter of the person (repeatable), e.g. speed=0.3, give_up_after=5.")
+@click.option("--time-limit", type=click.FloatRange(min=0.0, min_open=True), default=None,
+              help="Simulated seconds per run before it counts as stopped (default 40).")
+@click.option("--workers", type=click.IntRange(min=1), default=1, show_default=True,
+              help="With --all or --random: runs in parallel processes.")
+@click.option("--no-figures", is_flag=True, help="With --random: no figure per corridor.")
 @click.option("--no-shared-control", "no_shared_control", is_flag=True,
               help="Ablation: no obstacle avoidance.")
 @user_errors
 def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, all_layouts, seeds,
-                 no_shared_control) -> None:
+                 random_n, thesis_figures, ways, person, person_params, time_limit, workers,
+                 no_figures, no_shared_control) -> None:
     """The blindfolded obstacle course (thesis section 4.6.2, fig. 4.17)."""
-    if all_layouts:
-        from forceguide.experiments import corridor, runs
+    from forceguide.experiments import corridor, runs
 
+    modes = [name for name, on in (("--all", all_layouts), ("--random", random_n is not None),
+                                   ("--thesis-figures", thesis_figures), ("--ways", ways)) if on]
+    if len(modes) > 1:
+        raise InputError(f"{' and '.join(modes)} are different runs: give one")
+    options: dict = {}
+    if person is not None:
+        options["person"] = person
+    if person_params:
+        options["pusher"] = _person_params(person_params)
+    if time_limit is not None:
+        options["time_limit"] = time_limit
+    if ways:
+        if layout is not None or video or bag_dir or options:
+            raise InputError("--ways runs no simulation: it takes only --config and --json")
+        rows = corridor.way_table(_platform_spec(config_path))
+        if as_json:
+            click.echo(json.dumps(runs.jsonable({"layouts": rows}), indent=2))
+        else:
+            click.echo("layout  positions  way   reason           search [ms]")
+            for r in rows:
+                click.echo(f"{r['layout']:>6}  {'-'.join(map(str, r['positions'])):>9}  "
+                           f"{'yes' if r['way_exists'] else 'no':<4}  {r['reason']:<16} "
+                           f"{1e3 * r['seconds']:>8.1f}")
+            click.echo(f"a way through {sum(r['way_exists'] for r in rows)} of {len(rows)} layouts")
+        return
+    if all_layouts or random_n is not None or thesis_figures:
+        what = modes[0]
         if layout is not None or video or bag_dir:
-            raise InputError("--all runs every layout: it takes neither --layout, --video nor --bag")
-        result = corridor.run_all(runs.run_dir(out_dir, "corridor-all"), config=load_config(config_path),
-                                  seeds=seeds, shared_control=not no_shared_control,
-                                  progress=not as_json)
+            raise InputError(f"{what} runs several trials: it takes neither --layout, --video nor --bag")
+        try:
+            if all_layouts:
+                result = corridor.run_all(runs.run_dir(out_dir, "corridor-all"),
+                                          config=load_config(config_path), seeds=seeds,
+                                          shared_control=not no_shared_control,
+                                          progress=not as_json, workers=workers, **options)
+            elif random_n is not None:
+                result = corridor.run_random(runs.run_dir(out_dir, "corridor-random"), random_n,
+                                             config=load_config(config_path), seed=seed,
+                                             shared_control=not no_shared_control,
+                                             progress=not as_json, workers=workers,
+                                             figures=not no_figures, **options)
+            else:
+                if "person" in options or "pusher" in options:
+                    raise InputError("--thesis-figures chooses the people itself: no --person "
+                                     "or --person-param")
+                result = corridor.thesis_figures(runs.run_dir(out_dir, "corridor-thesis"),
+                                                 config=load_config(config_path), seed=seed,
+                                                 shared_control=not no_shared_control,
+                                                 progress=not as_json, **options)
+        except (TypeError, ValueError) as exc:  # a bad person parameter or option
+            raise InputError(str(exc)) from exc
         click.echo(json.dumps(runs.jsonable(result.summary), indent=2) if as_json else result.text)
         return
+    try:
+        corridor.person_params(options.get("person"), options.get("pusher"))
+    except (TypeError, ValueError) as exc:
+        raise InputError(str(exc)) from exc
     _run_scenario("corridor", "corridor", out_dir, seed, as_json, video, config_path, bag_dir,
-                  layout=layout, shared_control=not no_shared_control)
+                  layout=layout, shared_control=not no_shared_control, **options)
+
+
+def _person_params(pairs) -> dict:
+    """KEY=VALUE pairs as a dict; values read as JSON (numbers, true/false), else strings."""
+    out = {}
+    for pair in pairs:
+        key, sep, text = pair.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"--person-param takes KEY=VALUE, got {pair!r}")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        out[key.strip()] = value
+    return out
+
+
+def _platform_spec(config_path):
+    from forceguide.sim.model import platform_spec
+
+    return platform_spec(load_config(config_path))
 
 
 def _flatten(tree: dict, prefix: str = ""):

@@ -297,6 +297,10 @@ SCHEMA: tuple[Param, ...] = (
        "the measured twist farther than this from the model of the commanded motion (a safe stop "
        "on braking wheels, a stalled wheel): the model is re-synchronised, the estimate not acted on",
        check=positive),
+    _p("estimator", "model_settle_time", 0.1, "s", "chosen",
+       "the estimate stays flagged this long after the model and the odometry agree again, while "
+       "the acceleration filter forgets the episode",
+       check=non_negative),
     _p("estimator", "rho", 2.0, "-", "chosen",
        "lateral (tyre) over rolling (drive) contact stiffness of the statics G(beta, rho); "
        "0 is the thesis's rigid model; `forceguide calibrate` fits it (the simulated AZIMUT-3: 1.96)",

@@ -55,9 +55,12 @@ struct WrenchEstimatorParams {
   /// differentiating a measured speed turns its noise into acceleration (and torque) noise.
   double speed_correction_hz = 2.0;
   /// The measured twist farther than this from the model's [m/s; yaw rates times 0.25 m]:
-  /// the platform is not doing what it was told, the model is re-synchronised and the
-  /// estimate flagged (WrenchEstimator::model_mismatch).
+  /// the platform is not doing what it was told: the model follows the odometry and the
+  /// estimate is flagged (WrenchEstimator::model_mismatch) until they agree again.
   double model_tolerance = 0.05;
+  /// The flag stays for this long after the model and the odometry agree again, while the
+  /// acceleration filter forgets the episode [s].
+  double model_settle_time = 0.1;
   /// rho of G: lateral (tyre) over rolling (drive) stiffness of the contacts (calibrated by
   /// `forceguide calibrate`; 0 is the thesis's rigid model) [-].
   double rho = 2.0;
@@ -118,6 +121,9 @@ class WrenchEstimator {
   /// A sample was rejected: the models of the executed command advance (they need no
   /// measurement), the filters are untouched.
   void skip(const WheelCommand& executing, const Twist& twist, double dt);
+  /// The command jumped where the platform cannot follow (a safe stop): until the odometry
+  /// meets the model again the model follows the odometry and the estimate is flagged.
+  void expect_mismatch() { expect_mismatch_ = true; }
 
   const Geometry& geometry() const { return geometry_; }
   const WrenchEstimatorParams& params() const { return params_; }
@@ -150,6 +156,8 @@ class WrenchEstimator {
   Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
   Twist accel_raw_{};               ///< its rate of change over the last step
   bool model_mismatch_ = false;
+  double mismatch_left_ = 0.0;      ///< [s] of the flag still to run
+  bool expect_mismatch_ = false;
   double kinematics_scale_ = 0.25;  ///< [m] makes yaw rates commensurable with speeds
   bool started_ = false;
   bool has_statics_ = false;        ///< the statics below are those of statics_steer_

@@ -1,6 +1,6 @@
 """The obstacle corridor of the shared-control trials (thesis section 4.6.2, figs 4.16-4.19).
 
-A blindfolded person pushes AZIMUT-3 straight ahead through a corridor 2.64 m wide and 3.68 m
+A blindfolded person pushes AZIMUT-3 toward the far end of a corridor 2.64 m wide and 3.68 m
 long in which three obstacles stand at three of six possible positions. The thesis gives the
 corridor's size only; everything else here is chosen:
 
@@ -43,21 +43,50 @@ Outcome (first one that happens):
   tick, i.e. every physics step at the default 1 ms -- never a map); the run stops there and
   ``collision`` records which robot geom touched which obstacle, when, where and how deep;
 * ``"reached_end"``: P crosses x = 3.68, the corridor's far end;
-* ``"stopped"``: the pusher gave up after being held still (``BlindfoldedParams.give_up_after``,
-  ``stop_reason`` "gave_up"), or ``time_limit`` (default 40 s of simulated time: a straight push
-  needs about 10 s) passed (``stop_reason`` "time_limit").
+* ``"stopped"``: the person gave up after being held still (their ``give_up_after``: 8 s for
+  the default walker, ``stop_reason`` "gave_up"), or ``time_limit`` (default 40 s of simulated
+  time: a straight walk takes about 12 s) passed (``stop_reason`` "time_limit").
+
+People (the ``person`` option, :data:`PERSONS`; their parameters the ``pusher`` option, see
+:func:`person_params`; all in :mod:`forceguide.sim.people`):
+
+* "walker" (default): :class:`~forceguide.sim.people.WalkingPusher`, a blindfolded person whose
+  hands hold the handle through a spring-damper arm, whose body walks behind the platform at a
+  preferred pace, who keeps pushing along the world direction from the start toward the far end
+  ``(end_x, start y)`` -- so a platform that turned aside sees a lateral force -- and gives up
+  after 8 s held still;
+* "blindfolded": :class:`~forceguide.sim.people.BlindfoldedPusher`, the person before issue 12:
+  a constant force straight ahead in the robot frame, 3 s of patience (the sweeps' corridor
+  person, whose ``person.<field>`` axes are BlindfoldedParams's);
+* "sighted": :class:`~forceguide.sim.people.SightedWalker`, a path follower on the path the
+  lattice search finds (:func:`sighted_path`), with the walker's patience.
+
+A way through? Every run's summary records ``way_exists`` and ``way`` (:func:`way_through`): a
+lattice search (:mod:`.lattice`) of forward motions with a turning radius >= 0.5 m for the real
+footprint (the chassis and the wheels' swept discs, from the PlatformSpec) from the start pose
+to the far end -- experiment code, never the controller. For the 20 layouts: a way in all but
+K = 0 and K = 19 (a full row), ``forceguide sim corridor --ways``. ``passable`` is the older
+necessary condition (a free interval wider than the Mode-1 width in every row).
+
+Random corridors (:func:`run_random`, ``forceguide sim corridor --random N --seed S``): the
+width, the obstacle count, their sizes and positions drawn at random
+(:data:`RANDOM_CORRIDORS`, :func:`random_layouts`); each run's summary holds the obstacle
+geometry (``obstacles``, ``corridor``) and ``way_exists``.
+
+Figures (:mod:`.corridor_figures`): the run's top view with the push goal as it moved in the
+world and where the planner slowed (SHARED_LIMITED / SHARED_BLOCKED); figs. 4.17-4.19 as one
+command (:func:`thesis_figures`, ``--thesis-figures``).
 
 Minimum clearance: the smallest signed robot-obstacle distance (``mj_geomDistance`` between every
 robot collision geom and every obstacle geom), sampled at ``clearance_rate_hz`` (default 100 Hz,
 0.5 cm of travel at 0.5 m/s) and at the outcome; reported separately for the three obstacles
 (``min_clearance``), the walls (``min_clearance_walls``) and both (``min_clearance_any``).
 
-Shared control. The local planner (the thesis's DWA and the shared-control arbitration) is not
-built yet. ``shared_control=True`` asks for it: the planner comes from the ``planner`` option or
-from :func:`default_planner` (which returns None until the shared-control issue fills it in);
-with none available the run goes on without avoidance and the summary records
-``"shared_control": "unavailable"`` -- so every run today is the ablation (``"off"`` when asked
-for explicitly with ``shared_control=False``). A planner is any object with
+Shared control. ``shared_control=True`` (the default) runs the core's shared control: the
+planner comes from the ``planner`` option or from :func:`default_planner` (the core's
+Controller with its shared-control stage, :class:`CoreSharedControl`); with none available the
+run goes on without avoidance and the summary records ``"shared_control": "unavailable"``
+(``"off"`` when asked for explicitly with ``shared_control=False``). A planner is any object with
 
 * ``on_scan(t, ranges, loop)``: called at every laser scan (10 Hz) -- it is the SimLoop's
   ``on_scan``;
@@ -67,8 +96,8 @@ for explicitly with ``shared_control=False``). A planner is any object with
   enabled, fed the scans by ``on_scan`` through ``loop.controller``, or a wrapper that blends the
   planner's twist with the user's).
 
-Randomness: one seed drives the SimLoop's streams (torque noise, laser noise, the pusher's force
-and yaw torque) and, when ``layout`` is None, the layout; same seed and layout -> same run.
+Randomness: one seed drives the SimLoop's streams (torque noise, laser noise, the person's
+draws) and, when ``layout`` is None, the layout; same seed and layout -> same run.
 """
 from __future__ import annotations
 
@@ -245,7 +274,7 @@ class CorridorLayout:
 #: along x and y [m] (the thesis's 0.4; height 0.5 m, above the laser's plane); its centre
 #: ``x_margin`` [m] or more inside the corridor's ends, anywhere across (touching a wall is
 #: allowed). Chosen so that about half the draws leave a way for the real footprint.
-RANDOM_CORRIDORS: dict[str, Any] = {"width": (1.8, 3.2), "count": (1, 6), "size": (0.2, 0.7),
+RANDOM_CORRIDORS: dict[str, Any] = {"width": (1.6, 3.2), "count": (1, 7), "size": (0.2, 0.7),
                                     "x_margin": 0.3}
 
 
@@ -273,25 +302,38 @@ def _lattice_boxes(layout: CorridorLayout) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=256)
-def _way(layout: CorridorLayout, footprint, params, start: tuple[float, float, float]):
-    from .lattice import find_way
+def _way(layout: CorridorLayout, footprint, params, start: tuple[float, float, float],
+         refine: bool):
+    from .lattice import FINE, find_way
 
-    return find_way(_lattice_boxes(layout), width=layout.width, start=start,
-                    goal_x=layout.end_x, footprint=footprint, params=params)
+    boxes = _lattice_boxes(layout)
+    result = find_way(boxes, width=layout.width, start=start, goal_x=layout.end_x,
+                      footprint=footprint, params=params)
+    if refine and result.reason == "no lattice path" and params != FINE:
+        fine = find_way(boxes, width=layout.width, start=start, goal_x=layout.end_x,
+                        footprint=footprint, params=FINE)
+        fine.seconds += result.seconds
+        fine.coarse = result
+        result = fine
+    return result
 
 
 def way_through(layout: CorridorLayout, spec=None, *, params=None,
-                start: Sequence[float] = START_POSE):
+                start: Sequence[float] = START_POSE, refine: bool = True):
     """Whether a collision-free forward way exists for the real footprint (the chassis and the
     wheels' swept discs, from ``spec``, the PlatformSpec; default: the default
     configuration's) from ``start`` to the far end (P's x >= end_x): a
     :class:`~forceguide.experiments.lattice.WayResult` (``way_exists``, ``reason``,
     ``describe()`` for the summary). Experiment code, not the controller (see
-    :mod:`.lattice`). Cached per layout."""
+    :mod:`.lattice`). The default lattice (5 cm, 16 headings) first; where it finds no path
+    and cannot prove there is none, with ``refine`` the fine one (2.5 cm, 32 headings: ~0.1-0.5
+    s; over 200 random corridors it finds 7 of the 8 ways the coarse one missed). Cached per
+    layout."""
     from .lattice import Footprint, LatticeParams
 
     footprint = Footprint.from_spec(spec)
-    return _way(layout, footprint, params or LatticeParams(), tuple(float(v) for v in start))
+    return _way(layout, footprint, params or LatticeParams(), tuple(float(v) for v in start),
+                bool(refine))
 
 
 def way_table(spec=None) -> list[dict[str, Any]]:
@@ -516,9 +558,10 @@ def person_params(person: str | None = None, value: Any = None):
     ``value`` is None (the defaults), a parameters object (its class names the kind:
     WalkingPusherParams, BlindfoldedParams, SightedParams), or a dict of fields of the kind's
     parameters (``person``; default "walker"). For compatibility with what the sweeps and the
-    summaries before issue 12 pass -- ``asdict(BlindfoldedParams(...))``, every field of it --
-    a dict with exactly BlindfoldedParams's fields and no ``person`` means "blindfolded".
-    TypeError for an unknown field, ValueError for a bad value."""
+    callers before issue 12 pass (``asdict(BlindfoldedParams(...))``, or {"force": 6.0}), a
+    dict with no ``person`` whose fields are all BlindfoldedParams's and not all the walker's
+    (e.g. it has ``force``) means "blindfolded". TypeError for an unknown field, ValueError for
+    a bad value."""
     classes = _params_classes()
     if person is not None and person not in classes:
         raise ValueError(f"person must be one of {', '.join(PERSONS)}, got {person!r}")
@@ -536,7 +579,9 @@ def person_params(person: str | None = None, value: Any = None):
             from dataclasses import fields as _fields
 
             legacy = {f.name for f in _fields(classes["blindfolded"])}
-            kind = person or ("blindfolded" if set(value) == legacy else "walker")
+            walker = {f.name for f in _fields(classes["walker"])}
+            keys = set(value)
+            kind = person or ("blindfolded" if keys <= legacy and not keys <= walker else "walker")
             cls = classes[kind]
             known = {f.name for f in _fields(cls)}
             bad = sorted(set(value) - known)
@@ -628,7 +673,12 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
     spec = platform_spec(config, sim)
     kind, pusher_params = person_params(opts["person"], opts["pusher"])
     pusher, person_setup = _make_person(kind, pusher_params, corridor, spec, opts["start_pose"])
-    way = way_through(corridor, spec, start=opts["start_pose"]) if opts["way_check"] else None
+    way, way_error = None, None
+    if opts["way_check"]:
+        try:
+            way = way_through(corridor, spec, start=opts["start_pose"])
+        except ValueError as exc:  # e.g. a start heading off the lattice's 16
+            way_error = str(exc)
     controller = getattr(planner, "controller", None) if planner is not None else None
     if controller is not None and hasattr(controller, "reset"):
         controller.reset()  # a planner's controller is reused from run to run
@@ -676,7 +726,7 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
         **{k: v for k, v in corridor.describe().items() if k != "index"},
         "passable": corridor.passable(width),
         "way_exists": None if way is None else way.way_exists,
-        "way": None if way is None else way.describe(),
+        "way": ({"error": way_error} if way_error else None) if way is None else way.describe(),
         "robot_width": width,
         "start_pose": list(opts["start_pose"]),
         "config_path": None if getattr(config, "path", None) is None else str(config.path),
@@ -1126,11 +1176,12 @@ def _one_logged(args):
 #:   obstacle against the left wall; a walker whose sense of direction veers 0.2 rad (11 deg)
 #:   left, toward that wall.
 THESIS_FIGURES = (
-    ("4.17", 14, "walker", {}, "fig. 4.17: through the corridor, avoiding the obstacles"),
+    ("4.17", 14, "walker", {},
+     "as fig. 4.17 (through the corridor, avoiding the obstacles): the default walker"),
     ("4.18", 10, "walker", {"speed": 0.2, "max_force": 10.0},
-     "fig. 4.18: a slow push, blocked at the end"),
+     "as fig. 4.18 (avoiding, but blocked at the end): a slow, weak walker"),
     ("4.19", 3, "walker", {"aim_offset": 0.2},
-     "fig. 4.19: veering left, stopped by the wall and an obstacle"),
+     "as fig. 4.19 (stopped by the wall and an obstacle): a walker veering 0.2 rad left"),
 )
 
 

@@ -123,8 +123,8 @@ def draw_corridor_run(ax, log: Any, *, layout, spec=None, footprint_every: float
         if len(gk):
             # where the goal was, and (faint) where it pointed from P, every footprint
             ax.plot(goal[gk, 0], goal[gk, 1], ".", color=GOAL_COLOR, markersize=3, zorder=4,
-                    label="push goal (world), every %g s" % goal_every)
-            for k in ks:
+                    label="push goal (world), every %g s; from P every 1 s" % goal_every)
+            for k in _every(t, 1.0):
                 if np.isfinite(goal[k, 0]):
                     ax.plot([pose[k, 0], goal[k, 0]], [pose[k, 1], goal[k, 1]], color=GOAL_COLOR,
                             linewidth=0.5, alpha=0.35, zorder=3)
@@ -197,8 +197,8 @@ def plot_corridor_run(log: Any, png_path: str | Path, *, layout, spec=None, titl
                       collision=collision, path=path)
     handles, labels = ax.get_legend_handles_labels()
     if handles:
-        ax.legend(handles, labels, fontsize=7, loc="upper left", frameon=True, framealpha=0.8,
-                  ncols=2)
+        ax.legend(handles, labels, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13),
+                  ncols=3, frameon=False)
     if ax_v is not None:
         _speed_strip(ax_v, log)
     if title:

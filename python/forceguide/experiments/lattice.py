@@ -30,7 +30,8 @@ How (a state lattice, every edge exactly feasible)
   Each ends exactly on a lattice state, so chains of them are drivable paths, tangent-continuous.
 * Collisions: an exact Euclidean distance field of the obstacle boxes on a ``grid`` (1 cm)
   raster, computed once per corridor; the walls are the half-planes |y| >= width/2 and are
-  tested exactly. A primitive is free from a state if along it (sampled so that no disc centre
+  tested exactly (along the whole search, before the entrance and past the far end too: the
+  way must stay within the corridor's strip, never go round a wall's end). A primitive is free from a state if along it (sampled so that no disc centre
   moves more than 2 ``slack`` between samples) every disc k keeps distance >= r_k + ``slack`` +
   grid/sqrt(2) (the distance field is 1-Lipschitz: what is checked at the raster cell bounds the
   true distance) -- conservative by ~1.5 cm at most. Most edges are decided by one look-up of
@@ -46,10 +47,15 @@ How (a state lattice, every edge exactly feasible)
 
 ``way_exists`` True is thus a certificate (a drivable, checked path); False means "blocked" (no
 motion of any kind passes) or "no lattice path" (none at this resolution: a way tighter than a
-couple of centimetres might be missed).
+couple of centimetres might be missed). Callers may retry the latter with :data:`FINE` (2.5 cm,
+32 headings, ~1 cm of conservatism): over 200 random corridors it finds 7 of the 8 ways the
+default lattice misses (the corridor scenario does, :func:`~.corridor.way_through`).
 
-Speed: ~20-60 ms per corridor of the thesis's size on one core (see :func:`find_way`'s
-``seconds``), most of it the edge checks; the primitives are built once per parameter set.
+Speed (one core of this machine): ~50 ms per corridor of the thesis's size (~6 ms when the
+inscribed-disc certificate settles it), of which ~10 ms the distance field, ~35 ms the edges
+(~200 000 of them, most decided by one look-up), ~7 ms the graph and its breadth-first search;
+the fine lattice 0.1-0.5 s. The primitives and their checks are built once per parameter set
+and footprint (~0.35 s; ~1 s for the fine lattice).
 """
 from __future__ import annotations
 
@@ -61,7 +67,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["Footprint", "LatticeParams", "Primitive", "WayResult", "dubins_path", "primitives",
+__all__ = ["Footprint", "LatticeParams", "FINE", "Primitive", "WayResult", "dubins_path", "primitives",
            "find_way", "boxes_of", "distance_to_boxes"]
 
 TWO_PI = 2.0 * math.pi
@@ -272,7 +278,6 @@ def _dubins_sample(q0, word, params, radius, s: np.ndarray) -> np.ndarray:
     """Poses (n, 3) at arc lengths s along a Dubins path."""
     x, y, th = float(q0[0]), float(q0[1]), float(q0[2])
     out = np.empty((len(s), 3))
-    starts = []
     seg_len = [p * radius for p in params]
     # pose at each segment start
     poses = [(x, y, th)]
@@ -283,7 +288,6 @@ def _dubins_sample(q0, word, params, radius, s: np.ndarray) -> np.ndarray:
         k = min(int(np.searchsorted(bounds, si, side="right")) - 1, 2)
         k = max(k, 0)
         out[i] = _advance(poses[k], word[k], si - bounds[k], radius)
-    del starts
     return out
 
 
@@ -321,6 +325,12 @@ class LatticeParams:
                              f"({self.grid})")
         if self.headings < 4 or self.headings % 4:
             raise ValueError(f"LatticeParams.headings must be a multiple of 4, got {self.headings}")
+
+
+#: The fine lattice a caller may retry with where the default one finds no path (and cannot
+#: prove there is none): half the cell, twice the headings, a 5 mm distance field and 3 mm of
+#: sampling slack (~1 cm of conservatism instead of ~2).
+FINE = LatticeParams(cell=0.025, headings=32, grid=0.005, slack=0.003)
 
 
 @dataclass(frozen=True)
@@ -513,6 +523,7 @@ class WayResult:
     path_clearance: float | None = None  #: the path's smallest footprint-obstacle distance [m]
     params: LatticeParams = field(default_factory=LatticeParams)
     footprint: Footprint | None = None
+    coarse: "WayResult | None" = None  #: the first search's result when this one refines it
 
     def describe(self) -> dict[str, Any]:
         out = {"way_exists": self.way_exists, "reason": self.reason,
@@ -528,9 +539,12 @@ class WayResult:
                                 "inscribed": self.footprint.inscribed,
                                 "reach": self.footprint.reach,
                                 "description": self.footprint.description}
-        if self.path is not None:
+        if self.path_length is not None:
             out["path_length"] = self.path_length
             out["path_clearance"] = self.path_clearance
+        out["refined"] = self.coarse is not None
+        if self.coarse is not None:
+            out["coarse"] = {"reason": self.coarse.reason, "seconds": self.coarse.seconds}
         return out
 
 
