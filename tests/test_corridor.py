@@ -143,12 +143,8 @@ def test_shared_control_on_a_free_straight_lane_touches_nothing(free_lane_shared
     assert s["outcome"] != "collided" and s["collision"] is None
 
 
-# Split from the safety test above (which stays strict). Since issue 11, seed 0 drifts to
-# y = 0.06 m and shared control brings the platform from 0.5 m/s to a stop at x = 1.35 m in the
-# free centre lane (5.5-6.0 s; the user's twist is still 0.5 m/s): the pusher gives up. The
-# planner is about to be redesigned (next issue): reported, not retuned.
-@pytest.mark.xfail(strict=True, reason="issue 11: shared control stops the platform at x = 1.35 m "
-                                       "in the free centre lane (seed 0); the pusher gives up")
+# Split from the safety test above. With issue 11 alone, shared control stopped seed 0 at
+# x = 1.35 m in the free centre lane (the pusher gave up); passes again with issue 12's planner.
 def test_shared_control_lets_a_free_straight_lane_through(free_lane_shared):
     """Avoidance must not block what is free: the centre lane open, the pusher goes through."""
     s = free_lane_shared

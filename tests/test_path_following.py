@@ -25,17 +25,17 @@ def trial(tmp_path_factory):
     return path_following.run(tmp_path_factory.mktemp("path"), seed=0)
 
 
-# Found since issue 11 (a suspected Controller bug, reported): with the estimate driving, the
-# person's continual steering keeps the ICR slewing faster than consistency_icr_rate most of the
-# time (89 % of the ticks STATUS_STEERING, seed 0), so the Controller acts on a held, stale wrench
-# (up to hold_time, then none): for 12.6 s its fx has the opposite sign of the person's, and the
-# platform backs up at up to 0.43 m/s while pushed forward; it strays 0.59 m from the path.
-STALE_WRENCH = pytest.mark.xfail(strict=True, reason=(
-    "issue 11: in continual steering the Controller acts on a held, stale wrench (STATUS_STEERING "
-    "89 % of ticks): the platform backs up while pushed forward and leaves the path"))
+# Found with issue 11 and reported: with the estimate driving, the person's continual steering
+# kept the ICR slewing, and the Controller acted on a held, stale wrench (STATUS_STEERING on 89 %
+# of the ticks, seed 0: backing up at 0.43 m/s while pushed forward, 0.59 m off the path). Since
+# issue 12's "the forward force stays live while the ICR slews" the path is completed; the person
+# still needs more torque with the estimate than with the sensor (see the xfail below).
+EFFORT = pytest.mark.xfail(strict=True, reason=(
+    "with the estimate driving, the person twists 1.67 x harder than with the sensor (max 14.8 vs "
+    "5.1 N m, 0.12 s at the torque limit, seed 0) though the torque is sensed whole"))
 
 
-@pytest.mark.parametrize("source", [pytest.param("estimate", marks=STALE_WRENCH), "truth"])
+@pytest.mark.parametrize("source", ["estimate", "truth"])
 def test_the_path_is_completed_with_both_wrench_sources(trial, source):
     r = trial.summary["runs"][source]
     assert r["wrench_source"] == source
@@ -70,7 +70,7 @@ def test_in_mode_1_the_torque_is_sensed_whole(trial, source):
     assert np.corrcoef(x, y)[0, 1] > 0.95
 
 
-@STALE_WRENCH
+@EFFORT
 def test_with_the_torque_sensed_whole_the_estimate_needs_no_more_torque(trial):
     # Before issue 11 the person had to twist harder with the estimate (effort ratio > 1.5),
     # because about half of a torque was sensed; sensed whole, it should not (see above).

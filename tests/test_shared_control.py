@@ -53,12 +53,8 @@ def test_pushed_toward_a_doorway_with_its_edge_in_the_path_it_never_touches_the_
     assert not any(footprint_overlaps(p, DOOR) for p in rows[:, 1:4])
 
 
-# Split from the safety test above (which stays strict): since issue 11 the platform turns
-# through MotionControl's slewing ICR, and this run now yaws 0.80 rad (46 deg) toward the
-# opening and stops at x = 2.44 m, in front of the wall, instead of passing. The planner is
-# about to be redesigned (next issue): reported, not retuned.
-@pytest.mark.xfail(strict=True, reason="issue 11: the platform over-turns (yaw 0.80 rad) and stops "
-                                       "at the door (x = 2.44 m) instead of passing with a small correction")
+# Split from the safety test above. With issue 11 alone this run over-turned (yaw 0.80 rad)
+# and stopped at the door (x = 2.44 m); passes again with issue 12's planner.
 def test_pushed_toward_a_doorway_with_its_edge_in_the_path_it_corrects_slightly_and_passes(doorway):
     _, rows = doorway
     x, y, yaw = rows[:, 1], rows[:, 2], rows[:, 3]

@@ -38,6 +38,10 @@ void OccupancyMapParams::validate() const {
   detail::require_non_negative(min_range, "OccupancyMapParams.min_range");
   if (!(min_range < max_range)) detail::fail("OccupancyMapParams.min_range", "below max_range", min_range);
   detail::require_non_negative(memory_time, "OccupancyMapParams.memory_time");
+  detail::require_non_negative(free_memory_time, "OccupancyMapParams.free_memory_time");
+  detail::require_non_negative(initial_free_radius, "OccupancyMapParams.initial_free_radius");
+  if (initial_free_radius > 0.5 * size)
+    detail::fail("OccupancyMapParams.initial_free_radius", "at most size / 2", initial_free_radius);
   detail::require_positive(clearance_cap, "OccupancyMapParams.clearance_cap");
   if (clearance_cap > 0.5 * size) detail::fail("OccupancyMapParams.clearance_cap", "at most size / 2", clearance_cap);
   detail::require_finite(laser_position.x, "OccupancyMapParams.laser_position.x");
@@ -72,6 +76,9 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   memory_cy_.assign(cells, 0);
   memory_list_.reserve(cells);
   memory_listed_.assign(cells, 0);
+  free_seen_.assign(cells, -std::numeric_limits<double>::infinity());
+  free_cx_.assign(cells, 0);
+  free_cy_.assign(cells, 0);
   beam_cos_.assign(params_.max_beams, 1.0);
   beam_sin_.assign(params_.max_beams, 0.0);
   const double res = params_.resolution, o = origin();
@@ -88,8 +95,9 @@ void OccupancyMap::reset() {
   std::fill(memory_seen_.begin(), memory_seen_.end(), -std::numeric_limits<double>::infinity());
   std::fill(memory_listed_.begin(), memory_listed_.end(), 0);
   memory_list_.clear();
+  std::fill(free_seen_.begin(), free_seen_.end(), -std::numeric_limits<double>::infinity());
   table_geometry_ = {};
-  fov_valid_ = false;
+  initial_disc_pending_ = true;
   stats_ = {};
   mark_footprint_free();
   compute_distance_field();
@@ -178,7 +186,6 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
   stats_.beams = scan.count;
   auto reject = [this](const char* why) -> const ScanStats& {
     stats_.accepted = false;
-    fov_valid_ = false;  // every unknown cell blocks
     stats_.rejected_because = why;
     std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
     mark_footprint_free();
@@ -212,7 +219,6 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
     valid_run_[b] = static_cast<int>(run);
   }
   stats_.accepted = true;
-  fov_valid_ = true;
   median_filter(scan);
   if (scan.count != table_geometry_.count || scan.angle_min != table_geometry_.angle_min ||
       scan.angle_increment != table_geometry_.angle_increment)
@@ -236,8 +242,12 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
     }
     grid_[k] = state;
   }
+  if (initial_disc_pending_) remember_disc_free(params_.initial_free_radius, time);
+  initial_disc_pending_ = false;
   remember(scan, time);
+  remember_free(time);
   project_memory(time);
+  project_free(time);
   mark_footprint_free();
   compute_distance_field();
   return stats_;
@@ -306,6 +316,73 @@ void OccupancyMap::project_memory(double time) {
   }
 }
 
+std::size_t OccupancyMap::slot_of(std::int32_t cx, std::int32_t cy) const {
+  const auto m = static_cast<std::int32_t>(memory_n_);
+  return static_cast<std::size_t>(((cy % m) + m) % m) * static_cast<std::size_t>(m) +
+         static_cast<std::size_t>(((cx % m) + m) % m);
+}
+
+// The odometry-frame cell of every grid cell, row by row (the grid is in the robot frame now):
+// visit(k, cx, cy) for the cells where want(k) holds.
+template <typename Want, typename Visit>
+void for_cells_in_odometry(int n, double origin, double res, double pose_x, double pose_y, double yaw,
+                           Want want, Visit visit) {
+  const double inv = 1.0 / res, cp = std::cos(yaw), sp = std::sin(yaw);
+  for (int iy = 0; iy < n; ++iy) {
+    const double y = origin + (iy + 0.5) * res;
+    for (int ix = 0; ix < n; ++ix) {
+      const std::size_t k = static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix);
+      if (!want(k)) continue;
+      const double x = origin + (ix + 0.5) * res;
+      visit(k, static_cast<std::int32_t>(std::floor((pose_x + cp * x - sp * y) * inv)),
+            static_cast<std::int32_t>(std::floor((pose_y + sp * x + cp * y) * inv)));
+    }
+  }
+}
+
+void OccupancyMap::remember_free(double time) {
+  // Before any memory is projected: what this scan itself saw free.
+  for_cells_in_odometry(
+      n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_,
+      [this](std::size_t k) { return grid_[k] == CellState::kFree; },
+      [&](std::size_t, std::int32_t cx, std::int32_t cy) {
+        const std::size_t slot = slot_of(cx, cy);
+        free_cx_[slot] = cx;
+        free_cy_[slot] = cy;
+        free_seen_[slot] = time;
+      });
+}
+
+void OccupancyMap::project_free(double time) {
+  // Out of view, a cell seen free recently is free (unless an obstacle was remembered there).
+  for_cells_in_odometry(
+      n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_,
+      [this](std::size_t k) { return grid_[k] == CellState::kUnknown && in_view_[k] == 0; },
+      [&](std::size_t k, std::int32_t cx, std::int32_t cy) {
+        const std::size_t slot = slot_of(cx, cy);
+        if (free_cx_[slot] == cx && free_cy_[slot] == cy && time - free_seen_[slot] <= params_.free_memory_time)
+          grid_[k] = CellState::kFree;
+      });
+}
+
+void OccupancyMap::remember_disc_free(double radius, double time) {
+  const double r2 = radius * radius;
+  const double res = params_.resolution, o = origin();
+  for_cells_in_odometry(
+      n_, o, res, pose_x_, pose_y_, pose_yaw_,
+      [&](std::size_t k) {
+        const double x = o + (static_cast<double>(k % static_cast<std::size_t>(n_)) + 0.5) * res;
+        const double y = o + (static_cast<double>(k / static_cast<std::size_t>(n_)) + 0.5) * res;
+        return x * x + y * y <= r2;
+      },
+      [&](std::size_t, std::int32_t cx, std::int32_t cy) {
+        const std::size_t slot = slot_of(cx, cy);
+        free_cx_[slot] = cx;
+        free_cy_[slot] = cy;
+        free_seen_[slot] = time;
+      });
+}
+
 bool OccupancyMap::in_footprint(double x, double y, double margin) const {
   return std::abs(x) <= params_.footprint_half_x + margin && std::abs(y) <= params_.footprint_half_y + margin;
 }
@@ -322,17 +399,14 @@ void OccupancyMap::compute_distance_field() {
   const auto n = static_cast<std::size_t>(n_);
   const int cap = cap_cells_;
   const float beyond = static_cast<float>((cap + 1) * (cap + 1));
-  const std::uint8_t unknown_blocks_everywhere = fov_valid_ ? 0 : 1;
   float* __restrict gap = best_buffer_.data();
   float* __restrict dist = distance_.data();
   const CellState* __restrict grid = grid_.data();
-  const std::uint8_t* __restrict in_view = in_view_.data();
   std::fill(gap, gap + n, 0.0f);
   for (std::size_t iy = 0; iy < n; ++iy) {
     for (std::size_t ix = 0; ix < n; ++ix) {
       const std::size_t k = iy * n + ix;
-      const bool blocking = grid[k] == CellState::kOccupied ||
-                            (grid[k] == CellState::kUnknown && (in_view[k] | unknown_blocks_everywhere));
+      const bool blocking = grid[k] != CellState::kFree;
       gap[ix] = blocking ? 0.0f : gap[ix] + 1.0f;
       dist[k] = gap[ix];
     }

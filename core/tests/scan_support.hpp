@@ -4,10 +4,13 @@
 //   - the map's blocking cells recomputed from its public state and the documented semantics
 //     (occupied; unknown inside the field of view; unknown anywhere after a rejected scan);
 //   - poses along a constant twist in closed form, and the exact distance between the footprint
-//     rectangle at a pose and a map cell's square (separating axes, then vertex distances).
+//     rectangle at a pose and a map cell's square (separating axes, then vertex distances);
+//   - the robot's real body (chassis rectangle and the discs its wheels sweep), from the platform
+//     geometry, and its exact distance to map cells and to a scene's obstacles.
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -15,6 +18,7 @@
 #include <random>
 #include <vector>
 
+#include "forceguide/geometry.hpp"
 #include "forceguide/occupancy_map.hpp"
 #include "forceguide/types.hpp"
 
@@ -143,9 +147,9 @@ inline double fov_depth(const OccupancyMapParams& p, const ScanGeometry& g, Vec2
   return std::min(a - lo, hi - a);
 }
 
-/// 1 for every blocking cell of the map, by the documented rule: occupied, or unknown where
-/// the last scan (of geometry g) was accepted and covers the cell, or unknown anywhere after a
-/// rejected scan. `ambiguous` counts cells within 1e-9 rad of the field of view's edge.
+/// 1 for every blocking cell of the map, by the documented rule: every cell that is not free
+/// (occupied or unknown, in view or not; `scan_accepted` no longer matters). `ambiguous` counts
+/// cells within 1e-9 rad of the field of view's edge.
 inline std::vector<std::uint8_t> blocking_cells(const OccupancyMap& map, const ScanGeometry& g,
                                                 bool scan_accepted, int* ambiguous = nullptr) {
   const int n = map.cells_per_side();
@@ -155,7 +159,8 @@ inline std::vector<std::uint8_t> blocking_cells(const OccupancyMap& map, const S
       const CellState s = map.cell(ix, iy);
       const double depth = fov_depth(map.params(), g, cell_centre(map, ix, iy));
       if (ambiguous && std::abs(depth) < 1e-9) ++*ambiguous;
-      const bool block = s == CellState::kOccupied || (s == CellState::kUnknown && (!scan_accepted || depth > 0.0));
+      (void)scan_accepted;
+      const bool block = s != CellState::kFree;
       blocking[static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix)] = block ? 1 : 0;
     }
   }
@@ -237,6 +242,137 @@ inline double footprint_gap(const OccupancyMap& map, const std::vector<std::uint
     }
   }
   return best;
+}
+
+/// The robot as the brute force sees it, from the platform geometry rather than from any
+/// planner's covering circles: the chassis rectangle (half sides hx, hy about P) and, per wheel,
+/// the disc its tyre sweeps as it steers. The tyre (radius r, width w) is, seen from above, a
+/// rectangle centred on the contact B_i, which lies L_arm from the steering axis A_i along the
+/// axle n: its corners are A_i + (L_arm +- w/2) n +- r u, so whatever the steering angle it stays
+/// within hypot(L_arm + w/2, r) of A_i, a distance its outer corners reach.
+struct RobotBody {
+  double hx = 0.0, hy = 0.0;
+  std::array<Vec2, kNumWheels> axis{};
+  std::array<double, kNumWheels> reach{};
+};
+
+inline RobotBody robot_body(const Geometry& g, double hx, double hy, double wheel_width) {
+  RobotBody b;
+  b.hx = hx;
+  b.hy = hy;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    b.axis[i] = g.wheels[i].axis;
+    b.reach[i] = std::hypot(g.wheels[i].arm + 0.5 * wheel_width, g.wheel_radius);
+  }
+  return b;
+}
+
+/// Body-frame point p of a robot at `pose`, in the frame the pose is given in.
+inline Vec2 from_frame(const Pose& pose, Vec2 p) {
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  return {pose.x + c * p.x - s * p.y, pose.y + s * p.x + c * p.y};
+}
+
+/// Distance from q to the axis-aligned square of half side h centred at `centre` (0 inside).
+inline double point_square_distance(Vec2 q, Vec2 centre, double h) {
+  return std::hypot(std::max(std::abs(q.x - centre.x) - h, 0.0), std::max(std::abs(q.y - centre.y) - h, 0.0));
+}
+
+/// Distance from the disc (centre q, radius r) to the nearest blocking cell, the outside of the
+/// grid blocking too; `reach` if none is nearer.
+inline double disc_gap(const OccupancyMap& map, const std::vector<std::uint8_t>& blocking, Vec2 q, double r,
+                       double reach) {
+  const int n = map.cells_per_side();
+  const double res = map.params().resolution, o = map.origin(), extent = r + reach + res;
+  const int x0 = static_cast<int>(std::floor((q.x - extent - o) / res));
+  const int x1 = static_cast<int>(std::floor((q.x + extent - o) / res));
+  const int y0 = static_cast<int>(std::floor((q.y - extent - o) / res));
+  const int y1 = static_cast<int>(std::floor((q.y + extent - o) / res));
+  double best = reach;
+  for (int iy = y0; iy <= y1; ++iy) {
+    for (int ix = x0; ix <= x1; ++ix) {
+      const bool outside = ix < 0 || iy < 0 || ix >= n || iy >= n;
+      if (!outside &&
+          !blocking[static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix)])
+        continue;
+      best = std::min(best, std::max(0.0, point_square_distance(q, cell_centre(map, ix, iy), 0.5 * res) - r));
+    }
+  }
+  return best;
+}
+
+/// Distance from the real body at `pose` to the nearest blocking cell (0 when they overlap);
+/// `reach` if none is nearer.
+inline double body_gap(const OccupancyMap& map, const std::vector<std::uint8_t>& blocking, const RobotBody& body,
+                       const Pose& pose, double reach) {
+  double best = footprint_gap(map, blocking, pose, body.hx, body.hy, reach);
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    best = std::min(best, disc_gap(map, blocking, from_frame(pose, body.axis[i]), body.reach[i], reach));
+  return best;
+}
+
+inline double point_segment_distance(Vec2 p, Vec2 a, Vec2 b) {
+  const double ex = b.x - a.x, ey = b.y - a.y, len2 = ex * ex + ey * ey;
+  const double w = len2 > 0.0 ? std::clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / len2, 0.0, 1.0) : 0.0;
+  return std::hypot(p.x - a.x - w * ex, p.y - a.y - w * ey);
+}
+
+/// Distance from body-frame point q to the rectangle |x| <= hx, |y| <= hy (0 inside).
+inline double point_rect_distance(Vec2 q, double hx, double hy) {
+  return std::hypot(std::max(std::abs(q.x) - hx, 0.0), std::max(std::abs(q.y) - hy, 0.0));
+}
+
+/// Distance between the segment ab (body frame) and the rectangle |x| <= hx, |y| <= hy: 0 if the
+/// segment enters it (Liang-Barsky clipping), otherwise attained at a vertex of one of them.
+inline double segment_rect_distance(Vec2 a, Vec2 b, double hx, double hy) {
+  double t0 = 0.0, t1 = 1.0;
+  const double d[2] = {b.x - a.x, b.y - a.y}, lo[2] = {-hx - a.x, -hy - a.y}, hi[2] = {hx - a.x, hy - a.y};
+  bool inside = true;
+  for (int k = 0; k < 2 && inside; ++k) {
+    if (std::abs(d[k]) < 1e-15) {
+      inside = lo[k] <= 0.0 && 0.0 <= hi[k];
+    } else {
+      double u0 = lo[k] / d[k], u1 = hi[k] / d[k];
+      if (u0 > u1) std::swap(u0, u1);
+      t0 = std::max(t0, u0);
+      t1 = std::min(t1, u1);
+      inside = t0 <= t1;
+    }
+  }
+  if (inside) return 0.0;
+  double best = std::min(point_rect_distance(a, hx, hy), point_rect_distance(b, hx, hy));
+  for (int k = 0; k < 4; ++k) {
+    const Vec2 corner{(k == 0 || k == 3) ? hx : -hx, k < 2 ? hy : -hy};
+    best = std::min(best, point_segment_distance(corner, a, b));
+  }
+  return best;
+}
+
+/// Exact distance from the real body at `pose` (scene frame) to the scene's obstacles (0 on
+/// contact, +inf for an empty scene).
+inline double body_scene_gap(const Scene& scene, const RobotBody& body, const Pose& pose) {
+  double best = kNoReturn;
+  for (const Circle& c : scene.circles) {
+    best = std::min(best, std::max(0.0, point_rect_distance(into_frame(pose, c.centre), body.hx, body.hy) - c.radius));
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      const Vec2 w = from_frame(pose, body.axis[i]);
+      best = std::min(best, std::max(0.0, std::hypot(w.x - c.centre.x, w.y - c.centre.y) - c.radius - body.reach[i]));
+    }
+  }
+  for (const Segment& s : scene.segments) {
+    best = std::min(best, segment_rect_distance(into_frame(pose, s.a), into_frame(pose, s.b), body.hx, body.hy));
+    for (std::size_t i = 0; i < kNumWheels; ++i)
+      best = std::min(best, std::max(0.0, point_segment_distance(from_frame(pose, body.axis[i]), s.a, s.b) - body.reach[i]));
+  }
+  return best;
+}
+
+/// The scene as a robot at `pose` (scene frame) sees it, in its own frame.
+inline Scene scene_seen_from(const Scene& scene, const Pose& pose) {
+  Scene out;
+  for (const Circle& c : scene.circles) out.circles.push_back({into_frame(pose, c.centre), c.radius});
+  for (const Segment& s : scene.segments) out.segments.push_back({into_frame(pose, s.a), into_frame(pose, s.b)});
+  return out;
 }
 
 }  // namespace forceguide::testing

@@ -103,7 +103,9 @@ Tally check_classification(const OccupancyMap& map, const Scene& scene, const Sc
       const double depth = fov_depth(p, g, c);
       const bool near_outline = scene.distance_to_outline(c) < 0.15;
       if (depth < -inc && !near_outline) {
-        EXPECT_EQ(s, CellState::kUnknown) << where << " outside the field of view";
+        // Out of view: unknown, but for the disc taken as seen free at the first scan.
+        const bool initial = std::hypot(c.x, c.y) <= p.initial_free_radius;
+        EXPECT_EQ(s, initial ? CellState::kFree : CellState::kUnknown) << where << " outside the field of view";
         ++t.unseen;
         continue;
       }
@@ -375,6 +377,80 @@ TEST(OccupancyMap, MemorySeenThroughIsForgotten) {
   }
 }
 
+// Space out of view is free only where a scan saw it free, for free_memory_time: an empty
+// scene scanned at t = 0, then a quarter turn in place. At t = 2 s the out-of-view cells the
+// first scan saw free are free (each cell rotated back into the first scan's frame in closed
+// form, where the laser covered it); cells it never saw (behind the robot at t = 0, outside the
+// initial disc) block. After free_memory_time they all block.
+TEST(OccupancyMap, OutOfViewSpaceIsFreeOnlyWhereRecentlySeenFree) {
+  OccupancyMap map(OccupancyMapParams{});
+  const OccupancyMapParams& p = map.params();
+  const ScanGeometry g;
+  ASSERT_TRUE(scan(map, Scene{}, 0.0, g).accepted);
+  map.move({0.0, 0.0, kPi / 4.0}, 2.0);
+  ASSERT_TRUE(scan(map, Scene{}, 2.0, g).accepted);
+  int remembered = 0, never_seen = 0;
+  const int n = map.cells_per_side();
+  for (int iy = 0; iy < n; ++iy)
+    for (int ix = 0; ix < n; ++ix) {
+      const Vec2 c = cell_centre(map, ix, iy);
+      if (under_footprint(p, c) || fov_depth(p, g, c) > -2.0 * g.increment) continue;  // in view now
+      if (std::hypot(c.x, c.y) <= p.initial_free_radius + p.resolution) continue;
+      const Vec2 then{-c.y, c.x};  // the cell in the first scan's frame (turned by pi/2 about P)
+      const double depth_then = fov_depth(p, g, then);
+      const double reach_then = std::hypot(then.x - p.laser_position.x, then.y - p.laser_position.y);
+      if (depth_then > 2.0 * g.increment && reach_then < p.max_range - p.resolution) {
+        EXPECT_EQ(map.cell(ix, iy), CellState::kFree) << c.x << ", " << c.y << " was seen free";
+        ++remembered;
+      } else if (depth_then < -2.0 * g.increment) {
+        EXPECT_EQ(map.cell(ix, iy), CellState::kUnknown) << c.x << ", " << c.y << " was never seen";
+        EXPECT_EQ(map.clearance(c.x, c.y), 0.0);
+        ++never_seen;
+      }
+    }
+  EXPECT_GT(remembered, 100);
+  EXPECT_GT(never_seen, 20);
+  map.move({0.0, 0.0, 0.0}, 1.0);
+  ASSERT_TRUE(scan(map, Scene{}, 2.0 + p.free_memory_time + 0.1, g).accepted);
+  for (int iy = 0; iy < n; ++iy)
+    for (int ix = 0; ix < n; ++ix) {
+      const Vec2 c = cell_centre(map, ix, iy);
+      if (under_footprint(p, c) || fov_depth(p, g, c) > -2.0 * g.increment) continue;
+      ASSERT_EQ(map.cell(ix, iy), CellState::kUnknown) << c.x << ", " << c.y << " forgotten";
+    }
+}
+
+// The first scan takes the disc the robot turns in within as seen free (it was placed there):
+// every out-of-view cell centre within initial_free_radius is free, none beyond; a second
+// scan does not add it again (after a reset it does).
+TEST(OccupancyMap, InitialDiscIsFreeAtTheFirstScanOnly) {
+  OccupancyMap map(OccupancyMapParams{});
+  const OccupancyMapParams& p = map.params();
+  const ScanGeometry g;
+  auto check = [&](bool disc_expected) {
+    int inside = 0;
+    for (int iy = 0; iy < map.cells_per_side(); ++iy)
+      for (int ix = 0; ix < map.cells_per_side(); ++ix) {
+        const Vec2 c = cell_centre(map, ix, iy);
+        if (under_footprint(p, c) || fov_depth(p, g, c) > -2.0 * g.increment) continue;
+        const bool in_disc = std::hypot(c.x, c.y) <= p.initial_free_radius;
+        const CellState want = in_disc && disc_expected ? CellState::kFree : CellState::kUnknown;
+        EXPECT_EQ(map.cell(ix, iy), want) << c.x << ", " << c.y;
+        inside += in_disc ? 1 : 0;
+      }
+    EXPECT_GT(inside, 4);
+  };
+  ASSERT_TRUE(scan(map, Scene{}, 0.0, g).accepted);
+  check(true);
+  map.move({0.0, 0.0, kPi / 2.0}, 2.0);  // the disc's out-of-view cells now lie in view ...
+  map.move({0.0, 0.0, kPi / 2.0}, 2.0);  // ... and back: a full turn
+  ASSERT_TRUE(scan(map, Scene{}, p.free_memory_time + 5.0, g).accepted);  // the disc forgotten
+  check(false);
+  map.reset();
+  ASSERT_TRUE(scan(map, Scene{}, 0.0, g).accepted);
+  check(true);
+}
+
 // The median filter over 5 beams removes a return on a single beam (a spike 1 m ahead in front
 // of a wall 1.78 m away): its cell stays free; without the filter it is occupied.
 TEST(OccupancyMap, MedianFilterRemovesSingleBeamSpike) {
@@ -435,7 +511,7 @@ TEST(OccupancyMap, RejectedScanMakesEveryUnknownCellBlock) {
     SCOPED_TRACE(b.what);
     OccupancyMap map(OccupancyMapParams{});
     ASSERT_TRUE(map.update(view_of(free_space, g), 0.0).accepted);
-    EXPECT_GT(map.clearance(-1.05, 0.05), 0.5);  // out of view, unknown: not blocking
+    EXPECT_EQ(map.clearance(-1.05, 0.05), 0.0);  // out of view, never seen: blocking
     EXPECT_GT(map.clearance(1.05, 0.05), 0.5);
     const ScanStats& stats = map.update(b.view, 0.1);
     EXPECT_FALSE(stats.accepted);

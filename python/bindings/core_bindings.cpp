@@ -416,6 +416,8 @@ void bind_params(nb::module_& m) {
       .def_rw("max_range", &fg::OccupancyMapParams::max_range)
       .def_rw("min_range", &fg::OccupancyMapParams::min_range)
       .def_rw("memory_time", &fg::OccupancyMapParams::memory_time)
+      .def_rw("free_memory_time", &fg::OccupancyMapParams::free_memory_time)
+      .def_rw("initial_free_radius", &fg::OccupancyMapParams::initial_free_radius)
       .def_prop_rw("laser_x", [](const fg::OccupancyMapParams& p) { return p.laser_position.x; },
                    [](fg::OccupancyMapParams& p, double v) { p.laser_position.x = v; })
       .def_prop_rw("laser_y", [](const fg::OccupancyMapParams& p) { return p.laser_position.y; },

@@ -450,8 +450,16 @@ SCHEMA: tuple[Param, ...] = (
        check=positive),
     _p("occupancy_map", "min_range", 0.02, "m", "chosen", "shorter returns are invalid",
        check=non_negative),
-    _p("occupancy_map", "memory_time", 5.0, "s", "chosen",
-       "obstacles are remembered this long after they leave the field of view", check=non_negative),
+    _p("occupancy_map", "memory_time", 30.0, "s", "chosen",
+       "obstacles are remembered this long after last seen (long: forgetting a wall beside the "
+       "robot is what hurts; an obstacle seen gone is forgotten at once)", check=non_negative),
+    _p("occupancy_map", "free_memory_time", 10.0, "s", "chosen",
+       "cells seen free are trusted this long once out of view; out of view, space never seen "
+       "free (or not recently) blocks like unknown space in view", check=non_negative),
+    _p("occupancy_map", "initial_free_radius", 0.45, "m", "chosen",
+       "at the first scan the disc of this radius about P counts as seen free: the robot was "
+       "placed there and turns in place within it (chassis and wheels reach 0.39 m)",
+       check=non_negative),
     _p("occupancy_map", "laser_x", 0.27, "m", "chosen",
        "laser origin ahead of P: 2 cm ahead of the 0.25 m chassis front, as the simulator mounts it",
        check=anything),

@@ -6,12 +6,13 @@
 // is no ray casting): nearer than the beam's return -> free, at the return -> occupied, beyond it
 // or outside the field of view -> unknown. Obstacles are also written into a world-fixed memory
 // (odometry frame) and re-projected into the grid while they are younger than memory_time, so an
-// obstacle beside or behind the robot is not forgotten. Cells under the robot's own footprint
-// are free (it stands there). A distance field to the nearest blocking cell is the planner's
-// collision check. Blocking: occupied, or unknown inside the laser's field of view (a shadow
-// behind an obstacle, beyond the range, an invalid beam: the laser could have seen it and did
-// not). Outside the field of view only remembered obstacles block; SharedControl keeps the
-// motion that leads there slow. After a rejected scan every unknown cell blocks.
+// obstacle beside or behind the robot is not forgotten; so are the cells a scan saw free, for
+// free_memory_time. Cells under the robot's own footprint are free (it stands there). A
+// distance field to the nearest blocking cell is the planner's collision check. Blocking:
+// occupied, or unknown -- a shadow behind an obstacle, beyond the range, an invalid beam, or
+// outside the field of view and not seen free recently: space is never assumed free (the disc
+// the robot sweeps turning in place is taken as seen free at the first scan, see
+// initial_free_radius). After a rejected scan every cell but the footprint's blocks.
 #pragma once
 
 #include <cstddef>
@@ -32,7 +33,14 @@ struct OccupancyMapParams {
   int median_window = 5;        ///< beams in the median filter, odd (not given).
   double max_range = 5.6;       ///< laser range: a return at or beyond it, or +inf, is "no obstacle" [m].
   double min_range = 0.02;      ///< returns below this are invalid [m].
-  double memory_time = 5.0;     ///< obstacles are remembered this long after last seen [s] (not given).
+  double memory_time = 30.0;    ///< obstacles are remembered this long after last seen [s] (not given):
+                                ///< long, since forgetting a wall beside the robot is what hurts.
+  /// Cells seen free are trusted this long once out of view [s] (not given): the space the
+  /// robot backs or swings into must have been seen, and recently (a person may step there).
+  double free_memory_time = 10.0;
+  /// At the first scan the disc of this radius about P counts as seen free [m] (not given): the
+  /// robot was placed there and turns in place within it (chassis and wheels reach 0.39 m).
+  double initial_free_radius = 0.45;
   Vec2 laser_position{0.27, 0.0};  ///< laser origin in the robot frame [m] (2 cm ahead of the chassis).
   double laser_yaw = 0.0;          ///< laser heading in the robot frame [rad].
   double footprint_half_x = 0.32;  ///< robot footprint, chassis plus wheels at any steering angle [m].
@@ -105,6 +113,10 @@ class OccupancyMap {
   void rebuild_polar_table(const ScanView& scan);
   void remember(const ScanView& scan, double time);
   void project_memory(double time);
+  void remember_free(double time);
+  void project_free(double time);
+  void remember_disc_free(double radius, double time);
+  std::size_t slot_of(std::int32_t cx, std::int32_t cy) const;
   void mark_footprint_free();
   void compute_distance_field();
   void reset_scan_frame();
@@ -126,7 +138,7 @@ class OccupancyMap {
   std::vector<float> free_below_, occupied_below_;  // per beam: cell range limits of free / occupied
   std::vector<CellState> grid_;
   std::vector<float> distance_;  // [cells] to the nearest blocking cell
-  bool fov_valid_ = false;       // the polar table is that of an accepted scan
+  bool initial_disc_pending_ = true;  // no scan accepted since reset()
   int cap_cells_ = 0;            // distances are exact up to this many cells
   std::vector<float> row_buffer_, best_buffer_;
   // World memory of obstacles: a rolling window of last-seen times in the odometry frame.
@@ -135,6 +147,9 @@ class OccupancyMap {
   std::vector<std::int32_t> memory_cx_, memory_cy_;  // world cell of each memory slot
   std::vector<std::size_t> memory_list_;             // slots holding an obstacle
   std::vector<std::uint8_t> memory_listed_;
+  // World memory of free cells: last time each was seen free (same slots as the obstacles').
+  std::vector<double> free_seen_;
+  std::vector<std::int32_t> free_cx_, free_cy_;
   double pose_x_ = 0.0, pose_y_ = 0.0, pose_yaw_ = 0.0;
   // From the robot frame now to the robot frame of the last scan (rotation c, s; translation).
   double to_scan_c_ = 1.0, to_scan_s_ = 0.0, to_scan_x_ = 0.0, to_scan_y_ = 0.0;
