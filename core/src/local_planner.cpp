@@ -128,10 +128,14 @@ bool LocalPlanner::collides_at(const OccupancyMap& map, double x, double y, doub
 
 bool LocalPlanner::clear_at(const OccupancyMap& map, double x, double y, double c, double s, double look,
                             double& slack) const {
+  return clear_with_margin(map, x, y, c, s, look, params_.safety_margin, slack);
+}
+
+bool LocalPlanner::clear_with_margin(const OccupancyMap& map, double x, double y, double c, double s,
+                                     double look, double margin, double& slack) const {
   // slack: the footprint's least clearance beyond its circles and the margin, up to `look`.
   // Far from everything the clearance at P bounds it from below (every circle lies within
   // `outer` of P and clearances are 1-Lipschitz): one look-up decides most poses.
-  const double margin = params_.safety_margin;
   const double around = map.clearance(x, y);
   if (around >= footprint_.outer + margin) {
     slack = std::min(look, around - footprint_.outer - margin);
@@ -340,6 +344,13 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
   goal_point_ = goal.point;
   path_size_ = std::min<std::size_t>(goal.path_size, kMaxPathPoints);
   std::copy(goal.path.begin(), goal.path.begin() + static_cast<std::ptrdiff_t>(path_size_), path_.begin());
+  // Already closer than the margin to something (it appeared, or the map shifted by a cell):
+  // the margin is what is left now, so that the platform may move along or away but never
+  // closer -- rather than every shape failing at its first step, a stop beside a free way.
+  double spare_now = 0.0;
+  const double margin = clear_with_margin(map, 0.0, 0.0, 1.0, 0.0, p.safety_margin, 0.0, spare_now)
+                            ? std::min(p.safety_margin, spare_now)
+                            : p.safety_margin;
   const double k_max = 1.0 / p.min_turn_radius;
   const double k_now = (v_now > 1e-3 && std::isfinite(current.wz)) ? clamp_curvature(current.wz / v_now, k_max) : 0.0;
   // How fast the curvature can change per metre: MotionControl slews the ICR in time.
@@ -360,7 +371,7 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
       r.k += std::clamp(target - r.k, -ramp, ramp);
       r.walk.advance(r.k, p.step);
       double slack = 0.0;
-      if (!clear_at(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, slack)) {
+      if (!clear_with_margin(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, margin, slack)) {
         r.collided = true;
         r.free = r.walk.travelled - p.step;
         break;

@@ -32,6 +32,7 @@ void PushIntentParams::validate() const {
   detail::require_positive(turn_time_constant, "PushIntentParams.turn_time_constant");
   detail::require_non_negative(reanchor_after, "PushIntentParams.reanchor_after");
   detail::require_non_negative(min_push_rho, "PushIntentParams.min_push_rho");
+  detail::require_non_negative(reach_time_constant, "PushIntentParams.reach_time_constant");
   const double longest = arc_length_to(rho_max, gamma_max);
   if (std::ceil(longest / path_spacing) > static_cast<double>(kMaxPathPoints))
     detail::fail("PushIntentParams.path_spacing",
@@ -45,7 +46,7 @@ void PushIntent::reset() {
   active_ = false;
   origin_ = {};
   heading_ = 0.0;
-  deliberate_ = idle_ = 0.0;
+  deliberate_ = idle_ = reach_ = 0.0;
 }
 
 void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose& pose, bool forward,
@@ -69,17 +70,23 @@ void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose
     return;
   }
   const double c = std::cos(heading_), s = std::sin(heading_);
+  const double rho = std::max(0.0, out.rho);
   if (!active_) {  // a new push: the intent is where the robot heads, from where it is
     active_ = true;
     origin_ = {pose.x, pose.y};
     heading_ = pose.yaw;
-  } else if (turning && out.gamma != 0.0) {
+    reach_ = rho;
+  } else {
+    const double tau = p.reach_time_constant;
+    reach_ = tau > 0.0 ? reach_ + (rho - reach_) * (1.0 - std::exp(-dt / tau)) : rho;
+  }
+  if (turning && out.gamma != 0.0) {
     // A deliberate torque turns the line about the robot's projection on it.
     const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
     origin_ = {origin_.x + along * c, origin_.y + along * s};
     heading_ = std::remainder(heading_ + out.gamma * dt / p.turn_time_constant, 2.0 * kPi);
   }
-  world_goal(pose, pushed ? out.rho : 0.0, turning ? out.gamma : 0.0, out);
+  world_goal(pose, reach_, turning ? out.gamma : 0.0, out);
 }
 
 void PushIntent::world_goal(const Pose& pose, double rho, double gamma, PushGoal& out) const {

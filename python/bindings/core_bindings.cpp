@@ -369,6 +369,7 @@ void bind_params(nb::module_& m) {
       .def_rw("turn_time_constant", &fg::PushIntentParams::turn_time_constant)
       .def_rw("reanchor_after", &fg::PushIntentParams::reanchor_after)
       .def_rw("min_push_rho", &fg::PushIntentParams::min_push_rho)
+      .def_rw("reach_time_constant", &fg::PushIntentParams::reach_time_constant)
       .def("validate", &fg::PushIntentParams::validate);
   nb::class_<fg::KinematicsParams>(m, "KinematicsParams")
       .def(nb::init<>())
@@ -473,6 +474,7 @@ void bind_params(nb::module_& m) {
       .def_rw("consistency_residual", &fg::ControllerOptions::consistency_residual)
       .def_rw("consistency_angle", &fg::ControllerOptions::consistency_angle)
       .def_rw("hold_time", &fg::ControllerOptions::hold_time)
+      .def_rw("hold_fade_time", &fg::ControllerOptions::hold_fade_time)
       .def_rw("consistency_icr_rate", &fg::ControllerOptions::consistency_icr_rate)
       .def_rw("settle_time", &fg::ControllerOptions::settle_time)
       .def("validate", &fg::ControllerOptions::validate);

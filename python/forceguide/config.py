@@ -370,6 +370,9 @@ SCHEMA: tuple[Param, ...] = (
        check=non_negative),
     _p("push_intent", "min_push_rho", 0.05, "m", "chosen", "rho_g below this is no push",
        check=non_negative),
+    _p("push_intent", "reach_time_constant", 0.5, "s", "chosen",
+       "the world goal's distance ahead follows rho_g through this lag: a single low sample of "
+       "the estimate must not pull the goal back beside the robot", check=non_negative),
     # kinematics
     _p("kinematics", "icr_length_scale", 0.2501, "m", "chosen",
        "makes wz commensurable with vx, vy on the ICR sphere (L_diag)", check=positive),
@@ -567,6 +570,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("controller", "hold_time", 2.5, "s", "chosen",
        "an inconsistent estimate is replaced by the last consistent one this long at most, "
        "then the wrench is unknown", check=non_negative),
+    _p("controller", "hold_fade_time", 0.5, "s", "chosen",
+       "a held estimate fades with this time constant: a push held from before a slew must not "
+       "outlive a hand that let go during it", check=positive),
     _p("controller", "steer_tolerance_deg", 20.0, "deg", "chosen",
        "motion is held while a wheel is farther than this from its set point",
        check=half_open(0.0, 180.0), core="steer_tolerance", to_core=_RAD),

@@ -70,6 +70,9 @@ struct ControllerOptions {
   /// An inconsistent estimate is replaced by the last consistent one for at most this long;
   /// then the wrench is unknown (zero, no component observable) [s].
   double hold_time = 2.5;
+  /// ... and fades meanwhile with this time constant [s]: a push held from before a slew must
+  /// not outlive a hand that let go during it (a held 2 N m kept a platform turning 2.5 s).
+  double hold_fade_time = 0.5;
 
   void validate() const;
 };

@@ -121,6 +121,8 @@ class LocalPlanner {
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
   bool clear_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw, double look,
                 double& slack) const;
+  bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,
+                         double look, double margin, double& slack) const;
   void update_fields(const OccupancyMap& map, const PushGoal& goal);
   void wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path, const PushGoal& goal);
   double sample(const OccupancyMap& map, const std::vector<float>& field, double x, double y) const;

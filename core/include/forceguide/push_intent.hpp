@@ -46,6 +46,10 @@ struct PushIntentParams {
   /// No push (rho_g below min_push_rho) this long [s]: the intent is forgotten.
   double reanchor_after = 1.0;
   double min_push_rho = 0.05;  ///< [m]: rho_g below this is no push (C_rho_g x 1 cN).
+  /// The world goal's distance ahead follows rho_g through a lag of this [s] (not given): an
+  /// intent is slow, and a single low sample of the estimate (a steering transient) must not
+  /// pull the goal back beside the robot.
+  double reach_time_constant = 0.5;
 
   void validate() const;
 };
@@ -93,6 +97,7 @@ class PushIntent {
   double heading_ = 0.0;   ///< its heading
   double deliberate_ = 0.0;  ///< how long the torque has been beyond the deadband [s]
   double idle_ = 0.0;        ///< how long nobody has pushed [s]
+  double reach_ = 0.0;       ///< the lagged rho_g of the world goal [m]
 };
 
 /// Point at arc length s along the circle through the origin tangent to +x with curvature k
