@@ -10,7 +10,7 @@ namespace forceguide {
 
 namespace {
 constexpr float kUnreached = 1e3f;  // [m] a wavefront value where no free way leads
-constexpr double kSeedRadius = 0.5;  // [m] traversable cells this close to the goal seed its wavefront
+constexpr double kSeedRadius = 0.5;  // [m] cells this close to the goal seed its wavefront (by distance)
 constexpr std::int32_t kNoCost = std::numeric_limits<std::int32_t>::max();
 constexpr std::size_t kMaxBucket = 1u << 16;
 
@@ -69,6 +69,8 @@ void LocalPlannerParams::validate() const {
   detail::require_non_negative(c_steer, "LocalPlannerParams.c_steer");
   detail::require_non_negative(c_clearance, "LocalPlannerParams.c_clearance");
   if (unknown_cost < 1 || unknown_cost > 20) detail::fail("LocalPlannerParams.unknown_cost", "in [1, 20]", unknown_cost);
+  if (blocked_cost < unknown_cost || blocked_cost > 200)
+    detail::fail("LocalPlannerParams.blocked_cost", "in [unknown_cost, 200]", blocked_cost);
   detail::require_non_negative(comfort, "LocalPlannerParams.comfort");
   detail::require_non_negative(min_speed, "LocalPlannerParams.min_speed");
 }
@@ -111,9 +113,9 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
   next_.assign(n * n, -1);
   prev_.assign(n * n, -1);
   settled_.assign(n * n, 0);
-  // Costs reach at most 14 per step over a path of n * n cells; beyond kMaxBucket they share
-  // the last bucket (still settled in order of push: exact up to there, a bound after).
-  bucket_head_.assign(std::min<std::size_t>(14 * n * 4 + 16, kMaxBucket), -1);
+  // A shortest way crosses at most ~2n cells at 14 x blocked_cost each; beyond kMaxBucket costs
+  // share the last bucket (still settled in order of push: exact up to there, a bound after).
+  bucket_head_.assign(std::min<std::size_t>(14 * 2 * n * static_cast<std::size_t>(params_.blocked_cost) + 16, kMaxBucket), -1);
   traversable_.assign(n * n, 0);
 }
 
@@ -187,8 +189,9 @@ double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) cons
 
 void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path,
                              const PushGoal& goal) {
-  // Dijkstra over the grid, 8-connected, through traversable cells only, from the goal's
-  // neighbourhood (or from the path's cells). Steps cost 10 and 14 (sqrt 2, to 1 %): integer
+  // Dijkstra over the grid, 8-connected, from the goal's neighbourhood (or from the path's free
+  // cells), each step weighted by the cell it enters (free 1, unknown unknown_cost, within
+  // `traversable` of an obstacle blocked_cost). Steps cost 10 and 14 (sqrt 2, to 1 %): integer
   // costs let a bucket queue (Dial's algorithm) replace the heap -- every cell is settled once,
   // in order, from buffers allocated in the constructor.
   const int n = map.cells_per_side();
@@ -213,7 +216,7 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
   };
   auto push = [&](int k, std::int32_t value) {
     const auto kk = static_cast<std::size_t>(k);
-    if (!traversable_[kk] || value >= cost_[kk] || settled_[kk]) return;
+    if (value >= cost_[kk] || settled_[kk]) return;
     if (cost_[kk] != kNoCost) unlink(k);  // a shorter way: move it to its new bucket
     cost_[kk] = value;
     const std::int32_t bucket = bucket_of(value);
@@ -224,7 +227,7 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
     bucket_head_[static_cast<std::size_t>(bucket)] = k;
     lowest = std::min(lowest, bucket);
   };
-  auto seed_near = [&](const Vec2& p, double radius, bool by_distance) {
+  auto seed_near = [&](const Vec2& p, double radius, bool by_distance, bool free_only = false) {
     const int r = static_cast<int>(std::ceil(radius / res));
     const double fx = std::floor((p.x - o) / res), fy = std::floor((p.y - o) / res);
     if (!(std::abs(fx) < 1e6 && std::abs(fy) < 1e6)) return;  // far outside the grid (or NaN)
@@ -232,11 +235,14 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
     for (int iy = std::max(0, cy - r); iy <= std::min(n - 1, cy + r); ++iy)
       for (int ix = std::max(0, cx - r); ix <= std::min(n - 1, cx + r); ++ix) {
         const double d = std::hypot(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y);
-        if (d <= radius) push(iy * n + ix, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
+        if (d > radius || (free_only && traversable_[static_cast<std::size_t>(iy * n + ix)] != 1)) continue;
+        push(iy * n + ix, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
       }
   };
-  if (from_path) {
-    for (std::size_t j = 0; j < goal.path_size; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false);
+  if (from_path) {  // the path's free cells (all of them where it lies wholly in obstacles)
+    for (std::size_t j = 0; j < goal.path_size; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, true);
+    if (lowest == static_cast<std::int32_t>(bucket_head_.size()))
+      for (std::size_t j = 0; j < goal.path_size; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, false);
   } else {
     seed_near(scan_point(goal.point), kSeedRadius, true);
   }
@@ -271,14 +277,16 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
     return;
   fields_scan_ = map.scan_count();
   fields_goal_ = g;
-  // Where P can be: not within `traversable` of an occupied (seen or remembered) cell. Unknown
-  // cells are crossed, but each step into one costs unknown_cost steps: a way through what has
-  // been seen is preferred to one through a shadow, where something may hide (the footprint
-  // check, which treats unknown in view as blocking, stays the safety).
+  // Where P can be: not within `traversable` of an occupied (seen or remembered) cell; such
+  // cells are crossed only at blocked_cost a step, the last resort of a goal behind obstacles.
+  // Unknown cells cost unknown_cost a step: a way through what has been seen is preferred to
+  // one through a shadow, where something may hide (the footprint check, which treats unknown
+  // as blocking, stays the safety).
   const int n = map.cells_per_side();
   const int r = static_cast<int>(std::ceil(params_.traversable / res - 1e-9));
   const std::vector<CellState>& cells = map.cells();
   const auto unknown = static_cast<std::uint8_t>(params_.unknown_cost);
+  const auto blocked = static_cast<std::uint8_t>(params_.blocked_cost);
   for (std::size_t k = 0; k < traversable_.size(); ++k)
     traversable_[k] = cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
   for (int iy = 0; iy < n; ++iy)
@@ -287,7 +295,7 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
       for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx)
           if (dx * dx + dy * dy <= r * r && ix + dx >= 0 && iy + dy >= 0 && ix + dx < n && iy + dy < n)
-            traversable_[static_cast<std::size_t>((iy + dy) * n + ix + dx)] = 0;
+            traversable_[static_cast<std::size_t>((iy + dy) * n + ix + dx)] = blocked;
     }
   wavefront(map, goal_field_, false, goal);
   wavefront(map, path_field_, true, goal);

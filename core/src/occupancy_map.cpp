@@ -39,6 +39,7 @@ void OccupancyMapParams::validate() const {
   if (!(min_range < max_range)) detail::fail("OccupancyMapParams.min_range", "below max_range", min_range);
   detail::require_non_negative(memory_time, "OccupancyMapParams.memory_time");
   detail::require_non_negative(free_memory_time, "OccupancyMapParams.free_memory_time");
+  detail::require_non_negative(shadow_memory_time, "OccupancyMapParams.shadow_memory_time");
   detail::require_non_negative(initial_free_radius, "OccupancyMapParams.initial_free_radius");
   if (initial_free_radius > 0.5 * size)
     detail::fail("OccupancyMapParams.initial_free_radius", "at most size / 2", initial_free_radius);
@@ -354,13 +355,15 @@ void OccupancyMap::remember_free(double time) {
 }
 
 void OccupancyMap::project_free(double time) {
-  // Out of view, a cell seen free recently is free (unless an obstacle was remembered there).
+  // An unknown cell seen free recently is free (unless an obstacle was remembered there): out
+  // of view for free_memory_time, in a shadow for shadow_memory_time.
   for_cells_in_odometry(
       n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_,
-      [this](std::size_t k) { return grid_[k] == CellState::kUnknown && in_view_[k] == 0; },
+      [this](std::size_t k) { return grid_[k] == CellState::kUnknown; },
       [&](std::size_t k, std::int32_t cx, std::int32_t cy) {
         const std::size_t slot = slot_of(cx, cy);
-        if (free_cx_[slot] == cx && free_cy_[slot] == cy && time - free_seen_[slot] <= params_.free_memory_time)
+        const double trusted = in_view_[k] ? params_.shadow_memory_time : params_.free_memory_time;
+        if (free_cx_[slot] == cx && free_cy_[slot] == cy && time - free_seen_[slot] <= trusted)
           grid_[k] = CellState::kFree;
       });
 }

@@ -418,6 +418,7 @@ void bind_params(nb::module_& m) {
       .def_rw("min_range", &fg::OccupancyMapParams::min_range)
       .def_rw("memory_time", &fg::OccupancyMapParams::memory_time)
       .def_rw("free_memory_time", &fg::OccupancyMapParams::free_memory_time)
+      .def_rw("shadow_memory_time", &fg::OccupancyMapParams::shadow_memory_time)
       .def_rw("initial_free_radius", &fg::OccupancyMapParams::initial_free_radius)
       .def_prop_rw("laser_x", [](const fg::OccupancyMapParams& p) { return p.laser_position.x; },
                    [](fg::OccupancyMapParams& p, double v) { p.laser_position.x = v; })
@@ -447,6 +448,7 @@ void bind_params(nb::module_& m) {
       .def_rw("wheel_width", &fg::LocalPlannerParams::wheel_width)
       .def_rw("traversable", &fg::LocalPlannerParams::traversable)
       .def_rw("unknown_cost", &fg::LocalPlannerParams::unknown_cost)
+      .def_rw("blocked_cost", &fg::LocalPlannerParams::blocked_cost)
       .def_rw("c_steer", &fg::LocalPlannerParams::c_steer)
       .def_rw("c_clearance", &fg::LocalPlannerParams::c_clearance)
       .def_rw("comfort", &fg::LocalPlannerParams::comfort)

@@ -459,6 +459,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("occupancy_map", "free_memory_time", 10.0, "s", "chosen",
        "cells seen free are trusted this long once out of view; out of view, space never seen "
        "free (or not recently) blocks like unknown space in view", check=non_negative),
+    _p("occupancy_map", "shadow_memory_time", 3.0, "s", "chosen",
+       "... and this long in a shadow the laser has in view but cannot see into (behind the "
+       "obstacle being passed, where it looked a moment ago)", check=non_negative),
     _p("occupancy_map", "initial_free_radius", 0.45, "m", "chosen",
        "at the first scan the disc of this radius about P counts as seen free: the robot was "
        "placed there and turns in place within it (chassis and wheels reach 0.39 m)",
@@ -512,6 +515,10 @@ SCHEMA: tuple[Param, ...] = (
     _p("local_planner", "unknown_cost", 3, "-", "chosen",
        "a wavefront step into an unknown cell costs this many: a seen way beats a shadow",
        kind="integer", check=_check("in [1, 20]", lambda v: 1 <= v <= 20)),
+    _p("local_planner", "blocked_cost", 50, "-", "chosen",
+       "a wavefront step into a cell within `traversable` of an obstacle costs this many: never "
+       "the short way, yet a goal behind obstacles keeps a distance set by the way around",
+       kind="integer", check=_check("in [1, 200]", lambda v: 1 <= v <= 200)),
     _p("local_planner", "c_steer", 0.2, "1/(1/m)", "chosen",
        "per 1/m of curvature away from the executed one: every change slews the ICR, whose "
        "transients blur the estimate", check=non_negative),

@@ -53,8 +53,12 @@ struct LocalPlannerParams {
   double chassis_half_x = 0.25;  ///< the chassis rectangle [m] (the wheels come from the geometry).
   double chassis_half_y = 0.25;
   double wheel_width = 0.04;     ///< tyre width [m] (its swept circle about the steering axis).
-  double traversable = 0.3;      ///< the wavefronts cross cells at least this far from occupied ones [m].
+  double traversable = 0.3;      ///< P's cells at least this far from occupied ones are free to cross [m].
   int unknown_cost = 3;          ///< a wavefront step into an unknown cell costs this many (not given).
+  /// ... and one into a cell closer than `traversable` to an obstacle this many (not given):
+  /// crossing is never the short way, yet a goal behind an obstacle still has a distance,
+  /// set by the way around it (the least obstacle band to cross, where none is free).
+  int blocked_cost = 50;
   double c_d_goal = 0.8;         ///< table 4.2.
   double c_d_path = 0.6;         ///< table 4.2.
   double c_speed = 0.1;          ///< table 4.2.
@@ -135,7 +139,7 @@ class LocalPlanner {
   std::vector<std::int32_t> next_, prev_;  ///< bucket queue: doubly linked lists of cells
   std::vector<std::uint8_t> settled_;
   std::vector<std::int32_t> bucket_head_;  ///< the first cell of each cost's list
-  std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: not crossed)
+  std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell
   std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
   Vec2 fields_goal_{};                             ///< and the goal (scan frame)
   bool fields_valid_ = false;

@@ -10,7 +10,8 @@
 // free_memory_time. Cells under the robot's own footprint are free (it stands there). A
 // distance field to the nearest blocking cell is the planner's collision check. Blocking:
 // occupied, or unknown -- a shadow behind an obstacle, beyond the range, an invalid beam, or
-// outside the field of view and not seen free recently: space is never assumed free (the disc
+// outside the field of view and not seen free recently (a shadow: for shadow_memory_time):
+// space is never assumed free (the disc
 // the robot sweeps turning in place is taken as seen free at the first scan, see
 // initial_free_radius). After a rejected scan every cell but the footprint's blocks.
 #pragma once
@@ -38,6 +39,10 @@ struct OccupancyMapParams {
   /// Cells seen free are trusted this long once out of view [s] (not given): the space the
   /// robot backs or swings into must have been seen, and recently (a person may step there).
   double free_memory_time = 10.0;
+  /// ... and this long in a shadow the laser now has in view but cannot see into [s] (not
+  /// given): behind the obstacle the robot is passing, where it looked a moment ago, but where
+  /// someone may step sooner than out of view.
+  double shadow_memory_time = 3.0;
   /// At the first scan the disc of this radius about P counts as seen free [m] (not given): the
   /// robot was placed there and turns in place within it (chassis and wheels reach 0.39 m).
   double initial_free_radius = 0.45;
