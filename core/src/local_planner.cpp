@@ -205,6 +205,7 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
   std::fill(settled_.begin(), settled_.end(), std::uint8_t{0});
   std::fill(bucket_head_.begin(), bucket_head_.end(), -1);
   std::int32_t lowest = static_cast<std::int32_t>(bucket_head_.size());
+  std::size_t queued = 0;  // cells in the queue: the empty buckets beyond the last are not visited
   const auto last_bucket = static_cast<std::int32_t>(bucket_head_.size()) - 1;
   auto bucket_of = [&](std::int32_t value) { return std::min(value, last_bucket); };
   auto unlink = [&](int k) {  // out of its bucket's (doubly linked) list
@@ -218,6 +219,7 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
     const auto kk = static_cast<std::size_t>(k);
     if (value >= cost_[kk] || settled_[kk]) return;
     if (cost_[kk] != kNoCost) unlink(k);  // a shorter way: move it to its new bucket
+    else ++queued;
     cost_[kk] = value;
     const std::int32_t bucket = bucket_of(value);
     const std::int32_t head = bucket_head_[static_cast<std::size_t>(bucket)];
@@ -247,10 +249,11 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
     seed_near(scan_point(goal.point), kSeedRadius, true);
   }
   // Settle the cells bucket by bucket, in order of cost.
-  for (std::int32_t b = lowest; b <= last_bucket; ++b) {
+  for (std::int32_t b = lowest; b <= last_bucket && queued > 0; ++b) {
     while (bucket_head_[static_cast<std::size_t>(b)] >= 0) {
       const int k = bucket_head_[static_cast<std::size_t>(b)];
       unlink(k);
+      --queued;
       settled_[static_cast<std::size_t>(k)] = 1;
       const std::int32_t here = cost_[static_cast<std::size_t>(k)];
       const int ix = k % n, iy = k / n;

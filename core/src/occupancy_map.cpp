@@ -71,15 +71,20 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   occupied_below_.assign(params_.max_beams, -1.0f);
   grid_.assign(cells, CellState::kUnknown);
   distance_.assign(cells, 0.0f);
-  memory_n_ = n_;
-  memory_seen_.assign(cells, -std::numeric_limits<double>::infinity());
-  memory_cx_.assign(cells, 0);
-  memory_cy_.assign(cells, 0);
-  memory_list_.reserve(cells);
-  memory_listed_.assign(cells, 0);
-  free_seen_.assign(cells, -std::numeric_limits<double>::infinity());
-  free_cx_.assign(cells, 0);
-  free_cy_.assign(cells, 0);
+  // The memories are rolling windows over world cells: a power of two per side (a mask, not a
+  // modulo) wider than the grid's diagonal, so that the cells of one grid never share a slot.
+  memory_n_ = 1;
+  while (memory_n_ < static_cast<int>(std::ceil(1.5 * n_))) memory_n_ *= 2;
+  const auto slots = static_cast<std::size_t>(memory_n_) * static_cast<std::size_t>(memory_n_);
+  memory_seen_.assign(slots, -std::numeric_limits<double>::infinity());
+  memory_cx_.assign(slots, 0);
+  memory_cy_.assign(slots, 0);
+  memory_point_.assign(slots, Vec2{});
+  memory_list_.reserve(slots);
+  memory_listed_.assign(slots, 0);
+  free_seen_.assign(slots, -std::numeric_limits<double>::infinity());
+  free_cx_.assign(slots, 0);
+  free_cy_.assign(slots, 0);
   beam_cos_.assign(params_.max_beams, 1.0);
   beam_sin_.assign(params_.max_beams, 0.0);
   const double res = params_.resolution, o = origin();
@@ -259,7 +264,6 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
   const double inv = 1.0 / params_.resolution, o = origin();
   const double cp = std::cos(pose_yaw_), sp = std::sin(pose_yaw_);
   const double lx = params_.laser_position.x, ly = params_.laser_position.y;
-  const auto m = static_cast<std::int32_t>(memory_n_);
   std::int32_t last_cx = std::numeric_limits<std::int32_t>::min(), last_cy = last_cx;
   int last_ix = std::numeric_limits<int>::min(), last_iy = last_ix;
   for (std::size_t b = 0; b < scan.count; ++b) {
@@ -271,15 +275,16 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
     last_ix = ix;
     last_iy = iy;
     if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) grid_[index(ix, iy)] = CellState::kOccupied;
-    const auto cx = static_cast<std::int32_t>(std::floor((pose_x_ + cp * x - sp * y) * inv));  // odometry frame
-    const auto cy = static_cast<std::int32_t>(std::floor((pose_y_ + sp * x + cp * y) * inv));
+    const double wx = pose_x_ + cp * x - sp * y, wy = pose_y_ + sp * x + cp * y;  // odometry frame
+    const auto cx = static_cast<std::int32_t>(std::floor(wx * inv));
+    const auto cy = static_cast<std::int32_t>(std::floor(wy * inv));
     if (cx == last_cx && cy == last_cy) continue;
     last_cx = cx;
     last_cy = cy;
-    const std::size_t slot = static_cast<std::size_t>(((cy % m) + m) % m) * static_cast<std::size_t>(m) +
-                             static_cast<std::size_t>(((cx % m) + m) % m);
+    const std::size_t slot = slot_of(cx, cy);
     memory_cx_[slot] = cx;
     memory_cy_[slot] = cy;
+    memory_point_[slot] = {wx, wy};  // the return itself: re-projected, it is quantised once, not twice
     memory_seen_[slot] = time;
     if (!memory_listed_[slot]) {
       memory_listed_[slot] = 1;
@@ -297,7 +302,7 @@ void OccupancyMap::project_memory(double time) {
     const std::size_t slot = memory_list_[j];
     bool keep = time - memory_seen_[slot] <= params_.memory_time;
     if (keep) {
-      const double wx = (memory_cx_[slot] + 0.5) * res - pose_x_, wy = (memory_cy_[slot] + 0.5) * res - pose_y_;
+      const double wx = memory_point_[slot].x - pose_x_, wy = memory_point_[slot].y - pose_y_;
       const double x = cp * wx + sp * wy, y = -sp * wx + cp * wy;
       const int ix = static_cast<int>(std::floor((x - o) / res)), iy = static_cast<int>(std::floor((y - o) / res));
       if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) {
@@ -318,25 +323,31 @@ void OccupancyMap::project_memory(double time) {
 }
 
 std::size_t OccupancyMap::slot_of(std::int32_t cx, std::int32_t cy) const {
-  const auto m = static_cast<std::int32_t>(memory_n_);
-  return static_cast<std::size_t>(((cy % m) + m) % m) * static_cast<std::size_t>(m) +
-         static_cast<std::size_t>(((cx % m) + m) % m);
+  const auto mask = static_cast<std::uint32_t>(memory_n_ - 1);  // two's complement: a floor modulo
+  return static_cast<std::size_t>(static_cast<std::uint32_t>(cy) & mask) * static_cast<std::size_t>(memory_n_) +
+         static_cast<std::size_t>(static_cast<std::uint32_t>(cx) & mask);
 }
 
 // The odometry-frame cell of every grid cell, row by row (the grid is in the robot frame now):
 // visit(k, cx, cy) for the cells where want(k) holds.
+inline std::int32_t floor_to_int(double v) {  // |v| well inside int32 (odometry in cells)
+  const auto i = static_cast<std::int32_t>(v);
+  return i - (v < static_cast<double>(i) ? 1 : 0);
+}
+
 template <typename Want, typename Visit>
 void for_cells_in_odometry(int n, double origin, double res, double pose_x, double pose_y, double yaw,
                            Want want, Visit visit) {
+  // In cell units: the odometry-frame position of cell (ix, iy)'s centre is affine in ix.
   const double inv = 1.0 / res, cp = std::cos(yaw), sp = std::sin(yaw);
+  const double x0 = origin * inv + 0.5;
   for (int iy = 0; iy < n; ++iy) {
-    const double y = origin + (iy + 0.5) * res;
-    for (int ix = 0; ix < n; ++ix) {
-      const std::size_t k = static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix);
-      if (!want(k)) continue;
-      const double x = origin + (ix + 0.5) * res;
-      visit(k, static_cast<std::int32_t>(std::floor((pose_x + cp * x - sp * y) * inv)),
-            static_cast<std::int32_t>(std::floor((pose_y + sp * x + cp * y) * inv)));
+    const double y = origin * inv + iy + 0.5;
+    double wx = pose_x * inv + cp * x0 - sp * y, wy = pose_y * inv + sp * x0 + cp * y;
+    const std::size_t row = static_cast<std::size_t>(iy) * static_cast<std::size_t>(n);
+    for (int ix = 0; ix < n; ++ix, wx += cp, wy += sp) {
+      const std::size_t k = row + static_cast<std::size_t>(ix);
+      if (want(k)) visit(k, floor_to_int(wx), floor_to_int(wy));
     }
   }
 }

@@ -238,13 +238,16 @@ struct Drive {
 };
 
 // --------------------------------------------------------------- reference wavefront (Dijkstra)
-// The wavefronts as documented: 8-connected over the grid, a step costing 10 (sideways) or 14
-// (diagonal) per 0.1 res [m] times the weight of the cell entered: 1 free, unknown_cost unknown,
-// and not entered at all (weight 0) if within `traversable` of an occupied cell (centre to
-// centre, inclusive). Seeds (local_planner.cpp): for the goal, the crossable cells within 0.5 m
-// of the goal at the rounded cost of their distance to it; for the path, the crossable cells
-// within 0.75 res of a path point, at 0. A textbook Dijkstra on a priority queue, costs in
+// The wavefronts as documented (local_planner.hpp/.cpp): 8-connected over the grid, a step
+// costing 10 (sideways) or 14 (diagonal) per 0.1 res [m] times the weight of the cell entered:
+// 1 free, unknown_cost unknown, blocked_cost if within `traversable` of an occupied cell (centre
+// to centre, inclusive; whole cells here). Seeds: for the goal, every cell within 0.5 m of the
+// goal at the rounded cost of its distance to it (local_planner.cpp's kSeedRadius); for the
+// path, the free cells (weight 1) within 0.75 res of a path point at 0, or, if there are none,
+// all the cells within 0.75 res of one. A textbook Dijkstra on a priority queue, costs in
 // integers as the planner's, returned in metres (-1: unreached).
+constexpr double kGoalSeedRadius = 0.5;
+
 std::vector<double> reference_field(const OccupancyMap& map, const LocalPlannerParams& p, const PushGoal& goal,
                                     bool from_path) {
   const int n = map.cells_per_side();
@@ -259,27 +262,32 @@ std::vector<double> reference_field(const OccupancyMap& map, const LocalPlannerP
       if (map.cell(ix, iy) != CellState::kOccupied) continue;
       for (int jy = std::max(0, iy - r); jy <= std::min(n - 1, iy + r); ++jy)
         for (int jx = std::max(0, ix - r); jx <= std::min(n - 1, ix + r); ++jx)
-          if (std::hypot(jx - ix, jy - iy) * res <= p.traversable + 1e-9) weight[at(jx, jy)] = 0;
+          if (std::hypot(jx - ix, jy - iy) * res <= p.traversable + 1e-9) weight[at(jx, jy)] = p.blocked_cost;
     }
   using Entry = std::pair<long, std::size_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
   std::vector<long> best(weight.size(), std::numeric_limits<long>::max());
-  for (int iy = 0; iy < n; ++iy)
-    for (int ix = 0; ix < n; ++ix) {
-      const Vec2 c = cell_centre(map, ix, iy);
-      long cost = -1;
-      if (from_path) {
-        for (std::size_t j = 0; j < goal.path_size && cost < 0; ++j)
-          if (std::hypot(c.x - goal.path[j].x, c.y - goal.path[j].y) <= 0.75 * res) cost = 0;
-      } else {
-        const double d = std::hypot(c.x - goal.point.x, c.y - goal.point.y);
-        if (d <= 0.5) cost = std::lround(10.0 * d / res);
+  auto seed = [&](bool free_only) {
+    for (int iy = 0; iy < n; ++iy)
+      for (int ix = 0; ix < n; ++ix) {
+        const Vec2 c = cell_centre(map, ix, iy);
+        long cost = -1;
+        if (from_path) {
+          for (std::size_t j = 0; j < goal.path_size && cost < 0; ++j)
+            if (std::hypot(c.x - goal.path[j].x, c.y - goal.path[j].y) <= 0.75 * res) cost = 0;
+          if (free_only && weight[at(ix, iy)] != 1) cost = -1;
+        } else {
+          const double d = std::hypot(c.x - goal.point.x, c.y - goal.point.y);
+          if (d <= kGoalSeedRadius) cost = std::lround(10.0 * d / res);
+        }
+        if (cost >= 0 && cost < best[at(ix, iy)]) {
+          best[at(ix, iy)] = cost;
+          queue.push({cost, at(ix, iy)});
+        }
       }
-      if (cost >= 0 && weight[at(ix, iy)] > 0 && cost < best[at(ix, iy)]) {
-        best[at(ix, iy)] = cost;
-        queue.push({cost, at(ix, iy)});
-      }
-    }
+  };
+  seed(from_path);
+  if (from_path && queue.empty()) seed(false);
   std::vector<double> out(weight.size(), -1.0);
   while (!queue.empty()) {
     const auto [cost, k] = queue.top();
@@ -293,7 +301,7 @@ std::vector<double> reference_field(const OccupancyMap& map, const LocalPlannerP
         if ((dx == 0 && dy == 0) || jx < 0 || jy < 0 || jx >= n || jy >= n) continue;
         const std::size_t j = at(jx, jy);
         const long next = cost + (dx != 0 && dy != 0 ? 14 : 10) * weight[j];
-        if (weight[j] > 0 && out[j] < 0.0 && next < best[j]) {
+        if (out[j] < 0.0 && next < best[j]) {
           best[j] = next;
           queue.push({next, j});
         }
@@ -302,55 +310,39 @@ std::vector<double> reference_field(const OccupancyMap& map, const LocalPlannerP
   return out;
 }
 
-/// How many of the four cells around P (a cell corner of the even grid) the field reaches.
-int reached_around_p(const OccupancyMap& map, const std::vector<double>& field) {
-  const int n = map.cells_per_side(), h = n / 2;
-  int reached = 0;
-  for (int iy = h - 1; iy <= h; ++iy)
-    for (int ix = h - 1; ix <= h; ++ix) reached += field[static_cast<std::size_t>(iy * n + ix)] >= 0.0;
-  return reached;
-}
-
-/// The planner's field at every cell centre it samples against the reference: counts the cells
-/// compared and reports the first mismatches. Where no free way leads from P (none of P's
-/// cells reached) the documented straight-line fallback is expected instead; a field that reaches
-/// some of P's cells and not others is skipped (P between them, either answer is right).
+/// The planner's fields at every interior cell centre (the border ones have no bilinear
+/// neighbourhood) against the reference; the first mismatches are reported. Where the reference
+/// has no seed at all (a goal, or a whole path, off the grid) the documented straight-line
+/// fallback is expected instead: to the goal, or to the nearest path point (0 with no path).
 struct FieldCheck {
-  int compared = 0, fallback = 0, skipped = 0;
+  int compared = 0, fallback = 0;
 };
 void check_fields(const LocalPlanner& planner, const OccupancyMap& map, const LocalPlannerParams& p,
                   const PushGoal& goal, FieldCheck& check, const std::string& what) {
+  const int n = map.cells_per_side();
   for (bool from_path : {false, true}) {
     const std::vector<double> ref = reference_field(map, p, goal, from_path);
-    const int around = reached_around_p(map, ref);
-    if (around != 0 && around != 4) {
-      ++check.skipped;
-      continue;
-    }
-    const int n = map.cells_per_side();
+    const bool seeded = std::any_of(ref.begin(), ref.end(), [](double d) { return d >= 0.0; });
     int reported = 0;
-    for (int iy = 1; iy + 1 < n; ++iy)  // interior cells: the border ones have no bilinear neighbourhood
+    for (int iy = 1; iy + 1 < n; ++iy)
       for (int ix = 1; ix + 1 < n; ++ix) {
         const Vec2 c = cell_centre(map, ix, iy);
         const double got = from_path ? planner.path_distance(map, c.x, c.y) : planner.goal_distance(map, c.x, c.y);
         double want = ref[static_cast<std::size_t>(iy * n + ix)];
-        if (around == 0) {  // fallback: as the crow flies, to the goal or the nearest path point
+        if (!seeded) {
           want = std::hypot(c.x - goal.point.x, c.y - goal.point.y);
           if (from_path) {
-            want = std::numeric_limits<double>::infinity();
+            want = goal.path_size > 0 ? std::numeric_limits<double>::infinity() : 0.0;
             for (std::size_t j = 0; j < goal.path_size; ++j)
               want = std::min(want, std::hypot(c.x - goal.path[j].x, c.y - goal.path[j].y));
           }
-        } else if (want < 0.0) {
-          EXPECT_GT(got, 100.0) << what << " cell (" << ix << ", " << iy << ") unreached, planner " << got;
-          continue;
         }
-        if (std::abs(got - want) > 1e-4 && reported++ < 3)
+        if (!(std::abs(got - want) <= 1e-4 * std::max(1.0, want)) && reported++ < 3)
           ADD_FAILURE() << what << (from_path ? " path" : " goal") << " field at cell (" << ix << ", " << iy
                         << "): planner " << got << ", reference " << want;
         ++check.compared;
       }
-    check.fallback += around == 0;
+    check.fallback += !seeded;
   }
 }
 
@@ -510,7 +502,8 @@ TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
 
 // Soundness of plan() on random maps (obstacles, and in half of them a wedge of invalid beams:
 // unknown space in view), for random executed twists (0.2 to 0.6 m/s, any curvature of Mode 1),
-// pushes and goals. The chosen shape, rebuilt from its definition (k_now from the executed
+// pushes and goals, with the default time_to_collision and, in a third of the maps, without one
+// and with gentler brakes (0.2 m/s^2), where the braking limit alone holds the speed. The chosen shape, rebuilt from its definition (k_now from the executed
 // twist, then k1 and k2, ramped at curvature_rate / v_now per metre: the ICR slew at the speed
 // being executed), keeps the real body clear of every blocking cell, sampled every centimetre,
 // for the whole free distance the plan claims. Its speed is the documented one and obeys the
@@ -519,13 +512,16 @@ TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
 // Mode 1's (vy = 0, wz = v k1 within the turn radius). No admissible shape: a stop.
 TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
   const OccupancyMapParams mp;
-  const LocalPlannerParams lp;
+  const LocalPlannerParams defaults;
   const Geometry geometry = forceguide::azimut3_geometry();
-  LocalPlanner planner(geometry, mp, lp);
-  const RobotBody body = body_of(geometry, lp);
+  LocalPlannerParams braking_only = defaults;  // no time_to_collision, gentle brakes: braking binds
+  braking_only.time_to_collision = 0.0;
+  braking_only.accel = 0.2;
+  LocalPlanner default_planner(geometry, mp, defaults), braking_planner(geometry, mp, braking_only);
+  const RobotBody body = body_of(geometry, defaults);
   std::mt19937 rng(21);
   std::uniform_real_distribution<double> unit(0.0, 1.0), sym(-1.0, 1.0);
-  int moving = 0, short_claims = 0, limited = 0, stops = 0;
+  int moving = 0, short_claims = 0, limited = 0, braking_bound = 0;
   double least = 1.0;
   for (int trial = 0; trial < 30; ++trial) {
     OccupancyMap map(mp);
@@ -536,6 +532,8 @@ TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
     }
     ASSERT_TRUE(map.update(view_of(r), 0.0).accepted);
     const std::vector<std::uint8_t> blocking = blocking_cells(map, ScanGeometry{}, true);
+    const LocalPlannerParams& lp = trial % 3 == 2 ? braking_only : defaults;
+    LocalPlanner& planner = trial % 3 == 2 ? braking_planner : default_planner;
     for (int k = 0; k < 20; ++k) {
       const double v_now = 0.2 + 0.4 * unit(rng), k_now = 2.0 * sym(rng);
       const Twist current{v_now, 0.0, v_now * k_now};
@@ -548,7 +546,6 @@ TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
       if (!plan.found) {
         EXPECT_EQ(v, 0.0);
         EXPECT_EQ(plan.twist.wz, 0.0);
-        ++stops;
         continue;
       }
       const double d = plan.free_distance;
@@ -559,8 +556,10 @@ TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
       EXPECT_LE(v, v_now + lp.accel * lp.window_time + 1e-12);
       EXPECT_LE(v * lp.time_to_collision, d + 1e-12);
       EXPECT_LE(v * v, 2.0 * lp.accel * d + 1e-12);
-      EXPECT_NEAR(v, std::min({user.vx, v_now + lp.accel * lp.window_time, d / lp.time_to_collision,
-                               std::sqrt(2.0 * lp.accel * d)}), 1e-12);  // the fastest that does
+      const double by_time = lp.time_to_collision > 0.0 ? d / lp.time_to_collision : user.vx;
+      EXPECT_NEAR(v, std::min({user.vx, v_now + lp.accel * lp.window_time, by_time, std::sqrt(2.0 * lp.accel * d)}),
+                  1e-12);  // the fastest that does
+      braking_bound += v * v > 0.999 * 2.0 * lp.accel * d;
       EXPECT_EQ(plan.twist.vy, 0.0);
       EXPECT_LE(std::abs(plan.curvature), 1.0 / lp.min_turn_radius + 1e-12);
       EXPECT_NEAR(plan.twist.wz, v * plan.curvature, 1e-12);
@@ -579,8 +578,8 @@ TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
   EXPECT_GT(moving, 300);
   EXPECT_GT(short_claims, 100);
   EXPECT_GT(limited, 100);
+  EXPECT_GT(braking_bound, 10);  // the braking limit did bind
   RecordProperty("least_gap_mm", static_cast<int>(1000.0 * least));
-  (void)stops;
 }
 
 // The shapes start from the curvature executed now and change it no faster than the ICR can
@@ -628,44 +627,51 @@ TEST(LocalPlanner, ShapesRespectTheCurvatureRamp) {
 // real wall), as can the commanded speed, which also leaves time_to_collision. It comes to rest
 // without touching, no farther than the planner's conservatism from the wall: one step of the
 // shapes, one cell (the wall's cell may start a cell short of it) and the collision bound above.
+// Also with time_to_collision = 0, where the braking limit sqrt(2 accel d) alone holds the speed
+// (then the stop is a full braking one, and all the rest must still hold).
 TEST(LocalPlanner, WallAheadSlowsThenStopsBeforeContact) {
   const OccupancyMapParams mp;
-  const LocalPlannerParams lp;
   const Geometry geometry = forceguide::azimut3_geometry();
-  LocalPlanner planner(geometry, mp, lp);
-  OccupancyMap map(mp);
-  const RobotBody body = body_of(geometry, lp);
-  Scene world;
-  world.segments.push_back({{2.6, -10.0}, {2.6, 10.0}});
-  Drive drive{lp, planner, map, world, body};
-  drive.v = 0.5;
-  const Twist user{0.5, 0.0, 0.0};
-  const double dt = 0.05;
-  double previous = user.vx;
-  bool intermediate = false, stopped = false;
-  for (int tick = 0; tick < 200; ++tick) {
-    const double gap = body_scene_gap(world, body, drive.pose);
-    ASSERT_GT(gap, 0.0);
-    EXPECT_LE(drive.v * drive.v, 2.0 * lp.accel * gap) << "tick " << tick;
-    const Plan plan = drive.tick(user, dt);
-    const double v = plan.found ? plan.twist.vx : 0.0;
-    SCOPED_TRACE("tick " + std::to_string(tick) + " gap " + std::to_string(gap) + " v " + std::to_string(v));
-    EXPECT_LE(v, previous + 1e-9);
-    EXPECT_LE(v * v, 2.0 * lp.accel * gap);
-    EXPECT_LE(v * lp.time_to_collision, gap);
-    intermediate = intermediate || (v > 0.1 && v < 0.4);
-    previous = v;
-    if (v == 0.0 && drive.v == 0.0) {
-      stopped = true;
-      break;
+  for (double ttc : {1.5, 0.0}) {
+    SCOPED_TRACE("time_to_collision " + std::to_string(ttc));
+    LocalPlannerParams lp;
+    lp.time_to_collision = ttc;
+    LocalPlanner planner(geometry, mp, lp);
+    OccupancyMap map(mp);
+    const RobotBody body = body_of(geometry, lp);
+    Scene world;
+    world.segments.push_back({{2.6, -10.0}, {2.6, 10.0}});
+    Drive drive{lp, planner, map, world, body};
+    drive.v = 0.5;
+    const Twist user{0.5, 0.0, 0.0};
+    const double dt = 0.05;
+    double previous = user.vx;
+    bool intermediate = false, stopped = false;
+    for (int tick = 0; tick < 200; ++tick) {
+      const double gap = body_scene_gap(world, body, drive.pose);
+      ASSERT_GT(gap, 0.0);
+      EXPECT_LE(drive.v * drive.v, 2.0 * lp.accel * gap) << "tick " << tick;
+      const Plan plan = drive.tick(user, dt);
+      const double v = plan.found ? plan.twist.vx : 0.0;
+      SCOPED_TRACE("tick " + std::to_string(tick) + " gap " + std::to_string(gap) + " v " + std::to_string(v));
+      EXPECT_LE(v, previous + 1e-9);
+      EXPECT_LE(v * v, 2.0 * lp.accel * gap);
+      EXPECT_LE(v * v, 2.0 * lp.accel * plan.free_distance + 1e-12);  // it stops within what it claims
+      EXPECT_LE(v * lp.time_to_collision, gap);
+      intermediate = intermediate || (v > 0.1 && v < 0.4);
+      previous = v;
+      if (v == 0.0 && drive.v == 0.0) {
+        stopped = true;
+        break;
+      }
     }
+    if (ttc > 0.0) EXPECT_TRUE(intermediate);  // without it, a braking stop from near full speed
+    ASSERT_TRUE(stopped);
+    EXPECT_GT(drive.least_gap, 0.0);
+    const double bound = lp.step + mp.resolution + lp.safety_margin + (std::sqrt(2.0) - 0.5) * mp.resolution +
+                         circles_bulge(planner.footprint(), body);
+    EXPECT_LT(body_scene_gap(world, body, drive.pose), bound);
   }
-  EXPECT_TRUE(intermediate);
-  ASSERT_TRUE(stopped);
-  EXPECT_GT(drive.least_gap, 0.0);
-  const double bound = lp.step + mp.resolution + lp.safety_margin + (std::sqrt(2.0) - 0.5) * mp.resolution +
-                       circles_bulge(planner.footprint(), body);
-  EXPECT_LT(body_scene_gap(world, body, drive.pose), bound);
 }
 
 // Free space, every cell known free (a laser that sees all round, nothing in range): the plan is
@@ -795,9 +801,10 @@ TEST(LocalPlanner, DISABLED_ObstacleOnTheCentreLineIsPassedWithoutAStopCommand) 
 // Unknown space is never assumed free. A map that has never had a scan, one whose last scan was
 // rejected (empty, or every beam invalid), is unknown all round (but under the robot): pushed
 // from rest or while moving, the plan is a stop with no admissible shape. A scan whose beams
-// straight ahead are invalid leaves unknown cells in view where the robot would go: whatever the
-// plan, the real body along it stays clear of them (as of every blocking cell) for its free
-// distance, and it does not drive into the wedge.
+// within 40 degrees of straight ahead are invalid leaves unknown cells in view where the robot
+// would go (beyond the disc taken as seen free at the first scan): one step along any arc of
+// Mode 1 would put the real body on one of them (brute force), so the plan is a stop too,
+// moving or not.
 TEST(LocalPlanner, UnknownSpaceIsNeverAssumedFree) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
@@ -827,17 +834,14 @@ TEST(LocalPlanner, UnknownSpaceIsNeverAssumedFree) {
   ASSERT_TRUE(wedge.update(view_of(r), 0.0).accepted);
   const std::vector<std::uint8_t> blocking = blocking_cells(wedge, ScanGeometry{}, true);
   ASSERT_EQ(wedge.cell(wedge.cells_per_side() / 2 + 5, wedge.cells_per_side() / 2), CellState::kUnknown);
+  ASSERT_GT(body_gap(wedge, blocking, body, Pose{}, 0.5), 0.0);  // clear where it stands
+  for (double k = -1.0 / lp.min_turn_radius; k <= 1.0 / lp.min_turn_radius + 1e-9; k += 0.05)
+    ASSERT_EQ(body_gap(wedge, blocking, body, twist_pose({1.0, 0.0, k}, lp.step), 0.5), 0.0) << "curvature " << k;
   for (const Twist& current : {Twist{}, push}) {
     const Plan plan = planner.plan(wedge, current, push, straight_goal(1.5));
-    if (!plan.found) {
-      EXPECT_EQ(plan.twist.vx, 0.0);
-      continue;
-    }
-    const double v_now = std::max(current.vx, 0.2);  // rebuilt as in PlannedShapeIsFree...
-    double gap = 1.0;
-    for (const ShapePose& q : shape_poses(lp, 0.0, plan.curvature, plan.return_curvature, lp.curvature_rate / v_now, 10))
-      if (q.s <= plan.free_distance + 1e-9) gap = std::min(gap, body_gap(wedge, blocking, body, q.pose, 0.1));
-    EXPECT_GT(gap, 0.0);
+    EXPECT_FALSE(plan.found);
+    EXPECT_EQ(plan.twist.vx, 0.0);
+    EXPECT_EQ(plan.twist.wz, 0.0);
   }
 }
 
@@ -870,11 +874,10 @@ TEST(LocalPlanner, StopForcedByObstaclesFindsNoShape) {
 
 // The wavefronts against the reference Dijkstra above, on random small maps (3 m, 30 x 30
 // cells: obstacles, their shadows and the unseen rear unknown, in half of them a wedge of
-// invalid beams), for unknown_cost 1, 3 and 5 and traversable 0.2 and 0.3 m (whole cells, where
-// "within" is unambiguous): the goal and path distances at every cell centre are the reference's
-// shortest ways, through free cells at one step a cell, through unknown ones at unknown_cost,
-// never through cells within traversable of an occupied one; or, where no free way leads from P,
-// the documented straight-line fallback.
+// invalid beams), for unknown_cost 1, 3 and 5, blocked_cost 10 and 50, traversable 0.2 and
+// 0.3 m (whole cells, where "within" is unambiguous): the goal and path distances at every cell
+// centre are the reference's shortest ways -- one step a free cell, unknown_cost an unknown one,
+// blocked_cost one within traversable of an occupied cell.
 TEST(LocalPlanner, WavefrontMatchesAReferenceDijkstra) {
   OccupancyMapParams mp;
   mp.size = 3.0;
@@ -884,70 +887,55 @@ TEST(LocalPlanner, WavefrontMatchesAReferenceDijkstra) {
   FieldCheck check;
   int trial = 0;
   for (int unknown_cost : {1, 3, 5})
-    for (double traversable : {0.2, 0.3})
-      for (int k = 0; k < 6; ++k, ++trial) {
-        LocalPlannerParams lp;
-        lp.unknown_cost = unknown_cost;
-        lp.traversable = traversable;
-        LocalPlanner planner(geometry, mp, lp);
-        OccupancyMap map(mp);
-        std::vector<double> r = ranges_of(random_scene(rng, 5, 2, 0.55, 1.4), mp);
-        if (k % 2 == 1) {
-          const auto first = static_cast<std::size_t>(unit(rng) * 240.0);
-          for (std::size_t b = first; b < std::min(r.size(), first + 25); ++b) r[b] = kNaN;
+    for (int blocked_cost : {10, 50})
+      for (double traversable : {0.2, 0.3})
+        for (int k = 0; k < 3; ++k, ++trial) {
+          LocalPlannerParams lp;
+          lp.unknown_cost = unknown_cost;
+          lp.blocked_cost = blocked_cost;
+          lp.traversable = traversable;
+          LocalPlanner planner(geometry, mp, lp);
+          OccupancyMap map(mp);
+          std::vector<double> r = ranges_of(random_scene(rng, 5, 2, 0.55, 1.4), mp);
+          if (trial % 2 == 1) {
+            const auto first = static_cast<std::size_t>(unit(rng) * 240.0);
+            for (std::size_t b = first; b < std::min(r.size(), first + 25); ++b) r[b] = kNaN;
+          }
+          ASSERT_TRUE(map.update(view_of(r), 0.0).accepted);
+          const PushGoal goal = point_goal({1.3 * sym(rng), 1.3 * sym(rng)});
+          planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, goal);
+          check_fields(planner, map, lp, goal, check,
+                       "trial " + std::to_string(trial) + " unknown_cost " + std::to_string(unknown_cost) +
+                           " blocked_cost " + std::to_string(blocked_cost));
         }
-        ASSERT_TRUE(map.update(view_of(r), 0.0).accepted);
-        const PushGoal goal = point_goal({1.3 * sym(rng), 1.3 * sym(rng)});
-        const Plan plan = planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, goal);
-        (void)plan;
-        check_fields(planner, map, lp, goal, check,
-                     "trial " + std::to_string(trial) + " unknown_cost " + std::to_string(unknown_cost));
-      }
   EXPECT_GT(check.compared, 40000);
-  EXPECT_LE(check.skipped, 6);
+  EXPECT_EQ(check.fallback, 0);
 }
 
-// No free way from P to the goal (a wall across the whole map between them, or a goal outside
-// the grid): the distances fall back to straight lines, to the goal and to the nearest path
-// point, as documented; with no path at all the path distance is 0. (The reference Dijkstra
-// confirms that no free way leads from P.)
-TEST(LocalPlanner, UnreachableGoalFallsBackToStraightLines) {
-  const OccupancyMapParams mp;
-  const LocalPlannerParams lp;
-  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
-  OccupancyMap map(mp);
-  Scene wall;
-  wall.segments.push_back({{1.0, -5.0}, {1.0, 5.0}});
-  scan(map, wall);
-  PushGoal behind;  // the goal and its path beyond the wall
-  behind.point = {2.0, 0.3};
-  for (int i = 0; i <= 4; ++i) behind.path[behind.path_size++] = {1.6 + 0.1 * i, 0.3 * i / 4.0};
-  ASSERT_EQ(reached_around_p(map, reference_field(map, lp, behind, false)), 0);
-  ASSERT_EQ(reached_around_p(map, reference_field(map, lp, behind, true)), 0);
-  planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, behind);
-  for (const Vec2& q : {Vec2{0.0, 0.0}, Vec2{0.5, -0.7}, Vec2{-1.2, 1.1}, Vec2{2.2, 0.4}}) {
-    EXPECT_NEAR(planner.goal_distance(map, q.x, q.y), std::hypot(q.x - 2.0, q.y - 0.3), 1e-12);
-    double nearest = std::numeric_limits<double>::infinity();
-    for (std::size_t j = 0; j < behind.path_size; ++j)
-      nearest = std::min(nearest, std::hypot(q.x - behind.path[j].x, q.y - behind.path[j].y));
-    EXPECT_NEAR(planner.path_distance(map, q.x, q.y), nearest, 1e-12);
-  }
-  OccupancyMap open(mp);
-  scan(open, Scene{});
-  PushGoal far;
-  far.point = {10.0, -3.0};
-  planner.plan(open, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, far);
-  EXPECT_NEAR(planner.goal_distance(open, 0.5, 0.5), std::hypot(9.5, 3.5), 1e-12);
-  EXPECT_EQ(planner.path_distance(open, 0.5, 0.5), 0.0);
-}
-
-// BUG: the bucket queue holds min(56 n + 16, 65536) buckets (2816 on the default 50-cell grid: 28.2 m) although the comment says 65536; with an unknown_cost validate() accepts (up to 20) costs beyond it share the last bucket, are settled out of order, and the fields overstate the shortest way (e.g. 88.5 m for 32.1 m 1.5 m from P).
-TEST(LocalPlanner, DISABLED_WavefrontMatchesAReferenceDijkstraForEveryValidUnknownCost) {
+// The largest costs the defaults meet (a goal behind a wall across the whole default map, its
+// band crossed at blocked_cost 50; unknown_cost at its largest valid value, 20, on random maps):
+// the fields are still the exact shortest ways, not the bound the bucket queue falls back to
+// past its last bucket.
+TEST(LocalPlanner, WavefrontIsExactForTheLargestCosts) {
   const OccupancyMapParams mp;
   const Geometry geometry = forceguide::azimut3_geometry();
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> sym(-1.0, 1.0);
   FieldCheck check;
+  {
+    const LocalPlannerParams lp;
+    LocalPlanner planner(geometry, mp, lp);
+    OccupancyMap map(mp);
+    Scene wall;
+    wall.segments.push_back({{1.0, -5.0}, {1.0, 5.0}});
+    scan(map, wall);
+    const PushGoal behind = point_goal({2.0, 0.3});
+    planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, behind);
+    check_fields(planner, map, lp, behind, check, "wall");
+    const std::vector<double> ref = reference_field(map, lp, behind, false);
+    const int h = map.cells_per_side() / 2;
+    EXPECT_GT(ref[static_cast<std::size_t>(h * map.cells_per_side() + h)], 10.0);  // the band's price
+  }
   for (int k = 0; k < 6; ++k) {
     LocalPlannerParams lp;
     lp.unknown_cost = 20;
@@ -958,7 +946,32 @@ TEST(LocalPlanner, DISABLED_WavefrontMatchesAReferenceDijkstraForEveryValidUnkno
     planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, goal);
     check_fields(planner, map, lp, goal, check, "map " + std::to_string(k));
   }
-  EXPECT_GT(check.compared, 10000);
+  EXPECT_GT(check.compared, 30000);
+  EXPECT_EQ(check.fallback, 0);
+}
+
+// No seed for a wavefront (the goal, or the whole path, off the grid): the distances fall back
+// to straight lines, to the goal and to the nearest path point (0 with no path at all), as
+// documented.
+TEST(LocalPlanner, GoalOffTheGridFallsBackToStraightLines) {
+  const OccupancyMapParams mp;
+  const LocalPlannerParams lp;
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
+  OccupancyMap map(mp);
+  std::mt19937 rng(2);
+  scan(map, random_scene(rng, 6, 2, 0.7, 2.0));
+  PushGoal far;
+  far.point = {10.0, -3.0};
+  for (int i = 0; i < 5; ++i) far.path[far.path_size++] = {6.0 + i, -3.0};
+  planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, far);
+  FieldCheck check;
+  check_fields(planner, map, lp, far, check, "off the grid");
+  EXPECT_EQ(check.fallback, 2);
+  PushGoal no_path;
+  no_path.point = {-9.0, 0.0};
+  planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, no_path);
+  EXPECT_NEAR(planner.goal_distance(map, 0.5, 0.5), std::hypot(9.5, 0.5), 1e-12);
+  EXPECT_EQ(planner.path_distance(map, 0.5, 0.5), 0.0);
 }
 
 // Each invalid parameter is rejected at construction, naming the field (validate()'s names).
@@ -996,6 +1009,8 @@ TEST(LocalPlanner, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](LocalPlannerParams& p) { p.traversable = -0.1; }), "LocalPlannerParams.traversable");
   expect_invalid(with([](LocalPlannerParams& p) { p.unknown_cost = 0; }), "LocalPlannerParams.unknown_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.unknown_cost = 21; }), "LocalPlannerParams.unknown_cost");
+  expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 2; }), "LocalPlannerParams.blocked_cost");  // < unknown_cost
+  expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 201; }), "LocalPlannerParams.blocked_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_d_goal = -1.0; }), "LocalPlannerParams.c_d_goal");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_d_path = -1.0; }), "LocalPlannerParams.c_d_path");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_speed = -1.0; }), "LocalPlannerParams.c_speed");

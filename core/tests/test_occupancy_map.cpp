@@ -352,7 +352,7 @@ TEST(OccupancyMap, MemoryKeepsObstacleAtItsWorldPositionThenForgets) {
       for (const Vec2& q : seen_from_now) best = std::min(best, std::hypot(c.x - q.x, c.y - q.y));
       EXPECT_LT(best, reach) << "occupied cell (" << c.x << ", " << c.y << ") is no remembered return";
     }
-  EXPECT_GT(count_state(map, CellState::kOccupied), 2u);
+  EXPECT_GE(count_state(map, CellState::kOccupied), 2u);  // one return kept per world cell
   ASSERT_TRUE(map.update(view_of(nothing, g), map.params().memory_time + 0.5).accepted);
   EXPECT_EQ(count_state(map, CellState::kOccupied), 0u);
 }

@@ -150,6 +150,7 @@ class OccupancyMap {
   int memory_n_ = 0;
   std::vector<double> memory_seen_;
   std::vector<std::int32_t> memory_cx_, memory_cy_;  // world cell of each memory slot
+  std::vector<Vec2> memory_point_;                   // and the return in it (odometry frame)
   std::vector<std::size_t> memory_list_;             // slots holding an obstacle
   std::vector<std::uint8_t> memory_listed_;
   // World memory of free cells: last time each was seen free (same slots as the obstacles').
