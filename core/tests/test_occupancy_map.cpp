@@ -628,6 +628,6 @@ TEST(OccupancyMap, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](OccupancyMapParams& p) { p.resolution = 0.0; }), "resolution");
   expect_invalid(with([](OccupancyMapParams& p) { p.median_window = 4; }), "median_window");
   expect_invalid(with([](OccupancyMapParams& p) { p.min_range = 6.0; }), "min_range");
-  expect_invalid(with([](OccupancyMapParams& p) { p.clearance_cap = 3.0; }), "clearance_cap");
+  expect_invalid(with([](OccupancyMapParams& p) { p.clearance_cap = 0.6 * p.size; }), "clearance_cap");
   expect_invalid(with([](OccupancyMapParams& p) { p.max_beams = 0; }), "max_beams");
 }

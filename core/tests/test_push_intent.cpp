@@ -166,6 +166,7 @@ TEST(PushIntent, PathOnTheArcForAGridOfEfforts) {
   for (double fx : {-0.6, -0.23, -0.05, 0.011, 0.07, 0.19, 0.5, 3.0}) {
     for (double tz : {-1.0, -0.31, -0.1, -1e-4, 0.0, 1e-9, 0.02, 0.2, 0.5, 2.0}) check_goal(p, {fx, 0.0, tz});
   }
+  p.rho_max = 2.5;  // ceil(3.927 / 0.037) = 107 points
   p.path_spacing = 0.037;
   for (double fx : {-0.4, 0.13, 0.45}) {
     for (double tz : {-0.4, 0.05, 0.3}) check_goal(p, {fx, 0.0, tz});
@@ -242,6 +243,7 @@ TEST(PushIntent, InvalidParamsThrowNamingTheField) {
   auto with = [](auto change) {
     return [change] {
       PushIntentParams p;
+      p.rho_max = 2.5;  // the point counts below are for a 2.5 m reach
       change(p);
       PushIntent intent(p);
     };
@@ -255,6 +257,7 @@ TEST(PushIntent, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](PushIntentParams& p) { p.path_spacing = 0.0; }), "path_spacing");
   expect_invalid(with([](PushIntentParams& p) { p.path_spacing = 0.01; }), "path_spacing");  // 393 points
   PushIntentParams fits;
+  fits.rho_max = 2.5;
   fits.path_spacing = 0.031;  // ceil(3.927 / 0.031) = 127 points
   EXPECT_NO_THROW(PushIntent{fits});
 }

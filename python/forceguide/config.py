@@ -347,8 +347,8 @@ SCHEMA: tuple[Param, ...] = (
     _p("push_intent", "t_deadband", 0.4, "N m", "chosen",
        "torque below this is no intent to turn (= mode_selector.c_tt): estimate noise must not "
        "swing the goal by C_gamma_g = 3 rad per N m", check=non_negative),
-    _p("push_intent", "rho_max", 2.5, "m", "chosen",
-       "limit of |rho_g|: the goal stays inside the local map", check=positive),
+    _p("push_intent", "rho_max", 3.4, "m", "chosen",
+       "limit of |rho_g|: the goal stays inside the 7 m local map", check=positive),
     _p("push_intent", "gamma_max_deg", 90.0, "deg", "chosen",
        "limit of |gamma_g|: at 90 deg the arc to the goal is a half circle",
        check=half_open(0.0, 90.0), core="gamma_max", to_core=_RAD),
@@ -441,9 +441,9 @@ SCHEMA: tuple[Param, ...] = (
     # occupancy_map (section 4.5.5, fig. 4.10)
     _p("occupancy_map", "resolution", 0.1, "m", "thesis 4.6.2", "cell size of the local map",
        check=positive),
-    _p("occupancy_map", "size", 5.0, "m", "chosen",
-       "side of the robot-centred grid: the planner's reach (about 1 m), the footprint and the "
-       "clearance cap fit with margin; nearby memory",
+    _p("occupancy_map", "size", 7.0, "m", "chosen",
+       "side of the robot-centred grid: 3.5 m ahead, so that the way around a first obstacle is "
+       "chosen seeing the next (at 5 m, 7 of 90 corridor runs with a way stopped)",
        check=positive),
     _p("occupancy_map", "median_window", 5, "beams", "chosen",
        "median filter over neighbouring beams (odd): removes single-beam outliers",

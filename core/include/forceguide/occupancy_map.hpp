@@ -29,8 +29,9 @@ enum class CellState : std::uint8_t { kUnknown = 0, kFree = 1, kOccupied = 2 };
 
 struct OccupancyMapParams {
   double resolution = 0.1;      ///< cell size [m] (thesis: 10 cm).
-  double size = 5.0;            ///< side of the square grid centred on P [m] (not given): the
-                                ///< planner reach (~1 m) + footprint + clearance cap, with margin.
+  double size = 7.0;            ///< side of the square grid centred on P [m] (not given): 3.5 m
+                                ///< ahead, so that the lane around the first obstacle is chosen
+                                ///< seeing the second (5 m stopped 7 of 90 corridor runs).
   int median_window = 5;        ///< beams in the median filter, odd (not given).
   double max_range = 5.6;       ///< laser range: a return at or beyond it, or +inf, is "no obstacle" [m].
   double min_range = 0.02;      ///< returns below this are invalid [m].

@@ -31,7 +31,7 @@ struct PushIntentParams {
   /// torque the FSM does not perceive): eq. 4.21 is applied to the torque beyond it, so that
   /// the estimate's noise cannot swing the goal by C_gamma_g = 3 rad per N m.
   double t_deadband = 0.4;
-  double rho_max = 2.5;       ///< |rho_g| limit [m]: the goal stays inside the local map (not given).
+  double rho_max = 3.4;       ///< |rho_g| limit [m]: the goal stays inside the 7 m local map (not given).
   double gamma_max = 1.5707963267948966;  ///< |gamma_g| limit [rad].
   double path_spacing = 0.1;  ///< distance between path points [m] (not given).
   /// Anchor the intent in the odometry frame (false: the thesis's robot-frame goal and arc).
