@@ -345,10 +345,12 @@ def sim_path(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
 @click.option("--no-figures", is_flag=True, help="With --random: no figure per corridor.")
 @click.option("--no-shared-control", "no_shared_control", is_flag=True,
               help="Ablation: no obstacle avoidance.")
+@click.option("--sensor-noise", is_flag=True,
+              help="Encoder noises on every steering angle and wheel speed (1 mrad, 0.05 rad/s).")
 @user_errors
 def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, all_layouts, seeds,
                  random_n, thesis_figures, ways, person, person_params, time_limit, workers,
-                 no_figures, no_shared_control) -> None:
+                 no_figures, no_shared_control, sensor_noise) -> None:
     """The blindfolded obstacle course (thesis section 4.6.2, fig. 4.17)."""
     from forceguide.experiments import corridor, runs
 
@@ -363,6 +365,9 @@ def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, al
         options["pusher"] = _person_params(person_params)
     if time_limit is not None:
         options["time_limit"] = time_limit
+    if sensor_noise:
+        from forceguide.sim import SimParams
+        options["sim"] = SimParams().with_sensor_noise()
     if ways:
         if layout is not None or video or bag_dir or options:
             raise InputError("--ways runs no simulation: it takes only --config and --json")

@@ -229,6 +229,14 @@ class SimParams:
     # --- laser
     laser: LaserParams = field(default_factory=LaserParams)
 
+    #: The encoder noises the controller must ride out (issue 11: no motion without a push up
+    #: to these): ``--sensor-noise`` on the scenarios that take it.
+    SENSOR_NOISE = (("angle_noise_std", 1e-3), ("speed_noise_std", 0.05))
+
+    def with_sensor_noise(self) -> "SimParams":
+        """These parameters with the encoder noises of :attr:`SENSOR_NOISE`."""
+        return replace(self, **dict(self.SENSOR_NOISE))
+
     def validate(self) -> None:
         _require(self.timestep > 0.0 and self.timestep <= 5e-3, "SimParams.timestep",
                  "in (0, 5 ms]", self.timestep)
