@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from forceguide.experiments import corridor  # noqa: E402
+from forceguide.sim.people import WalkingPusherParams
 from forceguide.experiments.corridor import (LAYOUTS, N_LAYOUTS, CorridorLayout,  # noqa: E402
                                              layout_for_seed, layout_positions)
 
@@ -107,7 +108,11 @@ def test_straight_push_down_a_free_centre_lane_reaches_the_end(reached):
     # side-lane obstacles at |y| = 0.8 (inner faces at 0.6), wheels out to 0.287: ~0.3 m clear
     assert 0.2 < s["min_clearance"] < 0.32
     assert s["min_clearance_walls"] > 0.9
-    assert 8.0 < s["time"] < 12.0                     # 4.3 m at the 0.5 m/s speed limit
+    # 4.3 m from the start to the far end: no faster than the 0.5 m/s limit, no slower than the
+    # walking person's pace less its spread, plus their start and Mode 3 -> Mode 1 (~2 s)
+    walker = WalkingPusherParams()
+    distance = s["corridor"]["end_x"] - corridor.START_POSE[0]
+    assert distance / 0.5 < s["time"] < distance / (walker.speed * (1 - walker.variability)) + walker.start + 2.0
     assert s["mode1_time"] is not None and s["mode1_time"] < 2.0  # Mode 3 -> Mode 1 on the push
 
 

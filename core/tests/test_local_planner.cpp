@@ -665,7 +665,9 @@ TEST(LocalPlanner, WallAheadSlowsThenStopsBeforeContact) {
         break;
       }
     }
-    if (ttc > 0.0) EXPECT_TRUE(intermediate);  // without it, a braking stop from near full speed
+    if (ttc > 0.0) {
+      EXPECT_TRUE(intermediate);  // without it, a braking stop from near full speed
+    }
     ASSERT_TRUE(stopped);
     EXPECT_GT(drive.least_gap, 0.0);
     const double bound = lp.step + mp.resolution + lp.safety_margin + (std::sqrt(2.0) - 0.5) * mp.resolution +
@@ -715,7 +717,7 @@ TEST(LocalPlanner, FreeSpacePassesThePush) {
   }
 }
 
-// BUG: with the goal nearer than `reach` (a gentle push: rho_g = C_rho_g F < 2 m for F < 0.4 N) d_goal is scored at the end of the fixed 2 m shape, so in free space a swerve that curls back onto the goal beats the straight shape (which overshoots it): a straight push gets wz = +-0.4 rad/s (k1 = +-1/m), and a push turning at 0.4/m is answered turning the other way (k1 = -0.6/m).
+// BUG: with the goal nearer than `reach` (a gentle push: rho_g = C_rho_g F < 2 m for F < 0.4 N) d_goal is scored at the end of the fixed 2 m shape, so in free space a swerve that curls back onto the goal beats the shape that follows the push and overshoots it: a straight push is answered with k1 = +-1/m (wz = +-0.4 rad/s at 0.4 m/s), a push turning at 0.4/m with k1 = -0.6/m (the other way), one turning at 1/m with k1 = 0.
 TEST(LocalPlanner, DISABLED_FreeSpacePassesAGentlePush) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
@@ -787,7 +789,7 @@ TEST(LocalPlanner, ObstacleOnTheCentreLineIsPassedOnTheFreeSide) {
   }
 }
 
-// BUG: passing the post the planner rides its own margin (the chosen shape's least slack ~0 with the far side open), so the next scan's quantisation (the post's edge cell shifts by up to a cell between scans) leaves no admissible shape for a tick: a stop command at 0.5 m/s (found = false at x = 0.71, y = +-0.18, yaw +-0.58, where the real body still has 0.18 m of clearance 0.1 m ahead).
+// BUG: passing the post the planner rides its own margin (the chosen shape keeps ~0 slack although the far side is open), so the next scan's quantisation (the post's edge cells shift by up to a cell between scans) leaves no admissible shape for a tick: a stop command at 0.5 m/s (found = false at x 0.69, y +-0.17, yaw +-0.56, k +-0.8, where the real body is 0.24 m from the post and still >= 0.17 m from it one step ahead on every curvature).
 TEST(LocalPlanner, DISABLED_ObstacleOnTheCentreLineIsPassedWithoutAStopCommand) {
   const LocalPlannerParams lp;
   for (double side : {1.0, -1.0}) {

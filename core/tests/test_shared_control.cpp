@@ -332,8 +332,8 @@ TEST(SharedControl, BackwardAndRotationHeldToUnseenSpeeds) {
   EXPECT_EQ(slow.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
 }
 
-// BUG: at the first scan by the 270-degree laser the map takes only the disc of initial_free_radius = 0.45 m as seen free behind the robot; its real body then stands 0.038 m from unknown (blocking) cells at the rear diagonals, inside the 0.05 m safety_margin, so collides() holds at P itself: time_free = 0 and every rotation in place or retreat is blocked although the body turning in place never leaves that disc.
-TEST(SharedControl, DISABLED_RotationAndRetreatPassAfterTheFirstScanInTheOpen) {
+// BUG: at the first scan by the 270-degree laser only the disc of initial_free_radius = 0.45 m counts as seen free behind the robot; its real body stands 0.038 m (0.014 m at the worst heading while turning) from the unknown, blocking cells beyond, inside the 0.05 m safety_margin, so collides() holds at P itself: time_free = 0 for every twist, and SharedControl blocks every rotation in place, lateral move and retreat (only the forward planner relaxes its margin) although turning in place the body never leaves that disc.
+TEST(SharedControl, DISABLED_RotationInPlacePassesAfterTheFirstScanInTheOpen) {
   const SharedControlParams p = enabled();
   const LocalPlannerParams lp;
   OccupancyMap map(OccupancyMapParams{});

@@ -210,8 +210,12 @@ class ForceGuidanceGraph:
         frame.steer_torque, frame.steer_angle, frame.wheel_speed = torque, angle, speed
         cmd = self.controller.step(frame, dt)
         self.ticks += 1
-        problem = self._problem(cmd, now)
-        if problem is None:
+        graph_problem = self._graph_problem(now)
+        problem = graph_problem or self._fault_problem(cmd)
+        # A fault is the core's to act on: its safe stop is a zero command already, and a frame
+        # it merely rejects coasts on the last command (as a replay of the bag does). Only what
+        # the core cannot see -- the laser's absence -- zeroes the output here.
+        if graph_problem is None:
             fill_twist(self.msg_cmd, cmd.twist)
             self.pub_cmd.publish(self.msg_cmd)
             fill_wheel_commands(self.msg_wheels, cmd.wheels)
@@ -227,10 +231,12 @@ class ForceGuidanceGraph:
         self._telemetry(cmd, stamp)
         self._set_level(problem, cmd)
 
-    def _problem(self, cmd, now: float) -> str | None:
-        """Why /cmd_vel must be zero now, or None."""
-        if cmd.faults:
-            return "bad joint_states: " + self._summary(cmd)[1]
+    def _fault_problem(self, cmd) -> str | None:
+        """The core's fault flags, as a diagnostic (the command is the core's), or None."""
+        return "bad joint_states: " + self._summary(cmd)[1] if cmd.faults else None
+
+    def _graph_problem(self, now: float) -> str | None:
+        """Why /cmd_vel must be zero now whatever the core says, or None."""
         if self.shared_enabled:
             if self.last_scan_wall is None:
                 return "no /scan yet (shared control needs the laser)"
