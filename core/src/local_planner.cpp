@@ -12,6 +12,7 @@ namespace {
 constexpr float kUnreached = 1e3f;  // [m] a wavefront value where no free way leads
 constexpr double kSeedRadius = 0.5;  // [m] cells this close to the goal seed its wavefront (by distance)
 constexpr std::int32_t kNoCost = std::numeric_limits<std::int32_t>::max();
+constexpr double kMarginJitter = 0.02;  // [m] what a new scan's cell rounding may take from a clearance
 constexpr std::size_t kMaxBucket = 1u << 16;
 
 // Pose advanced by ds along a path of curvature k: the exact arc, by its series (|k ds| <= 0.25
@@ -167,10 +168,23 @@ double LocalPlanner::free_distance(const OccupancyMap& map, double curvature, do
   return limit;
 }
 
+double LocalPlanner::margin_now(const OccupancyMap& map) const {
+  // Already closer than the margin to something (it appeared, or the map's cells shifted): the
+  // margin is what is left now, less the cell rounding one scan to the next can bring
+  // (kMarginJitter), so that the platform may move along or away, not stop beside a free way.
+  // Never below 0: the map's clearance is a lower bound, so the real body still touches nothing.
+  double spare = std::numeric_limits<double>::infinity();  // exact, circle by circle
+  for (std::size_t k = 0; k < footprint_.count; ++k)
+    spare = std::min(spare, map.clearance(footprint_.centre[k].x, footprint_.centre[k].y) - footprint_.radius[k]);
+  if (!(spare >= 0.0)) return params_.safety_margin;  // touching already, by the map: nothing moves
+  return spare >= params_.safety_margin ? params_.safety_margin : std::max(0.0, spare - kMarginJitter);
+}
+
 double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) const {
   // Exact poses of a constant twist every sim_dt (any twist, also sideways or in place).
   const LocalPlannerParams& p = params_;
   if (!(std::isfinite(twist.vx) && std::isfinite(twist.vy) && std::isfinite(twist.wz))) return 0.0;
+  const double margin = margin_now(map);
   const int steps = static_cast<int>(std::ceil(p.horizon / p.sim_dt - 1e-9));
   for (int k = 1; k <= steps; ++k) {
     const double t = std::min(k * p.sim_dt, p.horizon), yaw = twist.wz * t;
@@ -180,7 +194,8 @@ double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) cons
       x = (twist.vx * s - twist.vy * c1) / twist.wz;
       y = (twist.vx * c1 + twist.vy * s) / twist.wz;
     }
-    if (collides(map, x, y, yaw)) return (k - 1) * p.sim_dt;
+    double slack = 0.0;
+    if (!clear_with_margin(map, x, y, std::cos(yaw), std::sin(yaw), 0.0, margin, slack)) return (k - 1) * p.sim_dt;
   }
   return p.horizon;
 }
@@ -358,15 +373,15 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
   // Already closer than the margin to something (it appeared, or the map shifted by a cell):
   // the margin is what is left now, so that the platform may move along or away but never
   // closer -- rather than every shape failing at its first step, a stop beside a free way.
-  double spare_now = 0.0;
-  const double margin = clear_with_margin(map, 0.0, 0.0, 1.0, 0.0, p.safety_margin, 0.0, spare_now)
-                            ? std::min(p.safety_margin, spare_now)
-                            : p.safety_margin;
+  const double margin = margin_now(map);
   const double k_max = 1.0 / p.min_turn_radius;
   const double k_now = (v_now > 1e-3 && std::isfinite(current.wz)) ? clamp_curvature(current.wz / v_now, k_max) : 0.0;
   // How fast the curvature can change per metre: MotionControl slews the ICR in time.
   const double ramp = p.curvature_rate / std::max(v_now, 0.2) * p.step;
   const int steps = static_cast<int>(std::ceil(p.reach / p.step - 1e-9));
+  // A goal nearer than the reach is scored where a shape has come as far as the goal: at the
+  // shape's end a swerve that curls back onto the goal would beat the one that follows the push.
+  const double goal_along = std::max(p.step, std::hypot(goal.point.x, goal.point.y));
   const int switch_step = static_cast<int>(std::ceil(p.switch_distance / p.step - 1e-9));
   const int n1 = p.curvature_samples, n2 = p.return_samples;
   // A shape's first arc (to switch_distance) is shared by its n2 returns: rolled out once.
@@ -388,7 +403,7 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
         break;
       }
       r.least = std::min(r.least, slack);
-      r.end = {r.walk.x, r.walk.y};
+      if (r.walk.travelled <= goal_along + 1e-9) r.end = {r.walk.x, r.walk.y};
       r.path_sum += path_distance(map, r.walk.x, r.walk.y);
       r.poses = step;
     }

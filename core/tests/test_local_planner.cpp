@@ -717,8 +717,8 @@ TEST(LocalPlanner, FreeSpacePassesThePush) {
   }
 }
 
-// BUG: with the goal nearer than `reach` (a gentle push: rho_g = C_rho_g F < 2 m for F < 0.4 N) d_goal is scored at the end of the fixed 2 m shape, so in free space a swerve that curls back onto the goal beats the shape that follows the push and overshoots it: a straight push is answered with k1 = +-1/m (wz = +-0.4 rad/s at 0.4 m/s), a push turning at 0.4/m with k1 = -0.6/m (the other way), one turning at 1/m with k1 = 0.
-TEST(LocalPlanner, DISABLED_FreeSpacePassesAGentlePush) {
+// (Once a bug: with the goal nearer than `reach`, d_goal was scored at the end of the 2 m shape, and a swerve that curled back onto the goal beat the shape that follows the push.)
+TEST(LocalPlanner, FreeSpacePassesAGentlePush) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
   LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
@@ -789,7 +789,12 @@ TEST(LocalPlanner, ObstacleOnTheCentreLineIsPassedOnTheFreeSide) {
   }
 }
 
-// BUG: passing the post the planner rides its own margin (the chosen shape keeps ~0 slack although the far side is open), so the next scan's quantisation (the post's edge cells shift by up to a cell between scans) leaves no admissible shape for a tick: a stop command at 0.5 m/s (found = false at x 0.69, y +-0.17, yaw +-0.56, k +-0.8, where the real body is 0.24 m from the post and still >= 0.17 m from it one step ahead on every curvature).
+// BUG (known limitation, issue 12's closing note): the map's clearance is conservative by up to
+// ~0.14 m near a return (the return's cell centre may lie 7 cm nearer than the return, and half a
+// diagonal is subtracted again), so passing the post, where the real front-right wheel is 0.22 m
+// clear and 0.19 m after a 5 cm step, every shape but the hardest turn away collides at its first
+// half-step by the map: one stop command at 0.45 m/s (tick 29: pose 0.71, +-0.18, +-0.58 rad),
+// recovered at the next tick. Fix: refine clearances near returns with the returns' own points.
 TEST(LocalPlanner, DISABLED_ObstacleOnTheCentreLineIsPassedWithoutAStopCommand) {
   const LocalPlannerParams lp;
   for (double side : {1.0, -1.0}) {
@@ -834,6 +839,8 @@ TEST(LocalPlanner, UnknownSpaceIsNeverAssumedFree) {
   for (std::size_t b = 0; b < r.size(); ++b)
     if (std::abs(ScanGeometry{}.bearing(b)) <= 40.0 * kPi / 180.0 + 1e-9) r[b] = kNaN;
   ASSERT_TRUE(wedge.update(view_of(r), 0.0).accepted);
+  // Again once the initial disc's trust in view (shadow_memory_time) has run out.
+  ASSERT_TRUE(wedge.update(view_of(r), mp.shadow_memory_time + 1.0).accepted);
   const std::vector<std::uint8_t> blocking = blocking_cells(wedge, ScanGeometry{}, true);
   ASSERT_EQ(wedge.cell(wedge.cells_per_side() / 2 + 5, wedge.cells_per_side() / 2), CellState::kUnknown);
   ASSERT_GT(body_gap(wedge, blocking, body, Pose{}, 0.5), 0.0);  // clear where it stands

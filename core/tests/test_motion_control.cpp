@@ -319,7 +319,7 @@ TEST(MotionControl, AStepNeedingAFlipIsRefused) {
 // Started from wheels slightly off the rest configuration (within `aligned`: no
 // reconfiguration is due), the first motion must still come from the one ICR: every moving
 // tick's set points concurrent, no contact sliding.
-// BUG: run() leaves the set points as reset() took them (the measured angles) while the ICR does not move, so the platform rotates on non-concurrent wheels.
+// (Once a bug: run() left the set points as reset() took them while the ICR did not move, so the platform rotated on non-concurrent wheels.)
 TEST(MotionControl, MotionFromAnOffStartIsConcurrent) {
   const Geometry g = forceguide::azimut3_geometry();
   const MotionControlParams p;

@@ -605,9 +605,9 @@ TEST(OccupancyMap, ClearanceFollowsTheRobotBetweenScans) {
   }
 }
 
-// BUG (reported, not fixed): far outside the grid (or NaN) clearance() converts an out-of-range
-// double to int (undefined behaviour; seen with -fsanitize=float-cast-overflow, which GCC's
-// -fsanitize=undefined does not include) before its "0 outside the grid" test.
+// Far outside the grid (or NaN) clearance() is 0, and it must test that on the doubles before
+// any conversion to int (an out-of-range conversion is undefined behaviour; once seen with
+// -fsanitize=float-cast-overflow, which GCC's -fsanitize=undefined does not include).
 TEST(OccupancyMap, ClearanceFarOutsideTheGridIsZero) {
   const OccupancyMap map(OccupancyMapParams{});
   EXPECT_EQ(map.clearance(1e12, 0.0), 0.0);

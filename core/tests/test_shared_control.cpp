@@ -252,8 +252,8 @@ TEST(SharedControl, FreeSpaceForwardFollowsThePush) {
   EXPECT_EQ(out.flags, static_cast<std::uint32_t>(forceguide::kSharedPlanner));
 }
 
-// BUG: the planner's free-space answer to a gentle push (goal 1.5 m ahead, nearer than the 2 m reach) turns (see LocalPlanner.DISABLED_FreeSpacePassesAGentlePush): in free space a straight push is answered with wz != 0 and flagged limited.
-TEST(SharedControl, DISABLED_FreeSpaceForwardFollowsAGentlePush) {
+// (Once a bug, see LocalPlanner.FreeSpacePassesAGentlePush: a straight gentle push was answered with wz != 0.)
+TEST(SharedControl, FreeSpaceForwardFollowsAGentlePush) {
   SharedControl sc = make(enabled());
   const OccupancyMap map = free_space();
   const Twist user{0.4, 0.0, 0.0};
@@ -332,8 +332,8 @@ TEST(SharedControl, BackwardAndRotationHeldToUnseenSpeeds) {
   EXPECT_EQ(slow.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
 }
 
-// BUG: at the first scan by the 270-degree laser only the disc of initial_free_radius = 0.45 m counts as seen free behind the robot; its real body stands 0.038 m (0.014 m at the worst heading while turning) from the unknown, blocking cells beyond, inside the 0.05 m safety_margin, so collides() holds at P itself: time_free = 0 for every twist, and SharedControl blocks every rotation in place, lateral move and retreat (only the forward planner relaxes its margin) although turning in place the body never leaves that disc.
-TEST(SharedControl, DISABLED_RotationInPlacePassesAfterTheFirstScanInTheOpen) {
+// (Once a bug: with a 0.45 m initial disc the real body stood inside the margin of the unknown beyond it, and every rotation in place, lateral move and retreat was blocked at the first scan; the disc is 0.6 m.)
+TEST(SharedControl, RotationInPlacePassesAfterTheFirstScanInTheOpen) {
   const SharedControlParams p = enabled();
   const LocalPlannerParams lp;
   OccupancyMap map(OccupancyMapParams{});

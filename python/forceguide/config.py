@@ -462,9 +462,10 @@ SCHEMA: tuple[Param, ...] = (
     _p("occupancy_map", "shadow_memory_time", 3.0, "s", "chosen",
        "... and this long in a shadow the laser has in view but cannot see into (behind the "
        "obstacle being passed, where it looked a moment ago)", check=non_negative),
-    _p("occupancy_map", "initial_free_radius", 0.45, "m", "chosen",
+    _p("occupancy_map", "initial_free_radius", 0.6, "m", "chosen",
        "at the first scan the disc of this radius about P counts as seen free: the robot was "
-       "placed there and turns in place within it (chassis and wheels reach 0.39 m)",
+       "placed there and turns in place within it (chassis and wheels reach 0.39 m, plus the "
+       "planner's margin and a map cell)",
        check=non_negative),
     _p("occupancy_map", "laser_x", 0.27, "m", "chosen",
        "laser origin ahead of P: 2 cm ahead of the 0.25 m chassis front, as the simulator mounts it",

@@ -110,7 +110,8 @@ class LocalPlanner {
   /// Distance along the constant-curvature path from P until the footprint first collides, up
   /// to `reach` [m] (reach is clamped to what the map can hold).
   double free_distance(const OccupancyMap& map, double curvature, double reach) const;
-  /// Time along the arc (v, w) until the footprint first collides, up to the horizon [s].
+  /// Time along the arc (v, w) until the footprint first collides, up to the horizon [s] (with
+  /// the margin that is left where the robot stands, as plan()).
   double time_free(const OccupancyMap& map, const Twist& twist) const;
 
   /// The wavefront distances [m] through free cells to the goal and to the path, sampled at a
@@ -127,6 +128,7 @@ class LocalPlanner {
                 double& slack) const;
   bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,
                          double look, double margin, double& slack) const;
+  double margin_now(const OccupancyMap& map) const;
   void update_fields(const OccupancyMap& map, const PushGoal& goal);
   void wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path, const PushGoal& goal);
   double sample(const OccupancyMap& map, const std::vector<float>& field, double x, double y) const;

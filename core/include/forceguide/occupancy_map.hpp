@@ -45,8 +45,9 @@ struct OccupancyMapParams {
   /// someone may step sooner than out of view.
   double shadow_memory_time = 3.0;
   /// At the first scan the disc of this radius about P counts as seen free [m] (not given): the
-  /// robot was placed there and turns in place within it (chassis and wheels reach 0.39 m).
-  double initial_free_radius = 0.45;
+  /// robot was placed there and turns in place within it (chassis and wheels reach 0.39 m; plus
+  /// the planner's 5 cm margin and the map's cell: 0.6 m).
+  double initial_free_radius = 0.6;
   Vec2 laser_position{0.27, 0.0};  ///< laser origin in the robot frame [m] (2 cm ahead of the chassis).
   double laser_yaw = 0.0;          ///< laser heading in the robot frame [rad].
   double footprint_half_x = 0.32;  ///< robot footprint, chassis plus wheels at any steering angle [m].
