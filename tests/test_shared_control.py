@@ -113,8 +113,16 @@ def test_an_empty_wholly_invalid_or_inconsistent_scan_is_rejected_and_blocks(ran
 FOV2 = math.radians(120.0)
 
 
-def test_backward_motion_is_limited_to_the_unseen_speed():
+def test_backward_motion_is_limited_to_the_unseen_speed_and_to_space_seen_free():
+    """Pulled backward from the start in the open: never faster than the unseen speed, and never
+    beyond what is known free -- behind the laser only the initial disc has been seen, so the
+    platform stops before its body (0.386 m from P) leaves it."""
     params = fg.ControllerParams()
     params.shared_control.enabled = True
     rows = drive([], push=-20.0, seconds=4.0, params=params)
-    assert rows[:, 4].min() == pytest.approx(-params.shared_control.unseen_speed, rel=1e-6)
+    v, x = rows[:, 4], rows[:, 1]
+    assert v.min() >= -params.shared_control.unseen_speed - 1e-9
+    assert v.min() < -0.02                                # it does back up
+    outer = fg.robot_footprint(params.geometry, params.local_planner).outer
+    assert 0.0 < -x[-1] < params.occupancy_map.initial_free_radius - outer
+    assert np.all(np.abs(v[-100:]) < 1e-3)                # and stays stopped

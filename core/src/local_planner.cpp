@@ -73,6 +73,7 @@ void LocalPlannerParams::validate() const {
   if (blocked_cost < unknown_cost || blocked_cost > 200)
     detail::fail("LocalPlannerParams.blocked_cost", "in [unknown_cost, 200]", blocked_cost);
   detail::require_non_negative(comfort, "LocalPlannerParams.comfort");
+  detail::require_non_negative(max_detour, "LocalPlannerParams.max_detour");
   detail::require_non_negative(min_speed, "LocalPlannerParams.min_speed");
 }
 
@@ -318,9 +319,12 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
   wavefront(map, goal_field_, false, goal);
   wavefront(map, path_field_, true, goal);
   fields_valid_ = true;
-  // No free way from P to the goal (a wall across): the distances fall back to straight lines,
-  // and stopping in front is the right answer.
-  goal_reached_ = sample(map, goal_field_, 0.0, 0.0) < 0.5 * kUnreached;
+  // No free way from P to the goal that the push can mean (off the grid, or a detour around a
+  // wall across): the distances fall back to straight lines, and stopping in front is the
+  // right answer.
+  const double through = sample(map, goal_field_, 0.0, 0.0);
+  goal_reached_ = through < 0.5 * kUnreached &&
+                  through - std::hypot(goal.point.x, goal.point.y) <= params_.max_detour;
   path_reached_ = sample(map, path_field_, 0.0, 0.0) < 0.5 * kUnreached;
 }
 

@@ -932,7 +932,8 @@ TEST(LocalPlanner, WavefrontIsExactForTheLargestCosts) {
   std::uniform_real_distribution<double> sym(-1.0, 1.0);
   FieldCheck check;
   {
-    const LocalPlannerParams lp;
+    LocalPlannerParams lp;
+    lp.max_detour = 1e9;  // the field itself is checked, not the detour's fallback
     LocalPlanner planner(geometry, mp, lp);
     OccupancyMap map(mp);
     Scene wall;
@@ -948,6 +949,7 @@ TEST(LocalPlanner, WavefrontIsExactForTheLargestCosts) {
   for (int k = 0; k < 6; ++k) {
     LocalPlannerParams lp;
     lp.unknown_cost = 20;
+    lp.max_detour = 1e9;
     LocalPlanner planner(geometry, mp, lp);
     OccupancyMap map(mp);
     scan(map, random_scene(rng, 8, 2, 0.6, 2.2));
@@ -1020,6 +1022,7 @@ TEST(LocalPlanner, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](LocalPlannerParams& p) { p.unknown_cost = 21; }), "LocalPlannerParams.unknown_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 2; }), "LocalPlannerParams.blocked_cost");  // < unknown_cost
   expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 201; }), "LocalPlannerParams.blocked_cost");
+  expect_invalid(with([](LocalPlannerParams& p) { p.max_detour = -0.1; }), "LocalPlannerParams.max_detour");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_d_goal = -1.0; }), "LocalPlannerParams.c_d_goal");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_d_path = -1.0; }), "LocalPlannerParams.c_d_path");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_speed = -1.0; }), "LocalPlannerParams.c_speed");

@@ -59,6 +59,10 @@ struct LocalPlannerParams {
   /// crossing is never the short way, yet a goal behind an obstacle still has a distance,
   /// set by the way around it (the least obstacle band to cross, where none is free).
   int blocked_cost = 50;
+  /// A free way to the goal longer than the straight line by more than this [m] is not what the
+  /// push means (not given): behind a wall across, its end 3 m aside, the thesis's answer stands
+  /// -- slow down and stop in front -- and the distances fall back to straight lines.
+  double max_detour = 1.5;
   double c_d_goal = 0.8;         ///< table 4.2.
   double c_d_path = 0.6;         ///< table 4.2.
   double c_speed = 0.1;          ///< table 4.2.
