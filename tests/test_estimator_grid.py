@@ -10,10 +10,16 @@ from forceguide.cli import main
 from forceguide.experiments import estimator_grid as eg
 
 
-def test_a_turning_state_reports_what_the_wheels_see(tmp_path):
-    result = eg.run(tmp_path / "grid", states=["mode1 turn R=1"], pushes=["forward", "couple +", "left"])
+@pytest.fixture(scope="module")
+def turning(tmp_path_factory):
+    out = tmp_path_factory.mktemp("grid") / "grid"
+    return out, eg.run(out, states=["mode1 turn R=1"], pushes=["forward", "couple +", "left"])
+
+
+def test_a_turning_state_reports_what_the_wheels_see(turning):
+    out, result = turning
     s = result.summary
-    assert s["cells"] == 3 and (tmp_path / "grid" / "grid.png").stat().st_size > 0
+    assert s["cells"] == 3 and (out / "grid.png").stat().st_size > 0
     cells = {c["push"]: c for c in s["grid"]}
     # Mode 1 never sees a lateral push: fy is reported unknown all the time, in every cell
     assert all(c["seen"]["fy"] == 0.0 for c in cells.values())
@@ -21,8 +27,15 @@ def test_a_turning_state_reports_what_the_wheels_see(tmp_path):
     assert cells["forward"]["gain"]["fx"] == pytest.approx(1.0, abs=0.1)
     assert cells["couple +"]["gain"]["tz"] == pytest.approx(1.0, abs=0.1)
     assert cells["forward"]["seen"]["fx"] >= 0.9
-    # the wrench acted on during a change of ICR (no push) stays small
-    assert s["fake_icr_change"]["force_rms_n"] <= 2.0
+
+
+@pytest.mark.xfail(strict=True, reason="issue 11 target missed by choice: the forward force stays "
+                   "live while the ICR slews (held, the corridor lost 2 of 90 runs and the 5 m path "
+                   "timed out), and during a straight -> R = 0.5 m change it carries 4.3 N rms of "
+                   "the wheels' tracking transients (held: 0.4 N)")
+def test_the_wrench_acted_on_during_a_change_of_icr_stays_small(turning):
+    _, result = turning
+    assert result.summary["fake_icr_change"]["force_rms_n"] <= 2.0
 
 
 def test_the_command_prints_the_table_and_writes_its_summary(tmp_path, monkeypatch):
