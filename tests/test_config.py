@@ -264,6 +264,7 @@ INVALID = [
     ("local_planner", "unknown_cost", "0", "in [1, 20]"),
     ("local_planner", "blocked_cost", "201", "in [1, 200]"),
     ("local_planner", "max_detour", "-1", "must be >= 0"),
+    ("local_planner", "stop_distance", "-0.1", "must be >= 0"),
     ("local_planner", "unknown_cost", "2.5", "expected a whole number"),
     ("local_planner", "c_steer", "-0.2", "must be >= 0"),
     ("local_planner", "c_clearance", "-1", "must be >= 0"),

@@ -74,6 +74,7 @@ void LocalPlannerParams::validate() const {
     detail::fail("LocalPlannerParams.blocked_cost", "in [unknown_cost, 200]", blocked_cost);
   detail::require_non_negative(comfort, "LocalPlannerParams.comfort");
   detail::require_non_negative(max_detour, "LocalPlannerParams.max_detour");
+  detail::require_non_negative(stop_distance, "LocalPlannerParams.stop_distance");
   detail::require_non_negative(min_speed, "LocalPlannerParams.min_speed");
 }
 
@@ -426,7 +427,7 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
       const double free = r.collided ? r.free : p.reach;
       // The fastest speed that keeps the time to collision and the braking distance.
       const double v = std::min({v_cap, free / std::max(p.time_to_collision, 1e-9), std::sqrt(2.0 * p.accel * free)});
-      if (!(v >= p.min_speed)) continue;
+      if (!(v >= p.min_speed) || !(free >= p.stop_distance)) continue;
       ++best.admissible;
       const double d_goal = goal_distance(map, r.end.x, r.end.y);
       const double d_path = r.poses > 0 ? r.path_sum / r.poses : path_distance(map, 0.0, 0.0);

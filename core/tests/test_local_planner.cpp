@@ -1023,6 +1023,7 @@ TEST(LocalPlanner, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 2; }), "LocalPlannerParams.blocked_cost");  // < unknown_cost
   expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 201; }), "LocalPlannerParams.blocked_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.max_detour = -0.1; }), "LocalPlannerParams.max_detour");
+  expect_invalid(with([](LocalPlannerParams& p) { p.stop_distance = -0.1; }), "LocalPlannerParams.stop_distance");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_d_goal = -1.0; }), "LocalPlannerParams.c_d_goal");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_d_path = -1.0; }), "LocalPlannerParams.c_d_path");
   expect_invalid(with([](LocalPlannerParams& p) { p.c_speed = -1.0; }), "LocalPlannerParams.c_speed");

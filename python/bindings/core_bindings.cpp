@@ -450,6 +450,7 @@ void bind_params(nb::module_& m) {
       .def_rw("unknown_cost", &fg::LocalPlannerParams::unknown_cost)
       .def_rw("blocked_cost", &fg::LocalPlannerParams::blocked_cost)
       .def_rw("max_detour", &fg::LocalPlannerParams::max_detour)
+      .def_rw("stop_distance", &fg::LocalPlannerParams::stop_distance)
       .def_rw("c_steer", &fg::LocalPlannerParams::c_steer)
       .def_rw("c_clearance", &fg::LocalPlannerParams::c_clearance)
       .def_rw("comfort", &fg::LocalPlannerParams::comfort)

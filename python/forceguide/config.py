@@ -516,6 +516,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("local_planner", "unknown_cost", 3, "-", "chosen",
        "a wavefront step into an unknown cell costs this many: a seen way beats a shadow",
        kind="integer", check=_check("in [1, 20]", lambda v: 1 <= v <= 20)),
+    _p("local_planner", "stop_distance", 0.15, "m", "chosen",
+       "a shape with less free distance than this is not admissible: facing a wall the platform "
+       "stops rather than creeping the last map cell at d / time_to_collision", check=non_negative),
     _p("local_planner", "max_detour", 1.5, "m", "chosen",
        "a free way to the goal longer than the straight line by more than this is not what the "
        "push means: behind a wall across, the platform slows and stops in front (the thesis's "

@@ -73,6 +73,10 @@ struct LocalPlannerParams {
   double c_clearance = 1.0;
   double comfort = 0.25;         ///< [m] beyond the footprint's own circles
   double min_speed = 0.02;       ///< a shape slower than this is not admissible [m/s].
+  /// ... and so is one with less free distance than this [m] (not given): facing a wall the
+  /// platform stops a map cell and a half before the margin instead of creeping the last cell at
+  /// d / time_to_collision (0.07 m/s).
+  double stop_distance = 0.15;
 
   void validate() const;
 };
