@@ -199,9 +199,11 @@ def _fixed_config(doc, head, source, base_dir) -> dict:
 
 
 def _person_fields(scenario: str) -> set[str]:
-    if scenario == "corridor":
-        from forceguide.sim.people import BlindfoldedParams as P
-    elif scenario == "path":
+    if scenario == "corridor":  # the walker's (the default person) and the old pusher's
+        from forceguide.sim.people import BlindfoldedParams, WalkingPusherParams
+
+        return {f.name for f in fields(WalkingPusherParams)} | {f.name for f in fields(BlindfoldedParams)}
+    if scenario == "path":
         from forceguide.sim.people import PathFollowerParams as P
     else:
         return set()
@@ -320,10 +322,10 @@ def _check_trial(trial: Mapping[str, Any], source: str) -> None:
 def _person(scenario: str, values: Mapping[str, Any]):
     from dataclasses import replace
 
-    if scenario == "corridor":
-        from forceguide.sim.people import BlindfoldedParams
+    if scenario == "corridor":  # corridor.person_params owns which person a set of fields means
+        from .corridor import person_params
 
-        return replace(BlindfoldedParams(), **values)
+        return person_params(None, dict(values))[1]
     if scenario == "path":
         from forceguide.sim.people import PathFollowerParams
 
@@ -363,17 +365,15 @@ def _nrmse(log, column: int, raw: bool = False) -> float:
 
 
 def _corridor(trial) -> dict[str, float]:
-    from dataclasses import asdict
-
     from .corridor import simulate
 
     config, person, scenario = _split(trial)
     result = simulate(config=config_from_mapping(config), seed=trial["seed"],
                       layout=scenario.get("layout"),
                       shared_control=scenario.get("shared_control", True),
-                      pusher=asdict(_person("corridor", person)), time_limit=trial["time_limit"])
+                      pusher=_person("corridor", person), time_limit=trial["time_limit"])
     s = result.summary
-    return {"collided": float(s["outcome"] == "collided"), "completed": float(s["outcome"] == "reached"),
+    return {"collided": float(s["outcome"] == "collided"), "completed": float(s["outcome"] == "reached_end"),
             "time": s["time"], "min_clearance": s["min_clearance_any"],
             "est_fx_nrmse": _nrmse(result.log, 0), "est_tz_nrmse": _nrmse(result.log, 2)}
 
