@@ -116,6 +116,8 @@ def test_thesis_figures_one_command(tmp_path):
         assert (tmp_path / name).read_bytes()[:8] == PNG, name
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert [r["figure"] for r in summary["runs"]] == ["4.17", "4.18", "4.19"]
-    assert [r["layout"] for r in summary["runs"]] == [k for _, k, *_ in corridor.THESIS_FIGURES]
+    # a thesis layout K, or obstacle positions (a "figure" corridor, layout -1)
+    assert [r["layout"] if r["layout"] >= 0 else tuple(r["positions"]) for r in summary["runs"]] == \
+        [k for _, k, *_ in corridor.THESIS_FIGURES]
     assert all(r["person"] == "walker" and "way_exists" in r for r in summary["runs"])
     assert len(result.lines) == 4

@@ -212,6 +212,8 @@ class CorridorLayout:
         if self.source == "random":
             return f"random corridor {self.index} ({len(self.boxes or ())} obstacles, " \
                    f"{self.width:.2f} m wide)"
+        if self.source == "figure":
+            return f"corridor with obstacles at positions {tuple(self.positions)}"
         return f"corridor layout {self.index} {tuple(self.positions)}"
 
     def obstacle_boxes(self):
@@ -772,6 +774,8 @@ def _name(s: dict[str, Any]) -> str:
     if s.get("source") == "random":
         return (f"random corridor {s['layout']} ({len(s['obstacles'])} obstacles, "
                 f"{s['corridor']['width']:.2f} m wide)")
+    if s.get("source") == "figure":
+        return f"corridor with obstacles at positions {tuple(s['positions'])}"
     return f"corridor layout {s['layout']:2d} {tuple(s['positions'])}"
 
 
@@ -920,6 +924,23 @@ def _one(args) -> tuple[dict[str, Any], np.ndarray]:
     return result.summary, trail
 
 
+def _parallel(config, options: dict[str, Any], workers: int):
+    """(workers, the config as the workers get it): serial (1, config) when the runs cannot be
+    shipped to other processes -- a planner object (stateful, reset at each run: a worker would
+    get a copy), a config that is not portable, options that do not pickle."""
+    if workers <= 1:
+        return workers, config
+    import pickle
+
+    job_config = _portable(config)
+    ok = options.get("planner") is None and not (config is not None and job_config is None)
+    try:
+        pickle.dumps(options)
+    except Exception:
+        ok = False
+    return (workers, job_config) if ok else (1, config)
+
+
 def run_all(out_dir: Path, *, config=None, seeds: int = 1, shared_control: bool = True,
             progress: bool = False, workers: int = 1, **options) -> ScenarioResult:
     """All 20 layouts x seeds 0..seeds-1: summary.json (rows + outcome counts), results.csv,
@@ -934,21 +955,7 @@ def run_all(out_dir: Path, *, config=None, seeds: int = 1, shared_control: bool 
     if options.get("bag") is not None:
         raise ValueError("run_all writes no per-run files: it takes no bag option")
     _options(options)
-    job_config = config
-    if workers > 1:
-        import pickle
-
-        # a planner object is stateful (reset at each run) and a worker would get a copy
-        ok = options.get("planner") is None
-        job_config = _portable(config)
-        if config is not None and job_config is None:
-            ok = False
-        try:
-            pickle.dumps(options)
-        except Exception:
-            ok = False
-        if not ok:
-            workers, job_config = 1, config  # run serially
+    workers, job_config = _parallel(config, options, workers)
     out = run_dir(out_dir, f"{NAME}_all")
     jobs = [(job_config, seed, k, shared_control, options) for k in range(N_LAYOUTS)
             for seed in range(seeds)]
@@ -1030,20 +1037,7 @@ def run_random(out_dir: Path, n: int, *, config=None, seed: int = 0, shared_cont
     _options(options)
     draws = random_layouts(n, seed)
     out = run_dir(out_dir, f"{NAME}_random")
-    job_config = config
-    if workers > 1:
-        import pickle
-
-        ok = options.get("planner") is None
-        job_config = _portable(config)
-        if config is not None and job_config is None:
-            ok = False
-        try:
-            pickle.dumps(options)
-        except Exception:
-            ok = False
-        if not ok:
-            workers, job_config = 1, config
+    workers, job_config = _parallel(config, options, workers)
     jobs = [(job_config, sim_seed, layout, shared_control, options) for layout, sim_seed in draws]
     wall0 = time.perf_counter()
     results: list[tuple[dict[str, Any], np.ndarray, Any]] = []
@@ -1175,13 +1169,16 @@ def _one_logged(args):
 #:   platform against the wall": layout 3 (0, 1, 5), the way on the left, the second row's
 #:   obstacle against the left wall; a walker whose sense of direction veers 0.2 rad (11 deg)
 #:   left, toward that wall.
+#: (figure, layout, person, its parameters, caption). The thesis gives neither its layouts nor
+#: its people; a layout here is a thesis layout K or obstacle positions of the 6 (a "figure"
+#: corridor: the way shut at the second row takes four boxes).
 THESIS_FIGURES = (
     ("4.17", 14, "walker", {},
      "as fig. 4.17 (through the corridor, avoiding the obstacles): the default walker"),
-    ("4.18", 10, "walker", {"speed": 0.2, "max_force": 10.0},
-     "as fig. 4.18 (avoiding, but blocked at the end): a slow, weak walker"),
-    ("4.19", 3, "walker", {"aim_offset": 0.2},
-     "as fig. 4.19 (stopped by the wall and an obstacle): a walker veering 0.2 rad left"),
+    ("4.18", (1, 3, 4, 5), "walker", {},
+     "as fig. 4.18 (avoiding the obstacles, but blocked at the end): the second row shut"),
+    ("4.19", (2, 3, 4, 5), "walker", {"aim_offset": 0.2},
+     "as fig. 4.19 (stopped in front of the obstacles): a walker veering 0.2 rad left"),
 )
 
 
@@ -1200,6 +1197,8 @@ def thesis_figures(out_dir: Path, *, config=None, seed: int = 0, shared_control:
     out = run_dir(out_dir, f"{NAME}_thesis")
     runs, summaries, lines = [], [], []
     for fig, layout, person, params, caption in THESIS_FIGURES:
+        if isinstance(layout, tuple):
+            layout = CorridorLayout(-1, layout, source="figure")
         result = simulate(config=config, seed=seed, layout=layout, shared_control=shared_control,
                           progress=progress, person=person, pusher=dict(params), **options)
         s = result.summary
