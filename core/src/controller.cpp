@@ -245,7 +245,7 @@ void Controller::integrate_pose(const Twist& t, double dt) {
   const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
   pose_.x += c * dx - s * dy;
   pose_.y += s * dx + c * dy;
-  pose_.yaw = std::remainder(pose_.yaw + dtheta, 2.0 * 3.14159265358979323846);
+  pose_.yaw = wrap_angle(pose_.yaw + dtheta);
 }
 
 void Controller::actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,

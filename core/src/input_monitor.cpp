@@ -97,7 +97,7 @@ std::uint32_t InputMonitor::jumps(const Frame& frame, const Frame& reference, do
   const InputMonitorParams& p = params_;
   std::uint32_t faults = kInputNone;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double turned = std::abs(std::remainder(frame.steer_angle[i] - reference.steer_angle[i], 2.0 * kPi));
+    const double turned = std::abs(wrap_angle(frame.steer_angle[i] - reference.steer_angle[i]));
     const bool angle = turned > p.steer_rate_max * gap + p.angle_noise;
     const bool speed = std::abs(frame.wheel_speed[i] - reference.wheel_speed[i]) > p.wheel_accel_max * gap + p.speed_noise;
     const bool torque = std::abs(frame.steer_torque[i] - reference.steer_torque[i]) > p.torque_rate_max * gap + p.torque_noise;
@@ -122,7 +122,7 @@ const InputCheck& InputMonitor::check(const Frame& frame, const WheelArray& stee
     if (speed) out_.faults |= kInputSpeedImplausible;
     if (angle) out_.faults |= kInputAngleImplausible;
     if (torque || speed || angle) out_.wheels |= 1u << i;
-    if (model_valid && std::abs(std::remainder(frame.steer_angle[i] - steer_model[i], 2.0 * kPi)) > p.steer_track_max) {
+    if (model_valid && std::abs(wrap_angle(frame.steer_angle[i] - steer_model[i])) > p.steer_track_max) {
       off_track = true;
       out_.wheels |= 1u << i;
     }

@@ -35,7 +35,7 @@ Twist twist_from_icr(const Icr& icr, double length_scale) {
 }
 
 double angle_difference(double a, double b) {
-  return std::remainder(a - b, 2.0 * kPi);
+  return wrap_angle(a - b);
 }
 
 double limit_steer(const WheelGeometry& wheel, double beta, double current, bool& flipped) {
@@ -44,7 +44,7 @@ double limit_steer(const WheelGeometry& wheel, double beta, double current, bool
   double best_distance = std::numeric_limits<double>::infinity();
   // beta + k pi for k = 0, -1, 1, ..., +-4 covers ranges within [-2 pi, 2 pi]; on a tie the
   // smallest |k| wins, so the unflipped wheel is preferred.
-  const double wrapped = std::remainder(beta, 2.0 * kPi);
+  const double wrapped = wrap_angle(beta);
   for (int j = 0; j <= 8; ++j) {
     const int k = (j % 2 == 0) ? j / 2 : -(j + 1) / 2;
     const double candidate = wrapped + k * kPi;

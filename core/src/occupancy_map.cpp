@@ -122,7 +122,7 @@ void OccupancyMap::move(const Twist& twist, double dt) {
   const double c = std::cos(pose_yaw_), s = std::sin(pose_yaw_);
   pose_x_ += c * dx - s * dy;
   pose_y_ += s * dx + c * dy;
-  pose_yaw_ = std::remainder(pose_yaw_ + dtheta, 2.0 * kPi);
+  pose_yaw_ = wrap_angle(pose_yaw_ + dtheta);
   // The grid stays in the robot frame of its scan: compose the motion into the transform that
   // takes a point of the current robot frame there.
   const double cd = std::cos(dtheta), sd = std::sin(dtheta);

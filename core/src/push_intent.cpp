@@ -55,18 +55,18 @@ void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose
   // An unobservable component is unknown: it pushes no goal anywhere (issue 11).
   const Wrench seen{(observable & 1u) ? wrench.fx : 0.0, (observable & 2u) ? wrench.fy : 0.0,
                     (observable & 4u) ? wrench.tz : 0.0};
-  compute(seen, out);  // eqs. 4.20-4.21 (and the thesis's arc, kept for the picture)
+  thesis_goal(seen, out);  // eqs. 4.20-4.21; the thesis's arc only where it is the answer
   const bool pushed = out.rho > p.min_push_rho;
   idle_ = pushed ? 0.0 : idle_ + dt;
   deliberate_ = (std::abs(seen.tz) > p.turn_torque) ? deliberate_ + dt : 0.0;
   const bool turning = deliberate_ >= p.deliberate_time;
   if (!p.world_anchored || !forward || idle_ > p.reanchor_after) {
     active_ = false;
-    out.active = false;
+    thesis_path(out);
     return;
   }
   if (!pushed && !active_) {
-    out.active = false;
+    thesis_path(out);
     return;
   }
   const double c = std::cos(heading_), s = std::sin(heading_);
@@ -84,7 +84,7 @@ void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose
     // A deliberate torque turns the line about the robot's projection on it.
     const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
     origin_ = {origin_.x + along * c, origin_.y + along * s};
-    heading_ = std::remainder(heading_ + out.gamma * dt / p.turn_time_constant, 2.0 * kPi);
+    heading_ = wrap_angle(heading_ + out.gamma * dt / p.turn_time_constant);
   }
   world_goal(pose, reach_, turning ? out.gamma : 0.0, out);
 }
@@ -133,6 +133,11 @@ Vec2 arc_point(double curvature, double s) {
 }
 
 void PushIntent::compute(const Wrench& wrench, PushGoal& out) const {
+  thesis_goal(wrench, out);
+  thesis_path(out);
+}
+
+void PushIntent::thesis_goal(const Wrench& wrench, PushGoal& out) const {
   const PushIntentParams& p = params_;
   out.active = false;
   out.rho = std::clamp(p.c_rho_g * wrench.fx, -p.rho_max, p.rho_max);            // eq. 4.20
@@ -144,6 +149,10 @@ void PushIntent::compute(const Wrench& wrench, PushGoal& out) const {
   out.curvature = out.rho == 0.0 ? 0.0 : 2.0 * std::sin(out.gamma) / out.rho;
   out.arc_length = arc_length_to(out.rho, out.gamma);
   out.path_size = 0;
+}
+
+void PushIntent::thesis_path(PushGoal& out) const {
+  const PushIntentParams& p = params_;
   // A goal closer than a hair of the spacing (round-off of a zero force) has no path.
   if (out.arc_length < 1e-9 * p.path_spacing) return;
   const double step = out.rho < 0.0 ? -p.path_spacing : p.path_spacing;

@@ -77,7 +77,7 @@ double rolling_force_from_torque(const WheelGeometry& wheel, double torque) {
   return torque / (wheel.arm_side * wheel.arm);
 }
 
-double angle_step(double now, double before) { return std::remainder(now - before, 2.0 * kPi); }
+double angle_step(double now, double before) { return wrap_angle(now - before); }
 
 // Eq. 4.4: a dead zone (not a shift) against the harmonic drive's residual torques.
 double dead_zone(double torque, double threshold) {
@@ -226,7 +226,7 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
     // encoder differentiated turns its noise into speed.
     const double before = steer_model_[i];
     const double target = before + angle_step(executing.steer_angle[i], before);
-    steer_model_[i] = std::remainder(lag_step(before, target, tau, dt), 2.0 * kPi);
+    steer_model_[i] = wrap_angle(lag_step(before, target, tau, dt));
     steer_model_rate_[i] = started_ ? angle_step(steer_model_[i], before) / dt : 0.0;
   }
   // The chassis: the executed twist through the lag, corrected toward the odometry at

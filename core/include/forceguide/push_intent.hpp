@@ -89,6 +89,8 @@ class PushIntent {
 
  private:
   void world_goal(const Pose& pose, double rho, double gamma, PushGoal& out) const;
+  void thesis_goal(const Wrench& wrench, PushGoal& out) const;  ///< eqs. 4.20-4.21, no path
+  void thesis_path(PushGoal& out) const;                         ///< the arc through P to it
 
   PushIntentParams params_;
   // State.

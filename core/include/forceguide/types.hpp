@@ -7,10 +7,19 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
 namespace forceguide {
+
+/// An angle wrapped to [-pi, pi] (std::remainder's result), at the cost of a comparison when it
+/// is already there -- the common case, and std::remainder is slow on the control step's path.
+inline double wrap_angle(double a) {
+  constexpr double kTwoPi = 6.283185307179586476925;
+  if (a >= -kTwoPi / 2 && a <= kTwoPi / 2) return a;
+  return std::remainder(a, kTwoPi);
+}
 
 /// Number of steerable wheels on AZIMUT-3. Every array of four follows the documented order:
 /// 0 front-left, 1 rear-left, 2 rear-right, 3 front-right.
