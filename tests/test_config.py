@@ -270,7 +270,6 @@ INVALID = [
     ("local_planner", "c_clearance", "-1", "must be >= 0"),
     ("local_planner", "comfort", "-0.25", "must be >= 0"),
     ("local_planner", "min_speed", "-0.02", "must be >= 0"),
-    ("controller", "hold_fade_time", "-0.5", "must be >= 0"),
     ("shared_control", "enabled", "1", "expected true or false"),
     ("shared_control", "scan_timeout", "0", "must be > 0"),
     ("shared_control", "planner_period", "0", "must be > 0"),

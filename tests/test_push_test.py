@@ -65,14 +65,11 @@ def test_the_other_windows_show_what_the_wheels_can_sense(default_run):
     # reconfigure at rest on a trapezoid, the drive rolling with their steering-coupled spin;
     # old bound: rms error > 5 x Mode 1's), but the statics do not hold then and the Controller
     # does not act on it: from the tick after the switch, the wrench used is the estimate of the
-    # switch, held (fading by exp(-(t - t_switch) / hold_fade_time) if that is set)
+    # switch, held
     turning = (t > s["events"]["mode1_at"]) & (t < w["mode1"]["start"])
     switch = np.argmin(np.abs(t - s["events"]["mode1_at"]))
     assert np.all(status[turning] & fg.STATUS_STEERING)
-    fade = fg.ControllerParams().options.hold_fade_time
-    decay = np.exp(-(t[turning] - t[switch]) / fade) if fade > 0 else np.ones(turning.sum())
-    held = est[switch] * decay[:, None]
-    assert np.allclose(log["wrench_used"][turning], held, rtol=1e-6, atol=1e-9)
+    assert np.all(log["wrench_used"][turning] == est[switch])
     assert w["all"]["fx"]["nrmse"] > w["mode1"]["fx"]["nrmse"]
 
 

@@ -16,7 +16,6 @@ void ControllerOptions::validate() const {
   detail::require_positive(consistency_residual, "ControllerOptions.consistency_residual");
   detail::require_positive(consistency_angle, "ControllerOptions.consistency_angle");
   detail::require_non_negative(hold_time, "ControllerOptions.hold_time");
-  detail::require_non_negative(hold_fade_time, "ControllerOptions.hold_fade_time");
   detail::require_positive(consistency_icr_rate, "ControllerOptions.consistency_icr_rate");
   detail::require_non_negative(settle_time, "ControllerOptions.settle_time");
 }
@@ -216,10 +215,6 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
     // Off the model of its own motion the platform is not doing what it is told: nothing it
     // senses is a push, and nothing from before is to be continued.
     if (inconsistent_time_ > o.hold_time || estimator_.model_mismatch()) consistent_ = {};
-    if (o.hold_fade_time > 0.0) {
-      const double fade = std::exp(-dt / o.hold_fade_time);
-      consistent_.wrench = {consistent_.wrench.fx * fade, consistent_.wrench.fy * fade, consistent_.wrench.tz * fade};
-    }
     // While the ICR slews (the wheels otherwise steady) the transients fight mostly across the
     // axles and about z: the forward force stays the live estimate, the rest is held.
     if (steady && slewing) {

@@ -128,12 +128,7 @@ bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double 
 
 bool LocalPlanner::collides_at(const OccupancyMap& map, double x, double y, double c, double s) const {
   double ignored = 0.0;
-  return !clear_at(map, x, y, c, s, params_.comfort, ignored);
-}
-
-bool LocalPlanner::clear_at(const OccupancyMap& map, double x, double y, double c, double s, double look,
-                            double& slack) const {
-  return clear_with_margin(map, x, y, c, s, look, params_.safety_margin, slack);
+  return !clear_with_margin(map, x, y, c, s, 0.0, params_.safety_margin, ignored);
 }
 
 bool LocalPlanner::clear_with_margin(const OccupancyMap& map, double x, double y, double c, double s,

@@ -352,17 +352,19 @@ void for_cells_in_odometry(int n, double origin, double res, double pose_x, doub
   }
 }
 
+void OccupancyMap::seen_free(std::int32_t cx, std::int32_t cy, double time) {
+  const std::size_t slot = slot_of(cx, cy);
+  free_cx_[slot] = cx;
+  free_cy_[slot] = cy;
+  free_seen_[slot] = time;
+}
+
 void OccupancyMap::remember_free(double time) {
   // Before any memory is projected: what this scan itself saw free.
   for_cells_in_odometry(
       n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_,
       [this](std::size_t k) { return grid_[k] == CellState::kFree; },
-      [&](std::size_t, std::int32_t cx, std::int32_t cy) {
-        const std::size_t slot = slot_of(cx, cy);
-        free_cx_[slot] = cx;
-        free_cy_[slot] = cy;
-        free_seen_[slot] = time;
-      });
+      [&](std::size_t, std::int32_t cx, std::int32_t cy) { seen_free(cx, cy, time); });
 }
 
 void OccupancyMap::project_free(double time) {
@@ -389,12 +391,7 @@ void OccupancyMap::remember_disc_free(double radius, double time) {
         const double y = o + (static_cast<double>(k / static_cast<std::size_t>(n_)) + 0.5) * res;
         return x * x + y * y <= r2;
       },
-      [&](std::size_t, std::int32_t cx, std::int32_t cy) {
-        const std::size_t slot = slot_of(cx, cy);
-        free_cx_[slot] = cx;
-        free_cy_[slot] = cy;
-        free_seen_[slot] = time;
-      });
+      [&](std::size_t, std::int32_t cx, std::int32_t cy) { seen_free(cx, cy, time); });
 }
 
 bool OccupancyMap::in_footprint(double x, double y, double margin) const {

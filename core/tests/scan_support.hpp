@@ -220,17 +220,17 @@ inline double rect_square_distance(const Pose& pose, double hx, double hy, Vec2 
   return best;
 }
 
-/// Distance from the footprint rectangle (half sides hx, hy) at robot-frame `pose` to the
-/// nearest blocking cell, the outside of the grid counting as blocking; `reach` if none is nearer.
-inline double footprint_gap(const OccupancyMap& map, const std::vector<std::uint8_t>& blocking, const Pose& pose,
-                            double hx, double hy, double reach) {
+/// The least of `distance(cell centre)` over the blocking cells (the outside of the grid blocking
+/// too) within `extent` of q, and `reach` if none is nearer.
+template <typename Distance>
+double least_over_blocking_cells(const OccupancyMap& map, const std::vector<std::uint8_t>& blocking, Vec2 q,
+                                 double extent, double reach, Distance distance) {
   const int n = map.cells_per_side();
   const double res = map.params().resolution, o = map.origin();
-  const double extent = std::hypot(hx, hy) + reach + res;
-  const int x0 = static_cast<int>(std::floor((pose.x - extent - o) / res));
-  const int x1 = static_cast<int>(std::floor((pose.x + extent - o) / res));
-  const int y0 = static_cast<int>(std::floor((pose.y - extent - o) / res));
-  const int y1 = static_cast<int>(std::floor((pose.y + extent - o) / res));
+  const int x0 = static_cast<int>(std::floor((q.x - extent - o) / res));
+  const int x1 = static_cast<int>(std::floor((q.x + extent - o) / res));
+  const int y0 = static_cast<int>(std::floor((q.y - extent - o) / res));
+  const int y1 = static_cast<int>(std::floor((q.y + extent - o) / res));
   double best = reach;
   for (int iy = y0; iy <= y1; ++iy) {
     for (int ix = x0; ix <= x1; ++ix) {
@@ -238,10 +238,19 @@ inline double footprint_gap(const OccupancyMap& map, const std::vector<std::uint
       if (!outside &&
           !blocking[static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix)])
         continue;
-      best = std::min(best, rect_square_distance(pose, hx, hy, cell_centre(map, ix, iy), 0.5 * res));
+      best = std::min(best, distance(cell_centre(map, ix, iy)));
     }
   }
   return best;
+}
+
+/// Distance from the footprint rectangle (half sides hx, hy) at robot-frame `pose` to the
+/// nearest blocking cell, the outside of the grid counting as blocking; `reach` if none is nearer.
+inline double footprint_gap(const OccupancyMap& map, const std::vector<std::uint8_t>& blocking, const Pose& pose,
+                            double hx, double hy, double reach) {
+  const double half = 0.5 * map.params().resolution;
+  return least_over_blocking_cells(map, blocking, {pose.x, pose.y}, std::hypot(hx, hy) + reach + 2.0 * half, reach,
+                                   [&](Vec2 c) { return rect_square_distance(pose, hx, hy, c, half); });
 }
 
 /// The robot as the brute force sees it, from the platform geometry rather than from any
@@ -282,23 +291,10 @@ inline double point_square_distance(Vec2 q, Vec2 centre, double h) {
 /// grid blocking too; `reach` if none is nearer.
 inline double disc_gap(const OccupancyMap& map, const std::vector<std::uint8_t>& blocking, Vec2 q, double r,
                        double reach) {
-  const int n = map.cells_per_side();
-  const double res = map.params().resolution, o = map.origin(), extent = r + reach + res;
-  const int x0 = static_cast<int>(std::floor((q.x - extent - o) / res));
-  const int x1 = static_cast<int>(std::floor((q.x + extent - o) / res));
-  const int y0 = static_cast<int>(std::floor((q.y - extent - o) / res));
-  const int y1 = static_cast<int>(std::floor((q.y + extent - o) / res));
-  double best = reach;
-  for (int iy = y0; iy <= y1; ++iy) {
-    for (int ix = x0; ix <= x1; ++ix) {
-      const bool outside = ix < 0 || iy < 0 || ix >= n || iy >= n;
-      if (!outside &&
-          !blocking[static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix)])
-        continue;
-      best = std::min(best, std::max(0.0, point_square_distance(q, cell_centre(map, ix, iy), 0.5 * res) - r));
-    }
-  }
-  return best;
+  const double half = 0.5 * map.params().resolution;
+  return least_over_blocking_cells(map, blocking, q, r + reach + 2.0 * half, reach, [&](Vec2 c) {
+    return std::max(0.0, point_square_distance(q, c, half) - r);
+  });
 }
 
 /// Distance from the real body at `pose` to the nearest blocking cell (0 when they overlap);

@@ -46,16 +46,7 @@ Wrench wrench_of(const Geometry& g, const WheelArray& f, const WheelArray& beta)
   return forceguide::testing::wrench_balanced_by(g, f, beta);
 }
 
-// The rigid-body speed of each contact along its rolling direction, over r (hand kinematics).
-WheelArray wheel_speeds_for(const Geometry& g, const Twist& t, const WheelArray& beta) {
-  WheelArray speed{};
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const forceguide::Vec2 b = forceguide::testing::contact_by_hand(g.wheels[i], beta[i]);
-    const double vx = t.vx - t.wz * b.y, vy = t.vy + t.wz * b.x;
-    speed[i] = (vx * std::cos(beta[i]) + vy * std::sin(beta[i])) / g.wheel_radius;
-  }
-  return speed;
-}
+using forceguide::testing::wheel_speeds_for;
 
 // The quasi-static robot around the controller.
 struct Robot {

@@ -62,6 +62,18 @@ inline Vec2 contact_by_hand(const WheelGeometry& w, double beta) {
   return {w.axis.x - off * std::sin(beta), w.axis.y + off * std::cos(beta)};
 }
 
+/// The rigid-body speed of each contact along its rolling direction, over r: the wheel speeds of
+/// a platform moving with `t` on wheels at `beta` (hand kinematics).
+inline WheelArray wheel_speeds_for(const Geometry& g, const Twist& t, const WheelArray& beta) {
+  WheelArray speed{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const Vec2 b = contact_by_hand(g.wheels[i], beta[i]);
+    const double vx = t.vx - t.wz * b.y, vy = t.vy + t.wz * b.x;
+    speed[i] = (vx * std::cos(beta[i]) + vy * std::sin(beta[i])) / g.wheel_radius;
+  }
+  return speed;
+}
+
 /// Brute-force compliance statics, written independently of the core: the chassis rests on
 /// four contacts, each a spring of stiffness 1 along its rolling direction u_i and `rho`
 /// across it (along the axle n_i). A small chassis displacement d = (dx, dy, dtheta) moves

@@ -83,17 +83,7 @@ WrenchEstimatorParams thesis_params() {
   return p;
 }
 
-// The rigid-body speed of each contact along its rolling direction, over r: the wheel speeds of
-// a platform moving with `t` on wheels at `beta` (hand kinematics).
-WheelArray wheel_speeds_for(const Geometry& g, const Twist& t, const WheelArray& beta) {
-  WheelArray speed{};
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const forceguide::Vec2 b = forceguide::testing::contact_by_hand(g.wheels[i], beta[i]);
-    const double vx = t.vx - t.wz * b.y, vy = t.vy + t.wz * b.x;
-    speed[i] = (vx * std::cos(beta[i]) + vy * std::sin(beta[i])) / g.wheel_radius;
-  }
-  return speed;
-}
+using forceguide::testing::wheel_speeds_for;
 
 // The sensed mass of the estimator's documented model: C_acc = L_arm r m / 4 per wheel.
 double sensed_mass(const Geometry& g, const WrenchEstimatorParams& p) {

@@ -478,7 +478,6 @@ void bind_params(nb::module_& m) {
       .def_rw("consistency_residual", &fg::ControllerOptions::consistency_residual)
       .def_rw("consistency_angle", &fg::ControllerOptions::consistency_angle)
       .def_rw("hold_time", &fg::ControllerOptions::hold_time)
-      .def_rw("hold_fade_time", &fg::ControllerOptions::hold_fade_time)
       .def_rw("consistency_icr_rate", &fg::ControllerOptions::consistency_icr_rate)
       .def_rw("settle_time", &fg::ControllerOptions::settle_time)
       .def("validate", &fg::ControllerOptions::validate);

@@ -585,11 +585,6 @@ SCHEMA: tuple[Param, ...] = (
     _p("controller", "hold_time", 2.5, "s", "chosen",
        "an inconsistent estimate is replaced by the last consistent one this long at most, "
        "then the wrench is unknown", check=non_negative),
-    _p("controller", "hold_fade_time", 0.0, "s", "chosen",
-       "a held estimate fades with this time constant (0: held unchanged). A fade keeps a push "
-       "from outliving a hand let go during a slew, but where the ICR slews most of the time "
-       "(a curved path) it fades the person's own torque: 0.5 s took the 5 m path 1.1 m off",
-       check=non_negative),
     _p("controller", "steer_tolerance_deg", 20.0, "deg", "chosen",
        "motion is held while a wheel is farther than this from its set point",
        check=half_open(0.0, 180.0), core="steer_tolerance", to_core=_RAD),

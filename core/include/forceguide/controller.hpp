@@ -68,13 +68,10 @@ struct ControllerOptions {
   double consistency_icr_rate = 0.05;
   double settle_time = 0.15;  ///< [s]
   /// An inconsistent estimate is replaced by the last consistent one for at most this long;
-  /// then the wrench is unknown (zero, no component observable) [s].
+  /// then the wrench is unknown (zero, no component observable) [s]. Unfaded: where the ICR
+  /// slews most of the time (a curved path, 89 % of ticks) a 0.5 s fade took the person's own
+  /// torque away and the 5 m path 1.1 m off.
   double hold_time = 2.5;
-  /// ... and fades meanwhile with this time constant [s] (0: held unchanged, the default). A
-  /// fade would keep a push from outliving a hand let go during a slew (a held 2 N m kept a
-  /// platform turning 2.5 s), but where the ICR slews most of the time (following a curved
-  /// path: 89 % of ticks) it fades the person's own torque: 0.5 s took the 5 m path 1.1 m off.
-  double hold_fade_time = 0.0;
 
   void validate() const;
 };

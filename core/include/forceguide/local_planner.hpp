@@ -132,8 +132,6 @@ class LocalPlanner {
 
  private:
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
-  bool clear_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw, double look,
-                double& slack) const;
   bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,
                          double look, double margin, double& slack) const;
   double margin_now(const OccupancyMap& map) const;

@@ -124,6 +124,7 @@ class OccupancyMap {
   void project_free(double time);
   void remember_disc_free(double radius, double time);
   std::size_t slot_of(std::int32_t cx, std::int32_t cy) const;
+  void seen_free(std::int32_t cx, std::int32_t cy, double time);  ///< world cell (cx, cy) seen free at time
   void mark_footprint_free();
   void compute_distance_field();
   void reset_scan_frame();
