@@ -11,10 +11,12 @@ from test_controller import ideal_wheels, push_torques
 
 FOV = math.radians(240.0)
 BEAMS = 683
+NO_RETURN = 100.0  # a reading beyond any range used here
 
 
 def cast(pose, segments, laser=(0.25, 0.0), beams=BEAMS, fov=FOV, max_range=5.6):
-    """Ranges of a laser at the robot pose against segments (x0, y0, x1, y1), +inf for no hit."""
+    """Ranges of a laser at the robot pose against segments (x0, y0, x1, y1); no hit reads
+    NO_RETURN (beyond the range: the map's "no obstacle within range"; +inf is a blind beam)."""
     x, y, yaw = pose
     ox, oy = x + laser[0] * math.cos(yaw) - laser[1] * math.sin(yaw), y + laser[0] * math.sin(yaw) + laser[1] * math.cos(yaw)
     angles = yaw - fov / 2 + np.arange(beams) * fov / (beams - 1)
@@ -28,7 +30,7 @@ def cast(pose, segments, laser=(0.25, 0.0), beams=BEAMS, fov=FOV, max_range=5.6)
             u = ((x0 - ox) * dy - (y0 - oy) * dx) / den
         hit = (np.abs(den) > 1e-12) & (t > 0) & (u >= 0) & (u <= 1)
         ranges = np.where(hit & (t < ranges), t, ranges)
-    ranges[ranges >= max_range] = np.inf
+    ranges[ranges >= max_range] = NO_RETURN
     return ranges, -fov / 2, fov / 2, fov / (beams - 1)
 
 

@@ -130,6 +130,8 @@ class FakeRobot:
         self.fx = 0.0
         self.wall: float | None = None
         self.joints_on = self.scan_on = True
+        self.blind = False           # every beam +inf: a covered laser
+        self.stamp_jump_ns = 0       # added to the next /joint_states stamp only (then 0)
         self.heard_wheels = False
         self.joint_names = list(JOINTS)
         self.lock = threading.Lock()
@@ -192,6 +194,8 @@ class FakeRobot:
             ns = stamp0 + k * 1_000_000
             if k % 100 == 1 and self.scan_on:
                 ranges, angle_min, increment = wall_ranges(self.wall)
+                if self.blind:
+                    ranges = np.full_like(ranges, np.inf)
                 scan.header.stamp.sec, scan.header.stamp.nanosec = divmod(ns, 1_000_000_000)
                 scan.header.frame_id = "laser"
                 scan.angle_min, scan.angle_increment = angle_min, increment
@@ -205,7 +209,8 @@ class FakeRobot:
                 self.steer = self.steer + np.clip(self.steer_cmd - self.steer, -2.0e-3, 2.0e-3)
                 steer, speed = self.steer.copy(), self.speed_cmd.copy()
             torque = push_torques(self.geometry, steer, self.fx)
-            js.header.stamp.sec, js.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            jump, self.stamp_jump_ns = self.stamp_jump_ns, 0
+            js.header.stamp.sec, js.header.stamp.nanosec = divmod(ns + jump, 1_000_000_000)
             js.name = self.joint_names
             js.position = steer.tolist() + [0.0] * 4
             js.effort = torque.tolist() + [0.0] * 4

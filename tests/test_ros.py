@@ -153,6 +153,37 @@ def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
     assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
 
 
+def test_a_blind_laser_is_a_named_fault_that_stops_then_recovers(robot):
+    _push_until_moving(robot)
+    robot.blind = True  # every beam +inf: by default no valid beam, the scan is rejected
+    t_off = time.monotonic()
+    took = robot.wait_until(lambda: any(d[0] > t_off and d[1] == ERROR and "laser" in d[2]
+                                        for d in list(robot.diagnostics)), timeout=2.0)
+    assert took is not None and took < 0.1 + 0.2, f"no laser fault (took {took})"
+    assert robot.wait_until(lambda: any(c[0] > t_off and c[1:] == (0.0, 0.0, 0.0)
+                                        for c in list(robot.cmd)), timeout=1.0) is not None
+    time.sleep(0.6)  # the last trusted scan is stale by now
+    cmd = robot.cmd_since(time.monotonic() - 0.05)
+    assert cmd.size and np.all(cmd == 0.0)
+    robot.blind = False
+    t_on = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+
+
+def test_one_joint_state_stamped_far_ahead_does_not_poison_the_next(robot):
+    # one message stamped 1000 s ahead (a driver's clock glitch): a dt fault for that tick, and
+    # the next ones, stamped as before, drive again (it was made the time reference, once)
+    _push_until_moving(robot)
+    robot.stamp_jump_ns = 1000 * 1_000_000_000
+    t_glitch = time.monotonic()
+    assert robot.wait_until(lambda: any(d[0] > t_glitch and d[1] == ERROR for d in list(robot.diagnostics)),
+                            timeout=1.0) is not None, "the glitch is a fault"
+    t_on = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+    time.sleep(0.3)
+    assert robot.diagnostics[-1][1] != ERROR, robot.diagnostics[-3:]  # healthy again, and stays
+
+
 def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):
     robot.fx = PUSH
     robot.joint_names = [n if n != "steer_2" else "steering_2" for n in JOINTS]

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import forceguide as fg  # noqa: E402
-from forceguide.sim import (BoxObstacle, ConstantPush, Laser, Platform, Push,  # noqa: E402
+from forceguide.sim import (BoxObstacle, ConstantPush, Laser, LaserParams, Platform, Push,  # noqa: E402
                             SimLoop, SimParams, expected_c_acc)
 
 ARM = 0.0903
@@ -154,13 +154,18 @@ def test_laser_sees_a_wall_at_its_distance_and_not_the_robot():
     # perpendicular distance from the scanner to the wall's face, within the 1 cm noise
     assert np.all(np.abs(ranges[ahead] - (wall_x - mount)) < 0.04)
     # off-axis beams hit the same plane: r cos(angle) = distance
-    front = np.isfinite(ranges) & (np.abs(laser.angles) < math.radians(60))
+    front = (ranges <= laser.params.range_max) & (np.abs(laser.angles) < math.radians(60))
     np.testing.assert_allclose(ranges[front] * np.cos(laser.angles[front]), wall_x - mount, atol=0.05)
-    # beams that miss everything (backwards of +-90 deg: nothing there) return +inf
-    assert np.all(np.isinf(ranges[np.abs(laser.angles) > math.radians(100)]))
+    # beams that miss everything (backwards of +-90 deg: nothing there) read just beyond the
+    # range (the map's "no return"), or +inf (REP-117) with no_return_inf
+    missed = np.abs(laser.angles) > math.radians(100)
+    above = float(np.nextafter(np.float32(laser.params.range_max), np.float32(np.inf)))
+    assert np.all(ranges[missed] == above) and above > laser.params.range_max
+    rep117 = Laser(p, LaserParams(no_return_inf=True), seed=4).scan()
+    assert np.all(np.isinf(rep117[missed]))
     # with no obstacles at all the scan is empty: the robot's own geoms are never seen
     bare = Platform(sim=SimParams().with_laser(mount_x=0.0))
-    assert np.all(np.isinf(Laser(bare).scan()))
+    assert np.all(Laser(bare).scan() == above)
 
 
 def test_collisions_are_mujoco_contacts_with_obstacles_and_clearance_is_a_distance():

@@ -65,7 +65,7 @@ inline double median_step_ns(const ControllerParams& params, std::size_t ticks, 
 namespace forceguide::bench {
 
 /// A scan of a corridor 2.64 m wide with a box 1.5 m ahead, from a laser at the robot's front
-/// (beams over `fov` centred ahead; +inf where nothing is within max_range).
+/// (beams over `fov` centred ahead; a reading of twice max_range where nothing is within it).
 inline std::vector<double> corridor_scan(std::size_t beams, double fov, double max_range) {
   std::vector<double> ranges(beams);
   for (std::size_t b = 0; b < beams; ++b) {
@@ -77,7 +77,7 @@ inline std::vector<double> corridor_scan(std::size_t beams, double fov, double m
       const double t = 1.5 / c, y = t * s;
       if (std::abs(y - 0.3) < 0.2) r = std::min(r, t);
     }
-    ranges[b] = r < max_range ? r : std::numeric_limits<double>::infinity();
+    ranges[b] = r < max_range ? r : 2.0 * max_range;  // no return: a reading beyond the range
   }
   return ranges;
 }

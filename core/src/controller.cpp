@@ -18,6 +18,8 @@ void ControllerOptions::validate() const {
   detail::require_non_negative(hold_time, "ControllerOptions.hold_time");
   detail::require_positive(consistency_icr_rate, "ControllerOptions.consistency_icr_rate");
   detail::require_non_negative(settle_time, "ControllerOptions.settle_time");
+  detail::require_positive(max_dt, "ControllerOptions.max_dt");
+  if (max_dt > 10.0) detail::fail("ControllerOptions.max_dt", "at most 10 s", max_dt);
 }
 
 void ControllerParams::validate() const {
@@ -72,6 +74,7 @@ void Controller::reset() {
   clock_ = 0.0;
   last_scan_time_ = 0.0;
   has_scan_ = false;
+  laser_suspect_ = false;
   started_ = false;
   was_latched_ = false;
   consistent_ = {};
@@ -88,7 +91,7 @@ std::uint32_t Controller::check(const Frame& frame, double dt) const {
   if (!all_finite(frame.steer_torque)) faults |= kFaultSteerTorque;
   if (!all_finite(frame.steer_angle)) faults |= kFaultSteerAngle;
   if (!all_finite(frame.wheel_speed)) faults |= kFaultWheelSpeed;
-  if (!(std::isfinite(dt) && dt > 0.0)) faults |= kFaultDt;
+  if (!(dt > 0.0 && dt <= params_.options.max_dt)) faults |= kFaultDt;  // NaN and inf included
   return faults;
 }
 
@@ -135,7 +138,8 @@ const Command& Controller::drive(const Frame& frame, Mode mode, const Twist& twi
 
 const ScanStats& Controller::update_scan(const ScanView& scan) {
   const ScanStats& stats = map_.update(scan, clock_);
-  if (stats.accepted) {
+  laser_suspect_ = stats.suspect();
+  if (!laser_suspect_) {  // only a trusted scan keeps shared control going
     last_scan_time_ = clock_;
     has_scan_ = true;
   }
@@ -152,9 +156,10 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external) {
   std::uint32_t non_finite = check(frame, dt);
   if (external != nullptr && !finite(*external)) non_finite |= kFaultWrench;
   if (non_finite != kFaultNone) {
-    monitor_.reject_non_finite(non_finite, dt);
+    monitor_.reject_non_finite(non_finite, (non_finite & kFaultDt) ? 0.0 : dt);  // a gap is no failing time
     if (!(non_finite & kFaultDt)) estimator_.skip(c.wheels, c.twist, dt);
     if (!(non_finite & kFaultDt)) clock_ += dt;
+    else if (dt > params_.options.max_dt) last_scan_time_ = -std::numeric_limits<double>::infinity();
     safe_stop(non_finite | (monitor_.last().latched ? kFaultLatched : 0u));
     return false;
   }
@@ -313,6 +318,7 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
     safe = shared.twist;
     c.shared = shared.flags;
     c.plan = shared.plan;
+    if (laser_suspect_ && params_.shared_control.enabled) c.faults |= kFaultLaser;
   }
   actuate(safe, standstill, held_speed, held_yaw_rate, frame, dt);
   return c;

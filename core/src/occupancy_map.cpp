@@ -25,7 +25,9 @@ double median(double* w, int m) {
   return w[m / 2];
 }
 
-bool is_no_return(double range, double max_range) { return range >= max_range; }  // +inf included
+constexpr double kRangeEdge = 0.5;  // [m] returns within this of max_range may come and go
+
+bool is_no_return(double range, double max_range) { return range >= max_range; }  // clean_ ranges: NaN is not
 }  // namespace
 
 void OccupancyMapParams::validate() const {
@@ -40,6 +42,10 @@ void OccupancyMapParams::validate() const {
   detail::require_non_negative(memory_time, "OccupancyMapParams.memory_time");
   detail::require_non_negative(free_memory_time, "OccupancyMapParams.free_memory_time");
   detail::require_non_negative(shadow_memory_time, "OccupancyMapParams.shadow_memory_time");
+  detail::require_non_negative(suspect_time, "OccupancyMapParams.suspect_time");
+  if (suspect_time > memory_time) detail::fail("OccupancyMapParams.suspect_time", "at most memory_time", suspect_time);
+  if (suspect_cells < 1 || suspect_cells > 1000)
+    detail::fail("OccupancyMapParams.suspect_cells", "in [1, 1000]", suspect_cells);
   detail::require_non_negative(initial_free_radius, "OccupancyMapParams.initial_free_radius");
   if (initial_free_radius > 0.5 * size)
     detail::fail("OccupancyMapParams.initial_free_radius", "at most size / 2", initial_free_radius);
@@ -70,6 +76,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   free_below_.assign(params_.max_beams, -1.0f);
   occupied_below_.assign(params_.max_beams, -1.0f);
   grid_.assign(cells, CellState::kUnknown);
+  returned_.assign(cells, 0);
   distance_.assign(cells, 0.0f);
   // The memories are rolling windows over world cells: a power of two per side (a mask, not a
   // modulo) wider than the grid's diagonal, so that the cells of one grid never share a slot.
@@ -98,6 +105,7 @@ void OccupancyMap::reset() {
   pose_x_ = pose_y_ = pose_yaw_ = 0.0;  // scan_count_ goes on: a planner's fields must not match
   reset_scan_frame();
   std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
+  std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
   std::fill(memory_seen_.begin(), memory_seen_.end(), -std::numeric_limits<double>::infinity());
   std::fill(memory_listed_.begin(), memory_listed_.end(), 0);
   memory_list_.clear();
@@ -208,7 +216,8 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
 
   for (std::size_t b = 0; b < scan.count; ++b) {
     const double r = scan.ranges[b];
-    const bool no_return = r == std::numeric_limits<double>::infinity() || (std::isfinite(r) && r >= params_.max_range);
+    const bool no_return = r == std::numeric_limits<double>::infinity() ? params_.inf_is_no_return
+                                                                         : std::isfinite(r) && r >= params_.max_range;
     const bool hit = std::isfinite(r) && r >= params_.min_range && r < params_.max_range;
     if (hit || no_return) {
       ++stats_.valid;
@@ -250,9 +259,11 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
   }
   if (initial_disc_pending_) remember_disc_free(params_.initial_free_radius, time);
   initial_disc_pending_ = false;
+  std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
   remember(scan, time);
   remember_free(time);
   project_memory(time);
+  stats_.contradicts_memory = stats_.contradicted >= static_cast<std::size_t>(params_.suspect_cells);
   project_free(time);
   mark_footprint_free();
   compute_distance_field();
@@ -274,7 +285,10 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
     if (ix == last_ix && iy == last_iy) continue;  // neighbouring beams often end in one cell
     last_ix = ix;
     last_iy = iy;
-    if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) grid_[index(ix, iy)] = CellState::kOccupied;
+    if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) {
+      grid_[index(ix, iy)] = CellState::kOccupied;
+      returned_[index(ix, iy)] = 1;
+    }
     const double wx = pose_x_ + cp * x - sp * y, wy = pose_y_ + sp * x + cp * y;  // odometry frame
     const auto cx = static_cast<std::int32_t>(std::floor(wx * inv));
     const auto cy = static_cast<std::int32_t>(std::floor(wy * inv));
@@ -306,9 +320,16 @@ void OccupancyMap::project_memory(double time) {
       const double x = cp * wx + sp * wy, y = -sp * wx + cp * wy;
       const int ix = static_cast<int>(std::floor((x - o) / res)), iy = static_cast<int>(std::floor((y - o) / res));
       if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) {
-        CellState& cell = grid_[index(ix, iy)];
-        if (cell == CellState::kFree) keep = false;
-        else cell = CellState::kOccupied;
+        const std::size_t k = index(ix, iy);
+        CellState& cell = grid_[k];
+        if (cell == CellState::kFree && time - memory_seen_[slot] <= params_.suspect_time && seen_by_no_return(k)) {
+          ++stats_.contradicted;  // gone only if a return beyond it says so: kept
+          cell = CellState::kOccupied;
+        } else if (cell == CellState::kFree) {
+          keep = false;
+        } else {
+          cell = CellState::kOccupied;
+        }
       }
     }
     if (keep) {
@@ -320,6 +341,21 @@ void OccupancyMap::project_memory(double time) {
       memory_list_.pop_back();
     }
   }
+}
+
+bool OccupancyMap::seen_by_no_return(std::size_t k) const {
+  // A return flickers near the range limit (noise, grazing incidence) and an edge return's cell
+  // may be classified by the neighbouring beam that passes it: only a cell well inside the
+  // range, with no return of this scan next to it, contradicts what was seen there.
+  const int beam = cell_beam_[k];
+  if (beam < 0 || cell_range_[k] > params_.max_range - kRangeEdge ||
+      !is_no_return(filtered_[static_cast<std::size_t>(beam)], params_.max_range))
+    return false;
+  const int ix = static_cast<int>(k % static_cast<std::size_t>(n_)), iy = static_cast<int>(k / static_cast<std::size_t>(n_));
+  for (int y = std::max(0, iy - 1); y <= std::min(n_ - 1, iy + 1); ++y)
+    for (int x = std::max(0, ix - 1); x <= std::min(n_ - 1, ix + 1); ++x)
+      if (returned_[index(x, y)]) return false;
+  return true;
 }
 
 std::size_t OccupancyMap::slot_of(std::int32_t cx, std::int32_t cy) const {

@@ -25,7 +25,9 @@
 namespace forceguide::testing {
 
 inline constexpr double kScanPi = 3.14159265358979323846;
-inline constexpr double kNoReturn = std::numeric_limits<double>::infinity();
+/// A beam that found nothing within range, as a driver reports it with a reading beyond the
+/// range (+inf counts only with OccupancyMapParams::inf_is_no_return: its own tests).
+inline constexpr double kNoReturn = 100.0;
 
 struct Circle {
   Vec2 centre;
@@ -41,7 +43,7 @@ struct Scene {
   std::vector<Circle> circles;
   std::vector<Segment> segments;
 
-  /// Distance from `from` along bearing `bearing` to the first obstacle (+inf: none).
+  /// Distance from `from` along bearing `bearing` to the first obstacle (kNoReturn: none).
   double cast(Vec2 from, double bearing) const {
     const double ux = std::cos(bearing), uy = std::sin(bearing);
     double best = kNoReturn;
@@ -66,7 +68,7 @@ struct Scene {
 
   /// Distance from a point to the nearest obstacle outline (+inf: empty scene).
   double distance_to_outline(Vec2 p) const {
-    double best = kNoReturn;
+    double best = std::numeric_limits<double>::infinity();
     for (const Circle& c : circles)
       best = std::min(best, std::abs(std::hypot(p.x - c.centre.x, p.y - c.centre.y) - c.radius));
     for (const Segment& s : segments) {
@@ -108,7 +110,7 @@ struct ScanGeometry {
   double angle_max() const { return bearing(count - 1); }
 };
 
-/// The ranges the laser mounted as `p` says measures in `scene` (+inf where it sees nothing).
+/// The ranges the laser mounted as `p` says measures in `scene` (kNoReturn where it sees nothing).
 inline std::vector<double> ranges_of(const Scene& scene, const OccupancyMapParams& p,
                                      const ScanGeometry& g = {}) {
   std::vector<double> r(g.count);

@@ -13,6 +13,7 @@
 // of the virtual mass-damper, v(t) = F/D (1 - exp(-D t / M)), capped at v_max.
 #include <gtest/gtest.h>
 
+#include "scan_support.hpp"
 #include "test_support.hpp"
 
 #include <algorithm>
@@ -802,4 +803,72 @@ TEST(ControllerRobustness, SetPointsAreConcurrentFromAnyStart) {
     EXPECT_GT(std::abs(controller.last().twist.wz), 0.05);  // it does rotate
     EXPECT_EQ(bad_moving, 0) << "offset[1] " << offset[1];
   }
+}
+
+// A laser that goes blind while the platform is pushed forward in the open (shared control on):
+// every scan from then on is +inf, which by default is no valid beam. Each tick after the first
+// blind scan names the laser (kFaultLaser), the rejected scan blanks the map so the planner
+// stops the platform, braking at MotionControl's decel (no faster than it can), and the first
+// good scan clears the fault and lets the push drive again.
+TEST(ControllerRobustness, BlindLaserIsAFaultThatStopsThePlatformAndClears) {
+  ControllerParams p;
+  p.shared_control.enabled = true;
+  Controller controller(p);
+  Robot robot(p, kTangent);
+  const forceguide::testing::ScanGeometry g;
+  const std::vector<double> open(g.count, forceguide::testing::kNoReturn);
+  const std::vector<double> blind(g.count, std::numeric_limits<double>::infinity());
+  const Wrench push{10.0, 0.0, 0.0};
+  auto run = [&](const std::vector<double>& ranges, double seconds, auto&& each) {
+    for (int n = 0; n < static_cast<int>(std::lround(seconds / kDt)); ++n) {
+      if (n % 100 == 0) controller.update_scan(forceguide::testing::view_of(ranges, g));
+      each(robot.tick(controller, push), n * kDt);
+    }
+  };
+  run(open, 4.0, [](const Command& c, double) { ASSERT_EQ(c.faults, 0u); });
+  const double cruising = controller.last().twist.vx;
+  ASSERT_GT(cruising, 0.2);
+  double stopped_after = -1.0;
+  run(blind, 1.5, [&](const Command& c, double t) {
+    EXPECT_NE(c.faults & forceguide::kFaultLaser, 0u) << t;
+    if (stopped_after < 0.0 && c.twist.vx <= 0.0) stopped_after = t;
+  });
+  ASSERT_GE(stopped_after, 0.0);
+  EXPECT_LE(stopped_after, cruising / p.motion_control.decel + 0.1);
+  EXPECT_LE(controller.last().twist.vx, 0.0);
+  run(open, 3.0, [](const Command& c, double t) { ASSERT_EQ(c.faults & forceguide::kFaultLaser, 0u) << t; });
+  EXPECT_GT(controller.last().twist.vx, 0.2);  // the push drives again
+}
+
+// One step with an absurd dt (1e17 s once froze the clock: 1e17 + 1e-3 == 1e17, so a scan never
+// grew stale) is a gap: a kFaultDt stop, the clock keeps its tick resolution, and the last scan
+// is stale from then on, until a new one arrives.
+TEST(ControllerRobustness, AHugeDtIsAGapThatMakesTheLastScanStale) {
+  ControllerParams p;
+  p.shared_control.enabled = true;
+  Controller controller(p);
+  Robot robot(p, kTangent);
+  const forceguide::testing::ScanGeometry g;
+  const std::vector<double> open(g.count, forceguide::testing::kNoReturn);
+  controller.update_scan(forceguide::testing::view_of(open, g));
+  for (int n = 0; n < 100; ++n) robot.tick(controller, {});
+  EXPECT_NEAR(controller.last().scan_age, 0.1, 1e-9);
+  for (double dt : {1e17, p.options.max_dt * 1.01}) {
+    const double clock = controller.clock();
+    const Command& gap = controller.step(robot.sense({}, kDt), dt);
+    EXPECT_NE(gap.faults & forceguide::kFaultDt, 0u) << dt;
+    EXPECT_EQ(controller.clock(), clock) << dt;
+    const Command& next = robot.tick(controller, {});
+    EXPECT_EQ(next.faults, 0u) << dt;
+    EXPECT_EQ(next.scan_age, std::numeric_limits<double>::infinity()) << dt;
+    EXPECT_NE(next.shared & forceguide::kSharedStaleScan, 0u) << dt;
+    EXPECT_NEAR(controller.clock(), clock + kDt, 1e-12) << dt;
+    controller.update_scan(forceguide::testing::view_of(open, g));
+    EXPECT_NEAR(robot.tick(controller, {}).scan_age, kDt, 1e-9) << dt;
+    EXPECT_EQ(controller.last().shared & forceguide::kSharedStaleScan, 0u) << dt;
+    for (int n = 0; n < 10; ++n) robot.tick(controller, {});
+  }
+  const double clock = controller.clock();  // max_dt itself is a (long) tick, not a gap
+  EXPECT_EQ(controller.step(robot.sense({}, kDt), p.options.max_dt).faults & forceguide::kFaultDt, 0u);
+  EXPECT_NEAR(controller.clock(), clock + p.options.max_dt, 1e-12);
 }

@@ -367,14 +367,76 @@ TEST(OccupancyMap, MemorySeenThroughIsForgotten) {
     ASSERT_TRUE(scan(map, post, 0.0).accepted);
     ASSERT_GT(count_state(map, CellState::kOccupied), 0u);
     if (seen_through) {
-      ASSERT_TRUE(scan(map, Scene{}, 0.5).accepted);  // it has gone
-      EXPECT_EQ(count_state(map, CellState::kOccupied), 0u);
+      Scene wall_beyond;  // it has gone: the beams through its place return from a wall behind
+      wall_beyond.segments.push_back({{2.5, -2.5}, {2.5, 2.5}});
+      const std::size_t wall_cells = [&] {
+        OccupancyMap fresh(OccupancyMapParams{});
+        scan(fresh, wall_beyond, 0.0);
+        return count_state(fresh, CellState::kOccupied);
+      }();
+      const ScanStats& s = scan(map, wall_beyond, 0.5);
+      ASSERT_TRUE(s.accepted);
+      EXPECT_EQ(s.contradicted, 0u);
+      EXPECT_FALSE(s.suspect());
+      EXPECT_EQ(count_state(map, CellState::kOccupied), wall_cells);  // the wall alone
     }
     map.move({0.0, 0.0, kPi / 2.0}, 2.0);  // half a turn in place: its place is now behind
     ASSERT_TRUE(scan(map, Scene{}, 2.5).accepted);
-    if (seen_through) EXPECT_EQ(count_state(map, CellState::kOccupied), 0u);
-    else EXPECT_GT(count_state(map, CellState::kOccupied), 0u);
+    // the post's place, half a turn later: (1.0, 0.3) -> (-1.0, -0.3), within its 0.1 m radius
+    int post_cells = 0;
+    for (double dx : {-0.05, 0.0, 0.05})
+      for (double dy : {-0.05, 0.0, 0.05})
+        post_cells += state_at(map, -1.0 + dx, -0.3 + dy) == CellState::kOccupied ? 1 : 0;
+    if (seen_through) EXPECT_EQ(post_cells, 0);
+    else EXPECT_GT(post_cells, 0);
   }
+}
+
+// A laser that goes blind must not erase what it saw a moment ago: a post seen at t = 0, then
+// scans in which every beam finds nothing (a covered laser that reports "no return"). Within
+// suspect_time the post is kept and the scan is suspect (it erases more than suspect_cells);
+// once the post is older than suspect_time, a no-return scan forgets it and is trusted again.
+TEST(OccupancyMap, RecentObstacleErasedByNoReturnBeamsIsKeptAndTheScanSuspect) {
+  OccupancyMap map(OccupancyMapParams{});
+  const OccupancyMapParams& p = map.params();
+  Scene post;
+  post.circles.push_back({{1.5, 0.0}, 0.2});
+  ASSERT_TRUE(scan(map, post, 0.0).accepted);
+  const std::size_t seen = count_state(map, CellState::kOccupied);
+  ASSERT_GE(seen, static_cast<std::size_t>(p.suspect_cells));
+  const ScanStats& blind = scan(map, Scene{}, 0.5 * p.suspect_time);
+  EXPECT_TRUE(blind.accepted);
+  EXPECT_GE(blind.contradicted, static_cast<std::size_t>(p.suspect_cells));
+  EXPECT_TRUE(blind.contradicts_memory);
+  EXPECT_TRUE(blind.suspect());
+  EXPECT_EQ(count_state(map, CellState::kOccupied), blind.contradicted);  // the post's cells, kept
+  EXPECT_EQ(state_at(map, 1.35, 0.0), CellState::kOccupied);              // its near face
+  const ScanStats& later = scan(map, Scene{}, 1.01 * p.suspect_time + 0.01);
+  EXPECT_EQ(later.contradicted, 0u);
+  EXPECT_FALSE(later.suspect());
+  EXPECT_EQ(count_state(map, CellState::kOccupied), 0u);
+}
+
+// +inf is "no return" only when the driver says so (REP-117 lasers): by default a scan of +inf
+// beams is a blind laser -- no valid beam, rejected, every cell but the footprint blocks. With
+// inf_is_no_return the same scan is open space, exactly as a scan of readings beyond the range.
+TEST(OccupancyMap, InfinityIsNoReturnOnlyWhenTheDriverSaysSo) {
+  const ScanGeometry g;
+  const std::vector<double> inf(g.count, std::numeric_limits<double>::infinity());
+  OccupancyMap strict(OccupancyMapParams{});
+  const ScanStats& s = strict.update(view_of(inf, g), 0.0);
+  EXPECT_FALSE(s.accepted);
+  EXPECT_EQ(s.invalid, g.count);
+  EXPECT_EQ(s.valid, 0u);
+  EXPECT_EQ(state_at(strict, 2.0, 0.0), CellState::kUnknown);
+  OccupancyMapParams rep117;
+  rep117.inf_is_no_return = true;
+  OccupancyMap trusting(rep117), beyond(OccupancyMapParams{});
+  EXPECT_TRUE(trusting.update(view_of(inf, g), 0.0).accepted);
+  EXPECT_EQ(trusting.last_stats().valid, g.count);
+  scan(beyond, Scene{}, 0.0, g);
+  EXPECT_EQ(trusting.cells(), beyond.cells());
+  EXPECT_EQ(state_at(trusting, 2.0, 0.0), CellState::kFree);
 }
 
 // Space out of view is free only where a scan saw it free, for free_memory_time: an empty

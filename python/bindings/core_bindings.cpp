@@ -419,6 +419,9 @@ void bind_params(nb::module_& m) {
       .def_rw("memory_time", &fg::OccupancyMapParams::memory_time)
       .def_rw("free_memory_time", &fg::OccupancyMapParams::free_memory_time)
       .def_rw("shadow_memory_time", &fg::OccupancyMapParams::shadow_memory_time)
+      .def_rw("inf_is_no_return", &fg::OccupancyMapParams::inf_is_no_return)
+      .def_rw("suspect_time", &fg::OccupancyMapParams::suspect_time)
+      .def_rw("suspect_cells", &fg::OccupancyMapParams::suspect_cells)
       .def_rw("initial_free_radius", &fg::OccupancyMapParams::initial_free_radius)
       .def_prop_rw("laser_x", [](const fg::OccupancyMapParams& p) { return p.laser_position.x; },
                    [](fg::OccupancyMapParams& p, double v) { p.laser_position.x = v; })
@@ -478,6 +481,7 @@ void bind_params(nb::module_& m) {
       .def_rw("consistency_residual", &fg::ControllerOptions::consistency_residual)
       .def_rw("consistency_angle", &fg::ControllerOptions::consistency_angle)
       .def_rw("hold_time", &fg::ControllerOptions::hold_time)
+      .def_rw("max_dt", &fg::ControllerOptions::max_dt)
       .def_rw("consistency_icr_rate", &fg::ControllerOptions::consistency_icr_rate)
       .def_rw("settle_time", &fg::ControllerOptions::settle_time)
       .def("validate", &fg::ControllerOptions::validate);
@@ -730,6 +734,9 @@ void bind_shared_control(nb::module_& m) {
       .def_ro("invalid", &fg::ScanStats::invalid)
       .def_ro("returns", &fg::ScanStats::returns)
       .def_ro("accepted", &fg::ScanStats::accepted)
+      .def_ro("contradicted", &fg::ScanStats::contradicted)
+      .def_ro("contradicts_memory", &fg::ScanStats::contradicts_memory)
+      .def_prop_ro("suspect", &fg::ScanStats::suspect)
       .def_prop_ro("rejected_because", [](const fg::ScanStats& s) { return std::string(s.rejected_because); });
   nb::class_<fg::OccupancyMap>(m, "OccupancyMap", "Robot-centred local grid from the laser (section 4.5.5).")
       .def(nb::init<const fg::OccupancyMapParams&>(), "params"_a)
@@ -818,6 +825,7 @@ void bind_controller(nb::module_& m) {
   m.attr("FAULT_ODOMETRY") = static_cast<std::uint32_t>(fg::kFaultOdometry);
   m.attr("FAULT_STEER_TRACKING") = static_cast<std::uint32_t>(fg::kFaultSteerTracking);
   m.attr("FAULT_LATCHED") = static_cast<std::uint32_t>(fg::kFaultLatched);
+  m.attr("FAULT_LASER") = static_cast<std::uint32_t>(fg::kFaultLaser);
   m.attr("STATUS_STANDSTILL") = static_cast<std::uint32_t>(fg::kStatusStandstill);
   m.attr("STATUS_ALIGNING") = static_cast<std::uint32_t>(fg::kStatusAligning);
   m.attr("STATUS_SATURATED") = static_cast<std::uint32_t>(fg::kStatusSaturated);

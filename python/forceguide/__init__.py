@@ -11,6 +11,7 @@ from ._core import (  # noqa: F401  (re-exported API)
     AXIS_FY,
     AXIS_TZ,
     FAULT_DT,
+    FAULT_LASER,
     FAULT_LATCHED,
     FAULT_ODOMETRY,
     FAULT_STEER_ANGLE,

@@ -65,7 +65,7 @@ import tempfile
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -129,17 +129,6 @@ class BagError(ValueError):
 # Plain functions, shared with the live ROS nodes.
 
 
-def _flag_names(bits: int, names: Sequence[tuple[int, str]]) -> list[str]:
-    return [name for bit, name in names if bits & bit]
-
-
-@lru_cache(maxsize=1)
-def _core_flags():
-    from forceguide import _core
-
-    return _core
-
-
 def diagnostic_summary(faults: int, status: int, shared: int = 0, scan_age: float = math.inf, *,
                        shared_control: bool = True, scan_timeout: float = 0.5,
                        mode: int | None = None) -> tuple[int, str, list[tuple[str, str]]]:
@@ -158,24 +147,24 @@ def diagnostic_summary(faults: int, status: int, shared: int = 0, scan_age: floa
     missing (forward motion stopped). OK otherwise; the message then says what holds the
     motion, if anything (speed limited by obstacles, wheels aligning, speed limit, standstill).
     """
-    c = _core_flags()
-    fault_names = ((c.FAULT_STEER_TORQUE, "steer_torque"), (c.FAULT_STEER_ANGLE, "steer_angle"),
-                   (c.FAULT_WHEEL_SPEED, "wheel_speed"), (c.FAULT_DT, "dt"), (c.FAULT_WRENCH, "wrench"))
-    status_names = ((c.STATUS_STANDSTILL, "standstill"), (c.STATUS_ALIGNING, "aligning"),
-                    (c.STATUS_SATURATED, "saturated"), (c.STATUS_STEERING, "steering"))
-    shared_names = ((c.SHARED_PLANNER, "planner"), (c.SHARED_LIMITED, "limited"),
-                    (c.SHARED_BLOCKED, "blocked"), (c.SHARED_STALE_SCAN, "stale_scan"))
+    from forceguide import _core as c
+    from forceguide.flags import SHARED_NAMES, STATUS_NAMES, names_of
+
     faults, status, shared = int(faults), int(status), int(shared)
     scan_age = float(scan_age)
-    values = [("faults", ", ".join(_flag_names(faults, fault_names)) or "none"),
-              ("status", ", ".join(_flag_names(status, status_names)) or "none"),
-              ("shared_control", ("on: " + (", ".join(_flag_names(shared, shared_names)) or "user twist"))
+    values = [("faults", ", ".join(names_of(faults)) or "none"),
+              ("status", ", ".join(names_of(status, STATUS_NAMES)) or "none"),
+              ("shared_control", ("on: " + (", ".join(names_of(shared, SHARED_NAMES)) or "user twist"))
                if shared_control else "off"),
               ("scan_age", f"{scan_age:.3f} s" if math.isfinite(scan_age) else "no scan yet")]
     if mode is not None:
         values.insert(0, ("mode", str(int(mode))))
+    if faults == c.FAULT_LASER:
+        return (DIAGNOSTIC_ERROR, "fault (laser): the scan was rejected or erased obstacles seen a "
+                f"moment ago; shared control stops once the last trusted one is {scan_timeout:g} s old",
+                values)
     if faults:
-        bad = ", ".join(_flag_names(faults, fault_names)) or f"0x{faults:x}"
+        bad = ", ".join(names_of(faults)) or f"0x{faults:x}"
         return DIAGNOSTIC_ERROR, f"fault ({bad}): the controller stops the platform", values
     warnings = []
     if shared_control:

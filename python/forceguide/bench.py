@@ -79,7 +79,7 @@ def _corridor_scan(angles: np.ndarray, max_range: float) -> np.ndarray:
         t = np.where(c > 1e-9, 1.5 / c, np.inf)
     box = np.abs(t * s - 0.3) < 0.2
     r = np.where(box & (t < r), t, r)
-    return np.where(r < max_range, r, np.inf)
+    return np.where(r < max_range, r, 2.0 * max_range)  # no return: a reading beyond the range
 
 
 def ros_figures() -> dict:

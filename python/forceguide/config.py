@@ -449,8 +449,20 @@ SCHEMA: tuple[Param, ...] = (
        "median filter over neighbouring beams (odd): removes single-beam outliers",
        kind="integer", check=_check("odd, in [1, 31]", lambda v: v % 2 == 1 and 1 <= v <= 31)),
     _p("occupancy_map", "max_range", 5.6, "m", "chosen",
-       "laser range (Hokuyo URG-04LX): a return at or beyond it means no obstacle",
+       "laser range (Hokuyo URG-04LX): a reading at or beyond it means no obstacle there",
        check=positive),
+    _p("occupancy_map", "inf_is_no_return", False, "-", "chosen",
+       "+inf means no return within range (REP-117), as the laser's driver says; off, +inf is "
+       "invalid and clears nothing (Nav2's inf_is_valid): a covered laser is not open space",
+       kind="boolean", check=anything),
+    _p("occupancy_map", "suspect_time", 1.0, "s", "chosen",
+       "a scan whose no-return beams would erase obstacles seen less than this long ago is "
+       "suspect: they are kept, the scan is not fresh (a laser fault; stopped once stale)",
+       check=non_negative),
+    _p("occupancy_map", "suspect_cells", 3, "cells", "chosen",
+       "... when it would erase at least this many cells (a median filter may see past an "
+       "obstacle's edge cell)",
+       kind="integer", check=_check("in [1, 1000]", lambda v: 1 <= v <= 1000)),
     _p("occupancy_map", "min_range", 0.02, "m", "chosen", "shorter returns are invalid",
        check=non_negative),
     _p("occupancy_map", "memory_time", 30.0, "s", "chosen",
@@ -585,6 +597,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("controller", "hold_time", 2.5, "s", "chosen",
        "an inconsistent estimate is replaced by the last consistent one this long at most, "
        "then the wrench is unknown", check=non_negative),
+    _p("controller", "max_dt", 0.1, "s", "chosen",
+       "a step longer than this is a gap: a dt fault (safe stop) and the last scan is stale",
+       check=_check("in (0, 10]", lambda v: 0 < v <= 10)),
     _p("controller", "steer_tolerance_deg", 20.0, "deg", "chosen",
        "motion is held while a wheel is farther than this from its set point",
        check=half_open(0.0, 180.0), core="steer_tolerance", to_core=_RAD),
@@ -865,6 +880,9 @@ def _check_relations(values: Mapping[str, Any], where: str) -> None:
                 f"{where}geometry.steer_max_deg must be >= geometry.steer_min_deg + 180 (every "
                 f"direction reachable): wheel {i} ({WHEEL_NAMES[i]}) steers in "
                 f"[{format_value(low)}, {format_value(high)}] deg, {format_value(high - low)} deg wide")
+    if values["occupancy_map.suspect_time"] > values["occupancy_map.memory_time"]:
+        raise ConfigError(f"{where}occupancy_map.suspect_time must be <= occupancy_map.memory_time "
+                          "(an obstacle must still be remembered to be found erased)")
     rho, gamma = values["push_intent.rho_max"], _RAD(values["push_intent.gamma_max_deg"])
     longest_arc = rho * gamma / math.sin(gamma)  # chord rho at bearing gamma on a tangent arc
     spacing = values["push_intent.path_spacing"]

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from forceguide import _core
+from forceguide.flags import names_of
 from forceguide.config import Config, load_config
 from forceguide.plots import plot_replay
 from forceguide.replay import (ReplayError, ReplaySummary, read_recording, run_recording,
@@ -22,8 +22,6 @@ __all__ = ["RECORDING_NAME", "find_recording", "run_demo"]
 
 RECORDING_NAME = "recording_push_turn_release.csv"
 MODE_NAMES = {1: "forward", 2: "lateral", 3: "rotation"}
-FAULT_NAMES = {_core.FAULT_STEER_TORQUE: "steer torque", _core.FAULT_STEER_ANGLE: "steer angle",
-               _core.FAULT_WHEEL_SPEED: "wheel speed", _core.FAULT_DT: "dt"}
 
 
 def find_recording() -> Path:
@@ -62,7 +60,7 @@ def describe(summary: ReplaySummary, faults: np.ndarray, applied: dict | None) -
     lines.append(f"  peak vx            {summary.peak_vx:8.3f} m/s")
     lines.append(f"  peak |wz|          {summary.peak_wz:8.3f} rad/s")
     flags = int(np.bitwise_or.reduce(faults.astype(np.uint32))) if faults.size else 0
-    kinds = ", ".join(name for bit, name in FAULT_NAMES.items() if flags & bit)
+    kinds = ", ".join(names_of(flags))
     faulted = f"{summary.fault_rows} rows ({kinds})" if summary.fault_rows else "none"
     lines.append(f"  faults             {faulted}")
     return lines

@@ -30,7 +30,7 @@ enum Fault : std::uint32_t {
   kFaultSteerTorque = kInputTorqueNonFinite,  ///< a steering torque is NaN or infinite
   kFaultSteerAngle = kInputAngleNonFinite,    ///< a steering angle is NaN or infinite
   kFaultWheelSpeed = kInputSpeedNonFinite,    ///< a wheel speed is NaN or infinite
-  kFaultDt = 1u << 3,           ///< dt is not a finite positive number
+  kFaultDt = 1u << 3,           ///< dt is not in (0, ControllerOptions::max_dt]
   kFaultWrench = 1u << 4,       ///< an external wrench (step_with_wrench) is NaN or infinite
   kFaultSteerTorqueImplausible = kInputTorqueImplausible,  ///< out of range, or a jump
   kFaultSteerAngleImplausible = kInputAngleImplausible,    ///< faster than the steering turns
@@ -38,6 +38,9 @@ enum Fault : std::uint32_t {
   kFaultOdometry = kInputOdometry,            ///< wheel speeds disagree with any common ICR
   kFaultSteerTracking = kInputSteerTracking,  ///< a wheel does not follow its set point
   kFaultLatched = kInputLatched,              ///< a sensor kept failing: stopped until healthy
+  /// The last scan was rejected or contradicted obstacles seen a moment ago (ScanStats::suspect):
+  /// it is not fresh evidence, and shared control stops once the last trusted scan is stale.
+  kFaultLaser = 1u << 11,
 };
 
 /// Status flags: normal conditions worth showing.
@@ -72,6 +75,9 @@ struct ControllerOptions {
   /// slews most of the time (a curved path, 89 % of ticks) a 0.5 s fade took the person's own
   /// torque away and the 5 m path 1.1 m off.
   double hold_time = 2.5;
+  /// A step longer than this is a gap, not a tick [s] (not given): a kFaultDt stop, and the last
+  /// scan is stale from then on (the time it spans is not known). 1e17 s once froze the clock.
+  double max_dt = 0.1;
 
   void validate() const;
 };
@@ -178,6 +184,7 @@ class Controller {
   Pose pose_{};                 ///< odometry pose, the measured twist integrated
   double last_scan_time_ = 0.0;
   bool has_scan_ = false;
+  bool laser_suspect_ = false;  ///< the last scan was not trusted
   bool started_ = false;         ///< MotionControl starts from the first frame's wheels
   bool was_latched_ = false;
   bool tracking_ok_ = true;     ///< this frame's wheels are on the model of their set points

@@ -33,7 +33,19 @@ struct OccupancyMapParams {
                                 ///< ahead, so that the lane around the first obstacle is chosen
                                 ///< seeing the second (5 m stopped 7 of 90 corridor runs).
   int median_window = 5;        ///< beams in the median filter, odd (not given).
-  double max_range = 5.6;       ///< laser range: a return at or beyond it, or +inf, is "no obstacle" [m].
+  double max_range = 5.6;       ///< laser range: a reading at or beyond it is "no obstacle" there [m].
+  /// +inf means "no return within range" (REP-117) only if the laser's driver says so: off, a
+  /// +inf beam is invalid and clears nothing, as Nav2's obstacle layer does without
+  /// inf_is_valid -- a covered or failed laser that reports +inf must not read as open space.
+  bool inf_is_no_return = false;
+  /// A scan whose no-return beams would erase an obstacle seen less than this long ago, with no
+  /// finite return beyond it, is suspect [s] (not given): the obstacle is kept, and the scan
+  /// does not count as fresh (the platform stops when the last trusted scan is stale). An
+  /// obstacle does not vanish in front of a laser within a second; a blinded laser does.
+  double suspect_time = 1.0;
+  /// ... and that many cells at least (not given): a median filter at an obstacle's edge may
+  /// see past one or two of its cells; a blinded laser erases all of them.
+  int suspect_cells = 3;
   double min_range = 0.02;      ///< returns below this are invalid [m].
   double memory_time = 30.0;    ///< obstacles are remembered this long after last seen [s] (not given):
                                 ///< long, since forgetting a wall beside the robot is what hurts.
@@ -69,11 +81,18 @@ struct ScanView {
 
 struct ScanStats {
   std::size_t beams = 0;
-  std::size_t valid = 0;      ///< finite returns within [min_range, max_range), or +inf
-  std::size_t invalid = 0;    ///< NaN, -inf, negative, zero, below min_range
+  std::size_t valid = 0;      ///< returns within [min_range, max_range), readings beyond it, +inf if
+                              ///< OccupancyMapParams::inf_is_no_return
+  std::size_t invalid = 0;    ///< NaN, -inf, negative, zero, below min_range, +inf unless a no-return
   std::size_t returns = 0;    ///< valid beams that hit an obstacle
+  /// Remembered obstacles, seen within suspect_time, that this scan's no-return beams would
+  /// have erased: kept (an obstacle stays until a finite return beyond it proves it gone).
+  std::size_t contradicted = 0;
+  bool contradicts_memory = false;  ///< contradicted >= suspect_cells
   bool accepted = false;      ///< false: the scan was rejected as a whole (empty, geometry)
   const char* rejected_because = "";  ///< why, when not accepted
+  /// The scan is not trusted as fresh evidence: rejected, or contradicting recent obstacles.
+  bool suspect() const { return !accepted || contradicts_memory; }
 };
 
 class OccupancyMap {
@@ -117,6 +136,8 @@ class OccupancyMap {
  private:
   std::size_t index(int ix, int iy) const { return static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(ix); }
   void median_filter(const ScanView& scan);
+  /// Cell k (of the grid) lies on a beam of this scan that found no return.
+  bool seen_by_no_return(std::size_t k) const;
   void rebuild_polar_table(const ScanView& scan);
   void remember(const ScanView& scan, double time);
   void project_memory(double time);
@@ -136,6 +157,7 @@ class OccupancyMap {
   std::vector<int> cell_beam_;
   std::vector<float> cell_range_;
   std::vector<std::uint8_t> in_view_;  // 1 where a beam covers the cell
+  std::vector<std::uint8_t> returned_;  // 1 where this scan has a return
   ScanView table_geometry_{};
   std::vector<double> beam_cos_, beam_sin_;   // beam directions in the robot frame
   std::vector<std::size_t> footprint_cells_;  // cells under the robot

@@ -28,6 +28,9 @@ class JointIndex:
     def __init__(self, names: Sequence[str]):
         names = list(names)
         position = {n: i for i, n in enumerate(names)}
+        repeated = sorted({n for n in names if names.count(n) > 1} & set(STEER_JOINTS + WHEEL_JOINTS))
+        if repeated:  # which value is the joint's? none: the message is ambiguous
+            raise JointStateError(f"joint_states names joint(s) {', '.join(repeated)} more than once")
         missing = [j for j in STEER_JOINTS + WHEEL_JOINTS if j not in position]
         if missing:
             raise JointStateError(f"joint_states lacks joint(s) {', '.join(missing)} "

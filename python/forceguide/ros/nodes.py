@@ -46,6 +46,7 @@ from forceguide.bag import DIAGNOSTIC_ERROR as ERROR
 from forceguide.bag import DIAGNOSTIC_OK as OK
 from forceguide.bag import DIAGNOSTIC_WARN as WARN
 from forceguide.bag import diagnostic_summary
+from forceguide.flags import JOINT_FAULTS, LASER_FAULTS
 from forceguide.config import Config
 
 from .messages import (JointIndex, JointStateError, fill_costmap, fill_goal, fill_path,
@@ -156,9 +157,12 @@ class ForceGuidanceGraph:
         self.stamp_delay = LatencyRecorder()
         self.index: JointIndex | None = None
         self.last_stamp: int | None = None
+        self.stray_stamp: int | None = None  # the last stamp out of line, if the last message's
+        self.max_dt = self.controller.params.options.max_dt
         self.last_joint_wall: float | None = None  # any /joint_states (for the watchdog)
         self.last_good_wall: float | None = None   # one the Controller could step on
         self.last_scan_wall: float | None = None
+        self.scan_invalid = math.nan  # fraction of the last scan's beams that were invalid
         self._last_telemetry = self._last_goal = -(1 << 62)
         self.ticks = 0
         self.problem: str | None = "waiting for /joint_states"
@@ -178,7 +182,9 @@ class ForceGuidanceGraph:
         scans = self.scans
         while scans and scans[0][0] + self.scan_delay_ns <= stamp:
             scan_stamp, scan = scans.popleft()
-            if self.controller.update_scan(*scan).accepted:
+            stats = self.controller.update_scan(*scan)
+            self.scan_invalid = stats.invalid / max(1, stats.beams)
+            if not stats.suspect:  # a trusted scan (the core's rule)
                 self.last_scan_wall = time.monotonic()
             m = self.msg_applied
             set_stamp(m.header, stamp, self.base_frame)
@@ -198,13 +204,8 @@ class ForceGuidanceGraph:
             self._stop(str(exc), msg.header.stamp)
             return
         stamp = stamp_ns(msg.header.stamp) or time.time_ns()  # a driver without stamps
-        if self.last_good_wall is None or now - self.last_good_wall > self.joint_timeout:
-            self.controller.reset()  # first message, or back after a silence: start from rest
-            dt = self.nominal_dt
-        else:
-            dt = (stamp - self.last_stamp) / 1e9  # as the replay: <= 0 is the core's kFaultDt
+        dt = self._step_of(stamp, now)
         self.last_joint_wall = self.last_good_wall = now
-        self.last_stamp = stamp if self.last_stamp is None else max(stamp, self.last_stamp)
         self._apply_scans(stamp)
         frame = self.frame
         frame.steer_torque, frame.steer_angle, frame.wheel_speed = torque, angle, speed
@@ -231,9 +232,32 @@ class ForceGuidanceGraph:
         self._telemetry(cmd, stamp)
         self._set_level(problem, cmd)
 
+    def _step_of(self, stamp: int, now: float) -> float:
+        """The dt of a JointState stamped ``stamp``. A stamp out of line (not after the last, or
+        a gap beyond the core's max_dt) is the core's kFaultDt and does not become the time
+        reference -- one message stamped 1000 s ahead once made every later one "bad" -- unless
+        the next one follows it: then the driver's clock has moved for good and the controller
+        restarts from rest on it, as after a silence."""
+        restart = self.last_good_wall is None or now - self.last_good_wall > self.joint_timeout
+        if not restart:
+            dt = (stamp - self.last_stamp) / 1e9  # as the replay: out of range is kFaultDt
+            if 0.0 < dt <= self.max_dt:
+                self.last_stamp, self.stray_stamp = stamp, None
+                return dt
+            stray, self.stray_stamp = self.stray_stamp, stamp
+            if stray is None or not 0.0 < (stamp - stray) / 1e9 <= self.max_dt:
+                return dt
+        self.controller.reset()  # first message, back after a silence, or a new time base
+        self.last_stamp, self.stray_stamp = stamp, None
+        return self.nominal_dt
+
     def _fault_problem(self, cmd) -> str | None:
         """The core's fault flags, as a diagnostic (the command is the core's), or None."""
-        return "bad joint_states: " + self._summary(cmd)[1] if cmd.faults else None
+        if cmd.faults & JOINT_FAULTS:
+            return "bad joint_states: " + self._summary(cmd)[1]
+        if cmd.faults & LASER_FAULTS:
+            return "laser: " + self._summary(cmd)[1]
+        return None
 
     def _graph_problem(self, now: float) -> str | None:
         """Why /cmd_vel must be zero now whatever the core says, or None."""
@@ -321,7 +345,8 @@ class ForceGuidanceGraph:
         values = dict(pairs)
         values.update({"shared_control_enabled": self.shared_enabled,
                        "joint_states_age_ms": _age_ms(self.last_joint_wall, now),
-                       "scan_age_ms": _age_ms(self.last_scan_wall, now), "ticks": self.ticks})
+                       "scan_age_ms": _age_ms(self.last_scan_wall, now),
+                       "scan_invalid_fraction": self.scan_invalid, "ticks": self.ticks})
         values.update({f"latency_{k}": v for k, v in self.latency.stats().items()})
         values.update({f"stamp_to_cmd_vel_{k}": v for k, v in self.stamp_delay.stats().items()})
         return {"level": level, "message": message, "values": values}

@@ -8,8 +8,12 @@ Only geoms of the obstacle group (0) are seen -- walls and obstacles added at ge
 so the robot's own chassis, pole and wheels (group 1) never shadow the scan, whatever the
 mounting; the floor (group 2) is seen only with ``LaserParams.see_floor``.
 
-A ray that hits nothing within ``range_max`` returns +inf (REP-117: "no return within range");
-a hit nearer than ``range_min`` returns ``range_min``. Gaussian noise (``noise_std`` +
+A ray that hits nothing within ``range_max`` returns a reading just beyond it (the next float32
+above range_max), as drivers that report "no return" as an out-of-range value do: the
+controller's map takes it as no obstacle within range. With ``LaserParams.no_return_inf`` it
+returns +inf instead (REP-117), which the controller trusts only with
+``occupancy_map.inf_is_no_return`` (a blinded laser reports +inf too). A hit nearer than
+``range_min`` returns ``range_min``. Gaussian noise (``noise_std`` +
 ``noise_rel`` x range) from the laser's own seeded ``numpy.random.Generator`` is added to hits
 only, then clipped to [range_min, range_max].
 
@@ -84,11 +88,12 @@ class Laser:
         return self._dist, self._geomid
 
     def scan(self, noise: bool = True) -> np.ndarray:
-        """One scan: ranges [m], +inf where nothing is within range_max (a new array)."""
+        """One scan: ranges [m], :meth:`no_return` where nothing is within range_max (a new
+        array)."""
         p = self.params
         dist, _ = self.cast()
         hit = (dist >= 0.0) & (dist <= p.range_max)
-        out = np.full(p.beams, np.inf)
+        out = np.full(p.beams, self.no_return())
         r = dist[hit]
         if noise and (p.noise_std > 0.0 or p.noise_rel > 0.0):
             sigma = p.noise_std + p.noise_rel * r
@@ -97,9 +102,16 @@ class Laser:
         # float32 like a real ROS laser's LaserScan.ranges, so that a bag replays bit-identically
         return out.astype(np.float32).astype(np.float64)
 
+    def no_return(self) -> float:
+        """The reading of a beam that found nothing within range_max: +inf (REP-117) with
+        ``no_return_inf``, else the float32 just above range_max."""
+        if self.params.no_return_inf:
+            return math.inf
+        return float(np.nextafter(np.float32(self.params.range_max), np.float32(np.inf)))
+
     def points(self, ranges: np.ndarray) -> np.ndarray:
-        """(x, y) of the finite returns in the laser's frame [m] (N, 2)."""
-        ok = np.isfinite(ranges)
+        """(x, y) of the returns in the laser's frame [m] (N, 2)."""
+        ok = np.isfinite(ranges) & (ranges <= _f32(self.params.range_max))
         return np.stack([ranges[ok] * np.cos(self.angles[ok]), ranges[ok] * np.sin(self.angles[ok])],
                         axis=1)
 

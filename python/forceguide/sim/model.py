@@ -98,7 +98,10 @@ class LaserParams:
     beams: int = 683              #: number of rays, spread evenly over the field of view
     rate_hz: float = 10.0         #: scans per second
     range_min: float = 0.02       #: [m] nearer returns are reported as range_min
-    range_max: float = 5.6        #: [m] no return within it -> +inf (REP-117)
+    range_max: float = 5.6        #: [m] no return within it -> a reading just beyond it
+    #: report "no return" as +inf (REP-117) instead: the controller then needs
+    #: occupancy_map.inf_is_no_return = true (off by default: a blinded laser reports +inf too)
+    no_return_inf: bool = False
     noise_std: float = 0.01       #: Gaussian range noise [m]
     noise_rel: float = 0.0        #: extra noise proportional to range [-] (URG: ~0.01 beyond 1 m)
     mount_x: float | None = None  #: [m] from P; None -> 2 cm ahead of the chassis's front face
