@@ -120,8 +120,8 @@ INVALID = [
     ("motion_assistance", "m_ttf", "-10.0", "must be > 0"),          # negative mass
     ("motion_assistance", "m_ttf", "0", "must be > 0"),
     ("motion_assistance", "j_rtf", "-5", "must be > 0"),
-    ("motion_assistance", "d_ttf", "-9", "must be >= 0"),
-    ("motion_assistance", "d_rtf", "-1", "must be >= 0"),
+    ("motion_assistance", "d_ttf", "0", "must be > 0"),
+    ("motion_assistance", "d_rtf", "-1", "must be > 0"),
     ("motion_assistance", "v_max", "0", "must be > 0"),
     ("motion_assistance", "w_max", "nan", "must be finite"),
     ("motion_assistance", "m_ttf", '"10"', "expected a number"),     # wrong type
@@ -131,7 +131,7 @@ INVALID = [
     ("geometry", "l_arm", "-0.09", "must be > 0"),
     ("geometry", "l_arm", "[0.09, 0.09, 0.0, 0.09]", "must be > 0"),
     ("geometry", "l_arm", "[0.09, 0.09]", "expected a list of 4"),
-    ("geometry", "l_diag", "0", "must be > 0"),
+    ("geometry", "l_diag", "1e6", "in (0, 10]"),
     ("geometry", "wheel_radius", "-0.08", "must be > 0"),
     ("geometry", "alpha_deg", "[45, 135, 225]", "expected a list of 4"),  # wrong length
     ("geometry", "alpha_deg", "45", "expected a list of 4"),
@@ -143,7 +143,7 @@ INVALID = [
     ("geometry", "steer_max_deg", "400", "inside [-360, 360]"),
     ("dea", "k", "0", "must be > 0"),
     ("dea", "d", "-1", "must be >= 0"),
-    ("estimator", "sample_rate_hz", "0", "must be > 0"),
+    ("estimator", "sample_rate_hz", "1e300", "in [1, 100000]"),
     ("estimator", "torque_cutoff", "0", "inside (0, 1)"),            # cutoff outside (0, 1)
     ("estimator", "torque_cutoff", "1", "inside (0, 1)"),
     ("estimator", "torque_cutoff", "1.5", "inside (0, 1)"),
@@ -153,7 +153,7 @@ INVALID = [
     ("estimator", "accel_filter", '"chebyshev"', "did you mean 'chebyshev1'"),
     ("estimator", "accel_filter", "1", "expected a string"),
     ("estimator", "c_acc", "-5.87e-2", "must be >= 0"),
-    ("estimator", "t_dz", "-0.02", "must be >= 0"),
+    ("estimator", "t_dz", "1e300", "in [0, 10]"),
     ("mode_selector", "c_tf", "0", "must be > 0"),
     ("mode_selector", "c_tt", "-0.4", "must be > 0"),
     ("mode_selector", "c_in", "0", "must be > 0"),
@@ -362,7 +362,7 @@ def test_butterworth_maps_to_the_core_enum(tmp_path):
 
 
 @settings(max_examples=40, deadline=None)
-@given(m=st.floats(1e-3, 1e3), d=st.floats(0, 1e3), cutoff=st.floats(1e-3, 0.999))
+@given(m=st.floats(1e-3, 1e3), d=st.floats(1e-3, 1e3), cutoff=st.floats(1e-3, 0.999))
 def test_valid_values_round_trip_to_the_core(m, d, cutoff):
     # repr() of a finite float is a TOML float (tomli_w is not a test dependency).
     text = (f"[motion_assistance]\nm_ttf = {m!r}\nd_ttf = {d!r}\n"

@@ -51,7 +51,7 @@ def test_equals_scipy_zero_order_hold_on_a_random_force():
 
 
 def test_pure_mass_integrates():
-    _, out = run(fg.Mode.FORWARD, fg.Wrench(fx=5.0), 0.1, 10, d_ttf=0.0)
+    _, out = run(fg.Mode.FORWARD, fg.Wrench(fx=5.0), 0.1, 10, d_ttf=1e-15)  # 0 is invalid
     np.testing.assert_allclose(out[:, 0], 5.0 * 0.1 * np.arange(1, 11) / 10.0, rtol=1e-12)
 
 

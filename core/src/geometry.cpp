@@ -27,6 +27,12 @@ void Geometry::validate() const {
       detail::fail(name + "steer_max", "at least pi above steer_min", w.steer_max);
     if (w.steer_min < -2.0 * kPi || w.steer_max > 2.0 * kPi)
       detail::fail(name + "steer_min/steer_max", "within [-2 pi, 2 pi]", w.steer_min);
+    if (std::hypot(w.axis.x, w.axis.y) > 10.0) detail::fail(name + "axis", "within 10 m of P", std::hypot(w.axis.x, w.axis.y));
+    for (std::size_t j = 0; j < i; ++j) {  // four distinct wheels, not overlapping
+      const double apart = std::hypot(w.axis.x - wheels[j].axis.x, w.axis.y - wheels[j].axis.y);
+      if (!(apart >= 2.0 * wheel_radius))
+        detail::fail(name + "axis", "at least two wheel radii from every other wheel's axis", apart);
+    }
   }
 }
 

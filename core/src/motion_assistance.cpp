@@ -9,9 +9,9 @@ namespace forceguide {
 
 void MotionAssistanceParams::validate() const {
   detail::require_positive(m_ttf, "MotionAssistanceParams.m_ttf");
-  detail::require_non_negative(d_ttf, "MotionAssistanceParams.d_ttf");
+  detail::require_positive(d_ttf, "MotionAssistanceParams.d_ttf");  // undamped, a push never stops
   detail::require_positive(j_rtf, "MotionAssistanceParams.j_rtf");
-  detail::require_non_negative(d_rtf, "MotionAssistanceParams.d_rtf");
+  detail::require_positive(d_rtf, "MotionAssistanceParams.d_rtf");
   detail::require_positive(v_max, "MotionAssistanceParams.v_max");
   detail::require_positive(w_max, "MotionAssistanceParams.w_max");
 }

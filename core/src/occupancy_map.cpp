@@ -25,6 +25,7 @@ double median(double* w, int m) {
   return w[m / 2];
 }
 
+constexpr double kMaxOdometry = 1e6;  // [m] far below int32 cells at any resolution >= 1 mm
 constexpr double kRangeEdge = 0.5;  // [m] returns within this of max_range may come and go
 
 bool is_no_return(double range, double max_range) { return range >= max_range; }  // clean_ ranges: NaN is not
@@ -32,6 +33,7 @@ bool is_no_return(double range, double max_range) { return range >= max_range; }
 
 void OccupancyMapParams::validate() const {
   detail::require_positive(resolution, "OccupancyMapParams.resolution");
+  if (resolution < 1e-3) detail::fail("OccupancyMapParams.resolution", "at least 1 mm", resolution);
   detail::require_positive(size, "OccupancyMapParams.size");
   if (size / resolution > 1000.0) detail::fail("OccupancyMapParams.size", "at most 1000 cells per side", size);
   if (median_window < 1 || median_window % 2 == 0 || median_window > 31)
@@ -118,6 +120,14 @@ void OccupancyMap::reset() {
 }
 
 void OccupancyMap::move(const Twist& twist, double dt) {
+  // A motion that is not a number, or that would take the pose where cell indices overflow: the
+  // map no longer knows where it is and forgets everything (every cell blocks until a scan).
+  const bool finite = std::isfinite(twist.vx) && std::isfinite(twist.vy) && std::isfinite(twist.wz) && std::isfinite(dt);
+  if (!finite || std::abs(twist.vx * dt) + std::abs(twist.vy * dt) + std::abs(pose_x_) + std::abs(pose_y_) > kMaxOdometry) {
+    reset();
+    initial_disc_pending_ = false;  // the robot has not just been placed: nothing is seen free
+    return;
+  }
   // Exact integration of a constant twist over dt (an arc), in the odometry frame.
   const double dtheta = twist.wz * dt;
   double fx = dt, fy = 0.0;  // (sin(dth)/wz, (1-cos(dth))/wz) scaled, well conditioned
@@ -206,6 +216,7 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
     compute_distance_field();
     return stats_;
   };
+  if (!std::isfinite(time)) return reject("the scan's time is not finite");
   if (scan.count == 0 || scan.ranges == nullptr) return reject("empty scan");
   if (scan.count > params_.max_beams) return reject("more beams than OccupancyMapParams.max_beams");
   if (!(std::isfinite(scan.angle_min) && std::isfinite(scan.angle_increment) && scan.angle_increment > 0.0))

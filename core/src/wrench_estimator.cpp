@@ -14,6 +14,7 @@ void WrenchEstimatorParams::validate() const {
   detail::require_non_negative(c_acc, "WrenchEstimatorParams.c_acc");
   detail::require_non_negative(j_acc, "WrenchEstimatorParams.j_acc");
   detail::require_non_negative(t_dz, "WrenchEstimatorParams.t_dz");
+  if (t_dz > 10.0) detail::fail("WrenchEstimatorParams.t_dz", "at most 10 N m (wider than any push's torque)", t_dz);
   detail::require_positive(drive_time_constant, "WrenchEstimatorParams.drive_time_constant");
   detail::require_non_negative(speed_correction_hz, "WrenchEstimatorParams.speed_correction_hz");
   detail::require_non_negative(rho, "WrenchEstimatorParams.rho");

@@ -170,3 +170,15 @@ TEST(GeometryValidate, InvalidFieldsThrowNamingTheField) {
   g.wheels[0].arm = std::numeric_limits<double>::infinity();
   expect_invalid(g, "arm");
 }
+
+// Four wheels that are one (all at the same place: four equal alpha_deg) or a platform 2000 km
+// across are not a geometry: named, with the reason.
+TEST(Geometry, WheelsMustBeDistinctAndNearP) {
+  forceguide::Geometry same = forceguide::azimut3_geometry();
+  for (auto& w : same.wheels) w.axis = same.wheels[0].axis;
+  EXPECT_THROW(same.validate(), std::invalid_argument);
+  forceguide::Geometry huge = forceguide::azimut3_geometry();
+  huge.wheels[2].axis = {1e6, 0.0};
+  EXPECT_THROW(huge.validate(), std::invalid_argument);
+  EXPECT_NO_THROW(forceguide::azimut3_geometry().validate());
+}

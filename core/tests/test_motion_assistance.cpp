@@ -69,11 +69,12 @@ TEST(MotionAssistance, FirstOrderStepClosedForm) {
   EXPECT_NEAR(forceguide::first_order_step(0.0, 1.0, 10.0, 1e-15, 1.0), 0.1, 1e-12);
 }
 
-// Without damping the platform is a pure mass: v = F t / M, w = T t / J.
-TEST(MotionAssistance, ZeroDampingIsPureMass) {
+// With vanishing damping the platform is a pure mass: v = F t / M, w = T t / J (no damping at
+// all is invalid: a push would never stop).
+TEST(MotionAssistance, VanishingDampingIsPureMass) {
   MotionAssistanceParams p = unsaturated();
-  p.d_ttf = 0.0;
-  p.d_rtf = 0.0;
+  p.d_ttf = 1e-15;
+  p.d_rtf = 1e-15;
   MotionAssistance m(p);
   const double F = 1.0, T = 0.3, dt = 0.01;
   for (int n = 1; n <= 200; ++n) {
@@ -202,8 +203,7 @@ TEST(MotionAssistance, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](MotionAssistanceParams& p) { p.d_rtf = -30.0; }), "d_rtf");
   expect_invalid(with([](MotionAssistanceParams& p) { p.v_max = 0.0; }), "v_max");
   expect_invalid(with([](MotionAssistanceParams& p) { p.w_max = std::nan(""); }), "w_max");
-  MotionAssistanceParams zero_damping;
-  zero_damping.d_ttf = 0.0;
-  zero_damping.d_rtf = 0.0;
-  EXPECT_NO_THROW(MotionAssistance{zero_damping});
+  expect_invalid(with([](MotionAssistanceParams& p) { p.d_ttf = 0.0; }), "d_ttf");
+  expect_invalid(with([](MotionAssistanceParams& p) { p.d_rtf = 0.0; }), "d_rtf");
+
 }

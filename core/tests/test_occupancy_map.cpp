@@ -693,3 +693,25 @@ TEST(OccupancyMap, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](OccupancyMapParams& p) { p.clearance_cap = 0.6 * p.size; }), "clearance_cap");
   expect_invalid(with([](OccupancyMapParams& p) { p.max_beams = 0; }), "max_beams");
 }
+
+// A motion that is not a number, or one that would carry the pose to where cell indices
+// overflow int (a NaN or 1e300 odometry), leaves a map that knows nothing -- every cell but the
+// footprint blocks, the initial free disc is not granted again -- and never a NaN cast to int
+// (UBSan watches); a scan stamped with a non-finite time is rejected.
+TEST(OccupancyMap, ANonFiniteOrHugeMotionForgetsEverything) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const Twist& bad : {Twist{nan, 0.0, 0.0}, Twist{1e300, 0.0, 1e300}, Twist{0.0, 2e6, 0.0}}) {
+    OccupancyMap map(OccupancyMapParams{});
+    ASSERT_TRUE(scan(map, Scene{}, 0.0).accepted);
+    ASSERT_EQ(state_at(map, 1.0, 0.0), CellState::kFree);
+    map.move(bad, 1.0);
+    EXPECT_EQ(map.clearance(1.0, 0.0), 0.0);
+    Scene post;
+    post.circles.push_back({{1.5, 0.0}, 0.2});
+    ASSERT_TRUE(scan(map, post, 1.0).accepted);
+    EXPECT_EQ(state_at(map, -0.2, 0.0), CellState::kFree);      // the footprint
+    EXPECT_EQ(state_at(map, -0.4, 0.35), CellState::kUnknown);  // out of view: no initial disc again
+    EXPECT_FALSE(scan(map, post, nan).accepted);
+    EXPECT_FALSE(scan(map, post, std::numeric_limits<double>::infinity()).accepted);
+  }
+}

@@ -232,7 +232,8 @@ _T42 = "table 4.2"
 SCHEMA: tuple[Param, ...] = (
     # geometry: built into _core.Geometry by Config.to_params, not field by field.
     _p("geometry", "l_diag", 0.2501, "m", _T42,
-       "distance from the centre P to each steering axis A_i", check=positive, core=None),
+       "distance from the centre P to each steering axis A_i",
+       check=_check("in (0, 10]", lambda v: 0 < v <= 10), core=None),
     _p("geometry", "alpha_deg", (45.0, 135.0, 225.0, 315.0), "deg", "chosen",
        "direction of each A_i from P (fig. 4.5: a square), in the wheel order",
        kind="4 numbers", core=None),
@@ -262,7 +263,7 @@ SCHEMA: tuple[Param, ...] = (
     _p("estimator", "sample_rate_hz", 1000.0, "Hz", "chosen",
        "torque sampling rate behind the normalised cutoff: 1 kHz gives a 6 ms filter delay; "
        "used only for the first row's dt of a replay, never passed to the core",
-       check=positive, core=None),
+       check=_check("in [1, 100000]", lambda v: 1 <= v <= 1e5), core=None),
     _p("estimator", "torque_cutoff", 0.05, "x Nyquist", "thesis 4.5.1",
        "cutoff of the 2nd-order Chebyshev low-pass on each steering torque (eq. 4.2)",
        check=inside_unit_interval),
@@ -286,7 +287,9 @@ SCHEMA: tuple[Param, ...] = (
        "yaw inertia about P of the sensed part (chassis and forks; the simulated AZIMUT-3's): "
        "eq. 4.3's compensation of a yaw acceleration", check=non_negative),
     _p("estimator", "t_dz", 2e-2, "N m", _T42,
-       "T_dz of eq. 4.4: dead zone on each compensated steering torque", check=non_negative),
+       "T_dz of eq. 4.4: dead zone on each compensated steering torque (a zone wider than "
+       "any push's torque is a platform that never moves)",
+       check=_check("in [0, 10]", lambda v: 0 <= v <= 10)),
     _p("estimator", "drive_time_constant", 0.005, "s", "chosen",
        "the drive follows its set points through this lag: the model whose acceleration eq. 4.3 "
        "compensates (the simulated velocity servo: about 1.3 ms)", check=positive),
@@ -330,11 +333,13 @@ SCHEMA: tuple[Param, ...] = (
     _p("motion_assistance", "m_ttf", 10.0, "kg", _T42, "M_TTF: virtual mass (eq. 4.18)",
        check=positive),
     _p("motion_assistance", "d_ttf", 9.0, "kg/s", _T42,
-       "D_TTF: translational damping (eq. 4.18)", check=non_negative),
+       "D_TTF: translational damping (eq. 4.18); > 0: without it a push never stops",
+       check=positive),
     _p("motion_assistance", "j_rtf", 5.0, "kg m^2", _T42, "J_RTF: virtual inertia (eq. 4.19)",
        check=positive),
     _p("motion_assistance", "d_rtf", 30.0, "kg m^2/s", _T42,
-       "D_RTF: rotational damping (eq. 4.19)", check=non_negative),
+       "D_RTF: rotational damping (eq. 4.19); > 0: without it a turn never stops",
+       check=positive),
     _p("motion_assistance", "v_max", 0.5, "m/s", _T42,
        "Vymax: translational speed limit", check=positive),
     _p("motion_assistance", "w_max", 1.0, "rad/s", "chosen",
