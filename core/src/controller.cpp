@@ -159,7 +159,7 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external) {
     monitor_.reject_non_finite(non_finite, (non_finite & kFaultDt) ? 0.0 : dt);  // a gap is no failing time
     if (!(non_finite & kFaultDt)) estimator_.skip(c.wheels, c.twist, dt);
     if (!(non_finite & kFaultDt)) clock_ += dt;
-    else if (dt > params_.options.max_dt) last_scan_time_ = -std::numeric_limits<double>::infinity();
+    else if (!(dt <= 0.0)) last_scan_time_ = -std::numeric_limits<double>::infinity();  // a gap of unknown length
     safe_stop(non_finite | (monitor_.last().latched ? kFaultLatched : 0u));
     return false;
   }

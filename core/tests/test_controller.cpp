@@ -853,7 +853,7 @@ TEST(ControllerRobustness, AHugeDtIsAGapThatMakesTheLastScanStale) {
   controller.update_scan(forceguide::testing::view_of(open, g));
   for (int n = 0; n < 100; ++n) robot.tick(controller, {});
   EXPECT_NEAR(controller.last().scan_age, 0.1, 1e-9);
-  for (double dt : {1e17, p.options.max_dt * 1.01}) {
+  for (double dt : {1e17, p.options.max_dt * 1.01, std::numeric_limits<double>::quiet_NaN()}) {
     const double clock = controller.clock();
     const Command& gap = controller.step(robot.sense({}, kDt), dt);
     EXPECT_NE(gap.faults & forceguide::kFaultDt, 0u) << dt;
