@@ -174,8 +174,10 @@ def test_one_joint_state_stamped_far_ahead_does_not_poison_the_next(robot):
     # one message stamped 1000 s ahead (a driver's clock glitch): a dt fault for that tick, and
     # the next ones, stamped as before, drive again (it was made the time reference, once)
     _push_until_moving(robot)
-    robot.stamp_jump_ns = 1000 * 1_000_000_000
     t_glitch = time.monotonic()
+    for _ in range(6):  # DDS is best effort: one message may be lost, six are not
+        robot.stamp_jump_ns = 1000 * 1_000_000_000
+        time.sleep(0.05)
     assert robot.wait_until(lambda: any(d[0] > t_glitch and d[1] == ERROR for d in list(robot.diagnostics)),
                             timeout=1.0) is not None, "the glitch is a fault"
     t_on = time.monotonic()

@@ -177,6 +177,7 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external) {
     estimator_.skip(c.wheels, c.twist, dt);
   } else {
     c.estimate = estimator_.step(frame, c.wheels, c.twist, in.odometry, dt);
+    monitor_.check_statics(c.estimate.residual, dt);  // four torques must agree on one wrench
   }
   if (in.latched) {
     safe_stop(in.faults);

@@ -1,5 +1,6 @@
 #include "forceguide/input_monitor.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "validation.hpp"
@@ -19,6 +20,9 @@ void InputMonitorParams::validate() const {
   detail::require_positive(steer_track_max, "InputMonitorParams.steer_track_max");
   detail::require_positive(latch_time, "InputMonitorParams.latch_time");
   detail::require_positive(recovery_time, "InputMonitorParams.recovery_time");
+  detail::require_non_negative(torque_stuck_time, "InputMonitorParams.torque_stuck_time");
+  detail::require_positive(statics_residual_max, "InputMonitorParams.statics_residual_max");
+  detail::require_positive(statics_residual_time, "InputMonitorParams.statics_residual_time");
 }
 
 namespace {
@@ -38,6 +42,8 @@ void InputMonitor::reset() {
   consistent_time_ = 0.0;
   since_accepted_ = 0.0;
   bad_time_ = off_track_time_ = good_time_ = 0.0;
+  stuck_time_ = {};
+  residual_time_ = 0.0;
   latched_ = false;
   latched_faults_ = kInputNone;
   out_ = {};
@@ -68,12 +74,13 @@ double InputMonitor::odometry_residual(const Frame& frame, const WheelArray& ste
 void InputMonitor::update_latch(bool bad, double dt) {
   const InputMonitorParams& p = params_;
   bad_time_ = bad ? bad_time_ + dt : 0.0;
-  if (bad_time_ >= p.latch_time - 1e-12 || off_track_time_ >= p.latch_time - 1e-12) {
+  const bool stuck = (out_.faults & kInputTorqueStuck) != 0;
+  if (bad_time_ >= p.latch_time - 1e-12 || off_track_time_ >= p.latch_time - 1e-12 || stuck) {
     if (!latched_) latched_faults_ = kInputNone;
     latched_ = true;
     latched_faults_ |= out_.faults;
   }
-  good_time_ = (bad || off_track_time_ > 0.0) ? 0.0 : good_time_ + dt;
+  good_time_ = (bad || off_track_time_ > 0.0 || stuck || residual_time_ > 0.0) ? 0.0 : good_time_ + dt;
   if (latched_ && good_time_ >= p.recovery_time - 1e-12) {
     latched_ = false;
     latched_faults_ = kInputNone;
@@ -109,6 +116,41 @@ std::uint32_t InputMonitor::jumps(const Frame& frame, const Frame& reference, do
   return faults;
 }
 
+void InputMonitor::stuck_torques(const Frame& frame, double dt) {
+  // A value repeated exactly while another wheel's changed: the sensor has stopped (its noise
+  // has gone). All four unchanged (a noise-free source at rest) says nothing either way.
+  if (!(params_.torque_stuck_time > 0.0) || !has_previous_) return;
+  bool changed[kNumWheels];
+  bool any = false;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    changed[i] = frame.steer_torque[i] != previous_.steer_torque[i];
+    any = any || changed[i];
+  }
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    if (changed[i]) stuck_time_[i] = 0.0;
+    else if (any) stuck_time_[i] += dt;
+    if (stuck_time_[i] >= params_.torque_stuck_time - 1e-12) {
+      out_.faults |= kInputTorqueStuck;
+      out_.wheels |= 1u << i;
+    }
+  }
+}
+
+const InputCheck& InputMonitor::check_statics(double residual, double dt) {
+  const InputMonitorParams& p = params_;
+  residual_time_ = residual > p.statics_residual_max ? residual_time_ + dt : std::max(0.0, residual_time_ - dt);
+  if (residual_time_ >= p.statics_residual_time - 1e-12) {
+    if (!latched_) latched_faults_ = kInputNone;
+    latched_ = true;
+    latched_faults_ |= kInputTorqueResidual;
+    good_time_ = 0.0;
+  }
+  if (residual_time_ > 0.0) good_time_ = 0.0;
+  out_.latched = latched_;
+  if (latched_) out_.faults |= kInputLatched | latched_faults_;
+  return out_;
+}
+
 const InputCheck& InputMonitor::check(const Frame& frame, const WheelArray& steer_model,
                                       const WheelArray& steer_model_rate, bool model_valid, double dt) {
   const InputMonitorParams& p = params_;
@@ -127,6 +169,7 @@ const InputCheck& InputMonitor::check(const Frame& frame, const WheelArray& stee
       out_.wheels |= 1u << i;
     }
   }
+  stuck_torques(frame, dt);
   // Jumps against the last accepted frame. A new level that the raw signal then holds
   // consistently for latch_time is accepted as the sensor's (after a latched stop): a single
   // glitch is rejected, a real step is not rejected forever.

@@ -872,3 +872,49 @@ TEST(ControllerRobustness, AHugeDtIsAGapThatMakesTheLastScanStale) {
   EXPECT_EQ(controller.step(robot.sense({}, kDt), p.options.max_dt).faults & forceguide::kFaultDt, 0u);
   EXPECT_NEAR(controller.clock(), clock + p.options.max_dt, 1e-12);
 }
+
+// Torque sensors that lie while the platform is pushed forward (noisy sensors, 0.01 N m): one
+// held at its last value is a stuck sensor within torque_stuck_time (its noise has gone while
+// the others' has not); a 1 N m bias on one is a statics residual no wrench explains, within
+// about statics_residual_time. Both stop the platform at once (a safe stop) and clear once the
+// sensor is healthy again; the push then drives again.
+TEST(ControllerRobustness, StuckOrBiasedTorqueSensorIsNamedAndStops) {
+  for (const bool stuck : {true, false}) {
+    const ControllerParams p;
+    Controller controller(p);
+    Robot robot(p, kTangent);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> noise(-0.01, 0.01);
+    const Wrench push{10.0, 0.0, 0.0};
+    double held = 0.0;
+    auto tick = [&](bool faulty) -> const Command& {
+      Frame f = robot.sense(push, kDt);
+      for (double& t : f.steer_torque) t += noise(rng);
+      if (faulty && stuck) f.steer_torque[2] = held;
+      if (faulty && !stuck) f.steer_torque[0] += 1.0;
+      held = f.steer_torque[2];
+      const Command& c = controller.step(f, kDt);
+      robot.follow(c);
+      return c;
+    };
+    for (int n = 0; n < 4000; ++n) ASSERT_EQ(tick(false).faults, 0u) << n;
+    ASSERT_GT(controller.last().twist.vx, 0.2);
+    const std::uint32_t named = stuck ? forceguide::kFaultSteerTorqueStuck : forceguide::kFaultSteerTorqueResidual;
+    const double allowed = stuck ? p.monitor.torque_stuck_time + 0.002 : 3.0 * p.monitor.statics_residual_time;
+    double found = -1.0;
+    for (int n = 0; n < 2000; ++n) {
+      const Command& c = tick(true);
+      if (found < 0.0 && (c.faults & named)) {
+        found = n * kDt;
+        EXPECT_EQ(c.twist.vx, 0.0);  // a safe stop
+      }
+    }
+    ASSERT_GE(found, 0.0) << stuck;
+    EXPECT_LE(found, allowed) << stuck;
+    EXPECT_EQ(controller.last().twist.vx, 0.0) << stuck;
+    EXPECT_NE(controller.last().faults & named, 0u) << stuck;  // stays stopped while it lies
+    for (int n = 0; n < 6000; ++n) tick(false);
+    EXPECT_EQ(controller.last().faults, 0u) << stuck;
+    EXPECT_GT(controller.last().twist.vx, 0.2) << stuck;  // the push drives again
+  }
+}

@@ -401,6 +401,9 @@ void bind_params(nb::module_& m) {
       .def_rw("steer_track_max", &fg::InputMonitorParams::steer_track_max)
       .def_rw("latch_time", &fg::InputMonitorParams::latch_time)
       .def_rw("recovery_time", &fg::InputMonitorParams::recovery_time)
+      .def_rw("torque_stuck_time", &fg::InputMonitorParams::torque_stuck_time)
+      .def_rw("statics_residual_max", &fg::InputMonitorParams::statics_residual_max)
+      .def_rw("statics_residual_time", &fg::InputMonitorParams::statics_residual_time)
       .def("validate", &fg::InputMonitorParams::validate);
   nb::class_<fg::SupervisorParams>(m, "SupervisorParams")
       .def(nb::init<>())
@@ -826,6 +829,8 @@ void bind_controller(nb::module_& m) {
   m.attr("FAULT_STEER_TRACKING") = static_cast<std::uint32_t>(fg::kFaultSteerTracking);
   m.attr("FAULT_LATCHED") = static_cast<std::uint32_t>(fg::kFaultLatched);
   m.attr("FAULT_LASER") = static_cast<std::uint32_t>(fg::kFaultLaser);
+  m.attr("FAULT_STEER_TORQUE_STUCK") = static_cast<std::uint32_t>(fg::kFaultSteerTorqueStuck);
+  m.attr("FAULT_STEER_TORQUE_RESIDUAL") = static_cast<std::uint32_t>(fg::kFaultSteerTorqueResidual);
   m.attr("STATUS_STANDSTILL") = static_cast<std::uint32_t>(fg::kStatusStandstill);
   m.attr("STATUS_ALIGNING") = static_cast<std::uint32_t>(fg::kStatusAligning);
   m.attr("STATUS_SATURATED") = static_cast<std::uint32_t>(fg::kStatusSaturated);

@@ -433,6 +433,15 @@ SCHEMA: tuple[Param, ...] = (
        check=positive),
     _p("monitor", "recovery_time", 0.2, "s", "chosen", "healthy this long, the latch clears",
        check=positive),
+    _p("monitor", "torque_stuck_time", 0.1, "s", "chosen",
+       "a steering torque repeating its value exactly while another's changed this long is a "
+       "stuck sensor (0: not checked)", check=non_negative),
+    _p("monitor", "statics_residual_max", 2.5, "N", "chosen",
+       "rms rolling-force residual no wrench explains that marks a disagreeing torque sensor "
+       "(<= 0.5 N under any grid push, <= 2.1 N in the corridor; 1 N m of bias: 3.2 N)",
+       check=positive),
+    _p("monitor", "statics_residual_time", 0.3, "s", "chosen",
+       "... sustained this long (above counts up, below counts down)", check=positive),
     # supervisor
     _p("supervisor", "mode1_min_turn_radius", 0.5, "m", "chosen",
        "Mode 1 keeps the ICR on the lateral axis at |y| >= this, outside the chassis",

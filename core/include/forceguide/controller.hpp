@@ -38,6 +38,8 @@ enum Fault : std::uint32_t {
   kFaultOdometry = kInputOdometry,            ///< wheel speeds disagree with any common ICR
   kFaultSteerTracking = kInputSteerTracking,  ///< a wheel does not follow its set point
   kFaultLatched = kInputLatched,              ///< a sensor kept failing: stopped until healthy
+  kFaultSteerTorqueStuck = kInputTorqueStuck,        ///< a steering torque stopped changing
+  kFaultSteerTorqueResidual = kInputTorqueResidual,  ///< the torques disagree (statics residual)
   /// The last scan was rejected or contradicted obstacles seen a moment ago (ScanStats::suspect):
   /// it is not fresh evidence, and shared control stops once the last trusted scan is stale.
   kFaultLaser = 1u << 11,

@@ -14,7 +14,13 @@
 //  - the wheel speeds against the common ICR: the rms residual of the 8-equation odometry
 //    (rolling speeds and no side slip at the contacts, the steering-coupled spin removed);
 //  - the measured steering against the model of the commanded one: a wheel that does not
-//    follow its set point for latch_time (stalled, or a stuck encoder) latches a fault.
+//    follow its set point for latch_time (stalled, or a stuck encoder) latches a fault;
+//  - a steering torque that repeats its last value exactly while the others change, for
+//    torque_stuck_time: a stuck sensor (a live one always carries some noise);
+//  - after the estimate (check_statics): four torques over-determine the planar wrench, and a
+//    residual that no wrench explains, sustained for statics_residual_time, is a sensor that
+//    disagrees with the others (a bias, a stuck value, a wrong scale). The fight of the wheels
+//    during an ICR change lies in G's column space and leaves no residual (docs/physics.md).
 #pragma once
 
 #include <cstdint>
@@ -38,6 +44,15 @@ struct InputMonitorParams {
   double steer_track_max = 0.35;    ///< measured vs modelled steering, beyond: not following [rad].
   double latch_time = 0.05;         ///< rejected (or not following) this long: a latched fault [s].
   double recovery_time = 0.2;       ///< healthy this long: the latch clears [s].
+  /// A torque exactly equal to its last sample while another wheel's changed, this long: stuck
+  /// [s] (0: not checked). Simulated and real sensors carry noise of 0.02 N m and more.
+  double torque_stuck_time = 0.1;
+  /// rms rolling-force residual of the statics that marks a disagreeing torque sensor [N]
+  /// (measured: <= 0.5 N under any push of the estimator grid, <= 2.1 N in the corridor's
+  /// closed loop and the platform's settling; a 1 N m bias on one DEA gives 3.2 N median).
+  double statics_residual_max = 2.5;
+  /// ... sustained this long (time above counts up, time below counts down) [s].
+  double statics_residual_time = 0.3;
 
   void validate() const;
 };
@@ -54,6 +69,8 @@ enum InputFault : std::uint32_t {
   kInputOdometry = 1u << 8,            ///< wheel speeds disagree with any common ICR
   kInputSteerTracking = 1u << 9,       ///< a wheel does not follow its steering set point
   kInputLatched = 1u << 10,            ///< a sensor kept failing: motion stopped until healthy
+  kInputTorqueStuck = 1u << 12,        ///< a steering torque repeats its value while the others change
+  kInputTorqueResidual = 1u << 13,     ///< the torques disagree: a residual no wrench explains
 };
 
 struct InputCheck {
@@ -76,6 +93,9 @@ class InputMonitor {
                           const WheelArray& steer_model_rate, bool model_valid, double dt);
   /// A frame with non-finite values or a bad dt (found by the caller): counts as rejected.
   const InputCheck& reject_non_finite(std::uint32_t faults, double dt);
+  /// After the estimate of an accepted frame: its statics residual [N] (WrenchEstimate::residual).
+  /// Sustained beyond statics_residual_max, it latches kInputTorqueResidual (updates last()).
+  const InputCheck& check_statics(double residual, double dt);
   void reset();
 
   const InputCheck& last() const { return out_; }
@@ -83,6 +103,7 @@ class InputMonitor {
 
  private:
   void update_latch(bool bad, double dt);
+  void stuck_torques(const Frame& frame, double dt);
   double odometry_residual(const Frame& frame, const WheelArray& steer_model_rate, Twist& twist) const;
   std::uint32_t jumps(const Frame& frame, const Frame& reference, double gap, std::uint32_t& wheels) const;
 
@@ -99,6 +120,8 @@ class InputMonitor {
   double bad_time_ = 0.0;         ///< consecutive time rejected [s]
   double off_track_time_ = 0.0;   ///< consecutive time a wheel is off its set point [s]
   double good_time_ = 0.0;        ///< consecutive time healthy since the latch [s]
+  WheelArray stuck_time_{};       ///< per wheel: time its torque repeated while another's changed [s]
+  double residual_time_ = 0.0;    ///< leaky time above statics_residual_max [s]
   bool latched_ = false;
   std::uint32_t latched_faults_ = kInputNone;
   InputCheck out_{};
