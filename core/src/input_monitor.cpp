@@ -73,7 +73,9 @@ double InputMonitor::odometry_residual(const Frame& frame, const WheelArray& ste
 
 void InputMonitor::update_latch(bool bad, double dt) {
   const InputMonitorParams& p = params_;
-  bad_time_ = bad ? bad_time_ + dt : 0.0;
+  // Leaky: a sensor bad most of the time latches even when good frames come in between (a
+  // stalled wheel alternates implausible and accepted frames); a glitch decays away.
+  bad_time_ = bad ? bad_time_ + dt : std::max(0.0, bad_time_ - dt);
   const bool stuck = (out_.faults & kInputTorqueStuck) != 0;
   if (bad_time_ >= p.latch_time - 1e-12 || off_track_time_ >= p.latch_time - 1e-12 || stuck) {
     if (!latched_) latched_faults_ = kInputNone;

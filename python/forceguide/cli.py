@@ -347,10 +347,16 @@ def sim_path(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
               help="Ablation: no obstacle avoidance.")
 @click.option("--sensor-noise", is_flag=True,
               help="Encoder noises on every steering angle and wheel speed (1 mrad, 0.05 rad/s).")
+@click.option("--fault", "fault_specs", multiple=True, metavar="KIND@START[+DUR][=VALUE][/WHEEL]",
+              help="Inject a fault (repeatable), e.g. laser_blind@3, torque_bias@2=1.0/0, "
+                   "wheel_stall@4/2; kinds: laser_dropout, laser_blind, laser_inf, torque_stuck, "
+                   "torque_bias, torque_noise, angle_noise, angle_glitch, speed_noise, "
+                   "speed_glitch, dt_jitter, wheel_stall. The summary says what the controller "
+                   "flagged and how long it took to stop.")
 @user_errors
 def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, all_layouts, seeds,
                  random_n, thesis_figures, ways, person, person_params, time_limit, workers,
-                 no_figures, no_shared_control, sensor_noise) -> None:
+                 no_figures, no_shared_control, sensor_noise, fault_specs) -> None:
     """The blindfolded obstacle course (thesis section 4.6.2, fig. 4.17)."""
     from forceguide.experiments import corridor, runs
 
@@ -368,6 +374,12 @@ def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, al
     if sensor_noise:
         from forceguide.sim import SimParams
         options["sim"] = SimParams().with_sensor_noise()
+    if fault_specs:
+        from forceguide.sim.faults import parse_fault
+        try:
+            options["faults"] = tuple(parse_fault(s) for s in fault_specs)
+        except ValueError as exc:
+            raise InputError(str(exc)) from exc
     if ways:
         if layout is not None or video or bag_dir or options:
             raise InputError("--ways runs no simulation: it takes only --config and --json")

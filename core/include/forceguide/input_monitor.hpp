@@ -117,7 +117,7 @@ class InputMonitor {
   bool has_previous_ = false;
   double consistent_time_ = 0.0;  ///< consecutive time the raw frames agreed with each other [s]
   double since_accepted_ = 0.0;   ///< [s]
-  double bad_time_ = 0.0;         ///< consecutive time rejected [s]
+  double bad_time_ = 0.0;         ///< leaky time rejected: + while rejected, - while accepted [s]
   double off_track_time_ = 0.0;   ///< consecutive time a wheel is off its set point [s]
   double good_time_ = 0.0;        ///< consecutive time healthy since the latch [s]
   WheelArray stuck_time_{};       ///< per wheel: time its torque repeated while another's changed [s]

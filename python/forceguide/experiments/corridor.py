@@ -522,6 +522,7 @@ _OPTIONS = {
     "keep_scans": False,               # keep every scan in the log (timeseries.npz)
     "bag": None,                       # run(): also write the run as a rosbag2 bag (a new folder)
     "way_check": True,                 # search for a way through (lattice.py): way_exists
+    "faults": (),                      # forceguide.sim.faults: Faults or "KIND@START..." texts
 }
 
 #: The corridor's people (the ``person`` option): "walker" :class:`~forceguide.sim.people.
@@ -684,7 +685,11 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
     controller = getattr(planner, "controller", None) if planner is not None else None
     if controller is not None and hasattr(controller, "reset"):
         controller.reset()  # a planner's controller is reused from run to run
-    loop = SimLoop(config, sim=sim, obstacles=corridor.obstacles(), person=pusher,
+    from forceguide.sim.faults import FaultInjector, fault_report, parse_fault
+
+    faults = [f if not isinstance(f, str) else parse_fault(f) for f in opts["faults"]]
+    injector = FaultInjector(faults, seed=seed) if faults else None
+    loop = SimLoop(config, sim=sim, obstacles=corridor.obstacles(), person=pusher, faults=injector,
                    controller=controller, seed=seed, pose=tuple(opts["start_pose"]),
                    laser=bool(opts["laser"]) or planner is not None,
                    keep_scans=bool(opts["keep_scans"]),
@@ -753,6 +758,9 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
         "pusher": {**_describe_person(kind, pusher, pusher_params), **person_setup},
         "sim": meta,
     }
+    report = fault_report(injector, log)
+    if report is not None:
+        summary["fault"] = report
     return Simulation(summary, log, corridor, spec)
 
 

@@ -50,12 +50,15 @@ DESIGNS = ("grid", "random")
 
 #: Metric columns of results.csv, in order (empty where a scenario has none).
 METRICS = ("collided", "completed", "time", "min_clearance", "est_fx_nrmse", "est_tz_nrmse",
+           "fault_to_flag", "fault_to_stop",
            "rise_time", "settling_time", "overshoot", "oscillation", "final_speed",
            "yaw_rise_time", "yaw_oscillation", "completion_time", "mean_deviation", "max_deviation")
 BASE_COLUMNS = ("trial", "scenario", "seed", "status", "error", "wall_time")
 
 #: Axes that are neither a configuration key nor a person's parameter.
-_SCENARIO_AXES = {"corridor": {"layout", "shared_control"}, "step": {"force", "torque"}, "path": set()}
+_SCENARIO_AXES = {"corridor": {"layout", "shared_control", "random_corridor", "person_kind", "fault",
+                                "sensor_noise"},
+                   "step": {"force", "torque"}, "path": set()}
 
 _SWEEP_KEYS = {"name", "scenario", "design", "samples", "draw_seed", "seeds", "time_limit", "config"}
 
@@ -230,6 +233,7 @@ def _check_axis(axis: str, values: Any, scenario: str, design: str, source: str)
     if isinstance(values, list):
         if not values:
             raise SpecError(f"{where}: an empty list of values")
+        _check_scenario_values(axis, values, where)
         if len({json.dumps(v) for v in values}) != len(values):
             raise SpecError(f"{where}: repeated values")
         return
@@ -245,6 +249,29 @@ def _check_axis(axis: str, values: Any, scenario: str, design: str, source: str)
         return
     raise SpecError(f"{where}: expected a list of values" +
                     (" or {min, max}" if design == "random" else "") + f", got {values!r}")
+
+
+def _check_scenario_values(axis: str, values: list, where: str) -> None:
+    """Values a trial would only reject when it runs: rejected with the spec instead."""
+    if axis == "fault":
+        from forceguide.sim.faults import parse_fault
+
+        for v in values:
+            if v != "none":
+                try:
+                    parse_fault(str(v))
+                except ValueError as exc:
+                    raise SpecError(f"{where}: {exc}") from None
+    elif axis == "person_kind":
+        from .corridor import PERSONS
+
+        bad = [v for v in values if v not in PERSONS]
+        if bad:
+            raise SpecError(f"{where}: {bad[0]!r} is not a person ({', '.join(PERSONS)})")
+    elif axis == "random_corridor":
+        bad = [v for v in values if isinstance(v, bool) or not isinstance(v, int) or v < 0]
+        if bad:
+            raise SpecError(f"{where}: a random corridor is an integer index >= 0, got {bad[0]!r}")
 
 
 # ---------------------------------------------------------------------------------- trials
@@ -319,13 +346,13 @@ def _check_trial(trial: Mapping[str, Any], source: str) -> None:
         raise SpecError(f"{source}: the point {axes}: {exc}") from None
 
 
-def _person(scenario: str, values: Mapping[str, Any]):
+def _person(scenario: str, values: Mapping[str, Any], kind: str | None = None):
     from dataclasses import replace
 
     if scenario == "corridor":  # corridor.person_params owns which person a set of fields means
         from .corridor import person_params
 
-        return person_params(None, dict(values))[1]
+        return person_params(kind, dict(values) or None)[1]
     if scenario == "path":
         from forceguide.sim.people import PathFollowerParams
 
@@ -368,14 +395,46 @@ def _corridor(trial) -> dict[str, float]:
     from .corridor import simulate
 
     config, person, scenario = _split(trial)
-    result = simulate(config=config_from_mapping(config), seed=trial["seed"],
-                      layout=scenario.get("layout"),
+    layout = scenario.get("layout")
+    options: dict[str, Any] = {}
+    if scenario.get("random_corridor") is not None:  # corridor i of the random family, alone
+        layout = _random_corridor(int(scenario["random_corridor"]))
+        options["way_check"] = False  # a stress trial counts collisions, not reach
+    kind = scenario.get("person_kind")
+    if kind is not None:
+        options["person"] = kind
+    fault = scenario.get("fault", "none")
+    if fault not in (None, "none"):
+        options["faults"] = (fault,)
+    if scenario.get("sensor_noise"):
+        from forceguide.sim import SimParams
+
+        options["sim"] = SimParams().with_sensor_noise()
+    result = simulate(config=config_from_mapping(config), seed=trial["seed"], layout=layout,
                       shared_control=scenario.get("shared_control", True),
-                      pusher=_person("corridor", person), time_limit=trial["time_limit"])
+                      pusher=_person("corridor", person, kind), time_limit=trial["time_limit"],
+                      figure=False, **options)
     s = result.summary
+    report = s.get("fault") or {}
     return {"collided": float(s["outcome"] == "collided"), "completed": float(s["outcome"] == "reached_end"),
             "time": s["time"], "min_clearance": s["min_clearance_any"],
-            "est_fx_nrmse": _nrmse(result.log, 0), "est_tz_nrmse": _nrmse(result.log, 2)}
+            "est_fx_nrmse": _nrmse(result.log, 0), "est_tz_nrmse": _nrmse(result.log, 2),
+            "fault_to_flag": _or_nan(report.get("fault_to_flag_s")),
+            "fault_to_stop": _or_nan(report.get("fault_to_stop_s"))}
+
+
+def _or_nan(value) -> float:
+    return math.nan if value is None else float(value)
+
+
+def _random_corridor(index: int):
+    """Random corridor ``index`` of the stress family: drawn from ``default_rng([index])``,
+    the same whatever else the sweep holds."""
+    from .corridor import CorridorLayout
+
+    if index < 0:
+        raise ValueError(f"random_corridor must be >= 0, got {index}")
+    return CorridorLayout.random(np.random.default_rng([int(index)]), index=int(index))
 
 
 def _step(trial) -> dict[str, float]:

@@ -167,7 +167,8 @@ class SimLoop:
                  controller: Any = None, seed: int = 0, pose=(0.0, 0.0, 0.0),
                  control_rate_hz: float = 1000.0, laser: bool = True, keep_scans: bool = False,
                  on_scan: Callable[[float, np.ndarray, "SimLoop"], None] | None = None,
-                 platform: Platform | None = None, wrench_source: str = "estimate"):
+                 platform: Platform | None = None, wrench_source: str = "estimate",
+                 faults=None):
         import forceguide as fg
 
         if wrench_source not in ("estimate", "truth"):
@@ -193,6 +194,12 @@ class SimLoop:
         self.laser = Laser(self.platform, seed=int(seeds[1].generate_state(1)[0])) if laser else None
         self.keep_scans = keep_scans
         self.on_scan = on_scan
+        #: a FaultInjector (forceguide.sim.faults), or a sequence of Faults, or None
+        if faults is not None and not hasattr(faults, "frame"):
+            from .faults import FaultInjector
+
+            faults = FaultInjector(faults, seed=int(np.random.SeedSequence([seed, 7]).generate_state(1)[0]))
+        self.faults = faults
         self.person = person
         self.person_rng = np.random.default_rng(seeds[2])
         if person is not None and hasattr(person, "reset"):
@@ -251,6 +258,7 @@ class SimLoop:
         in_collision = platform.in_collision
         set_push = platform.set_push
         on_scan = self.on_scan
+        faults = self.faults
         q7, v6 = d.qpos[0:7], d.qvel[0:6]  # live views: free joint's position, velocity
         dt, substeps = self.dt, self.substeps
         has_obstacles = platform.obstacle_geoms.size > 0
@@ -283,30 +291,36 @@ class SimLoop:
             # 2. the laser
             if t + 1e-9 >= next_scan:
                 ranges = laser.scan()
-                self.last_scan = ranges
-                scan_t[n_scan] = t
-                clearance[n_scan] = platform.clearance() if has_obstacles else math.inf
-                if scans is not None:
-                    scans[n_scan] = ranges
-                n_scan += 1
+                if faults is not None:
+                    ranges = faults.scan(t, ranges)  # None: the scan never arrives
                 next_scan += scan_period
                 self._next_scan = next_scan
-                if on_scan is not None:
-                    on_scan(t, ranges, self)
-                    if maps is not None:
-                        maps[n_scan - 1] = controller.occupancy_map.grid
+                if ranges is not None:
+                    self.last_scan = ranges
+                    scan_t[n_scan] = t
+                    clearance[n_scan] = platform.clearance() if has_obstacles else math.inf
+                    if scans is not None:
+                        scans[n_scan] = ranges
+                    n_scan += 1
+                    if on_scan is not None:
+                        on_scan(t, ranges, self)
+                        if maps is not None:
+                            maps[n_scan - 1] = controller.occupancy_map.grid
             # 3.-4. sense, control, actuate (the true wrench: a robot-frame push's is computed
             # once by set_push, a world-frame push's turns with the robot)
             wt = true_wrench() if current_push is not None else no_push
             torque, angle, speed = sense()
+            if faults is not None:
+                torque, angle, speed = faults.frame(t, torque, angle, speed)
             frame.steer_torque = torque
             frame.steer_angle = angle
             frame.wheel_speed = speed
+            dt_c = dt if faults is None else faults.dt(t, dt)
             if use_truth:
                 truth.fx, truth.fy, truth.tz = wt
-                cmd = step(frame, truth, dt)
+                cmd = step(frame, truth, dt_c)
             else:
-                cmd = step(frame, dt)
+                cmd = step(frame, dt_c)
             self.command = cmd
             if cmd is not last_cmd:
                 # The core's Controller returns its own Command, overwritten in place by every
@@ -342,7 +356,7 @@ class SimLoop:
             else:
                 shared = cmd.shared
             cmd_steer, cmd_speed = steer_view.tolist(), speed_view.tolist()
-            command(cmd_steer, cmd_speed)
+            command(cmd_steer, cmd_speed if faults is None else faults.command(t, cmd_speed))
             # 5. log
             # yaw from the quaternion of the state at t (xmat is one step older); the twist in
             # the robot frame by the heading alone (the platform stays level to ~1e-3 rad)
