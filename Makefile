@@ -24,7 +24,7 @@ CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 # The C++ test builds treat warnings as errors (FORCEGUIDE_WERROR); a user's pip install does not.
 CPP_TEST_FLAGS := -DFORCEGUIDE_BUILD_TESTS=ON -DFORCEGUIDE_WERROR=ON
 
-.PHONY: demo test test-cpp test-cpp-sanitize test-python bench install toolchain system-deps lock clean
+.PHONY: demo test test-cpp test-cpp-sanitize test-python fuzz bench install toolchain system-deps lock clean
 
 # The main job: the thesis's obstacle course in closed-loop simulation, with shared control and
 # without (the ablation), figures and an animation in runs/demo/.
@@ -69,6 +69,13 @@ test-cpp-sanitize: system-deps
 	cmake --build build/cpp-asan
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 		ctest --test-dir build/cpp-asan --output-on-failure
+
+# The core's fuzzer under ASan+UBSan, long: FUZZ_INPUTS hostile inputs (CI runs 20,000 with the tests).
+FUZZ_INPUTS ?= 1000000
+FUZZ_SEED ?= 1
+fuzz: test-cpp-sanitize
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+		build/cpp-asan/forceguide_fuzz $(FUZZ_INPUTS) $(FUZZ_SEED)
 
 test-python: install
 	$(PY) -m pytest -q tests

@@ -41,6 +41,12 @@ if(FORCEGUIDE_BUILD_TESTS)
   target_link_libraries(forceguide_tests PRIVATE forceguide_core GTest::gtest GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(forceguide_tests DISCOVERY_TIMEOUT 60)
+  # The fuzzer (core/fuzz): a short run with the tests (plain, and under the sanitizers in
+  # `make test`), a long one with `make fuzz`.
+  add_executable(forceguide_fuzz ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/fuzz_core.cpp)
+  target_link_libraries(forceguide_fuzz PRIVATE forceguide_core)
+  target_compile_options(forceguide_fuzz PRIVATE ${FORCEGUIDE_WARNINGS})
+  add_test(NAME fuzz.short COMMAND forceguide_fuzz 20000 1)
 endif()
 
 if(FORCEGUIDE_BUILD_BENCH)

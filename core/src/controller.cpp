@@ -150,11 +150,13 @@ double Controller::scan_age() const {
   return has_scan_ ? clock_ - last_scan_time_ : std::numeric_limits<double>::infinity();
 }
 
-bool Controller::sense(const Frame& frame, double dt, const Wrench* external) {
+bool Controller::sense(const Frame& frame, double dt, const Wrench* external, const Twist* open_loop) {
   // Physics and the controller's own model check every reading before anything is estimated.
   Command& c = command_;
   std::uint32_t non_finite = check(frame, dt);
   if (external != nullptr && !finite(*external)) non_finite |= kFaultWrench;
+  if (open_loop != nullptr && !(std::isfinite(open_loop->vx) && std::isfinite(open_loop->vy) && std::isfinite(open_loop->wz)))
+    non_finite |= kFaultTwist;
   if (non_finite != kFaultNone) {
     monitor_.reject_non_finite(non_finite, (non_finite & kFaultDt) ? 0.0 : dt);  // a gap is no failing time
     if (!(non_finite & kFaultDt)) estimator_.skip(c.wheels, c.twist, dt);
@@ -282,7 +284,7 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
                                 const Twist* open_loop, Mode open_loop_mode) {
   Command& c = command_;
   c.status = kStatusNone;
-  if (!sense(frame, dt, external)) return c;
+  if (!sense(frame, dt, external, open_loop)) return c;
   // Kinematic consistency of this frame: every wheel close to the model of its commanded angle.
   tracking_ok_ = true;
   for (std::size_t i = 0; i < kNumWheels; ++i)

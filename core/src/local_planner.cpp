@@ -254,9 +254,10 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
       }
   };
   if (from_path) {  // the path's free cells (all of them where it lies wholly in obstacles)
-    for (std::size_t j = 0; j < goal.path_size; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, true);
+    const std::size_t points = std::min<std::size_t>(goal.path_size, kMaxPathPoints);  // a caller's goal may lie
+    for (std::size_t j = 0; j < points; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, true);
     if (lowest == static_cast<std::int32_t>(bucket_head_.size()))
-      for (std::size_t j = 0; j < goal.path_size; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, false);
+      for (std::size_t j = 0; j < points; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, false);
   } else {
     seed_near(scan_point(goal.point), kSeedRadius, true);
   }

@@ -918,3 +918,22 @@ TEST(ControllerRobustness, StuckOrBiasedTorqueSensorIsNamedAndStops) {
     EXPECT_GT(controller.last().twist.vx, 0.2) << stuck;  // the push drives again
   }
 }
+
+// drive() with a twist that is not a number (the fuzzer found it echoed as the user twist): a
+// safe stop named kFaultTwist, and the next good call drives normally.
+TEST(ControllerRobustness, NonFiniteOpenLoopTwistIsAFault) {
+  const ControllerParams p;
+  Controller controller(p);
+  Robot robot(p, kTangent);
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const Twist& bad : {Twist{0.1, inf, 0.0}, Twist{std::nan(""), 0.0, 0.0}, Twist{0.0, 0.0, -inf}}) {
+    const Command& c = controller.drive(robot.sense({}, kDt), Mode::kRotation, bad, kDt);
+    EXPECT_NE(c.faults & forceguide::kFaultTwist, 0u);
+    EXPECT_EQ(c.twist.vx, 0.0);
+    EXPECT_EQ(c.user_twist.vx, 0.0);
+    EXPECT_EQ(c.user_twist.vy, 0.0);
+    EXPECT_EQ(c.user_twist.wz, 0.0);
+  }
+  const Command& good = controller.drive(robot.sense({}, kDt), Mode::kRotation, {0.0, 0.0, 0.2}, kDt);
+  EXPECT_EQ(good.faults & forceguide::kFaultTwist, 0u);
+}

@@ -1033,3 +1033,22 @@ TEST(LocalPlanner, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](LocalPlannerParams& p) { p.min_speed = -0.1; }), "LocalPlannerParams.min_speed");
   expect_invalid(with([](LocalPlannerParams& p) { p.accel = kNaN; }), "LocalPlannerParams.accel");
 }
+
+// A goal whose path_size claims more points than a PushGoal holds (a caller's, not the
+// intent's): the planner reads no further than the array (the fuzzer found the read past its
+// end, which ASan reports), and plans as for the path it does hold.
+TEST(LocalPlanner, AGoalClaimingMorePathPointsThanItHoldsIsReadWithinBounds) {
+  const OccupancyMapParams mp;
+  const LocalPlannerParams lp;
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
+  OccupancyMap map(mp);
+  scan(map, Scene{}, 0.0, all_round());
+  const Twist user{0.4, 0.0, 0.0};
+  forceguide::PushGoal goal = straight_goal(2.5);
+  forceguide::PushGoal lying = goal;
+  lying.path_size = forceguide::kMaxPathPoints + 7;
+  for (std::size_t j = goal.path_size; j < forceguide::kMaxPathPoints; ++j) lying.path[j] = goal.path[goal.path_size - 1];
+  const Plan a = planner.plan(map, user, user, lying);
+  EXPECT_TRUE(a.found);
+  EXPECT_EQ(a.twist.vx, user.vx);
+}

@@ -829,6 +829,7 @@ void bind_controller(nb::module_& m) {
   m.attr("FAULT_STEER_TRACKING") = static_cast<std::uint32_t>(fg::kFaultSteerTracking);
   m.attr("FAULT_LATCHED") = static_cast<std::uint32_t>(fg::kFaultLatched);
   m.attr("FAULT_LASER") = static_cast<std::uint32_t>(fg::kFaultLaser);
+  m.attr("FAULT_TWIST") = static_cast<std::uint32_t>(fg::kFaultTwist);
   m.attr("FAULT_STEER_TORQUE_STUCK") = static_cast<std::uint32_t>(fg::kFaultSteerTorqueStuck);
   m.attr("FAULT_STEER_TORQUE_RESIDUAL") = static_cast<std::uint32_t>(fg::kFaultSteerTorqueResidual);
   m.attr("STATUS_STANDSTILL") = static_cast<std::uint32_t>(fg::kStatusStandstill);

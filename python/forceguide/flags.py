@@ -20,6 +20,7 @@ FAULT_NAMES: tuple[tuple[int, str], ...] = (
     (_core.FAULT_STEER_TRACKING, "steer_tracking"),
     (_core.FAULT_LATCHED, "latched"),
     (_core.FAULT_LASER, "laser"),
+    (_core.FAULT_TWIST, "twist"),
     (_core.FAULT_STEER_TORQUE_STUCK, "steer_torque_stuck"),
     (_core.FAULT_STEER_TORQUE_RESIDUAL, "steer_torque_residual"),
 )

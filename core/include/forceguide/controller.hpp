@@ -43,6 +43,7 @@ enum Fault : std::uint32_t {
   /// The last scan was rejected or contradicted obstacles seen a moment ago (ScanStats::suspect):
   /// it is not fresh evidence, and shared control stops once the last trusted scan is stale.
   kFaultLaser = 1u << 11,
+  kFaultTwist = 1u << 14,       ///< an open-loop twist (drive) is NaN or infinite
 };
 
 /// Status flags: normal conditions worth showing.
@@ -139,6 +140,7 @@ class Controller {
   const Command& step_with_wrench(const Frame& frame, const Wrench& wrench, double dt);
   /// An open-loop tick for measurements: the monitor and the estimator run as in step(), but
   /// the platform is driven along `twist` in `mode` (through MotionControl), whatever the push.
+  /// A non-finite twist is a kFaultTwist (a safe stop).
   const Command& drive(const Frame& frame, Mode mode, const Twist& twist, double dt);
   /// A laser scan taken now (between two steps): updates the occupancy map at the current
   /// pose. Invalid beams are ignored and counted; a rejected scan blanks the map.
@@ -162,7 +164,7 @@ class Controller {
   const Command& tick(const Frame& frame, double dt, const Wrench* external, const Twist* open_loop,
                       Mode open_loop_mode);
   std::uint32_t check(const Frame& frame, double dt) const;
-  bool sense(const Frame& frame, double dt, const Wrench* external);
+  bool sense(const Frame& frame, double dt, const Wrench* external, const Twist* open_loop);
   void choose_wrench(const Wrench* external, double dt);
   void safe_stop(std::uint32_t faults);
   bool at_standstill(const Twist& measured) const;
