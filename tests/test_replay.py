@@ -285,3 +285,29 @@ def test_run_recording_matches_step_by_step(tmp_path):
         command = controller.step(frame, dt)
         assert batch["fx"][k] == command.estimate.wrench.fx
         assert int(batch["mode"][k]) == int(command.mode)
+
+
+def test_a_byte_order_mark_is_no_error_in_a_recording_or_a_config(tmp_path):
+    # issue 13: both were rejected ("lacks column t", "Invalid statement") by a Windows editor's BOM
+    csv_bom = tmp_path / "bom.csv"
+    csv_bom.write_text(EXAMPLE.read_text(encoding="utf-8"), encoding="utf-8-sig")
+    plain = read_recording(EXAMPLE)
+    np.testing.assert_array_equal(read_recording(csv_bom)["t"], plain["t"])
+    toml_bom = tmp_path / "bom.toml"
+    toml_bom.write_text("[motion_assistance]\nm_ttf = 12.0\n", encoding="utf-8-sig")
+    assert load_config(toml_bom).motion_assistance.m_ttf == 12.0
+
+
+def test_extreme_finite_values_are_faulted_rows_and_the_output_stays_finite(tmp_path):
+    # issue 13: 1e308 wheel speeds once gave inf/NaN in the output and "0 faulted rows"
+    rows = list(csv.reader(open(EXAMPLE, newline="")))
+    rows[201][9], rows[202][9] = "1e308", "-1e308"  # wheel_speed_0 of two data rows
+    path = tmp_path / "huge.csv"
+    with open(path, "w", newline="") as f:
+        csv.writer(f).writerows(rows[:1500])
+    out = tmp_path / "out.csv"
+    result = cli_runner().invoke(main, ["replay", str(path), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "0 faulted rows" not in result.output and "faulted rows" in result.output
+    values = np.genfromtxt(out, delimiter=",", skip_header=1)
+    assert np.all(np.isfinite(values))

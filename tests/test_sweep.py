@@ -62,6 +62,12 @@ def _rows(path: Path) -> dict[str, dict]:
     (("[5.0, 10.0]", "[5.0, -10.0]"), "motion_assistance.m_ttf"),
     (("[axes]", "[axis]"), "axis"),
     (("[axes]", "[axes]\ntorque = [1.0]"), "torque"),
+    # issue 13: each of these passed --dry-run, then every trial failed with exit 0
+    (("time_limit = 4.0", "time_limit = inf"), "sweep.time_limit"),
+    (("[axes]", "[axes]\n\"person.force\" = [\"strong\"]"), "person.force"),
+    (("[axes]", "[axes]\nfault = [\"laser_blind@x\"]"), "axes.fault"),
+    (("[axes]", "[axes]\nperson_kind = [\"runner\"]"), "axes.person_kind"),
+    (("layout = [1, 4]", "random_corridor = [-1]"), "axes.random_corridor"),
 ])
 def test_a_bad_spec_fails_naming_the_key_before_any_trial_runs(tmp_path, monkeypatch, change, named):
     ran = []
@@ -71,6 +77,33 @@ def test_a_bad_spec_fails_naming_the_key_before_any_trial_runs(tmp_path, monkeyp
     assert result.exit_code == 2, result.output
     assert named in result.stderr
     assert not ran and not (tmp_path / "out").exists()
+
+
+def test_a_step_sweep_shorter_than_the_step_needs_is_a_spec_error():
+    with pytest.raises(sw.SpecError, match="exceed 1.5 s"):
+        sw.parse_spec('[sweep]\nscenario = "step"\ntime_limit = 1.2\n[axes]\nforce = [4.0]\n')
+
+
+def test_a_spec_not_in_utf8_is_a_spec_error_and_a_byte_order_mark_is_none(tmp_path):
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(SMALL.replace('"small"', '"caf\xe9"').encode("latin-1"))
+    result = cli_runner().invoke(main, ["sweep", str(latin), "--dry-run"])
+    assert result.exit_code == 2 and "not UTF-8" in result.stderr, result.output
+    bom = tmp_path / "bom.toml"
+    bom.write_text(SMALL, encoding="utf-8-sig")
+    assert sw.load_spec(bom).name == "small"
+
+
+def test_a_dry_run_of_a_million_trials_counts_them_without_making_them(tmp_path, monkeypatch):
+    # listing 1e6 trials took 3 min and 389 MB; counting is a product
+    monkeypatch.setattr(sw, "trials", lambda spec: pytest.fail("the trials were listed"))
+    spec = _write(tmp_path, '[sweep]\nscenario = "corridor"\ndesign = "random"\nsamples = 500000\n'
+                            'seeds = 2\n[axes]\nlayout = [1, 2]\n')
+    result = cli_runner().invoke(main, ["sweep", str(spec), "--dry-run", "--out", str(tmp_path / "o")])
+    assert result.exit_code == 0, result.output
+    assert "1000000 trials" in result.output
+    grid = sw.parse_spec(SMALL)
+    assert sw.trial_count(grid) == 2 * 2 * 2
 
 
 def test_malformed_toml_and_a_missing_file_are_spec_errors(tmp_path):

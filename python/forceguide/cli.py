@@ -513,7 +513,8 @@ def calibrate_command(recording, out_path, seed, as_json, config_path) -> None:
 @user_errors
 def sweep_command(spec_path, out_dir, backend, address, workers, no_report, dry_run) -> None:
     """Run a sweep of simulated trials (see examples/sweep.toml and docs/sweeps.md)."""
-    from forceguide.experiments.sweep import SpecError, finished, load_spec, run_sweep, trials
+    from forceguide.experiments.sweep import (DRY_RUN_LISTING, SpecError, finished, load_spec,
+                                              run_sweep, trial_count, trials)
 
     try:
         spec = load_spec(spec_path)
@@ -521,10 +522,15 @@ def sweep_command(spec_path, out_dir, backend, address, workers, no_report, dry_
         raise InputError(str(exc)) from exc
     out = Path(out_dir) if out_dir else Path("runs") / "sweeps" / spec.name
     if dry_run:
+        count = trial_count(spec)
+        if count > DRY_RUN_LISTING:  # counted, not listed: a rerun skips the finished ones anyway
+            click.echo(f"sweep {spec.name}: {spec.scenario}, {count} trials (more than "
+                       f"{DRY_RUN_LISTING}: those finished in {out} are not counted)")
+            return
         todo = trials(spec)
         done = finished(out, todo) if out.exists() else {}
-        click.echo(f"sweep {spec.name}: {spec.scenario}, {len(todo)} trials "
-                   f"({len(todo) - len(done)} to run, {len(done)} finished in {out})")
+        click.echo(f"sweep {spec.name}: {spec.scenario}, {count} trials "
+                   f"({count - len(done)} to run, {len(done)} finished in {out})")
         return
     try:
         summary = run_sweep(spec, out, backend=backend, workers=workers, address=address,

@@ -37,7 +37,7 @@ def find_recording() -> Path:
 
 def read_applied(path: Path) -> dict[str, np.ndarray] | None:
     """The ground-truth columns applied_fx, applied_tz of a synthetic recording, if present."""
-    with open(path, newline="", encoding="utf-8") as handle:
+    with open(path, newline="", encoding="utf-8-sig") as handle:
         reader = csv.DictReader(handle)
         if not {"applied_fx", "applied_tz"} <= set(reader.fieldnames or ()):
             return None

@@ -84,7 +84,7 @@ def read_recording(path: str | Path, allow_nonfinite: bool = False) -> dict[str,
     Raises ReplayError naming the row (1-based data row and file line) and the column."""
     path = Path(path)
     try:
-        with open(path, newline="", encoding="utf-8") as handle:
+        with open(path, newline="", encoding="utf-8-sig") as handle:  # a byte-order mark is no error
             return _parse(csv.reader(handle), path, allow_nonfinite)
     except OSError as exc:
         raise ReplayError(f"cannot read {path}: {exc.strerror or exc}") from exc

@@ -60,6 +60,7 @@ _SCENARIO_AXES = {"corridor": {"layout", "shared_control", "random_corridor", "p
                                 "sensor_noise"},
                    "step": {"force", "torque"}, "path": set()}
 
+_STEP_MIN_TIME = 1.5  # [s] step_response.simulate's default start (0.5 s) + 1 s
 _SWEEP_KEYS = {"name", "scenario", "design", "samples", "draw_seed", "seeds", "time_limit", "config"}
 
 
@@ -93,9 +94,11 @@ def load_spec(path: str | Path) -> SweepSpec:
     """Read and check a spec file (SpecError naming the bad key)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_bytes().decode("utf-8-sig")  # a byte-order mark is no error
     except OSError as exc:
         raise SpecError(f"cannot read sweep spec {path}: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
     return parse_spec(text, source=str(path), base_dir=path.parent)
 
 
@@ -120,8 +123,12 @@ def parse_spec(text: str, source: str = "spec", base_dir: Path | None = None) ->
         raise SpecError(f"{source}: sweep.name must be a non-empty name without '/', got {name!r}")
     seeds = _seeds(head.get("seeds", 1), source)
     time_limit = head.get("time_limit", 20.0)
-    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
-        raise SpecError(f"{source}: sweep.time_limit must be a positive number of seconds, got {time_limit!r}")
+    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not 0 < time_limit <= 3600:
+        raise SpecError(f"{source}: sweep.time_limit must be a number of seconds in (0, 3600], "
+                        f"got {time_limit!r}")
+    if scenario == "step" and not time_limit > _STEP_MIN_TIME:  # what step_response.simulate needs
+        raise SpecError(f"{source}: sweep.time_limit must exceed {_STEP_MIN_TIME} s for the step "
+                        f"scenario (the push starts at 0.5 s and needs 1 s), got {time_limit!r}")
     samples = head.get("samples", 0)
     if design == "random":
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
@@ -141,8 +148,10 @@ def parse_spec(text: str, source: str = "spec", base_dir: Path | None = None) ->
     spec = SweepSpec(name=name, scenario=scenario, design=design, axes=axes, seeds=seeds,
                      time_limit=float(time_limit), samples=int(samples), draw_seed=int(draw_seed),
                      config=config, text=text)
-    for trial in trials(spec):  # every point's configuration and person, before anything runs
-        _check_trial(trial, source)
+    # each point's configuration and person before anything runs (the seeds change neither);
+    # beyond CHECKED_POINTS a bad point fails its own trials, with the reason in results.csv
+    for point in itertools.islice(_points(spec), CHECKED_POINTS):
+        _check_trial({"scenario": spec.scenario, "params": point, "config": spec.config}, source)
     return spec
 
 
@@ -220,6 +229,11 @@ def _check_axis(axis: str, values: Any, scenario: str, design: str, source: str)
         if axis[7:] not in known:
             raise SpecError(f"{where}: the {scenario} scenario's person has no parameter "
                             f"{axis[7:]!r} (has: {', '.join(sorted(known)) or 'none'})")
+        for value in values if isinstance(values, list) else ():
+            try:  # the person itself says whether it takes the value (not every trial, later)
+                _person(scenario, {axis[7:]: value})
+            except (TypeError, ValueError) as exc:
+                raise SpecError(f"{where}: {value!r}: {exc}") from None
     elif "." in axis:
         if axis not in PARAMS:
             import difflib
@@ -277,16 +291,35 @@ def _check_scenario_values(axis: str, values: list, where: str) -> None:
 # ---------------------------------------------------------------------------------- trials
 
 
-def trials(spec: SweepSpec) -> list[dict[str, Any]]:
-    """Every trial of the spec, in a fixed order: points (grid order or draws) x seeds."""
+#: parse_spec checks this many points (their configuration and person) before anything runs.
+CHECKED_POINTS = 5_000
+#: A dry run lists trials up to this many to count those already finished; beyond, it counts.
+DRY_RUN_LISTING = 200_000
+
+
+def trial_count(spec: SweepSpec) -> int:
+    """How many trials the spec holds, without making them (a 1e6-trial spec took 3 min and
+    389 MB to list)."""
+    points = math.prod(len(v) for v in spec.axes.values()) if spec.design == "grid" else spec.samples
+    return int(points) * len(spec.seeds)
+
+
+def _points(spec: SweepSpec) -> Iterable[dict[str, Any]]:
+    """The spec's points, one at a time, in their fixed order (grid order or draws)."""
     names = list(spec.axes)
     if spec.design == "grid":
-        points = [dict(zip(names, combo)) for combo in itertools.product(*spec.axes.values())]
-    else:
-        rng = np.random.default_rng(spec.draw_seed)
-        points = [{a: _draw(rng, spec.axes[a]) for a in names} for _ in range(spec.samples)]
+        for combo in itertools.product(*spec.axes.values()):
+            yield dict(zip(names, combo))
+        return
+    rng = np.random.default_rng(spec.draw_seed)
+    for _ in range(spec.samples):
+        yield {a: _draw(rng, spec.axes[a]) for a in names}
+
+
+def trials(spec: SweepSpec) -> list[dict[str, Any]]:
+    """Every trial of the spec, in a fixed order: points (grid order or draws) x seeds."""
     out = []
-    for point in points:
+    for point in _points(spec):
         for seed in spec.seeds:
             trial = {"scenario": spec.scenario, "params": point, "seed": int(seed),
                      "time_limit": spec.time_limit, "config": spec.config}

@@ -462,6 +462,14 @@ class BlindfoldedParams:
     #: force also turns the platform (0: on the pole, above P)
     push_offset_y: float = 0.0
 
+    def validate(self) -> None:
+        _check_fields(self, positive=("force", "yaw_torque_tau", "give_up_after", "still_speed",
+                                      "still_yaw_rate"),
+                      non_negative=("force_spread", "yaw_torque_rms", "start"), name="BlindfoldedParams")
+        value = self.push_offset_y
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)):
+            raise ValueError(f"BlindfoldedParams.push_offset_y must be a finite number, got {value!r}")
+
 
 class BlindfoldedPusher:
     """Pushes straight ahead (robot frame) and never steers on purpose; gives up when held still."""

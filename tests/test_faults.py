@@ -1,0 +1,67 @@
+"""Fault injection (forceguide.sim.faults) and what the controller does with each fault, in the
+closed loop of the corridor: named, stopped, no collision (issue 13)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from forceguide.experiments import corridor
+from forceguide.sim.faults import KINDS, Fault, FaultInjector, parse_fault
+
+
+def test_a_fault_spec_reads_kind_start_duration_value_and_wheel():
+    f = parse_fault("torque_bias@2.5+1.5=-0.8/3")
+    assert (f.kind, f.start, f.duration, f.value, f.wheel) == ("torque_bias", 2.5, 1.5, -0.8, 3)
+    g = parse_fault("laser_blind@3")
+    assert (g.start, g.duration, g.wheel, g.value) == (3.0, math.inf, 0, None)
+    assert parse_fault("laser_inf@1").amount == 0.5  # the kind's default
+
+
+@pytest.mark.parametrize("bad, named", [("laser_blnd@3", "unknown fault kind"), ("torque_bias", "expected KIND@START"),
+                                        ("torque_bias@2/7", "expected KIND@START"),
+                                        ("laser_inf@1=1.5", "fraction"), ("torque_bias@nan", "expected KIND@START"), ("torque_bias@-1", "start")])
+def test_a_bad_fault_spec_names_the_text_and_the_reason(bad, named):
+    with pytest.raises(ValueError, match=named):
+        parse_fault(bad)
+
+
+def test_each_kind_changes_what_the_controller_receives_only_while_active():
+    torque, angle, speed = [0.1, 0.2, 0.3, 0.4], [0.0] * 4, [1.0] * 4
+    inj = FaultInjector([Fault("torque_stuck", 1.0, wheel=2), Fault("torque_bias", 1.0, value=0.5, wheel=0),
+                         Fault("speed_glitch", 1.0, value=100.0, wheel=1), Fault("wheel_stall", 1.0, wheel=3)])
+    assert inj.frame(0.5, torque, angle, speed) == (torque, angle, speed)
+    t1, _, s1 = inj.frame(1.0, torque, angle, speed)
+    assert t1 == [0.6, 0.2, 0.3, 0.4] and s1 == [1.0, 101.0, 1.0, 1.0]
+    t2, _, s2 = inj.frame(1.001, [0.0, 0.9, 0.9, 0.9], angle, speed)
+    assert t2[2] == 0.3 and s2 == speed  # held at its value at the start; a glitch is one sample
+    assert inj.command(1.0, [1.0] * 4) == [1.0, 1.0, 1.0, 0.0]
+    ranges = np.full(10, 2.0)
+    assert np.all(np.isinf(FaultInjector([Fault("laser_blind", 0.0)]).scan(0.1, ranges)))
+    assert FaultInjector([Fault("laser_dropout", 0.0, duration=1.0)]).scan(0.5, ranges) is None
+    assert FaultInjector([Fault("laser_dropout", 0.0, duration=1.0)]).scan(1.5, ranges) is ranges
+    jitter = FaultInjector([Fault("dt_jitter", 0.0, value=0.5)], seed=3)
+    dts = np.array([jitter.dt(0.0, 1e-3) for _ in range(1000)])
+    assert dts.min() >= 0.5e-3 and dts.max() <= 1.5e-3 and dts.std() > 1e-4
+    assert set(KINDS) >= {"laser_dropout", "torque_stuck", "wheel_stall"}
+
+
+def _run(fault: str):
+    return corridor.simulate(layout=1, seed=0, faults=[fault], time_limit=6.0, way_check=False).summary
+
+
+@pytest.mark.parametrize("fault, flag, detect_within", [
+    ("laser_blind@3", "laser", 0.1),                # the next scan (10 Hz) is rejected
+    ("torque_stuck@3/2", "steer_torque_stuck", 0.102),  # monitor.torque_stuck_time
+    ("wheel_stall@3/1", "latched", 0.1),             # the odometry residual, latched
+])
+def test_a_fault_in_the_closed_loop_is_named_and_stops_the_platform_without_a_collision(fault, flag, detect_within):
+    s = _run(fault)
+    report = s["fault"]
+    assert report["moving_at_onset"]
+    assert s["outcome"] != "collided"
+    assert flag in report["flags"], report
+    assert report["fault_to_flag_s"] is not None and report["fault_to_flag_s"] <= detect_within, report
+    # stopped: at once (a safe stop), or braking from <= 0.5 m/s at MotionControl's 1 m/s^2
+    assert report["fault_to_stop_s"] is not None and report["fault_to_stop_s"] <= detect_within + 0.6, report
