@@ -61,7 +61,6 @@ import json
 import math
 import os
 import shutil
-import tempfile
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
@@ -69,6 +68,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from forceguide.leftovers import temporary_beside
 from forceguide.replay import ReplayError, ReplaySummary, check_output, save_result, summarise
 
 __all__ = [
@@ -308,7 +308,7 @@ def write_sim_bag(log, out_dir: str | Path, config, *, scenario: str, seed: int,
                   "2 rear-right, 3 front-right; NaN: not measured",
     }
     target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent))
+    staging = temporary_beside(target, ".partial", directory=True)  # removes a killed run's
     try:
         inner = staging / target.name  # the .mcap file is named after this folder
         _write(log, inner, config, custom, compress)

@@ -16,7 +16,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -24,6 +23,7 @@ from typing import Mapping
 import numpy as np
 
 from forceguide.config import Config, load_config
+from forceguide.leftovers import temporary_beside
 
 __all__ = ["INPUT_COLUMNS", "OUTPUT_COLUMNS", "ReplayError", "ReplaySummary", "check_output",
            "read_recording", "replay", "run_recording", "save_result", "summarise", "write_columns"]
@@ -178,9 +178,9 @@ def write_columns(result: Mapping[str, np.ndarray], out_csv: str | Path) -> None
         formats.append("%d" if name in _INTEGER_COLUMNS else "%.10g")
     table = np.column_stack(columns) + 0.0  # + 0.0 writes -0.0 as 0
     out_csv.parent.mkdir(parents=True, exist_ok=True)
-    fd, temporary = tempfile.mkstemp(dir=out_csv.parent, prefix=f".{out_csv.name}.", suffix=".tmp")
+    temporary = temporary_beside(out_csv, ".tmp")  # removes a killed replay's leftover
     try:
-        with os.fdopen(fd, "w", newline="") as handle:
+        with open(temporary, "w", newline="") as handle:
             np.savetxt(handle, table, fmt=formats, delimiter=",", header=",".join(OUTPUT_COLUMNS),
                        comments="")
             handle.flush()

@@ -113,7 +113,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .runs import ScenarioResult, atomic_path, bag_target, run_dir, write_bag, write_json, write_log
+from .runs import ScenarioResult, atomic_path, bag_target, run_dir, write_bag, write_json, write_log, worker_init
 
 __all__ = [
     "CORRIDOR_WIDTH", "CORRIDOR_LENGTH", "ROWS", "LANES", "OBSTACLE_SIZE", "START_POSE",
@@ -972,7 +972,7 @@ def run_all(out_dir: Path, *, config=None, seeds: int = 1, shared_control: bool 
     if workers > 1:
         import multiprocessing as mp
 
-        with mp.get_context("spawn").Pool(workers) as pool:
+        with mp.get_context("spawn").Pool(workers, initializer=worker_init) as pool:
             for i, res in enumerate(pool.imap(_one, jobs)):
                 results.append(res)
                 if progress:
@@ -1073,7 +1073,7 @@ def run_random(out_dir: Path, n: int, *, config=None, seed: int = 0, shared_cont
     if workers > 1:
         import multiprocessing as mp
 
-        with mp.get_context("spawn").Pool(workers) as pool:
+        with mp.get_context("spawn").Pool(workers, initializer=worker_init) as pool:
             for i, res in enumerate(pool.imap(_one_logged if keep_log else _one_trail, jobs)):
                 done(i, res)
     else:

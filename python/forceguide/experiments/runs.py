@@ -10,7 +10,6 @@ import csv
 import json
 import math
 import os
-import tempfile
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -83,8 +82,9 @@ def run_dir(out: str | Path | None, scenario: str) -> Path:
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """A temporary path beside ``path``, renamed onto it only if the block succeeds."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
+    from forceguide.leftovers import temporary_beside
+
+    tmp = temporary_beside(path, path.suffix)  # and a killed run's leftovers of it are removed
     os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; a run folder is for reading
     try:
         yield Path(tmp)
@@ -152,3 +152,22 @@ def write_log(out_dir: Path, log: Any, name: str = "timeseries") -> tuple[Path, 
             writer.writerow(header)
             writer.writerows(np.round(table, 9).tolist())
     return npz, path
+
+
+def worker_init(ignore_sigint: bool = False) -> None:
+    """Initializer of a pool's worker process: it dies with its parent, even one killed -9 (Linux:
+    PR_SET_PDEATHSIG; issue 13 found two sweep workers orphaned and blocked), and optionally
+    leaves Ctrl-C to the parent (which stops the pool itself)."""
+    import signal
+    import sys
+
+    if ignore_sigint:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        parent = os.getppid()
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # the parent died before prctl took effect
+            os._exit(1)

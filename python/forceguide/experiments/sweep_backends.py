@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import os
-import signal
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
 __all__ = ["make_backend", "LocalPool", "RayBackend", "failed_row"]
@@ -41,7 +40,9 @@ def make_backend(name: str, *, workers: int | None = None, address: str | None =
 
 
 def _ignore_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from .runs import worker_init
+
+    worker_init(ignore_sigint=True)  # and die with the parent
 
 
 class LocalPool:
