@@ -65,3 +65,11 @@ def test_a_fault_in_the_closed_loop_is_named_and_stops_the_platform_without_a_co
     assert report["fault_to_flag_s"] is not None and report["fault_to_flag_s"] <= detect_within, report
     # stopped: at once (a safe stop), or braking from <= 0.5 m/s at MotionControl's 1 m/s^2
     assert report["fault_to_stop_s"] is not None and report["fault_to_stop_s"] <= detect_within + 0.6, report
+
+
+def test_the_adversarial_pusher_shoves_toward_the_boxes_and_jerks_yet_nothing_is_hit():
+    s = corridor.simulate(layout=14, seed=1, person="adversarial", time_limit=12.0, way_check=False).summary
+    assert s["person"] == "adversarial"
+    assert s["pusher"]["jerks"] >= 2
+    assert s["outcome"] != "collided" and s["min_clearance_any"] > 0.0
+    assert s["distance_travelled"] > 1.0  # it did drive the platform into the course

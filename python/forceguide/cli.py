@@ -332,10 +332,12 @@ def sim_path(out_dir, seed, as_json, video, bag_dir, config_path) -> None:
 @click.option("--ways", is_flag=True,
               help="Only the lattice search: which of the 20 layouts have a collision-free way "
                    "for the real footprint (no simulation).")
-@click.option("--person", type=click.Choice(["walker", "blindfolded", "sighted"]), default=None,
+@click.option("--person", type=click.Choice(["walker", "blindfolded", "sighted", "adversarial"]),
+              default=None,
               help="The person: walker (blindfolded, spring-damper arm, pushes toward the far "
                    "end; the default), blindfolded (straight ahead in the robot frame, before "
-                   "issue 12), sighted (walks the lattice's path).")
+                   "issue 12), sighted (walks the lattice's path), adversarial (shoves toward "
+                   "the obstacles and jerks the handle).")
 @click.option("--person-param", "person_params", multiple=True, metavar="KEY=VALUE",
               help="A parameter of the person (repeatable), e.g. speed=0.3, give_up_after=5.")
 @click.option("--time-limit", type=click.FloatRange(min=0.0, min_open=True), default=None,

@@ -530,7 +530,7 @@ _OPTIONS = {
 #: 8 s patience: the default), "blindfolded" :class:`~forceguide.sim.people.BlindfoldedPusher`
 #: (the pusher before issue 12: straight ahead in the robot frame, 3 s patience), "sighted"
 #: :class:`~forceguide.sim.people.SightedWalker` (walks the lattice's collision-free path).
-PERSONS = ("walker", "blindfolded", "sighted")
+PERSONS = ("walker", "blindfolded", "sighted", "adversarial")
 
 
 def _options(options: dict[str, Any]) -> dict[str, Any]:
@@ -549,10 +549,11 @@ def _options(options: dict[str, Any]) -> dict[str, Any]:
 
 
 def _params_classes():
+    from forceguide.sim.adversary import AdversarialParams
     from forceguide.sim.people import BlindfoldedParams, SightedParams, WalkingPusherParams
 
     return {"walker": WalkingPusherParams, "blindfolded": BlindfoldedParams,
-            "sighted": SightedParams}
+            "sighted": SightedParams, "adversarial": AdversarialParams}
 
 
 def person_params(person: str | None = None, value: Any = None):
@@ -614,6 +615,11 @@ def _make_person(kind: str, params, layout: "CorridorLayout", spec, start_pose):
         return BlindfoldedPusher(params), {}
     if kind == "walker":
         return WalkingPusher(params, goal=(layout.end_x, float(start_pose[1]))), {}
+    if kind == "adversarial":  # shoves toward the boxes, then the walls (issue 13's stress)
+        from forceguide.sim.adversary import AdversarialPusher
+
+        targets = [b.center for b in layout.obstacle_boxes()]
+        return AdversarialPusher(params, targets, walls_y=(-layout.width / 2, layout.width / 2)), {}
     path, how = sighted_path(layout, spec, start=start_pose)
     return SightedWalker(path, params), {"path_source": how,
                                          "path": np.round(path.points[::5], 4).tolist()}
