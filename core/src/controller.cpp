@@ -74,7 +74,7 @@ void Controller::reset() {
   clock_ = 0.0;
   last_scan_time_ = 0.0;
   has_scan_ = false;
-  laser_suspect_ = false;
+  laser_rejected_ = false;
   started_ = false;
   was_latched_ = false;
   consistent_ = {};
@@ -138,12 +138,20 @@ const Command& Controller::drive(const Frame& frame, Mode mode, const Twist& twi
 
 const ScanStats& Controller::update_scan(const ScanView& scan) {
   const ScanStats& stats = map_.update(scan, clock_);
-  laser_suspect_ = stats.suspect();
-  if (!laser_suspect_) {  // only a trusted scan keeps shared control going
+  laser_rejected_ = !stats.accepted;
+  if (!stats.suspect()) {  // only a trusted scan keeps shared control going
     last_scan_time_ = clock_;
     has_scan_ = true;
   }
   return stats;
+}
+
+bool Controller::laser_blind() const {
+  // A rejected scan proves nothing at once; one that contradicts recent obstacles only stops
+  // being fresh (thin obstacles seen edge-on do that for a scan or two), so it stops the
+  // platform once no trusted scan has come for scan_timeout.
+  return params_.shared_control.enabled &&
+         (laser_rejected_ || !(scan_age() <= params_.shared_control.scan_timeout));
 }
 
 double Controller::scan_age() const {
@@ -284,7 +292,10 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
                                 const Twist* open_loop, Mode open_loop_mode) {
   Command& c = command_;
   c.status = kStatusNone;
-  if (!sense(frame, dt, external, open_loop)) return c;
+  if (!sense(frame, dt, external, open_loop)) {
+    if (open_loop == nullptr && laser_blind()) c.faults |= kFaultLaser;  // named on every tick
+    return c;
+  }
   // Kinematic consistency of this frame: every wheel close to the model of its commanded angle.
   tracking_ok_ = true;
   for (std::size_t i = 0; i < kNumWheels; ++i)
@@ -321,7 +332,13 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
     safe = shared.twist;
     c.shared = shared.flags;
     c.plan = shared.plan;
-    if (laser_suspect_ && params_.shared_control.enabled) c.faults |= kFaultLaser;
+    // A laser that cannot prove anything free -- its last scan rejected or contradicting what it
+    // saw a moment ago, or no trusted scan for scan_timeout -- is a fault: a safe stop at once
+    // (the wheels brake at their own rate), not a ramp down through unproven space.
+    if (laser_blind()) {
+      safe_stop(c.faults | kFaultLaser);
+      return c;
+    }
   }
   actuate(safe, standstill, held_speed, held_yaw_rate, frame, dt);
   return c;

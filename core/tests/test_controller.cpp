@@ -807,9 +807,9 @@ TEST(ControllerRobustness, SetPointsAreConcurrentFromAnyStart) {
 
 // A laser that goes blind while the platform is pushed forward in the open (shared control on):
 // every scan from then on is +inf, which by default is no valid beam. Each tick after the first
-// blind scan names the laser (kFaultLaser), the rejected scan blanks the map so the planner
-// stops the platform, braking at MotionControl's decel (no faster than it can), and the first
-// good scan clears the fault and lets the push drive again.
+// blind scan names the laser (kFaultLaser) and is a safe stop (a zero command at once; the
+// wheels brake at their own rate), and the first good scan clears the fault and lets the push
+// drive again.
 TEST(ControllerRobustness, BlindLaserIsAFaultThatStopsThePlatformAndClears) {
   ControllerParams p;
   p.shared_control.enabled = true;
@@ -834,7 +834,7 @@ TEST(ControllerRobustness, BlindLaserIsAFaultThatStopsThePlatformAndClears) {
     if (stopped_after < 0.0 && c.twist.vx <= 0.0) stopped_after = t;
   });
   ASSERT_GE(stopped_after, 0.0);
-  EXPECT_LE(stopped_after, cruising / p.motion_control.decel + 0.1);
+  EXPECT_EQ(stopped_after, 0.0);  // the first tick after the blind scan
   EXPECT_LE(controller.last().twist.vx, 0.0);
   run(open, 3.0, [](const Command& c, double t) { ASSERT_EQ(c.faults & forceguide::kFaultLaser, 0u) << t; });
   EXPECT_GT(controller.last().twist.vx, 0.2);  // the push drives again
@@ -859,13 +859,15 @@ TEST(ControllerRobustness, AHugeDtIsAGapThatMakesTheLastScanStale) {
     EXPECT_NE(gap.faults & forceguide::kFaultDt, 0u) << dt;
     EXPECT_EQ(controller.clock(), clock) << dt;
     const Command& next = robot.tick(controller, {});
-    EXPECT_EQ(next.faults, 0u) << dt;
+    EXPECT_EQ(next.faults, forceguide::kFaultLaser) << dt;  // the stale scan, and nothing else
+    EXPECT_EQ(next.twist.vx, 0.0) << dt;
     EXPECT_EQ(next.scan_age, std::numeric_limits<double>::infinity()) << dt;
     EXPECT_NE(next.shared & forceguide::kSharedStaleScan, 0u) << dt;
     EXPECT_NEAR(controller.clock(), clock + kDt, 1e-12) << dt;
     controller.update_scan(forceguide::testing::view_of(open, g));
     EXPECT_NEAR(robot.tick(controller, {}).scan_age, kDt, 1e-9) << dt;
     EXPECT_EQ(controller.last().shared & forceguide::kSharedStaleScan, 0u) << dt;
+    EXPECT_EQ(controller.last().faults, 0u) << dt;
     for (int n = 0; n < 10; ++n) robot.tick(controller, {});
   }
   const double clock = controller.clock();  // max_dt itself is a (long) tick, not a gap

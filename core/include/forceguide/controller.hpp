@@ -40,8 +40,9 @@ enum Fault : std::uint32_t {
   kFaultLatched = kInputLatched,              ///< a sensor kept failing: stopped until healthy
   kFaultSteerTorqueStuck = kInputTorqueStuck,        ///< a steering torque stopped changing
   kFaultSteerTorqueResidual = kInputTorqueResidual,  ///< the torques disagree (statics residual)
-  /// The last scan was rejected or contradicted obstacles seen a moment ago (ScanStats::suspect):
-  /// it is not fresh evidence, and shared control stops once the last trusted scan is stale.
+  /// With shared control on: the last scan was rejected, or no trusted scan came for
+  /// scan_timeout (a silent laser, none yet, or scans that keep contradicting obstacles seen a
+  /// moment ago, ScanStats::suspect): a safe stop until a trusted scan.
   kFaultLaser = 1u << 11,
   kFaultTwist = 1u << 14,       ///< an open-loop twist (drive) is NaN or infinite
 };
@@ -165,6 +166,8 @@ class Controller {
                       Mode open_loop_mode);
   std::uint32_t check(const Frame& frame, double dt) const;
   bool sense(const Frame& frame, double dt, const Wrench* external, const Twist* open_loop);
+  /// Shared control is on and its laser proves nothing: the last scan untrusted, or stale.
+  bool laser_blind() const;
   void choose_wrench(const Wrench* external, double dt);
   void safe_stop(std::uint32_t faults);
   bool at_standstill(const Twist& measured) const;
@@ -188,7 +191,7 @@ class Controller {
   Pose pose_{};                 ///< odometry pose, the measured twist integrated
   double last_scan_time_ = 0.0;
   bool has_scan_ = false;
-  bool laser_suspect_ = false;  ///< the last scan was not trusted
+  bool laser_rejected_ = false;  ///< the map rejected the last scan
   bool started_ = false;         ///< MotionControl starts from the first frame's wheels
   bool was_latched_ = false;
   bool tracking_ok_ = true;     ///< this frame's wheels are on the model of their set points

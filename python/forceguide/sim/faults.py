@@ -188,7 +188,8 @@ def fault_report(injector: "FaultInjector | None", log) -> dict | None:
         return float(log.t[np.argmax(mask)] - onset) if mask.any() else None
 
     shared = union(log.shared) if log.shared is not None else 0
-    moving = bool(after.any() and np.any(log.cmd_twist[np.argmax(after)] != 0.0))
+    before = max(0, int(np.argmax(after)) - 1)  # the last tick before the onset
+    moving = bool(after.any() and np.any(log.cmd_twist[before] != 0.0))
     return {"faults": injector.describe(), "onset": onset, "flags": names_of(union(log.faults)),
             "shared_flags": names_of(shared, SHARED_NAMES), "moving_at_onset": moving,
             "fault_to_flag_s": first(log.faults != 0),
