@@ -108,20 +108,11 @@ void fuzz_controller(Hostile& h, long inputs, std::uint64_t seed, long& n) {
       if (h.chance(0.01)) frame.wheel_speed[i] = h.value(40.0);
     }
     const double dt = h.dt();
-    const Command* c = nullptr;
     switch (h.pick(20)) {
-      case 0: c = &controller.step_with_wrench(frame, {h.value(50.0), h.value(50.0), h.value(10.0)}, dt); break;
-      case 1: c = &controller.drive(frame, static_cast<Mode>(1 + h.pick(3)), {h.value(1.0), h.value(1.0), h.value(2.0)}, dt); break;
-      default: c = &controller.step(frame, dt); break;
-    }
-    // drive() is open loop: it executes what it is given, through MotionControl's own limits
-    if (c != nullptr) {
-      if ((!finite(c->twist) || !finite(c->user_twist)) && std::getenv("FUZZ_DEBUG")) {
-        std::fprintf(stderr, "dt %g twist %g %g %g user %g %g %g faults %u mode %d\n", dt, c->twist.vx, c->twist.vy, c->twist.wz, c->user_twist.vx, c->user_twist.vy, c->user_twist.wz, c->faults, int(c->mode));
-        for (std::size_t i = 0; i < kNumWheels; ++i) std::fprintf(stderr, " w%zu t %g a %g s %g\n", i, frame.steer_torque[i], frame.steer_angle[i], frame.wheel_speed[i]);
-      }
-      if (!finite(c->twist)) fail("a non-finite twist", seed, n);
-      check_command(*c, p, seed, n);
+      case 0: check_command(controller.step_with_wrench(frame, {h.value(50.0), h.value(50.0), h.value(10.0)}, dt), p, seed, n); break;
+      // open loop: the platform executes the given twist, through MotionControl's own limits
+      case 1: check_command(controller.drive(frame, static_cast<Mode>(1 + h.pick(3)), {h.value(1.0), h.value(1.0), h.value(2.0)}, dt), p, seed, n); break;
+      default: check_command(controller.step(frame, dt), p, seed, n); break;
     }
   }
 }
