@@ -122,7 +122,7 @@ INVALID = [
     ("motion_assistance", "j_rtf", "-5", "must be > 0"),
     ("motion_assistance", "d_ttf", "0", "must be > 0"),
     ("motion_assistance", "d_rtf", "-1", "must be > 0"),
-    ("motion_assistance", "v_max", "0", "must be > 0"),
+    ("motion_assistance", "v_max", "1e300", "in (0, 100]"),
     ("motion_assistance", "w_max", "nan", "must be finite"),
     ("motion_assistance", "m_ttf", '"10"', "expected a number"),     # wrong type
     ("motion_assistance", "m_ttf", "true", "expected a number"),

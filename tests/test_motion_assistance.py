@@ -10,7 +10,7 @@ import forceguide as fg
 
 def run(mode, wrench, dt, n, **overrides):
     p = fg.MotionAssistanceParams()
-    p.v_max, p.w_max = 1e9, 1e9  # no saturation unless asked
+    p.v_max, p.w_max = 100.0, 100.0  # no saturation unless asked (the largest valid limits)
     for k, v in overrides.items():
         setattr(p, k, v)
     ma = fg.MotionAssistance(p)
@@ -41,7 +41,7 @@ def test_equals_scipy_zero_order_hold_on_a_random_force():
     dt, n = 0.02, 500
     force = rng.normal(scale=10.0, size=n)
     p = fg.MotionAssistanceParams()
-    p.v_max = 1e9
+    p.v_max = 100.0
     ma = fg.MotionAssistance(p)
     v = np.array([ma.step(fg.Mode.FORWARD, fg.Wrench(fx=f), dt).vx for f in force])
     num, den, dt_out = signal.cont2discrete(([1.0], [p.m_ttf, p.d_ttf]), dt, method="zoh")

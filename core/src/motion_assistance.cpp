@@ -13,7 +13,9 @@ void MotionAssistanceParams::validate() const {
   detail::require_positive(j_rtf, "MotionAssistanceParams.j_rtf");
   detail::require_positive(d_rtf, "MotionAssistanceParams.d_rtf");
   detail::require_positive(v_max, "MotionAssistanceParams.v_max");
+  if (v_max > 100.0) detail::fail("MotionAssistanceParams.v_max", "at most 100 m/s (beyond any platform)", v_max);
   detail::require_positive(w_max, "MotionAssistanceParams.w_max");
+  if (w_max > 100.0) detail::fail("MotionAssistanceParams.w_max", "at most 100 rad/s", w_max);
 }
 
 double first_order_step(double x, double u, double m, double d, double dt) {

@@ -20,8 +20,9 @@ double arc_length_to(double rho, double gamma) {
 }  // namespace
 
 void PushIntentParams::validate() const {
-  detail::require_finite(c_rho_g, "PushIntentParams.c_rho_g");
-  detail::require_finite(c_gamma_g, "PushIntentParams.c_gamma_g");
+  // > 0, as Python's schema says: a zero or negative gain points the goal away from the push
+  detail::require_positive(c_rho_g, "PushIntentParams.c_rho_g");
+  detail::require_positive(c_gamma_g, "PushIntentParams.c_gamma_g");
   detail::require_non_negative(t_deadband, "PushIntentParams.t_deadband");
   detail::require_positive(rho_max, "PushIntentParams.rho_max");
   if (!(gamma_max > 0.0 && gamma_max <= kHalfPi + 1e-12))

@@ -205,5 +205,6 @@ TEST(MotionAssistance, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](MotionAssistanceParams& p) { p.w_max = std::nan(""); }), "w_max");
   expect_invalid(with([](MotionAssistanceParams& p) { p.d_ttf = 0.0; }), "d_ttf");
   expect_invalid(with([](MotionAssistanceParams& p) { p.d_rtf = 0.0; }), "d_rtf");
+  expect_invalid(with([](MotionAssistanceParams& p) { p.v_max = 1e300; }), "v_max");
 
 }

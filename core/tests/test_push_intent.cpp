@@ -249,6 +249,7 @@ TEST(PushIntent, InvalidParamsThrowNamingTheField) {
     };
   };
   expect_invalid(with([](PushIntentParams& p) { p.c_rho_g = std::nan(""); }), "c_rho_g");
+  expect_invalid(with([](PushIntentParams& p) { p.c_rho_g = 0.0; }), "c_rho_g");  // as Python's schema
   expect_invalid(with([](PushIntentParams& p) { p.c_gamma_g = std::numeric_limits<double>::infinity(); }),
                  "c_gamma_g");
   expect_invalid(with([](PushIntentParams& p) { p.rho_max = 0.0; }), "rho_max");

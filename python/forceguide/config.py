@@ -341,9 +341,11 @@ SCHEMA: tuple[Param, ...] = (
        "D_RTF: rotational damping (eq. 4.19); > 0: without it a turn never stops",
        check=positive),
     _p("motion_assistance", "v_max", 0.5, "m/s", _T42,
-       "Vymax: translational speed limit", check=positive),
+       "Vymax: translational speed limit (at most 100 m/s: beyond any platform)",
+       check=_check("in (0, 100]", lambda v: 0 < v <= 100)),
     _p("motion_assistance", "w_max", 1.0, "rad/s", "chosen",
-       "rotational speed limit (not given)", check=positive),
+       "rotational speed limit (not given; at most 100 rad/s)",
+       check=_check("in (0, 100]", lambda v: 0 < v <= 100)),
     # push_intent
     _p("push_intent", "c_rho_g", 5.0, "m/N", _T42,
        "C_rho_g of eq. 4.20: goal distance per newton of forward force", check=positive),
