@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import forceguide
 from forceguide import _core
 from forceguide.cli import main
-from forceguide.config import (SCHEMA, Config, ConfigError, default_toml, load_config,
+from forceguide.config import (PARAMS, SCHEMA, Config, ConfigError, default_toml, load_config,
                                loads_config, parameters_markdown)
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -416,3 +416,43 @@ def test_a_value_the_core_rejects_is_a_config_error_naming_the_section():
     values["motion_assistance.m_ttf"] = -1.0
     with pytest.raises(ConfigError, match=r"MotionAssistanceParams\.m_ttf.*\[motion_assistance\]"):
         Config(values).to_params()
+
+
+def _core_rejects(p, value) -> bool:
+    """Whether the core itself (its validate(), not this schema) rejects the value of ``p``."""
+    from forceguide.config import SECTIONS
+
+    params = _core.ControllerParams()
+    struct = getattr(params, SECTIONS[p.section])
+    try:
+        setattr(struct, p.core, p.to_core(value))
+    except (TypeError, ValueError):
+        return True  # the binding's own type check
+    setattr(params, SECTIONS[p.section], struct)
+    try:
+        params.validate()
+    except ValueError:
+        return True
+    return False
+
+
+def _numeric_invalid_cases():
+    from forceguide.config import tomllib
+
+    for section, key, text, _ in INVALID:
+        p = PARAMS[f"{section}.{key}"]
+        if not p.core or section == "geometry":  # geometry is built whole: test_geometry.cpp
+            continue
+        if p.kind not in ("number", "integer"):
+            continue
+        value = tomllib.loads(f"v = {text}")["v"]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue  # a type error: the TOML layer's, the core never sees it
+        yield pytest.param(p, value, id=f"{section}.{key}={text}")
+
+
+@pytest.mark.parametrize("p, value", list(_numeric_invalid_cases()))
+def test_the_core_rejects_what_the_schema_rejects(p, value):
+    # one validation (issue 13): C++ and Python once disagreed (c_rho_g > 0 in Python, only
+    # finite in C++); every numeric value the schema rejects, the core rejects too
+    assert _core_rejects(p, value), f"{p.name} = {value!r}: the schema rejects it, the core accepts it"

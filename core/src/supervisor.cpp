@@ -11,7 +11,7 @@ void SupervisorParams::validate() const {
   detail::require_positive(mode1_min_turn_radius, "SupervisorParams.mode1_min_turn_radius");
   detail::require_positive(mode2_min_turn_radius, "SupervisorParams.mode2_min_turn_radius");
   detail::require_positive(zero_speed, "SupervisorParams.zero_speed");
-  if (!(mode2_margin >= 0.0 && mode2_margin < 0.2618))
+  if (!(mode2_margin >= 0.0 && mode2_margin < 3.14159265358979323846 / 12.0))
     detail::fail("SupervisorParams.mode2_margin", "in [0, 15 deg)", mode2_margin);
 }
 
