@@ -327,3 +327,16 @@ def test_no_remark_without_the_virtual_mass_axis(results_csv, tmp_path):
     assert "| `motion_assistance.m_ttf` |" in text
 
 
+
+
+def test_the_upper_bound_is_clopper_pearsons_as_scipy_computes_it():
+    from scipy import stats
+
+    from forceguide.experiments.sweep_report import upper_bound
+
+    assert upper_bound(0, 10_000) == pytest.approx(1 - 0.05 ** (1 / 10_000), rel=1e-12)  # ~3e-4
+    assert upper_bound(0, 10_000) < 3e-4
+    for k, n in ((1, 50), (3, 1000), (10, 12)):
+        ci = stats.binomtest(k, n).proportion_ci(confidence_level=0.90, method="exact")
+        assert upper_bound(k, n) == pytest.approx(ci.high, rel=1e-9)  # one-sided 95 % = two-sided 90 %
+    assert upper_bound(5, 5) == 1.0 and math.isnan(upper_bound(0, 0))

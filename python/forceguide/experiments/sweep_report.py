@@ -200,6 +200,22 @@ def _check_confidence(confidence: float) -> None:
         raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
 
 
+def upper_bound(events: int, n: int, confidence: float = 0.95) -> float:
+    """The exact one-sided upper bound on a rate after ``events`` in ``n`` trials (Clopper-Pearson:
+    the rate at which seeing at most ``events`` has probability 1 - confidence); for 0 events
+    1 - (1 - confidence)^(1/n), about 3/n (the rule of three). n = 0: NaN."""
+    from scipy.special import betaincinv
+
+    k, n = int(events), int(n)
+    if n < 0 or not (0 <= k <= max(n, 0)):
+        raise ValueError(f"need 0 <= events <= n, got events={events!r}, n={n!r}")
+    if n == 0:
+        return math.nan
+    if k == n:
+        return 1.0
+    return float(betaincinv(k + 1, n - k, confidence))
+
+
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float, float]:
     """(p, low, high): the proportion k/n and its Wilson score interval (no continuity
     correction), as scipy's ``binomtest(k, n).proportion_ci(method="wilson")``. With z the
@@ -691,6 +707,13 @@ def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence
                          "rate, Wilson" if rate else "mean, t"))
         lines += _table(("metric", "what", "unit", "estimate", "95 % CI", "n", "statistic"), rows,
                         "lllrrrl") + [""]
+        if "collided" in metrics:
+            hits = values["collided"][ok]
+            hits = hits[np.isfinite(hits)]
+            k = int(np.count_nonzero(hits))
+            lines += [f"Collisions: {k} in {hits.size} trials; the collision rate is below "
+                      f"{upper_bound(k, hits.size):.3g} with 95 % confidence (exact one-sided "
+                      "Clopper-Pearson bound).", ""]
         scenarios = axis_values(results, "scenario", ok) if "scenario" in results else []
         if len(scenarios) > 1:
             lines += ["By scenario (estimate [95 % CI] (n)):", ""]
