@@ -223,7 +223,9 @@ def test_shared_control_flag_and_planner_hook():
 
 def test_run_all_table(tmp_path):
     # a short time limit: every layout stops before reaching an obstacle (the table's shape)
-    result = corridor.run_all(tmp_path, seeds=1, time_limit=0.3)
+    from forceguide.experiments import corridor_batches
+
+    result = corridor_batches.run_all(tmp_path, seeds=1, time_limit=0.3)
     s = result.summary
     assert s["runs"] == 20 and len(s["rows"]) == 20
     assert s["counts"] == {"reached_end": 0, "stopped": 20, "collided": 0}

@@ -110,7 +110,9 @@ def test_the_figure_marks_where_the_planner_slowed(tmp_path):
 
 
 def test_thesis_figures_one_command(tmp_path):
-    result = corridor.thesis_figures(tmp_path, seed=0, time_limit=1.5)
+    from forceguide.experiments import corridor_batches
+
+    result = corridor_batches.thesis_figures(tmp_path, seed=0, time_limit=1.5)
     names = ["fig_4_17.png", "fig_4_18.png", "fig_4_19.png", "thesis_figures.png"]
     for name in names:
         assert (tmp_path / name).read_bytes()[:8] == PNG, name
@@ -118,6 +120,6 @@ def test_thesis_figures_one_command(tmp_path):
     assert [r["figure"] for r in summary["runs"]] == ["4.17", "4.18", "4.19"]
     # a thesis layout K, or obstacle positions (a "figure" corridor, layout -1)
     assert [r["layout"] if r["layout"] >= 0 else tuple(r["positions"]) for r in summary["runs"]] == \
-        [k for _, k, *_ in corridor.THESIS_FIGURES]
+        [k for _, k, *_ in corridor_batches.THESIS_FIGURES]
     assert all(r["person"] == "walker" and "way_exists" in r for r in summary["runs"])
     assert len(result.lines) == 4

@@ -360,7 +360,7 @@ def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, al
                  random_n, thesis_figures, ways, person, person_params, time_limit, workers,
                  no_figures, no_shared_control, sensor_noise, fault_specs) -> None:
     """The blindfolded obstacle course (thesis section 4.6.2, fig. 4.17)."""
-    from forceguide.experiments import corridor, runs
+    from forceguide.experiments import corridor, corridor_batches, runs
 
     modes = [name for name, on in (("--all", all_layouts), ("--random", random_n is not None),
                                    ("--thesis-figures", thesis_figures), ("--ways", ways)) if on]
@@ -402,12 +402,12 @@ def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, al
             raise InputError(f"{what} runs several trials: it takes neither --layout, --video nor --bag")
         try:
             if all_layouts:
-                result = corridor.run_all(runs.run_dir(out_dir, "corridor-all"),
+                result = corridor_batches.run_all(runs.run_dir(out_dir, "corridor-all"),
                                           config=load_config(config_path), seeds=seeds,
                                           shared_control=not no_shared_control,
                                           progress=not as_json, workers=workers, **options)
             elif random_n is not None:
-                result = corridor.run_random(runs.run_dir(out_dir, "corridor-random"), random_n,
+                result = corridor_batches.run_random(runs.run_dir(out_dir, "corridor-random"), random_n,
                                              config=load_config(config_path), seed=seed,
                                              shared_control=not no_shared_control,
                                              progress=not as_json, workers=workers,
@@ -416,7 +416,7 @@ def sim_corridor(out_dir, seed, as_json, video, bag_dir, config_path, layout, al
                 if "person" in options or "pusher" in options:
                     raise InputError("--thesis-figures chooses the people itself: no --person "
                                      "or --person-param")
-                result = corridor.thesis_figures(runs.run_dir(out_dir, "corridor-thesis"),
+                result = corridor_batches.thesis_figures(runs.run_dir(out_dir, "corridor-thesis"),
                                                  config=load_config(config_path), seed=seed,
                                                  shared_control=not no_shared_control,
                                                  progress=not as_json, **options)
