@@ -102,11 +102,10 @@ draws) and, when ``layout`` is None, the layout; same seed and layout -> same ru
 from __future__ import annotations
 
 import math
-import sys
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -115,6 +114,8 @@ from .corridor_layouts import (  # noqa: F401  (re-exported: the corridor's publ
     N_POSITIONS, NAME, OBSTACLE_SIZE, OUTCOMES, RANDOM_CORRIDORS, ROWS, START_POSE, TIME_LIMIT,
     WALL_HEIGHT, WALL_THICKNESS, CorridorLayout, layout_for_seed, layout_positions, position,
     random_layouts, sighted_path, way_table, way_through)
+from .corridor_monitor import Monitor
+from .corridor_people import PERSONS, describe_person, make_person, person_params  # noqa: F401
 from .runs import ScenarioResult, bag_target, run_dir, write_bag, write_json, write_log
 
 __all__ = [
@@ -154,96 +155,6 @@ def default_planner(config: Any = None):
     return CoreSharedControl(config)
 
 
-# ------------------------------------------------------------------------------ the monitor
-
-
-class _Monitor:
-    """The loop's ``stop`` callback: collision (every tick), end line, give-up, clearance."""
-
-    def __init__(self, loop, layout: CorridorLayout, pusher, clearance_every: int,
-                 progress: bool, label: str):
-        import mujoco
-
-        self._mj = mujoco
-        self.loop, self.pusher = loop, pusher
-        self.platform = p = loop.platform
-        self.end_x = layout.end_x
-        names = [p.model.geom(int(g)).name for g in p.obstacle_geoms]
-        self.obstacle_ids = [int(g) for g, n in zip(p.obstacle_geoms, names) if not n.startswith("wall")]
-        self.wall_ids = [int(g) for g, n in zip(p.obstacle_geoms, names) if n.startswith("wall")]
-        self.robot_ids = [int(g) for g in p.robot_geoms]
-        self._qpos = p.data.qpos
-        self.every = max(1, int(clearance_every))
-        self.count = 0
-        self.outcome: str | None = None
-        self.stop_reason: str | None = None
-        self.t_outcome: float | None = None
-        self.collision: dict[str, Any] | None = None
-        self.min_obstacle = (math.inf, None)  # (distance, time)
-        self.min_wall = (math.inf, None)
-        self.progress, self.label = progress, label
-        self._next_report = 0.0
-        self.sample()
-
-    def _distance(self, geoms: Sequence[int]) -> float:
-        distance, m, d = self._mj.mj_geomDistance, self.platform.model, self.platform.data
-        best = 10.0
-        for a in self.robot_ids:
-            for b in geoms:
-                x = distance(m, d, a, b, best, None)
-                if x < best:  # min(best, x)
-                    best = x
-        return best
-
-    def sample(self) -> None:
-        t = self.platform.time
-        if self.obstacle_ids:
-            dist = self._distance(self.obstacle_ids)
-            if dist < self.min_obstacle[0]:
-                self.min_obstacle = (dist, t)
-        if self.wall_ids:
-            dist = self._distance(self.wall_ids)
-            if dist < self.min_wall[0]:
-                self.min_wall = (dist, t)
-
-    def __call__(self, loop) -> bool:
-        p = self.platform
-        self.count += 1
-        # the loop has just called p.in_collision() on this state (SimLoop.collision)
-        if loop.collision:
-            # The contacts of the step just taken: detected at the state of tick time loop.t.
-            self.sample()
-            contacts = p.obstacle_contacts()
-            x, y, yaw = p.pose().tolist()
-            self.outcome, self.t_outcome = "collided", loop.t
-            self.collision = {
-                "time": loop.t,
-                "pose": [x, y, yaw],
-                "contacts": [{"robot_geom": c.robot_geom, "obstacle_geom": c.obstacle_geom,
-                              "kind": "wall" if c.obstacle_geom.startswith("wall") else "obstacle",
-                              "distance": c.distance, "position": list(c.position)}
-                             for c in contacts],
-            }
-            return True
-        if self.count % self.every == 0:
-            self.sample()
-        t_now = loop.t + loop.dt
-        if self._qpos.item(0) >= self.end_x:
-            self.sample()
-            self.outcome, self.t_outcome = "reached_end", t_now
-            return True
-        if self.pusher.gave_up_at is not None:
-            self.sample()
-            self.outcome, self.stop_reason, self.t_outcome = "stopped", "gave_up", self.pusher.gave_up_at
-            return True
-        if self.progress and t_now >= self._next_report:
-            self._next_report += 2.0
-            x, y, _ = p.pose().tolist()
-            print(f"[{self.label}] t = {t_now:5.1f} s  x = {x:5.2f} m  y = {y:+5.2f} m",
-                  file=sys.stderr, flush=True)
-        return False
-
-
 # ---------------------------------------------------------------------------------- one run
 
 
@@ -264,12 +175,6 @@ _OPTIONS = {
     "faults": (),                      # forceguide.sim.faults: Faults or "KIND@START..." texts
 }
 
-#: The corridor's people (the ``person`` option): "walker" :class:`~forceguide.sim.people.
-#: WalkingPusher` (blindfolded, a spring-damper arm, pushes toward the far end in the world,
-#: 8 s patience: the default), "blindfolded" :class:`~forceguide.sim.people.BlindfoldedPusher`
-#: (the pusher before issue 12: straight ahead in the robot frame, 3 s patience), "sighted"
-#: :class:`~forceguide.sim.people.SightedWalker` (walks the lattice's collision-free path).
-PERSONS = ("walker", "blindfolded", "sighted", "adversarial")
 
 
 def _options(options: dict[str, Any]) -> dict[str, Any]:
@@ -285,90 +190,6 @@ def _options(options: dict[str, Any]) -> dict[str, Any]:
     if out["person"] is not None and out["person"] not in PERSONS:
         raise ValueError(f"person must be one of {', '.join(PERSONS)}, got {out['person']!r}")
     return out
-
-
-def _params_classes():
-    from forceguide.sim.adversary import AdversarialParams
-    from forceguide.sim.people import BlindfoldedParams, SightedParams, WalkingPusherParams
-
-    return {"walker": WalkingPusherParams, "blindfolded": BlindfoldedParams,
-            "sighted": SightedParams, "adversarial": AdversarialParams}
-
-
-def person_params(person: str | None = None, value: Any = None):
-    """(kind, parameters) of the corridor's person from the ``person`` and ``pusher`` options.
-
-    ``value`` is None (the defaults), a parameters object (its class names the kind:
-    WalkingPusherParams, BlindfoldedParams, SightedParams), or a dict of fields of the kind's
-    parameters (``person``; default "walker"). For compatibility with what the sweeps and the
-    callers before issue 12 pass (``asdict(BlindfoldedParams(...))``, or {"force": 6.0}), a
-    dict with no ``person`` whose fields are all BlindfoldedParams's and not all the walker's
-    (e.g. it has ``force``) means "blindfolded". TypeError for an unknown field, ValueError for
-    a bad value."""
-    classes = _params_classes()
-    if person is not None and person not in classes:
-        raise ValueError(f"person must be one of {', '.join(PERSONS)}, got {person!r}")
-    for kind, cls in classes.items():
-        if type(value) is cls:
-            if person is not None and person != kind:
-                raise ValueError(f"pusher is a {cls.__name__}, which is the {kind!r} person's, "
-                                 f"not the {person!r} person's")
-            break
-    else:
-        if value is None:
-            kind = person or "walker"
-            value = classes[kind]()
-        elif isinstance(value, dict):
-            from dataclasses import fields as _fields
-
-            legacy = {f.name for f in _fields(classes["blindfolded"])}
-            walker = {f.name for f in _fields(classes["walker"])}
-            keys = set(value)
-            kind = person or ("blindfolded" if keys <= legacy and not keys <= walker else "walker")
-            cls = classes[kind]
-            known = {f.name for f in _fields(cls)}
-            bad = sorted(set(value) - known)
-            if bad:
-                raise TypeError(f"the {kind} person ({cls.__name__}) has no parameter(s) {bad}; "
-                                f"it has: {', '.join(sorted(known))}")
-            value = replace(cls(), **value)
-        else:
-            raise TypeError(f"pusher must be a person's parameters (WalkingPusherParams, "
-                            f"BlindfoldedParams, SightedParams), a dict of their fields or None, "
-                            f"got {value!r}")
-    if hasattr(value, "validate"):
-        value.validate()
-    return kind, value
-
-
-def _pusher_params(value):
-    """The parameters of the ``pusher`` option (see :func:`person_params`)."""
-    return person_params(None, value)[1]
-
-
-def _make_person(kind: str, params, layout: "CorridorLayout", spec, start_pose):
-    """The person object and what the summary records about how it was set up."""
-    from forceguide.sim.people import BlindfoldedPusher, SightedWalker, WalkingPusher
-
-    if kind == "blindfolded":
-        return BlindfoldedPusher(params), {}
-    if kind == "walker":
-        return WalkingPusher(params, goal=(layout.end_x, float(start_pose[1]))), {}
-    if kind == "adversarial":  # shoves toward the boxes, then the walls (issue 13's stress)
-        from forceguide.sim.adversary import AdversarialPusher
-
-        targets = [b.center for b in layout.obstacle_boxes()]
-        return AdversarialPusher(params, targets, walls_y=(-layout.width / 2, layout.width / 2)), {}
-    path, how = sighted_path(layout, spec, start=start_pose)
-    return SightedWalker(path, params), {"path_source": how,
-                                         "path": np.round(path.points[::5], 4).tolist()}
-
-
-def _describe_person(kind: str, pusher, params) -> dict[str, Any]:
-    if kind == "blindfolded":
-        return {"kind": kind, "force": pusher.force, "gave_up_at": pusher.gave_up_at,
-                "params": asdict(params)}
-    return pusher.describe()
 
 
 @dataclass
@@ -420,7 +241,7 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
     sim = opts["sim"] or SimParams()
     spec = platform_spec(config, sim)
     kind, pusher_params = person_params(opts["person"], opts["pusher"])
-    pusher, person_setup = _make_person(kind, pusher_params, corridor, spec, opts["start_pose"])
+    pusher, person_setup = make_person(kind, pusher_params, corridor, spec, opts["start_pose"])
     way, way_error = None, None
     if opts["way_check"]:
         try:
@@ -444,7 +265,7 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
         planner.reset(loop)
     every = max(1, int(round(1.0 / (opts["clearance_rate_hz"] * loop.dt))))
     tag = f"K={corridor.index}" if corridor.source != "random" else f"random {corridor.index}"
-    monitor = _Monitor(loop, corridor, pusher, every, progress, f"{NAME} {tag} seed={seed}")
+    monitor = Monitor(loop, corridor, pusher, every, progress, f"{NAME} {tag} seed={seed}")
     wall0 = time.perf_counter()
     log = loop.run(float(opts["time_limit"]), stop=monitor)
     wall = time.perf_counter() - wall0
@@ -500,7 +321,7 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
         "max_abs_y": float(np.max(np.abs(pose[:, 1]))) if len(pose) else 0.0,
         "mode1_time": float(log.t[mode1[0]]) if mode1.size else None,
         "person": kind,
-        "pusher": {**_describe_person(kind, pusher, pusher_params), **person_setup},
+        "pusher": {**describe_person(kind, pusher, pusher_params), **person_setup},
         "sim": meta,
     }
     report = fault_report(injector, log)
