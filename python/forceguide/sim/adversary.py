@@ -18,7 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .people import Patience, _check_fields
+from .patience import Patience, check_fields as _check_fields
 from .platform import Push
 
 __all__ = ["AdversarialParams", "AdversarialPusher"]
