@@ -340,3 +340,14 @@ def test_the_upper_bound_is_clopper_pearsons_as_scipy_computes_it():
         ci = stats.binomtest(k, n).proportion_ci(confidence_level=0.90, method="exact")
         assert upper_bound(k, n) == pytest.approx(ci.high, rel=1e-9)  # one-sided 95 % = two-sided 90 %
     assert upper_bound(5, 5) == 1.0 and math.isnan(upper_bound(0, 0))
+
+
+def test_an_axis_drawn_per_trial_is_named_not_tabulated_value_by_value(tmp_path):
+    n = sr.MAX_TABULATED + 5
+    rows = [{"trial": f"t{i}", "scenario": "corridor", "seed": 0, "status": "ok", "error": "",
+             "random_corridor": i, "collided": 0.0, "wall_time": 1.0} for i in range(n)]
+    text = sr.write_report(_write_csv(tmp_path / "results.csv", rows), tmp_path / "out",
+                           axes=["random_corridor"], title="t").read_text()
+    assert f"`random_corridor` ({n} values)" in text
+    assert "### `random_corridor`" not in text
+    assert f"Collisions: 0 in {n} trials" in text

@@ -594,6 +594,9 @@ def _remarks(results: Results, axes: Sequence[str], metrics: Sequence[str]) -> l
 
 # ------------------------------------------------------------------------------ the report
 
+#: An axis with more distinct values than this is not tabulated value by value.
+MAX_TABULATED = 40
+
 
 _SUMMARY_KEYS = (  # (label, keys the runner may use, unit)
     ("trials", ("trials", "n_trials", "total"), ""),
@@ -725,11 +728,14 @@ def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence
         lines += ["No metric has a value (no ok trial?).", ""]
 
     lines += ["## Swept axes", ""]
-    fixed = []
+    fixed, drawn = [], []
     for axis in axes:
         distinct = axis_values(results, axis, ok)
         if len(distinct) < 2:
             fixed.append(f"`{axis}` = {', '.join(_value(v) for v in distinct) or '(no ok trial)'}")
+            continue
+        if len(distinct) > MAX_TABULATED:  # a random draw per trial (a corridor index): no table
+            drawn.append(f"`{axis}` ({len(distinct)} values)")
             continue
         table = {m: group_by(results, axis, m) for m in metrics}
         lines += [f"### `{axis}`", "", f"{axis_label(axis)}: {len(distinct)} values, "
@@ -744,6 +750,9 @@ def write_report(results_csv: str | Path, out_dir: str | Path, *, axes: Sequence
             lines += _table(header, rows) + [""]
     if fixed:
         lines += ["Axes with a single value (no figure): " + "; ".join(fixed) + ".", ""]
+    if drawn:
+        lines += [f"Axes with more than {MAX_TABULATED} values (drawn per trial; not tabulated): "
+                  + "; ".join(drawn) + ".", ""]
 
     remarks = _remarks(results, axes, metrics)
     if remarks:
