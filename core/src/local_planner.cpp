@@ -446,11 +446,11 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
       }
     }
   }
+  best.limited = !best.found ? v_user > 0.0 : best.twist.vx < v_user - 1e-9;  // a forced stop holds it too
   if (!best.found) {
     best.twist = {};
     return best;
   }
-  best.limited = best.twist.vx < v_user - 1e-9;
   return best;
 }
 

@@ -52,7 +52,7 @@ Twist SharedControl::forward(const Twist& user, const PushGoal& goal, const Occu
   // Blocked: no admissible arc, or obstacles hold the speed below min_speed (a gentle push that
   // is itself slower than min_speed is not a block: the platform is just starting).
   if (!out_.plan.found || (out_.plan.limited && twist.vx < params_.min_speed)) {
-    out_.flags |= kSharedBlocked;
+    out_.flags |= kSharedBlocked | kSharedLimited;  // stopped below the user's twist
     return {};
   }
   if (twist.vx > user.vx) {  // the user slowed since the plan: follow them down

@@ -546,6 +546,7 @@ TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
       if (!plan.found) {
         EXPECT_EQ(v, 0.0);
         EXPECT_EQ(plan.twist.wz, 0.0);
+        EXPECT_TRUE(plan.limited);  // a forced stop holds the speed below the user's
         continue;
       }
       const double d = plan.free_distance;

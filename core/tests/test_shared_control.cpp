@@ -226,7 +226,10 @@ TEST(SharedControl, StoppedFromRestByObstacleIsFlaggedBlocked) {
     EXPECT_EQ(out.twist.wz, 0.0);
     EXPECT_TRUE(has(out, forceguide::kSharedBlocked)) << "flags " << out.flags;
     EXPECT_TRUE(has(out, forceguide::kSharedPlanner)) << "flags " << out.flags;
+    // the stop is below the user's twist: limited too, as the plan says (both were clear once)
+    EXPECT_TRUE(has(out, forceguide::kSharedLimited)) << "flags " << out.flags;
     EXPECT_FALSE(out.plan.found);
+    EXPECT_TRUE(out.plan.limited);
   }
 }
 
