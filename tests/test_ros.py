@@ -83,6 +83,22 @@ def _push_until_moving(robot) -> None:
     assert robot.wait_until(lambda: _forward(robot.cmd_since(t0)), timeout=RESTART_TIMEOUT) is not None
 
 
+def _error_naming(robot, word: str, since: float, timeout: float) -> float | None:
+    """Seconds until a /diagnostics ERROR naming ``word``, stamped after ``since`` (None: none)."""
+    return robot.wait_until(lambda: any(d[0] > since and d[1] == ERROR and word in d[2]
+                                        for d in list(robot.diagnostics)), timeout=timeout)
+
+
+def _twist_is_zero_now(robot) -> None:
+    cmd = robot.cmd_since(time.monotonic() - 0.05)
+    assert cmd.size and np.all(cmd == 0.0)
+
+
+def _drives_again(robot) -> None:
+    t_on = time.monotonic()
+    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+
+
 def test_a_forward_push_in_open_space_moves_forward_within_2_s(robot, graph):
     # the first robot starts at rest in Mode 3's configuration, as the graph's fresh Controller:
     # c_dwell and one turn of the wheels at rest to Mode 1's (issue 11), about 0.9 s of core time
@@ -127,14 +143,12 @@ def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):
     took = robot.wait_until(lambda: any(c[0] > t_off + 0.1 and c[1:] == (0.0, 0.0, 0.0)
                                         for c in list(robot.cmd)), timeout=1.0)
     assert took is not None and took < 0.3, f"no zero /cmd_vel after the silence (took {took})"
-    assert robot.wait_until(lambda: any(d[0] > t_off and d[1] == ERROR and "joint_states" in d[2]
-                                        for d in list(robot.diagnostics)), timeout=1.0) is not None
+    assert _error_naming(robot, "joint_states", t_off, timeout=1.0) is not None
     time.sleep(0.3)
     later = robot.cmd_since(time.monotonic() - 0.25)
     assert later.size and np.all(later == 0.0), "the watchdog must keep the twist zero"
     robot.joints_on = True
-    t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+    _drives_again(robot)
 
 
 def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
@@ -142,32 +156,26 @@ def test_a_stale_scan_zeroes_the_twist_with_an_error_then_recovers(robot):
     robot.scan_on = False
     t_off = time.monotonic()
     # the last scan is up to 0.1 s old at t_off: stale 0.4 to 0.5 s later (+ delivery)
-    took = robot.wait_until(lambda: any(d[0] > t_off + 0.4 and d[1] == ERROR and "scan" in d[2]
-                                        for d in list(robot.diagnostics)), timeout=2.0)
+    took = _error_naming(robot, "scan", t_off + 0.4, timeout=2.0)
     assert took is not None and took < 0.5 + 0.2
     time.sleep(0.1)
-    cmd = robot.cmd_since(time.monotonic() - 0.05)
-    assert cmd.size and np.all(cmd == 0.0)
+    _twist_is_zero_now(robot)
     robot.scan_on = True
-    t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+    _drives_again(robot)
 
 
 def test_a_blind_laser_is_a_named_fault_that_stops_then_recovers(robot):
     _push_until_moving(robot)
     robot.blind = True  # every beam +inf: by default no valid beam, the scan is rejected
     t_off = time.monotonic()
-    took = robot.wait_until(lambda: any(d[0] > t_off and d[1] == ERROR and "laser" in d[2]
-                                        for d in list(robot.diagnostics)), timeout=2.0)
+    took = _error_naming(robot, "laser", t_off, timeout=2.0)
     assert took is not None and took < 0.1 + 0.2, f"no laser fault (took {took})"
     assert robot.wait_until(lambda: any(c[0] > t_off and c[1:] == (0.0, 0.0, 0.0)
                                         for c in list(robot.cmd)), timeout=1.0) is not None
     time.sleep(0.6)  # the last trusted scan is stale by now
-    cmd = robot.cmd_since(time.monotonic() - 0.05)
-    assert cmd.size and np.all(cmd == 0.0)
+    _twist_is_zero_now(robot)
     robot.blind = False
-    t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+    _drives_again(robot)
 
 
 def test_one_joint_state_stamped_far_ahead_does_not_poison_the_next(robot):
@@ -178,10 +186,8 @@ def test_one_joint_state_stamped_far_ahead_does_not_poison_the_next(robot):
     for _ in range(6):  # DDS is best effort: one message may be lost, six are not
         robot.stamp_jump_ns = 1000 * 1_000_000_000
         time.sleep(0.05)
-    assert robot.wait_until(lambda: any(d[0] > t_glitch and d[1] == ERROR for d in list(robot.diagnostics)),
-                            timeout=1.0) is not None, "the glitch is a fault"
-    t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+    assert _error_naming(robot, "", t_glitch, timeout=1.0) is not None, "the glitch is a fault"
+    _drives_again(robot)
     time.sleep(0.3)
     assert robot.diagnostics[-1][1] != ERROR, robot.diagnostics[-3:]  # healthy again, and stays
 
@@ -191,14 +197,12 @@ def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):
     robot.joint_names = [n if n != "steer_2" else "steering_2" for n in JOINTS]
     robot.start()
     t0 = time.monotonic()
-    assert robot.wait_until(lambda: any(d[0] > t0 and d[1] == ERROR and "steer_2" in d[2]
-                                        for d in list(robot.diagnostics)), timeout=2.0) is not None
+    assert _error_naming(robot, "steer_2", t0, timeout=2.0) is not None
     time.sleep(0.2)
     cmd = robot.cmd_since(t0)
     assert cmd.size and np.all(cmd == 0.0)
     robot.joint_names = list(JOINTS)
-    t_on = time.monotonic()
-    assert robot.wait_until(lambda: _forward(robot.cmd_since(t_on)), timeout=RESTART_TIMEOUT) is not None
+    _drives_again(robot)
 
 
 @pytest.fixture

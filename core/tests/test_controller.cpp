@@ -805,26 +805,41 @@ TEST(ControllerRobustness, SetPointsAreConcurrentFromAnyStart) {
   }
 }
 
+// A Controller with shared control on, the quasi-static robot around it, and a laser that sees
+// open space (`open`) or is blinded (`blind`: every beam +inf).
+struct LaserRig {
+  ControllerParams p = shared_on();
+  Controller controller{p};
+  Robot robot{p, kTangent};
+  forceguide::testing::ScanGeometry g;
+  std::vector<double> open = std::vector<double>(g.count, forceguide::testing::kNoReturn);
+  std::vector<double> blind = std::vector<double>(g.count, std::numeric_limits<double>::infinity());
+
+  static ControllerParams shared_on() {
+    ControllerParams params;
+    params.shared_control.enabled = true;
+    return params;
+  }
+  void scan(const std::vector<double>& ranges) { controller.update_scan(forceguide::testing::view_of(ranges, g)); }
+};
+
 // A laser that goes blind while the platform is pushed forward in the open (shared control on):
 // every scan from then on is +inf, which by default is no valid beam. Each tick after the first
 // blind scan names the laser (kFaultLaser) and is a safe stop (a zero command at once; the
 // wheels brake at their own rate), and the first good scan clears the fault and lets the push
 // drive again.
 TEST(ControllerRobustness, BlindLaserIsAFaultThatStopsThePlatformAndClears) {
-  ControllerParams p;
-  p.shared_control.enabled = true;
-  Controller controller(p);
-  Robot robot(p, kTangent);
-  const forceguide::testing::ScanGeometry g;
-  const std::vector<double> open(g.count, forceguide::testing::kNoReturn);
-  const std::vector<double> blind(g.count, std::numeric_limits<double>::infinity());
+  LaserRig rig;
+  Controller& controller = rig.controller;
   const Wrench push{10.0, 0.0, 0.0};
   auto run = [&](const std::vector<double>& ranges, double seconds, auto&& each) {
     for (int n = 0; n < static_cast<int>(std::lround(seconds / kDt)); ++n) {
-      if (n % 100 == 0) controller.update_scan(forceguide::testing::view_of(ranges, g));
-      each(robot.tick(controller, push), n * kDt);
+      if (n % 100 == 0) rig.scan(ranges);
+      each(rig.robot.tick(controller, push), n * kDt);
     }
   };
+  const std::vector<double>& open = rig.open;
+  const std::vector<double>& blind = rig.blind;
   run(open, 4.0, [](const Command& c, double) { ASSERT_EQ(c.faults, 0u); });
   const double cruising = controller.last().twist.vx;
   ASSERT_GT(cruising, 0.2);
@@ -844,13 +859,11 @@ TEST(ControllerRobustness, BlindLaserIsAFaultThatStopsThePlatformAndClears) {
 // grew stale) is a gap: a kFaultDt stop, the clock keeps its tick resolution, and the last scan
 // is stale from then on, until a new one arrives.
 TEST(ControllerRobustness, AHugeDtIsAGapThatMakesTheLastScanStale) {
-  ControllerParams p;
-  p.shared_control.enabled = true;
-  Controller controller(p);
-  Robot robot(p, kTangent);
-  const forceguide::testing::ScanGeometry g;
-  const std::vector<double> open(g.count, forceguide::testing::kNoReturn);
-  controller.update_scan(forceguide::testing::view_of(open, g));
+  LaserRig rig;
+  const ControllerParams& p = rig.p;
+  Controller& controller = rig.controller;
+  Robot& robot = rig.robot;
+  rig.scan(rig.open);
   for (int n = 0; n < 100; ++n) robot.tick(controller, {});
   EXPECT_NEAR(controller.last().scan_age, 0.1, 1e-9);
   for (double dt : {1e17, p.options.max_dt * 1.01, std::numeric_limits<double>::quiet_NaN()}) {
@@ -864,7 +877,7 @@ TEST(ControllerRobustness, AHugeDtIsAGapThatMakesTheLastScanStale) {
     EXPECT_EQ(next.scan_age, std::numeric_limits<double>::infinity()) << dt;
     EXPECT_NE(next.shared & forceguide::kSharedStaleScan, 0u) << dt;
     EXPECT_NEAR(controller.clock(), clock + kDt, 1e-12) << dt;
-    controller.update_scan(forceguide::testing::view_of(open, g));
+    rig.scan(rig.open);
     EXPECT_NEAR(robot.tick(controller, {}).scan_age, kDt, 1e-9) << dt;
     EXPECT_EQ(controller.last().shared & forceguide::kSharedStaleScan, 0u) << dt;
     EXPECT_EQ(controller.last().faults, 0u) << dt;
