@@ -277,7 +277,7 @@ def _check_scenario_values(axis: str, values: list, where: str) -> None:
                 except ValueError as exc:
                     raise SpecError(f"{where}: {exc}") from None
     elif axis == "person_kind":
-        from .corridor import PERSONS
+        from .corridor_people import PERSONS
 
         bad = [v for v in values if v not in PERSONS]
         if bad:
@@ -383,7 +383,7 @@ def _person(scenario: str, values: Mapping[str, Any], kind: str | None = None):
     from dataclasses import replace
 
     if scenario == "corridor":  # corridor.person_params owns which person a set of fields means
-        from .corridor import person_params
+        from .corridor_people import person_params
 
         return person_params(kind, dict(values) or None)[1]
     if scenario == "path":
