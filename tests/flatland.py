@@ -14,8 +14,9 @@ BEAMS = 683
 NO_RETURN = 100.0  # a reading beyond any range used here
 
 
-def cast(pose, segments, laser=(0.25, 0.0), beams=BEAMS, fov=FOV, max_range=5.6):
-    """Ranges of a laser at the robot pose against segments (x0, y0, x1, y1); no hit reads
+def cast(pose, segments, laser=(0.27, 0.0), beams=BEAMS, fov=FOV, max_range=5.6):
+    """Ranges of a laser at the robot pose (mounted where OccupancyMapParams.laser_position says by
+    default) against segments (x0, y0, x1, y1); no hit reads
     NO_RETURN (beyond the range: the map's "no obstacle within range"; +inf is a blind beam)."""
     x, y, yaw = pose
     ox, oy = x + laser[0] * math.cos(yaw) - laser[1] * math.sin(yaw), y + laser[0] * math.sin(yaw) + laser[1] * math.cos(yaw)

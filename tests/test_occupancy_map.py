@@ -37,10 +37,10 @@ def test_a_wall_ahead_is_free_before_occupied_at_and_unknown_behind():
     assert grid[cell_of(m, 2.2, 0.0)] == unknown            # the wall's shadow
     assert grid[cell_of(m, -1.5, 0.0)] == unknown           # behind the robot, out of view
     assert grid[cell_of(m, -0.2, 0.1)] == free              # under the robot: it stands there
-    # The clearance ahead is the distance to the wall, conservatively (less half a cell diagonal).
+    # The clearance ahead is the distance to the wall (to its returns: to a centimetre).
     for x in (0.7, 1.0, 1.2):
         d = m.clearance(x, 0.0)
-        assert 1.6 - x - 0.16 <= d <= 1.6 - x + 0.01 or d == pytest.approx(p.clearance_cap, abs=0.1)
+        assert d == pytest.approx(1.6 - x, abs=0.01) or d == pytest.approx(p.clearance_cap, abs=0.1)
 
 
 def test_the_median_filter_removes_a_single_beam_outlier_like_scipy():

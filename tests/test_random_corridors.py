@@ -168,8 +168,36 @@ def test_cli_random_writes_a_summary_per_corridor(tmp_path):
         assert s["person"] == "walker"
     with_way = overview["with_way"]["corridors"]
     assert with_way + overview["without_way"]["corridors"] == 3
+    by_spare = overview["with_way_by_spare"]
+    assert list(by_spare) == ["0.00", "0.05", "0.10", "0.15"] and by_spare["0.00"]["corridors"] == with_way
+    sizes = [v["corridors"] for v in by_spare.values()]
+    assert sizes == sorted(sizes, reverse=True)  # a way with more spare also has the less
+    for row in overview["rows"]:
+        assert (row["way_spare"] is None) == (row["way_exists"] is not True)
+        if row["way_spare"] is not None:
+            layout = draws[row["layout"]][0]
+            assert row["way_spare"] == corridor.way_spare(layout)
     assert (out / "results.csv").read_text().count("\n") == 4
     assert (out / "corridor_random.png").stat().st_size > 0
+
+
+def _gap_corridor(gap: float) -> CorridorLayout:
+    """A 2 m corridor with one box from the right wall, leaving `gap` [m] on the left."""
+    width, top = 2.0, 1.0 - gap
+    size_y = top + 1.0
+    return CorridorLayout(0, (), width=width, source="random",
+                          boxes=(((1.8, (top - 1.0) / 2), (0.4, size_y, 0.5)),))
+
+
+def test_the_spare_of_a_way_is_what_the_gap_leaves_beside_the_footprint():
+    """A gap as wide as the footprint (the union of its discs, across the heading) grown by s on
+    each side, plus a lattice cell (P's positions are the lattice's), leaves a spare of s: the
+    largest margin tried that still fits (the next is 5 cm more on each side, beyond the gap);
+    a gap narrower than the footprint has no way at all."""
+    width, cell = Footprint.from_spec().width_y(), LatticeParams().cell
+    for spare in (0.0,) + corridor.SPARE_MARGINS:
+        assert corridor.way_spare(_gap_corridor(width + 2 * spare + cell + 0.01)) == spare, spare
+    assert corridor.way_spare(_gap_corridor(width - 0.01)) is None
 
 
 def test_cli_ways_and_bad_combinations(tmp_path):

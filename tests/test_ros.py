@@ -111,9 +111,12 @@ def test_a_forward_push_in_open_space_moves_forward_within_2_s(robot, graph):
     assert np.all(np.abs(cmd[:, 1]) < 1e-9)  # Mode 1: straight ahead, no sideways motion
 
 
-def test_a_wall_0_3_m_ahead_stops_forward_motion(robot):
+def test_a_wall_0_22_m_ahead_stops_forward_motion(robot):
+    # 0.22 m from the laser is 0.17 m from the footprint's front: within the safety margin and
+    # stop_distance of it, so no shape is admissible (the map measures to the wall's returns;
+    # farther, the platform creeps on and stops stop_distance before the margin)
     _push_until_moving(robot)
-    robot.wall = 0.3
+    robot.wall = 0.22
     t_wall = time.monotonic()
     time.sleep(0.6)  # the next scan (10 Hz) and the map's median filter
     t_check = time.monotonic()
@@ -123,7 +126,7 @@ def test_a_wall_0_3_m_ahead_stops_forward_motion(robot):
     # Since issue 11 the stop goes through MotionControl's two 50 ms lags, whose tail
     # v0 (1 + s/tau) exp(-s/tau) is cut to zero below 1e-4 m/s (~12 tau): below 1e-3 m/s here,
     # exactly zero 0.6 s later (it was exactly zero here before).
-    assert np.max(cmd[:, 0]) < 1e-3, f"forward speed {np.max(cmd[:, 0]):.4f} m/s with a wall 0.3 m ahead"
+    assert np.max(cmd[:, 0]) < 1e-3, f"forward speed {np.max(cmd[:, 0]):.4f} m/s with a wall 0.22 m ahead"
     late = robot.cmd_since(t_check + 0.6)
     assert late.size and np.max(late[:, 0]) <= 0.0
     assert t_check - t_wall < 1.0
@@ -132,7 +135,7 @@ def test_a_wall_0_3_m_ahead_stops_forward_motion(robot):
     since = np.array([c[:2] for c in list(robot.cmd) if c[0] >= t_wall])  # (arrival, vx)
     travelled = np.sum(since[:-1, 1] * np.diff(since[:, 0]))
     grid = fg.load_config().occupancy_map
-    assert travelled < 0.3 - (grid.footprint_half_x - grid.laser_x)
+    assert travelled < 0.22 - (grid.footprint_half_x - grid.laser_x)
 
 
 def test_silent_joint_states_zero_the_twist_with_an_error_then_recover(robot):

@@ -18,7 +18,10 @@ def test_pushed_straight_at_a_wall_it_slows_and_stops_in_front_without_a_sideway
     assert not any(footprint_overlaps(p, WALL) for p in rows[:, 1:4])
     assert v.max() > 0.45                          # it went at the user's speed while far
     assert v[-1] < 0.03                            # and ends stopped (or creeping to a stop)
-    assert np.all(np.abs(y) < 0.01) and np.all(np.abs(yaw) < 0.01)  # no dodge
+    # no dodge: less than 1 cm aside; the heading within 3 degrees (facing a flat wall, a shape
+    # that turns a little runs a little longer before it, which the map, measured to the wall's
+    # returns since issue 12, now resolves: the last 0.1 m bend the heading by 1.4 degrees)
+    assert np.all(np.abs(y) < 0.01) and np.all(np.abs(yaw) < math.radians(3.0))
     gap = clearance(rows[-1, 1:4], WALL)
     assert 0.0 < gap < 0.5                         # in front of the wall, not far from it
     # A smooth approach, not a last-moment stop: the speed follows the time-to-collision bound

@@ -97,7 +97,7 @@ inline double median_map_update_ns(std::size_t beams, std::size_t repeats) {
   map.update(scan, 0.0);  // builds the polar table once, as the first scan of a run does
   std::vector<double> samples;
   for (std::size_t r = 0; r < repeats; ++r) {
-    map.move({0.3, 0.0, 0.05}, 0.1);
+    map.move({0.3, 0.0, 0.0}, 0.1);  // straight on: the walls of the fixed scan stay where they were seen
     const auto start = std::chrono::steady_clock::now();
     map.update(scan, 0.1 * static_cast<double>(r + 1));
     samples.push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count());

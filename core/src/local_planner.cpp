@@ -298,21 +298,14 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
   // Unknown cells cost unknown_cost a step: a way through what has been seen is preferred to
   // one through a shadow, where something may hide (the footprint check, which treats unknown
   // as blocking, stays the safety).
-  const int n = map.cells_per_side();
-  const int r = static_cast<int>(std::ceil(params_.traversable / res - 1e-9));
+  // The distance is the map's, from each cell centre to the nearest obstacle box.
   const std::vector<CellState>& cells = map.cells();
+  const std::vector<float>& obstacle = map.obstacle_distances();
   const auto unknown = static_cast<std::uint8_t>(params_.unknown_cost);
   const auto blocked = static_cast<std::uint8_t>(params_.blocked_cost);
+  const auto near = static_cast<float>(params_.traversable);
   for (std::size_t k = 0; k < traversable_.size(); ++k)
-    traversable_[k] = cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
-  for (int iy = 0; iy < n; ++iy)
-    for (int ix = 0; ix < n; ++ix) {
-      if (cells[static_cast<std::size_t>(iy * n + ix)] != CellState::kOccupied) continue;
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx)
-          if (dx * dx + dy * dy <= r * r && ix + dx >= 0 && iy + dy >= 0 && ix + dx < n && iy + dy < n)
-            traversable_[static_cast<std::size_t>((iy + dy) * n + ix + dx)] = blocked;
-    }
+    traversable_[k] = obstacle[k] < near ? blocked : cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
   wavefront(map, goal_field_, false, goal);
   wavefront(map, path_field_, true, goal);
   fields_valid_ = true;

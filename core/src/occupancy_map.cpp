@@ -27,6 +27,12 @@ double median(double* w, int m) {
 
 constexpr double kMaxOdometry = 1e6;  // [m] far below int32 cells at any resolution >= 1 mm
 constexpr double kRangeEdge = 0.5;  // [m] returns within this of max_range may come and go
+// [cells] The shadow this deep behind a return is bounded by the return itself and by rays from
+// the obstacle's silhouette; deeper, an unknown cell blocks as a whole cell.
+constexpr double kShadowCells = 3.0;
+// [cells] A neighbouring beam this much farther makes a return a silhouette (a surface seen at
+// grazing incidence steps by less, but for its farthest beams).
+constexpr double kEdgeCells = 3.0;
 
 bool is_no_return(double range, double max_range) { return range >= max_range; }  // clean_ ranges: NaN is not
 }  // namespace
@@ -77,9 +83,21 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   valid_run_.assign(params_.max_beams, 0);
   free_below_.assign(params_.max_beams, -1.0f);
   occupied_below_.assign(params_.max_beams, -1.0f);
+  shadow_below_.assign(params_.max_beams, -1.0f);
+  shadowed_.assign(cells, 0);
   grid_.assign(cells, CellState::kUnknown);
   returned_.assign(cells, 0);
   distance_.assign(cells, 0.0f);
+  box_.assign(cells, Box{});
+  centre_buffer_.resize(static_cast<std::size_t>(n_));
+  for (int i = 0; i < n_; ++i) centre_buffer_[static_cast<std::size_t>(i)] = static_cast<float>(origin() + (i + 0.5) * params_.resolution);
+  for (int dy = -cap_cells_; dy <= cap_cells_; ++dy)
+    disc_half_.push_back(static_cast<int>(std::sqrt(static_cast<double>(cap_cells_ * cap_cells_ - dy * dy))));
+  span_buffer_.resize(static_cast<std::size_t>(2 * cap_cells_ + 1));
+  boxed_.assign(cells, 0);
+  boxed_list_.reserve(cells);
+  obstacle_distance_.assign(cells, 0.0f);
+  nearest_box_.assign(cells, -1);
   // The memories are rolling windows over world cells: a power of two per side (a mask, not a
   // modulo) wider than the grid's diagonal, so that the cells of one grid never share a slot.
   memory_n_ = 1;
@@ -88,7 +106,8 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   memory_seen_.assign(slots, -std::numeric_limits<double>::infinity());
   memory_cx_.assign(slots, 0);
   memory_cy_.assign(slots, 0);
-  memory_point_.assign(slots, Vec2{});
+  memory_lo_.assign(slots, Vec2{});
+  memory_hi_.assign(slots, Vec2{});
   memory_list_.reserve(slots);
   memory_listed_.assign(slots, 0);
   free_seen_.assign(slots, -std::numeric_limits<double>::infinity());
@@ -108,6 +127,8 @@ void OccupancyMap::reset() {
   reset_scan_frame();
   std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
   std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
+  std::fill(boxed_.begin(), boxed_.end(), std::uint8_t{0});
+  std::fill(shadowed_.begin(), shadowed_.end(), std::uint8_t{0});
   std::fill(memory_seen_.begin(), memory_seen_.end(), -std::numeric_limits<double>::infinity());
   std::fill(memory_listed_.begin(), memory_listed_.end(), 0);
   memory_list_.clear();
@@ -212,6 +233,8 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
     stats_.accepted = false;
     stats_.rejected_because = why;
     std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
+    std::fill(boxed_.begin(), boxed_.end(), std::uint8_t{0});
+    std::fill(shadowed_.begin(), shadowed_.end(), std::uint8_t{0});
     mark_footprint_free();
     compute_distance_field();
     return stats_;
@@ -256,6 +279,7 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
     const double r = filtered_[b];
     free_below_[b] = std::isnan(r) ? -1.0f : static_cast<float>(r) - half_cell;
     occupied_below_[b] = (std::isnan(r) || is_no_return(r, params_.max_range)) ? -1.0f : static_cast<float>(r) + half_cell;
+    shadow_below_[b] = occupied_below_[b] < 0.0f ? -1.0f : static_cast<float>(r + kShadowCells * params_.resolution);
   }
   for (std::size_t k = 0; k < grid_.size(); ++k) {
     const int beam = cell_beam_[k];
@@ -265,12 +289,16 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
       const auto b = static_cast<std::size_t>(beam);
       state = range < free_below_[b] ? CellState::kFree
               : range <= occupied_below_[b] ? CellState::kOccupied : CellState::kUnknown;
+      shadowed_[k] = state == CellState::kUnknown && range <= shadow_below_[b] ? 1 : 0;
+    } else {
+      shadowed_[k] = 0;
     }
     grid_[k] = state;
   }
   if (initial_disc_pending_) remember_disc_free(params_.initial_free_radius, time);
   initial_disc_pending_ = false;
   std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
+  std::fill(boxed_.begin(), boxed_.end(), std::uint8_t{0});
   remember(scan, time);
   remember_free(time);
   project_memory(time);
@@ -282,39 +310,86 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
 }
 
 void OccupancyMap::remember(const ScanView& scan, double time) {
-  // Every return: occupied in this grid, and remembered in the odometry frame.
-  const double inv = 1.0 / params_.resolution, o = origin();
+  // The filtered returns are the classification's evidence (occupied cells). The obstacles'
+  // geometry is what the laser measured, raw: each return is a point of a surface, remembered
+  // in the odometry frame, and the surface runs on to the next beam's return unless the range
+  // jumps there by kEdgeCells or more (a silhouette); from a silhouette, the side of the shadow
+  // behind it is the ray beyond it. The shadow just behind the returns needs no other geometry:
+  // whatever enters it crosses the surface or a ray. Raw, because the median filter erodes a
+  // silhouette by half its window; a noise spike becomes an obstacle, which only costs a stop.
+  const double res = params_.resolution, jump = kEdgeCells * res;
   const double cp = std::cos(pose_yaw_), sp = std::sin(pose_yaw_);
   const double lx = params_.laser_position.x, ly = params_.laser_position.y;
-  std::int32_t last_cx = std::numeric_limits<std::int32_t>::min(), last_cy = last_cx;
-  int last_ix = std::numeric_limits<int>::min(), last_iy = last_ix;
-  for (std::size_t b = 0; b < scan.count; ++b) {
-    const double r = filtered_[b];
-    if (!(r < params_.max_range)) continue;  // NaN (invalid) or no return
-    const double x = lx + r * beam_cos_[b], y = ly + r * beam_sin_[b];  // robot frame
-    const auto ix = static_cast<int>(std::floor((x - o) * inv)), iy = static_cast<int>(std::floor((y - o) * inv));
-    if (ix == last_ix && iy == last_iy) continue;  // neighbouring beams often end in one cell
-    last_ix = ix;
-    last_iy = iy;
-    if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) {
-      grid_[index(ix, iy)] = CellState::kOccupied;
-      returned_[index(ix, iy)] = 1;
+  auto hit = [&](double r) { return r < params_.max_range; };  // false for NaN (invalid)
+  auto point = [&](std::size_t b, double r) { return Vec2{lx + r * beam_cos_[b], ly + r * beam_sin_[b]}; };
+  auto surface = [&](Vec2 q) {  // robot frame
+    add_surface_point(q.x, q.y, pose_x_ + cp * q.x - sp * q.y, pose_y_ + sp * q.x + cp * q.y, time);
+  };
+  const std::size_t count = scan.count;
+  for (std::size_t b = 0; b < count; ++b)
+    if (hit(filtered_[b])) mark_return(point(b, filtered_[b]));
+  for (std::size_t b = 0; b < count; ++b) {
+    const double r = clean_[b];
+    if (!hit(r)) continue;
+    const Vec2 p = point(b, r);
+    surface(p);
+    const bool next = b + 1 < count && hit(clean_[b + 1]);
+    if (next && std::abs(clean_[b + 1] - r) < jump) {  // the surface between the two returns
+      const Vec2 q = point(b + 1, clean_[b + 1]);
+      const int pieces = static_cast<int>(std::ceil(std::hypot(q.x - p.x, q.y - p.y) / (0.5 * res)));
+      for (int j = 1; j < pieces; ++j) {
+        const double w = static_cast<double>(j) / pieces;
+        surface({p.x + w * (q.x - p.x), p.y + w * (q.y - p.y)});
+      }
     }
-    const double wx = pose_x_ + cp * x - sp * y, wy = pose_y_ + sp * x + cp * y;  // odometry frame
-    const auto cx = static_cast<std::int32_t>(std::floor(wx * inv));
-    const auto cy = static_cast<std::int32_t>(std::floor(wy * inv));
-    if (cx == last_cx && cy == last_cy) continue;
-    last_cx = cx;
-    last_cy = cy;
-    const std::size_t slot = slot_of(cx, cy);
-    memory_cx_[slot] = cx;
-    memory_cy_[slot] = cy;
-    memory_point_[slot] = {wx, wy};  // the return itself: re-projected, it is quantised once, not twice
-    memory_seen_[slot] = time;
-    if (!memory_listed_[slot]) {
-      memory_listed_[slot] = 1;
-      memory_list_.push_back(slot);  // capacity reserved: the list never exceeds the slots
-    }
+    const bool silhouette = b == 0 || b + 1 == count || !hit(clean_[b - 1]) || !next ||
+                            clean_[b - 1] >= r + jump || clean_[b + 1] >= r + jump;
+    if (silhouette)  // geometry of this scan only: not remembered
+      for (double t = 0.5 * res; t <= kShadowCells * res + 1e-9; t += 0.5 * res) add_box_point(point(b, r + t));
+  }
+}
+
+void OccupancyMap::mark_return(Vec2 q) {
+  const double inv = 1.0 / params_.resolution, o = origin();
+  const double gx = std::floor((q.x - o) * inv), gy = std::floor((q.y - o) * inv);
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return;
+  const std::size_t k = index(static_cast<int>(gx), static_cast<int>(gy));
+  grid_[k] = CellState::kOccupied;
+  returned_[k] = 1;
+}
+
+int OccupancyMap::add_box_point(Vec2 q) {
+  const double x = q.x, y = q.y;
+  const double inv = 1.0 / params_.resolution, o = origin();
+  const double gx = std::floor((x - o) * inv), gy = std::floor((y - o) * inv);
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return -1;
+  const std::size_t k = index(static_cast<int>(gx), static_cast<int>(gy));
+  if (!boxed_[k]) box_[k] = Box{};
+  box_[k].add(static_cast<float>(x), static_cast<float>(y));
+  boxed_[k] = 1;
+  return static_cast<int>(k);
+}
+
+void OccupancyMap::add_surface_point(double x, double y, double wx, double wy, double time) {
+  const double inv = 1.0 / params_.resolution;
+  add_box_point({x, y});  // geometry only: the cell's state is the filtered scan's
+  const auto cx = static_cast<std::int32_t>(std::floor(wx * inv));
+  const auto cy = static_cast<std::int32_t>(std::floor(wy * inv));
+  const std::size_t slot = slot_of(cx, cy);
+  const bool same_scan = memory_listed_[slot] && memory_cx_[slot] == cx && memory_cy_[slot] == cy &&
+                         memory_seen_[slot] == time;
+  if (same_scan) {  // the box of this scan's returns in the world cell
+    memory_lo_[slot] = {std::min(memory_lo_[slot].x, wx), std::min(memory_lo_[slot].y, wy)};
+    memory_hi_[slot] = {std::max(memory_hi_[slot].x, wx), std::max(memory_hi_[slot].y, wy)};
+    return;
+  }
+  memory_cx_[slot] = cx;
+  memory_cy_[slot] = cy;
+  memory_lo_[slot] = memory_hi_[slot] = {wx, wy};  // the returns themselves: quantised once, not twice
+  memory_seen_[slot] = time;
+  if (!memory_listed_[slot]) {
+    memory_listed_[slot] = 1;
+    memory_list_.push_back(slot);  // capacity reserved: the list never exceeds the slots
   }
 }
 
@@ -327,8 +402,14 @@ void OccupancyMap::project_memory(double time) {
     const std::size_t slot = memory_list_[j];
     bool keep = time - memory_seen_[slot] <= params_.memory_time;
     if (keep) {
-      const double wx = memory_point_[slot].x - pose_x_, wy = memory_point_[slot].y - pose_y_;
-      const double x = cp * wx + sp * wy, y = -sp * wx + cp * wy;
+      // The box's corners in the robot frame, and the box that bounds them there.
+      Box box;
+      for (int corner = 0; corner < 4; ++corner) {
+        const double wx = ((corner & 1) ? memory_hi_[slot].x : memory_lo_[slot].x) - pose_x_;
+        const double wy = ((corner & 2) ? memory_hi_[slot].y : memory_lo_[slot].y) - pose_y_;
+        box.add(static_cast<float>(cp * wx + sp * wy), static_cast<float>(-sp * wx + cp * wy));
+      }
+      const double x = 0.5 * (box.x0 + box.x1), y = 0.5 * (box.y0 + box.y1);
       const int ix = static_cast<int>(std::floor((x - o) / res)), iy = static_cast<int>(std::floor((y - o) / res));
       if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) {
         const std::size_t k = index(ix, iy);
@@ -340,6 +421,12 @@ void OccupancyMap::project_memory(double time) {
           keep = false;
         } else {
           cell = CellState::kOccupied;
+        }
+        if (keep) {  // its geometry joins the cell's (this scan's returns in it, if any)
+          if (!boxed_[k]) box_[k] = Box{};
+          box_[k].add(box.x0, box.y0);
+          box_[k].add(box.x1, box.y1);
+          boxed_[k] = 1;
         }
       }
     }
@@ -446,7 +533,10 @@ bool OccupancyMap::in_footprint(double x, double y, double margin) const {
 }
 
 void OccupancyMap::mark_footprint_free() {
-  for (std::size_t k : footprint_cells_) grid_[k] = CellState::kFree;
+  for (std::size_t k : footprint_cells_) {
+    grid_[k] = CellState::kFree;
+    boxed_[k] = 0;
+  }
 }
 
 void OccupancyMap::compute_distance_field() {
@@ -464,7 +554,8 @@ void OccupancyMap::compute_distance_field() {
   for (std::size_t iy = 0; iy < n; ++iy) {
     for (std::size_t ix = 0; ix < n; ++ix) {
       const std::size_t k = iy * n + ix;
-      const bool blocking = grid[k] != CellState::kFree;
+      // obstacles are their boxes; so is the shadow just behind a return, with its edge rays
+      const bool blocking = grid[k] == CellState::kUnknown && !shadowed_[k];
       gap[ix] = blocking ? 0.0f : gap[ix] + 1.0f;
       dist[k] = gap[ix];
     }
@@ -491,6 +582,55 @@ void OccupancyMap::compute_distance_field() {
     }
     for (std::size_t ix = 0; ix < n; ++ix) row[ix] = std::sqrt(std::min(best[ix], beyond));
   }
+  compute_obstacle_distances();
+}
+
+void OccupancyMap::compute_obstacle_distances() {
+  // Each box stamps the cell centres within the cap (and a cell) with its distance: a few
+  // hundred boxes, a disc of ~150 cells each at the defaults -- exact, and cheaper than a
+  // transform of the whole grid, as boxes are few and sparse. Squared until the end.
+  const double res = params_.resolution;
+  const int reach = cap_cells_;
+  const auto far = static_cast<float>((reach * res) * (reach * res));
+  float* __restrict d2 = obstacle_distance_.data();
+  std::int32_t* __restrict owner = nearest_box_.data();
+  const std::size_t cells = obstacle_distance_.size();
+  std::fill(d2, d2 + cells, far);
+  std::fill(owner, owner + cells, -1);
+  boxed_list_.clear();
+  for (std::size_t k = 0; k < cells; ++k)
+    if (boxed_[k]) boxed_list_.push_back(static_cast<std::int32_t>(k));
+  const float* __restrict centre = centre_buffer_.data();  // cell centres along an axis [m]
+  for (const std::int32_t b : boxed_list_) {
+    const Box box = box_[static_cast<std::size_t>(b)];
+    const int bx = b % n_, by = b / n_;
+    for (int dy = -reach; dy <= reach; ++dy) {
+      const int iy = by + dy;
+      if (iy < 0 || iy >= n_) continue;
+      const int half = disc_half_[static_cast<std::size_t>(dy + reach)];
+      const int x0 = std::max(0, bx - half), x1 = std::min(n_ - 1, bx + half);
+      const float ey = std::max(0.0f, std::max(box.y0 - centre[iy], centre[iy] - box.y1));
+      const float ey2 = ey * ey;
+      float* __restrict row = d2 + static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_);
+      std::int32_t* __restrict row_owner = owner + static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_);
+      float* __restrict span = span_buffer_.data();
+      const int width = x1 - x0 + 1;
+      const float* __restrict cx = centre + x0;
+      const float bx0 = box.x0, bx1 = box.x1;
+      for (int j = 0; j < width; ++j) {  // the distances, branch-free: the compiler vectorises it
+        const float below = bx0 - cx[j], above = cx[j] - bx1;
+        const float out = below > above ? below : above;
+        const float ex = out > 0.0f ? out : 0.0f;
+        span[j] = ex * ex + ey2;
+      }
+      for (int j = 0; j < width; ++j)  // then the owners, where this box is the nearest
+        if (span[j] < row[x0 + j]) {
+          row[x0 + j] = span[j];
+          row_owner[x0 + j] = b;
+        }
+    }
+  }
+  for (std::size_t k = 0; k < cells; ++k) d2[k] = std::sqrt(d2[k]);
 }
 
 double OccupancyMap::clearance(double x_now, double y_now) const {
@@ -510,7 +650,13 @@ double OccupancyMap::clearance(double x_now, double y_now) const {
   const std::size_t k = index(ix, iy), up = static_cast<std::size_t>(n_);
   const double d = (1.0 - uy) * ((1.0 - ux) * distance_[k] + ux * distance_[k + 1]) +
                    uy * ((1.0 - ux) * distance_[k + up] + ux * distance_[k + up + 1]);
-  return std::max(0.0, (d - 0.7071067811865476) * params_.resolution);
+  double best = (d - 0.7071067811865476) * params_.resolution;
+  const std::size_t around[4] = {k, k + 1, k + up, k + up + 1};
+  for (const std::size_t c : around) {  // the boxes nearest to the four centres, from the point
+    const std::int32_t b = nearest_box_[c];
+    if (b >= 0) best = std::min(best, static_cast<double>(box_[static_cast<std::size_t>(b)].distance(static_cast<float>(x), static_cast<float>(y))));
+  }
+  return std::max(0.0, best);
 }
 
 }  // namespace forceguide

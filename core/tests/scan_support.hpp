@@ -365,6 +365,56 @@ inline double body_scene_gap(const Scene& scene, const RobotBody& body, const Po
   return best;
 }
 
+/// A 1081-beam scan over 270 degrees (0.25 degree steps, a UTM-30LX): the geometry the map's
+/// clearance is measured against, to the beam spacing (about 1 cm at 2.5 m).
+inline ScanGeometry fine_scan() { return {-0.75 * kScanPi, kScanPi / 720.0, 1081}; }
+
+/// The unknown cells the map must block as whole cells: all but those in the shadow just behind
+/// a return (within shadow_depth of it along a beam near the cell's bearing, `spread` beams
+/// either side for the median filter), which the returns and the silhouettes' rays bound.
+inline std::vector<std::uint8_t> deep_unknown_cells(const OccupancyMap& map, const ScanGeometry& g,
+                                                    const std::vector<double>& ranges, double shadow_depth,
+                                                    int spread = 2) {
+  const OccupancyMapParams& p = map.params();
+  const int n = map.cells_per_side();
+  const double res = p.resolution;
+  std::vector<std::uint8_t> deep(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0);
+  for (int iy = 0; iy < n; ++iy)
+    for (int ix = 0; ix < n; ++ix) {
+      if (map.cell(ix, iy) != CellState::kUnknown) continue;
+      const Vec2 c = cell_centre(map, ix, iy);
+      const double rho = std::hypot(c.x - p.laser_position.x, c.y - p.laser_position.y);
+      const long nearest = std::lround((laser_bearing(p, c) - g.angle_min) / g.increment);
+      bool near_shadow = false;
+      for (long b = nearest - spread; b <= nearest + spread && !near_shadow; ++b) {
+        if (b < 0 || b >= static_cast<long>(g.count)) continue;
+        const double r = ranges[static_cast<std::size_t>(b)];
+        near_shadow = std::isfinite(r) && r < p.max_range && rho > r - res && rho <= r + shadow_depth + res;
+      }
+      deep[static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix)] = near_shadow ? 0 : 1;
+    }
+  return deep;
+}
+
+/// What the robot must not touch, as the brute force sees it: the scene's obstacles, exactly,
+/// and the unknown cells the map must block whole (as squares; the outside of the grid too).
+struct Truth {
+  const OccupancyMap* map = nullptr;
+  std::vector<std::uint8_t> deep;
+  Scene scene;
+
+  /// The real body's distance to it at `pose` (0 on contact); `reach` if nothing is nearer.
+  double gap(const RobotBody& body, const Pose& pose, double reach) const {
+    return std::min({body_gap(*map, deep, body, pose, reach), body_scene_gap(scene, body, pose), reach});
+  }
+};
+
+/// The truth of a map built from one scan of `scene` (robot frame) with scan geometry g.
+inline Truth truth_of(const OccupancyMap& map, const Scene& scene, const ScanGeometry& g,
+                      const std::vector<double>& ranges, double shadow_depth = 0.3) {
+  return Truth{&map, deep_unknown_cells(map, g, ranges, shadow_depth), scene};
+}
+
 /// The scene as a robot at `pose` (scene frame) sees it, in its own frame.
 inline Scene scene_seen_from(const Scene& scene, const Pose& pose) {
   Scene out;

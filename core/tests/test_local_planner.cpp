@@ -50,6 +50,9 @@ using forceguide::ScanView;
 using forceguide::Twist;
 using forceguide::Vec2;
 using forceguide::testing::blocking_cells;
+using forceguide::testing::fine_scan;
+using forceguide::testing::Truth;
+using forceguide::testing::truth_of;
 using forceguide::testing::body_gap;
 using forceguide::testing::body_scene_gap;
 using forceguide::testing::cell_centre;
@@ -240,8 +243,8 @@ struct Drive {
 // --------------------------------------------------------------- reference wavefront (Dijkstra)
 // The wavefronts as documented (local_planner.hpp/.cpp): 8-connected over the grid, a step
 // costing 10 (sideways) or 14 (diagonal) per 0.1 res [m] times the weight of the cell entered:
-// 1 free, unknown_cost unknown, blocked_cost if within `traversable` of an occupied cell (centre
-// to centre, inclusive; whole cells here). Seeds: for the goal, every cell within 0.5 m of the
+// 1 free, unknown_cost unknown, blocked_cost if its centre is nearer than `traversable` to an
+// obstacle's geometry (the boxes of the map's returns, OccupancyMap::obstacle_box). Seeds: for the goal, every cell within 0.5 m of the
 // goal at the rounded cost of its distance to it (local_planner.cpp's kSeedRadius); for the
 // path, the free cells (weight 1) within 0.75 res of a path point at 0, or, if there are none,
 // all the cells within 0.75 res of one. A textbook Dijkstra on a priority queue, costs in
@@ -256,13 +259,20 @@ std::vector<double> reference_field(const OccupancyMap& map, const LocalPlannerP
   std::vector<int> weight(static_cast<std::size_t>(n * n));
   for (int iy = 0; iy < n; ++iy)
     for (int ix = 0; ix < n; ++ix) weight[at(ix, iy)] = map.cell(ix, iy) == CellState::kUnknown ? p.unknown_cost : 1;
-  const int r = static_cast<int>(std::ceil(p.traversable / res)) + 1;
+  std::vector<forceguide::Box> boxes;  // the obstacles' geometry: the boxes of their returns
+  for (std::size_t k = 0; k < weight.size(); ++k) {
+    forceguide::Box box;
+    if (map.obstacle_box(k, box)) boxes.push_back(box);
+  }
   for (int iy = 0; iy < n; ++iy)
     for (int ix = 0; ix < n; ++ix) {
-      if (map.cell(ix, iy) != CellState::kOccupied) continue;
-      for (int jy = std::max(0, iy - r); jy <= std::min(n - 1, iy + r); ++jy)
-        for (int jx = std::max(0, ix - r); jx <= std::min(n - 1, ix + r); ++jx)
-          if (std::hypot(jx - ix, jy - iy) * res <= p.traversable + 1e-9) weight[at(jx, jy)] = p.blocked_cost;
+      const Vec2 c = cell_centre(map, ix, iy);
+      for (const forceguide::Box& b : boxes)
+        if (std::hypot(std::max({0.0, b.x0 - c.x, c.x - b.x1}), std::max({0.0, b.y0 - c.y, c.y - b.y1})) <
+            p.traversable - 1e-6) {
+          weight[at(ix, iy)] = p.blocked_cost;
+          break;
+        }
     }
   using Entry = std::pair<long, std::size_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
@@ -409,10 +419,13 @@ TEST(LocalPlanner, FootprintCirclesCoverTheChassisAndTheSweptWheels) {
   }
 }
 
-// collides() against the brute-force body at random poses on random maps, with the bounds of
-// the file's header: a body within margin - 0.146 res of a blocking cell (overlapping one above
-// all) must collide; a pose reported must have its body within margin + (sqrt 2 - 1/2) res + B.
-// Both sides are exercised (many overlapping, many reported, many clear).
+// collides() against the brute-force body at random poses on random maps: a body within
+// margin - 0.146 res - 1.2 cm of what it must not touch (the scene's obstacles themselves, and
+// the unknown cells the map blocks whole; overlapping them above all) must collide -- the 1.2 cm
+// the beam spacing at 2.7 m, where a silhouette's last return may fall short of the real edge;
+// a pose reported must have its body within margin + (sqrt 2 - 1/2) res + B of a blocking cell
+// (the map's geometry lies in its non-free cells). Both sides are exercised (many overlapping,
+// many reported, many clear).
 TEST(LocalPlanner, CollidesAgreesWithTheRealBody) {
   const OccupancyMapParams mp;
   const LocalPlannerParams lp;
@@ -420,29 +433,34 @@ TEST(LocalPlanner, CollidesAgreesWithTheRealBody) {
   LocalPlanner planner(geometry, mp, lp);
   const RobotBody body = body_of(geometry, lp);
   const double bulge = circles_bulge(planner.footprint(), body);
-  const double must = lp.safety_margin - kOverstate * mp.resolution;
+  const double must = lp.safety_margin - kOverstate * mp.resolution - 0.012;
   const double may = lp.safety_margin + (std::sqrt(2.0) - 0.5) * mp.resolution + bulge + 1e-3;
   ASSERT_GT(must, 0.0);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> coord(-1.5, 1.5), yaw(-kPi, kPi);
   int overlapping = 0, reported = 0, clear = 0;
+  const ScanGeometry g = fine_scan();
   for (int trial = 0; trial < 4; ++trial) {
     OccupancyMap map(mp);
-    scan(map, random_scene(rng, 6, 2, 0.7, 1.8));
-    const std::vector<std::uint8_t> blocking = blocking_cells(map, ScanGeometry{}, true);
+    const Scene scene = random_scene(rng, 6, 2, 0.7, 1.8);
+    const std::vector<double> ranges = ranges_of(scene, mp, g);
+    ASSERT_TRUE(map.update(view_of(ranges, g), 0.0).accepted);
+    const std::vector<std::uint8_t> blocking = blocking_cells(map, g, true);
+    const Truth truth = truth_of(map, scene, g, ranges);
     for (int k = 0; k < 500; ++k) {
       const Pose q{coord(rng), coord(rng), yaw(rng)};
       const double gap = body_gap(map, blocking, body, q, 0.5);
+      const double true_gap = truth.gap(body, q, 0.5);
       const bool collides = planner.collides(map, q.x, q.y, q.yaw);
       SCOPED_TRACE("pose (" + std::to_string(q.x) + ", " + std::to_string(q.y) + ", " + std::to_string(q.yaw) +
-                   ") gap " + std::to_string(gap));
-      if (gap < must) {
+                   ") gap " + std::to_string(gap) + " true gap " + std::to_string(true_gap));
+      if (true_gap < must) {
         EXPECT_TRUE(collides);
       }
       if (collides) {
         EXPECT_LT(gap, may);
       }
-      overlapping += gap == 0.0;
+      overlapping += true_gap == 0.0;
       reported += collides;
       clear += !collides;
     }
@@ -452,9 +470,9 @@ TEST(LocalPlanner, CollidesAgreesWithTheRealBody) {
   EXPECT_GT(clear, 300);
 }
 
-// time_free() along constant twists: the real body is clear of every blocking cell for the whole
-// time it reports (sampled every 0.01 s), which is no later than the first pose of the sim_dt
-// grid whose body overlaps one, and is the time of the last sim_dt pose before the first that
+// time_free() along constant twists: the real body is clear of what it must not touch (Truth) for
+// the whole time it reports (sampled every 0.01 s), which is no later than the first pose of the
+// sim_dt grid whose body touches it, and is the time of the last sim_dt pose before the first that
 // collides() reports (the documented "until the footprint first collides", conservatively).
 TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
   const OccupancyMapParams mp;
@@ -466,8 +484,11 @@ TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
   int limited = 0;
   for (int trial = 0; trial < 3; ++trial) {
     OccupancyMap map(mp);
-    scan(map, random_scene(rng, 6, 2, 0.7, 1.6));
-    const std::vector<std::uint8_t> blocking = blocking_cells(map, ScanGeometry{}, true);
+    const Scene scene = random_scene(rng, 8, 2, 0.6, 1.4);
+    const ScanGeometry g = fine_scan();
+    const std::vector<double> ranges = ranges_of(scene, mp, g);
+    ASSERT_TRUE(map.update(view_of(ranges, g), 0.0).accepted);
+    const Truth truth = truth_of(map, scene, g, ranges);
     for (double v : {0.1, 0.3, 0.5}) {
       for (double w = -1.0; w <= 1.0 + 1e-9; w += 0.25) {
         const Twist twist{v, 0.0, w};
@@ -475,12 +496,12 @@ TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
         SCOPED_TRACE("v " + std::to_string(v) + " w " + std::to_string(w) + " time_free " + std::to_string(t_free));
         double least = 1.0;
         for (int k = 0; k * 0.01 <= t_free + 1e-9; ++k)
-          least = std::min(least, body_gap(map, blocking, body, twist_pose(twist, k * 0.01), 0.1));
+          least = std::min(least, truth.gap(body, twist_pose(twist, k * 0.01), 0.1));
         EXPECT_GT(least, 0.0);
         double first = lp.horizon;
         for (int k = 1; k * lp.sim_dt <= lp.horizon + 1e-9; ++k) {
           const Pose q = twist_pose(twist, k * lp.sim_dt);
-          if (body_gap(map, blocking, body, q, 0.1) == 0.0) {
+          if (truth.gap(body, q, 0.1) == 0.0) {
             EXPECT_LE(t_free, (k - 1) * lp.sim_dt + 1e-9);
             break;
           }
@@ -505,7 +526,7 @@ TEST(LocalPlanner, TimeFreeIsSoundAlongArcs) {
 // pushes and goals, with the default time_to_collision and, in a third of the maps, without one
 // and with gentler brakes (0.2 m/s^2), where the braking limit alone holds the speed. The chosen shape, rebuilt from its definition (k_now from the executed
 // twist, then k1 and k2, ramped at curvature_rate / v_now per metre: the ICR slew at the speed
-// being executed), keeps the real body clear of every blocking cell, sampled every centimetre,
+// being executed), keeps the real body clear of what it must not touch (Truth), sampled every cm,
 // for the whole free distance the plan claims. Its speed is the documented one and obeys the
 // physics: never above the push or the dynamic window, stopping within the free distance at
 // accel (v^2 <= 2 a d) and leaving time_to_collision before it (v ttc <= d); the command is
@@ -525,13 +546,15 @@ TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
   double least = 1.0;
   for (int trial = 0; trial < 30; ++trial) {
     OccupancyMap map(mp);
-    std::vector<double> r = ranges_of(random_scene(rng, 8, 2, 0.6, 2.0), mp);
+    const Scene scene = random_scene(rng, 8, 2, 0.6, 2.0);
+    const ScanGeometry g = fine_scan();  // 4 beams per degree
+    std::vector<double> r = ranges_of(scene, mp, g);
     if (trial % 2 == 1) {  // invalid beams: a wedge of unknown cells in view
       const auto first = static_cast<std::size_t>(unit(rng) * 240.0), width = 5 + static_cast<std::size_t>(unit(rng) * 30.0);
-      for (std::size_t b = first; b < std::min(r.size(), first + width); ++b) r[b] = kNaN;
+      for (std::size_t b = 4 * first; b < std::min(r.size(), 4 * (first + width)); ++b) r[b] = kNaN;
     }
-    ASSERT_TRUE(map.update(view_of(r), 0.0).accepted);
-    const std::vector<std::uint8_t> blocking = blocking_cells(map, ScanGeometry{}, true);
+    ASSERT_TRUE(map.update(view_of(r, g), 0.0).accepted);
+    const Truth truth = truth_of(map, scene, g, r);
     const LocalPlannerParams& lp = trial % 3 == 2 ? braking_only : defaults;
     LocalPlanner& planner = trial % 3 == 2 ? braking_planner : default_planner;
     for (int k = 0; k < 20; ++k) {
@@ -568,7 +591,7 @@ TEST(LocalPlanner, PlannedShapeIsFreeForItsFreeDistance) {
           shape_poses(lp, k_now, plan.curvature, plan.return_curvature, lp.curvature_rate / v_now, 10);
       double gap = 1.0;
       for (const ShapePose& q : shape)
-        if (q.s <= d + 1e-9) gap = std::min(gap, body_gap(map, blocking, body, q.pose, 0.1));
+        if (q.s <= d + 1e-9) gap = std::min(gap, truth.gap(body, q.pose, 0.1));
       EXPECT_GT(gap, 0.0);
       least = std::min(least, gap);
       ++moving;

@@ -38,6 +38,7 @@ using forceguide::Twist;
 using forceguide::Vec2;
 using forceguide::testing::blocking_cells;
 using forceguide::testing::cell_centre;
+using forceguide::testing::fine_scan;
 using forceguide::testing::fov_depth;
 using forceguide::testing::into_frame;
 using forceguide::testing::kNoReturn;
@@ -532,6 +533,8 @@ TEST(OccupancyMap, MedianFilterRemovesSingleBeamSpike) {
               window == 5 ? CellState::kFree : CellState::kOccupied)
         << "median_window " << window;
     EXPECT_EQ(state_at(map, 2.05, 0.05), CellState::kOccupied);  // the wall is kept
+    // the geometry keeps the spike whatever the filter: a raw return is a surface point
+    EXPECT_LT(map.clearance(0.27 + std::cos(g.bearing(spike)), std::sin(g.bearing(spike))), 0.01);
   }
 }
 
@@ -591,9 +594,10 @@ TEST(OccupancyMap, RejectedScanMakesEveryUnknownCellBlock) {
   }
 }
 
-// The distance field against a brute force over the whole grid, for random scenes: a first
-// scan, a random motion (so that remembered obstacles lie outside the view), a second scan of
-// another scene; the last trials end on a rejected scan.
+// The field of distances to the cells that block whole, against a brute force over the whole
+// grid: scans of open space (every unknown cell blocks whole: outside the view or beyond the
+// range; no return, so no box), a random motion between two, and in the last trials a rejected
+// scan (every cell but the footprint's unknown).
 TEST(OccupancyMap, ClearanceAtCellCentresMatchesBruteForce) {
   std::mt19937 rng(2024);
   std::uniform_real_distribution<double> speed(-0.6, 0.6), turn(-1.5, 1.5);
@@ -601,9 +605,9 @@ TEST(OccupancyMap, ClearanceAtCellCentresMatchesBruteForce) {
   for (int trial = 0; trial < 6; ++trial) {
     SCOPED_TRACE("trial " + std::to_string(trial));
     OccupancyMap map(OccupancyMapParams{});
-    ASSERT_TRUE(scan(map, random_scene(rng, 5, 1, 0.6, 2.4), 0.0, g).accepted);
+    ASSERT_TRUE(scan(map, Scene{}, 0.0, g).accepted);
     map.move({speed(rng), 0.5 * speed(rng), turn(rng)}, 1.0);
-    ASSERT_TRUE(scan(map, random_scene(rng, 4, 1, 0.6, 2.4), 1.0, g).accepted);
+    ASSERT_TRUE(scan(map, Scene{}, 1.0, g).accepted);
     const bool reject = trial >= 4;
     if (reject) {
       ASSERT_FALSE(map.update(ScanView{}, 1.1).accepted);
@@ -615,36 +619,99 @@ TEST(OccupancyMap, ClearanceAtCellCentresMatchesBruteForce) {
   }
 }
 
-// At any point (not only cell centres) the clearance never exceeds the distance to the nearest
-// blocking cell's centre (bilinear interpolation of a 1-Lipschitz distance adds at most half a
-// diagonal, which the subtracted half diagonal takes back), and it is 0 outside the grid.
-TEST(OccupancyMap, ClearanceNeverExceedsDistanceToNearestBlockingCentre) {
+// Distance from q to the nearest point the laser did not see (outside the field of view, beyond
+// the return of the beam nearest its bearing, or beyond the range), sampled every `step` within
+// `reach` of q; the footprint and the disc seen free at the first scan excepted, as documented.
+double unseen_distance(const OccupancyMap& map, const ScanGeometry& g, const std::vector<double>& ranges, Vec2 q,
+                       double reach, double step) {
+  const OccupancyMapParams& p = map.params();
+  const double half_side = 0.5 * map.cells_per_side() * p.resolution;
+  double best = reach;
+  const int steps = static_cast<int>(std::ceil(reach / step));
+  for (int iy = -steps; iy <= steps; ++iy)
+    for (int ix = -steps; ix <= steps; ++ix) {  // q itself first among them
+      const double dx = ix * step, dy = iy * step;
+      const double d = std::hypot(dx, dy);
+      if (d >= best) continue;
+      const Vec2 s{q.x + dx, q.y + dy};
+      if (std::abs(s.x) >= half_side || std::abs(s.y) >= half_side) {  // the outside blocks
+        best = d;
+        continue;
+      }
+      if (std::hypot(s.x, s.y) <= p.initial_free_radius || under_footprint(p, s)) continue;
+      const double rho = std::hypot(s.x - p.laser_position.x, s.y - p.laser_position.y);
+      const long b = std::lround((laser_bearing(p, s) - g.angle_min) / g.increment);
+      const bool seen = b >= 0 && b < static_cast<long>(g.count) &&
+                        rho < std::min(ranges[static_cast<std::size_t>(b)], p.max_range);
+      if (!seen) best = d;
+    }
+  return best;
+}
+
+// What the planner is kept from must be at least as near as clearance() says: for random scenes
+// and points the laser saw, the clearance never exceeds the distance to the scene's obstacles
+// themselves or to the nearest point the laser did not see (sampled every cm; 2 cm for the
+// sampling and the beam spacing at the scenes' range), and it is 0 outside the grid. (Inside the
+// shadow just behind a return it is the distance to the returns and rays that bound the shadow,
+// which a body can only reach through them.)
+TEST(OccupancyMap, ClearanceNeverExceedsTheDistanceToWhatIsSolidOrUnseen) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> coord(-2.6, 2.6);
-  const ScanGeometry g;
-  OccupancyMap map(OccupancyMapParams{});
-  ASSERT_TRUE(scan(map, random_scene(rng, 6, 2, 0.6, 2.0), 0.0, g).accepted);
-  const std::vector<std::uint8_t> blocking = blocking_cells(map, g, true);
-  const int n = map.cells_per_side();
-  const double half_side = 0.5 * n * map.params().resolution;
-  for (int k = 0; k < 3000; ++k) {
-    const Vec2 q{coord(rng), coord(rng)};
-    const double c = map.clearance(q.x, q.y);
-    if (std::abs(q.x) >= half_side || std::abs(q.y) >= half_side) {
-      ASSERT_EQ(c, 0.0) << q.x << ", " << q.y;
-      continue;
+  const ScanGeometry g = fine_scan();
+  const OccupancyMapParams p;
+  int near = 0;
+  for (int trial = 0; trial < 3; ++trial) {
+    OccupancyMap map(p);
+    const Scene scene = random_scene(rng, 6, 2, 0.6, 2.0);
+    const std::vector<double> ranges = ranges_of(scene, p, g);
+    ASSERT_TRUE(map.update(view_of(ranges, g), 0.0).accepted);
+    const double half_side = 0.5 * map.cells_per_side() * p.resolution;
+    for (int k = 0; k < 150; ++k) {
+      const Vec2 q{coord(rng), coord(rng)};
+      const double c = map.clearance(q.x, q.y);
+      if (std::abs(q.x) >= half_side || std::abs(q.y) >= half_side) {
+        ASSERT_EQ(c, 0.0) << q.x << ", " << q.y;
+        continue;
+      }
+      const double solid = scene.distance_to_outline(q);
+      const double bound = std::min(solid, unseen_distance(map, g, ranges, q, std::min(solid, 0.7), 0.01));
+      if (bound == 0.0) continue;  // unseen itself: the shadow just behind a return is bounded
+      ASSERT_LE(c, bound + 0.02) << q.x << ", " << q.y << " solid " << solid;
+      ASSERT_GE(c, 0.0);
+      near += bound < 0.4;
     }
-    double best = std::min({q.x + half_side, half_side - q.x, q.y + half_side, half_side - q.y}) +
-                  0.5 * map.params().resolution;  // the centre of the cell just outside
-    for (int iy = 0; iy < n; ++iy)
-      for (int ix = 0; ix < n; ++ix)
-        if (blocking[static_cast<std::size_t>(iy * n + ix)]) {
-          const Vec2 b = cell_centre(map, ix, iy);
-          best = std::min(best, std::hypot(b.x - q.x, b.y - q.y));
-        }
-    ASSERT_LE(c, best + 1e-6) << q.x << ", " << q.y;
-    ASSERT_GE(c, 0.0);
   }
+  EXPECT_GT(near, 100);
+}
+
+// Where the laser sees everything, the clearance is the distance to the surfaces it saw, to a
+// centimetre: a corridor 1.8 m wide and a box across it 1.5 m ahead, seen with 1081 beams,
+// asked at points in front of the box (every 5 cm), up to 0.3 m from the nearest surface.
+TEST(OccupancyMap, ClearanceIsTheDistanceToTheSurfacesSeen) {
+  Scene scene;
+  scene.segments.push_back({{-3.0, 0.9}, {3.0, 0.9}});
+  scene.segments.push_back({{-3.0, -0.9}, {3.0, -0.9}});
+  scene.segments.push_back({{1.5, -0.2}, {1.5, 0.3}});  // the box: front face, then the others
+  scene.segments.push_back({{1.5, 0.3}, {1.9, 0.3}});
+  scene.segments.push_back({{1.9, 0.3}, {1.9, -0.2}});
+  scene.segments.push_back({{1.9, -0.2}, {1.5, -0.2}});
+  const ScanGeometry g = fine_scan();
+  OccupancyMap map(OccupancyMapParams{});
+  ASSERT_TRUE(map.update(view_of(ranges_of(scene, map.params(), g), g), 0.0).accepted);
+  int checked = 0;
+  double worst = 0.0;
+  for (double x = 0.45; x <= 1.4 + 1e-9; x += 0.05)
+    for (double y = -0.75; y <= 0.75 + 1e-9; y += 0.05) {
+      const double d = scene.distance_to_outline({x, y});
+      if (d > 0.3) continue;
+      const double c = map.clearance(x, y);
+      worst = std::max(worst, std::abs(c - d));
+      ASSERT_NEAR(c, d, 0.01) << x << ", " << y;
+      ++checked;
+    }
+  EXPECT_GT(checked, 150);
+  // the 10 cm cells alone were up to 12 cm nearer (a range band of half a cell, half a diagonal)
+  EXPECT_LT(worst, 0.01);
 }
 
 // After move() the clearance is asked in the robot frame of now: it is the clearance the map

@@ -41,6 +41,7 @@ using forceguide::SharedControlParams;
 using forceguide::Twist;
 using forceguide::testing::blocking_cells;
 using forceguide::testing::body_gap;
+using forceguide::testing::body_scene_gap;
 using forceguide::testing::ranges_of;
 using forceguide::testing::robot_body;
 using forceguide::testing::RobotBody;
@@ -104,6 +105,15 @@ bool clear_along(const OccupancyMap& map, const Twist& twist, double until) {
   const std::vector<std::uint8_t> blocking = blocking_cells(map, ScanGeometry{}, true);
   for (int k = 0; k * 0.01 <= until + 1e-9; ++k)
     if (body_gap(map, blocking, body, twist_pose(twist, k * 0.01), 0.05) <= 0.0) return false;
+  return true;
+}
+
+/// The same against the scene's obstacles themselves (the map measures to their returns).
+bool clear_of_scene(const Scene& scene, const Twist& twist, double until) {
+  const LocalPlannerParams lp;
+  const RobotBody body = robot_body(forceguide::azimut3_geometry(), lp.chassis_half_x, lp.chassis_half_y, lp.wheel_width);
+  for (int k = 0; k * 0.01 <= until + 1e-9; ++k)
+    if (body_scene_gap(scene, body, twist_pose(twist, k * 0.01)) <= 0.0) return false;
   return true;
 }
 
@@ -353,7 +363,7 @@ TEST(SharedControl, RotationInPlacePassesAfterTheFirstScanInTheOpen) {
 }
 
 // Backing toward an obstacle the laser saw before the robot turned round (now behind it,
-// outside the field of view, kept by the map's memory 0.28 m behind the rear): the retreat is
+// outside the field of view, kept by the map's memory 0.23 m behind the wheels): the retreat is
 // scaled down to T / time_to_collision of itself, stays straight, and at the scaled twist the
 // real body stays clear for time_to_collision by the brute force, while at the push itself it
 // would touch within the horizon. Without the obstacle the same retreat passes.
@@ -363,7 +373,7 @@ TEST(SharedControl, BackwardTowardRememberedObstacleIsScaledDown) {
   for (bool obstacle : {true, false}) {
     OccupancyMap map(OccupancyMapParams{});
     Scene scene;
-    if (obstacle) scene.segments.push_back({{0.65, -0.3}, {0.65, 0.3}});
+    if (obstacle) scene.segments.push_back({{0.55, -0.3}, {0.55, 0.3}});
     scan(map, scene, 0.0, ScanGeometry{});  // the 270-degree laser: what is behind stays unseen
     map.move({0.0, 0.0, kPi / 2.0}, 2.0);   // half a turn in place
     scan(map, Scene{}, 2.0, ScanGeometry{});
@@ -386,7 +396,8 @@ TEST(SharedControl, BackwardTowardRememberedObstacleIsScaledDown) {
   }
 }
 
-// Rotating in place toward a post by the front-left wheel (0.52 m from P, 70 degrees): the
+// Rotating in place toward a post by the front-left wheel (0.45 m from P, 70 degrees: 0.03 m
+// beyond the reach of its swept disc, within the margin of it): the
 // rotation is scaled down to T / time_to_collision of itself, keeps its sense, and at the
 // scaled rate the real body stays clear for time_to_collision; the other way (the post then
 // recedes from the front-left wheel, and the rear-left wheel does not reach it within the
@@ -397,7 +408,7 @@ TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   OccupancyMap map(OccupancyMapParams{});
   Scene scene;
   const double bearing = 70.0 * kPi / 180.0;
-  scene.circles.push_back({{0.52 * std::cos(bearing), 0.52 * std::sin(bearing)}, 0.03});
+  scene.circles.push_back({{0.45 * std::cos(bearing), 0.45 * std::sin(bearing)}, 0.03});
   scan(map, scene, 0.0);
   SharedControl sc = make(p);
   const Twist toward_push{0.0, 0.0, p.unseen_yaw_rate};
@@ -408,12 +419,12 @@ TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   EXPECT_NEAR(toward.twist.wz, scale * p.unseen_yaw_rate, 1e-12);
   EXPECT_EQ(toward.twist.vx, 0.0);
   EXPECT_TRUE(has(toward, forceguide::kSharedLimited));
-  EXPECT_TRUE(clear_along(map, toward.twist, lp.time_to_collision));
+  EXPECT_TRUE(clear_of_scene(scene, toward.twist, lp.time_to_collision));
   const Twist away_push{0.0, 0.0, -p.unseen_yaw_rate};
   const SharedControlOutput& away = sc.step(Mode::kRotation, away_push, straight_goal(), map, 0.1, kDt);
   EXPECT_EQ(away.twist.wz, -p.unseen_yaw_rate);
   EXPECT_EQ(away.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
-  EXPECT_TRUE(clear_along(map, away_push, lp.horizon));
+  EXPECT_TRUE(clear_of_scene(scene, away_push, lp.horizon));
 }
 
 // Each invalid parameter is rejected at construction naming the field (validate()'s names).

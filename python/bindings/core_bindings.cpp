@@ -773,7 +773,28 @@ void bind_shared_control(nb::module_& m) {
         Matrix out = new_array<Matrix>({n, n});
         for (size_t k = 0; k < n * n; ++k) out.data()[k] = map.distance_cells()[k];
         return out;
-      }, nb::rv_policy::move, "(n, n) distances [cells] from each cell centre to the nearest blocking cell (a copy).")
+      }, nb::rv_policy::move, "(n, n) distances [cells] from each cell centre to the nearest unknown cell's centre (a copy).")
+      .def_prop_ro("obstacle_distances", [](const fg::OccupancyMap& map) {
+        const size_t n = static_cast<size_t>(map.cells_per_side());
+        Matrix out = new_array<Matrix>({n, n});
+        for (size_t k = 0; k < n * n; ++k) out.data()[k] = map.obstacle_distances()[k];
+        return out;
+      }, nb::rv_policy::move, "(n, n) distances [m] from each cell centre to the nearest obstacle box (a copy).")
+      .def_prop_ro("obstacle_boxes", [](const fg::OccupancyMap& map) {
+        const size_t cells = map.cells().size();
+        size_t count = 0;
+        fg::Box box;
+        for (size_t k = 0; k < cells; ++k) count += map.obstacle_box(k, box) ? 1 : 0;
+        Matrix out = new_array<Matrix>({count, size_t{5}});
+        size_t row = 0;
+        for (size_t k = 0; k < cells; ++k)
+          if (map.obstacle_box(k, box)) {
+            double* r = out.data() + 5 * row++;
+            r[0] = static_cast<double>(k);
+            r[1] = box.x0; r[2] = box.y0; r[3] = box.x1; r[4] = box.y1;
+          }
+        return out;
+      }, nb::rv_policy::move, "(m, 5): cell index and box (x0, y0, x1, y1) [m, scan frame] of each cell's returns (a copy).")
       .def_prop_ro("params", &fg::OccupancyMap::params);
 
   nb::class_<fg::Plan>(m, "Plan")

@@ -538,8 +538,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("local_planner", "wheel_width", 0.04, "m", "chosen",
        "tyre width: each wheel sweeps the disc of radius sqrt((L_arm + w/2)^2 + r^2) about its axis",
        check=non_negative),
-    _p("local_planner", "traversable", 0.3, "m", "chosen",
-       "the wavefronts (d_goal, d_path through free space) cross cells this far from occupied ones",
+    _p("local_planner", "traversable", 0.35, "m", "chosen",
+       "the wavefronts (d_goal, d_path through free space) cross cells this far from an obstacle's "
+       "returns: the footprint's half width over the wheels (0.287 m) plus safety_margin",
        check=non_negative),
     _p("local_planner", "unknown_cost", 3, "-", "chosen",
        "a wavefront step into an unknown cell costs this many: a seen way beats a shadow",

@@ -53,7 +53,10 @@ struct LocalPlannerParams {
   double chassis_half_x = 0.25;  ///< the chassis rectangle [m] (the wheels come from the geometry).
   double chassis_half_y = 0.25;
   double wheel_width = 0.04;     ///< tyre width [m] (its swept circle about the steering axis).
-  double traversable = 0.3;      ///< P's cells at least this far from occupied ones are free to cross [m].
+  /// P's cells at least this far from an obstacle's returns are free to cross [m] (not given):
+  /// the footprint's half width over the wheels (0.287 m) and safety_margin, so that the way
+  /// the wavefronts find is one the footprint check admits.
+  double traversable = 0.35;
   int unknown_cost = 3;          ///< a wavefront step into an unknown cell costs this many (not given).
   /// ... and one into a cell closer than `traversable` to an obstacle this many (not given):
   /// crossing is never the short way, yet a goal behind an obstacle still has a distance,

@@ -7,17 +7,25 @@
 // or outside the field of view -> unknown. Obstacles are also written into a world-fixed memory
 // (odometry frame) and re-projected into the grid while they are younger than memory_time, so an
 // obstacle beside or behind the robot is not forgotten; so are the cells a scan saw free, for
-// free_memory_time. Cells under the robot's own footprint are free (it stands there). A
-// distance field to the nearest blocking cell is the planner's collision check. Blocking:
-// occupied, or unknown -- a shadow behind an obstacle, beyond the range, an invalid beam, or
-// outside the field of view and not seen free recently (a shadow: for shadow_memory_time):
-// space is never assumed free (the disc
-// the robot sweeps turning in place is taken as seen free at the first scan, see
-// initial_free_radius). After a rejected scan every cell but the footprint's blocks.
+// free_memory_time. Cells under the robot's own footprint are free (it stands there).
+//
+// The planner's collision check is the clearance: the distance to the nearest obstacle or
+// unknown cell. Unknown -- a shadow behind an obstacle, beyond the range, an invalid beam, or
+// outside the field of view and not seen free recently (a shadow: for shadow_memory_time) --
+// blocks as a whole cell: space is never assumed free (the disc the robot sweeps turning in
+// place is taken as seen free at the first scan, see initial_free_radius). An obstacle is not
+// its cells but its returns: each cell keeps the box that bounds the returns in it (and each
+// remembered world cell its own, in the odometry frame), and the clearance is measured to
+// those boxes. Departure from the thesis's 10 cm cells as obstacles: a cell-sized obstacle is
+// up to 12 cm nearer than the surface the laser saw (half a cell of range band, half a
+// diagonal), which closes every gap with less than ~15 cm to spare per side -- a doorway.
+// Occupied cells of the range band without a return of their own carry no geometry (the
+// returns beside them do). After a rejected scan every cell but the footprint's blocks.
 #pragma once
 
-#include <cstddef>
 #include <array>
+#include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -26,6 +34,28 @@
 namespace forceguide {
 
 enum class CellState : std::uint8_t { kUnknown = 0, kFree = 1, kOccupied = 2 };
+
+/// An axis-aligned box [x0, x1] x [y0, y1] (an empty one has x0 > x1).
+struct Box {
+  float x0 = 1.0f, y0 = 1.0f, x1 = 0.0f, y1 = 0.0f;
+  void add(float x, float y) {
+    if (x0 > x1) {
+      x0 = x1 = x;
+      y0 = y1 = y;
+      return;
+    }
+    x0 = x < x0 ? x : x0;
+    x1 = x > x1 ? x : x1;
+    y0 = y < y0 ? y : y0;
+    y1 = y > y1 ? y : y1;
+  }
+  /// Distance from (x, y) to the box, 0 inside.
+  float distance(float x, float y) const {
+    const float dx = x < x0 ? x0 - x : (x > x1 ? x - x1 : 0.0f);
+    const float dy = y < y0 ? y0 - y : (y > y1 ? y - y1 : 0.0f);
+    return std::sqrt(dx * dx + dy * dy);
+  }
+};
 
 struct OccupancyMapParams {
   double resolution = 0.1;      ///< cell size [m] (thesis: 10 cm).
@@ -111,11 +141,12 @@ class OccupancyMap {
 
   /// The grid is in the robot frame at the last scan (cells() and cell() too).
   CellState cell(int ix, int iy) const { return grid_[index(ix, iy)]; }
-  /// Distance from a point of the robot frame *now* to the nearest blocking cell [m] (0 inside
-  /// one, and 0 outside the grid), less half a cell's diagonal; the motion since the scan (from
-  /// move()) is accounted for. Conservative conservative but for the query point's own
-  /// offset within its cell (at most resolution/sqrt(2), which the planner's margin covers).
-  /// Exact up to clearance_cap; beyond, about clearance_cap is returned.
+  /// Distance from a point of the robot frame *now* to the nearest obstacle box or unknown
+  /// cell [m] (0 inside one, and 0 outside the grid); the motion since the scan (from move())
+  /// is accounted for. To the boxes: exact, to the nearest of those nearest to the four
+  /// surrounding cell centres. To unknown cells: between cell centres, bilinear, less half a
+  /// cell's diagonal (conservative but for the interpolation, at most resolution/sqrt(2),
+  /// which the planner's margin covers). Exact up to clearance_cap; beyond, about the cap.
   double clearance(double x, double y) const;
   bool in_footprint(double x, double y, double margin) const;
 
@@ -126,7 +157,16 @@ class OccupancyMap {
   const ScanStats& last_stats() const { return stats_; }
   /// How many scans update() has taken (accepted or not): a new grid when it changes.
   std::uint64_t scan_count() const { return scan_count_; }
+  /// Distance in cells from each cell centre to the nearest unknown cell's centre (up to the cap).
   const std::vector<float>& distance_cells() const { return distance_; }
+  /// Distance [m] from each cell centre to the nearest obstacle box (up to about the cap).
+  const std::vector<float>& obstacle_distances() const { return obstacle_distance_; }
+  /// The box of the returns in cell k (scan frame), if it has one: the obstacle's geometry.
+  bool obstacle_box(std::size_t k, Box& box) const {
+    if (!boxed_[k]) return false;
+    box = box_[k];
+    return true;
+  }
   std::array<double, 4> to_scan() const { return {to_scan_c_, to_scan_s_, to_scan_x_, to_scan_y_}; }
   const OccupancyMapParams& params() const { return params_; }
   /// Pose of the robot in the map's odometry frame (x, y, yaw).
@@ -147,7 +187,11 @@ class OccupancyMap {
   std::size_t slot_of(std::int32_t cx, std::int32_t cy) const;
   void seen_free(std::int32_t cx, std::int32_t cy, double time);  ///< world cell (cx, cy) seen free at time
   void mark_footprint_free();
+  void add_surface_point(double x, double y, double wx, double wy, double time);
+  int add_box_point(Vec2 q);  ///< into its cell's box (robot frame); the cell, -1 outside
+  void mark_return(Vec2 q);   ///< a filtered return: its cell is occupied (robot frame)
   void compute_distance_field();
+  void compute_obstacle_distances();
   void reset_scan_frame();
 
   OccupancyMapParams params_;
@@ -166,8 +210,18 @@ class OccupancyMap {
   std::vector<int> valid_run_;    // number of consecutive valid beams ending at each beam
   std::vector<double> filtered_;  // clean_ after the median filter
   std::vector<float> free_below_, occupied_below_;  // per beam: cell range limits of free / occupied
+  std::vector<float> shadow_below_;  // per beam: the shadow bounded by the returns ends here
+  std::vector<std::uint8_t> shadowed_;  // 1 where a cell lies in that shadow (unknown, no cell geometry)
   std::vector<CellState> grid_;
-  std::vector<float> distance_;  // [cells] to the nearest blocking cell
+  std::vector<float> distance_;  // [cells] to the nearest unknown cell
+  std::vector<Box> box_;                 // per cell: the box of its returns (scan frame)
+  std::vector<std::uint8_t> boxed_;      // 1 where box_ holds one
+  std::vector<std::int32_t> boxed_list_;  // the boxed cells (capacity: every cell)
+  std::vector<float> obstacle_distance_;  // [m] from each cell centre to the nearest box
+  std::vector<std::int32_t> nearest_box_;  // that box's cell, -1 if none within the cap
+  std::vector<float> centre_buffer_;      // cell centres along an axis [m]
+  std::vector<int> disc_half_;            // half widths of the disc of the cap, per row
+  std::vector<float> span_buffer_;        // one row of a box's disc: squared distances
   bool initial_disc_pending_ = true;  // no scan accepted since reset()
   int cap_cells_ = 0;            // distances are exact up to this many cells
   std::vector<float> row_buffer_, best_buffer_;
@@ -175,7 +229,7 @@ class OccupancyMap {
   int memory_n_ = 0;
   std::vector<double> memory_seen_;
   std::vector<std::int32_t> memory_cx_, memory_cy_;  // world cell of each memory slot
-  std::vector<Vec2> memory_point_;                   // and the return in it (odometry frame)
+  std::vector<Vec2> memory_lo_, memory_hi_;          // and the box of its returns (odometry frame)
   std::vector<std::size_t> memory_list_;             // slots holding an obstacle
   std::vector<std::uint8_t> memory_listed_;
   // World memory of free cells: last time each was seen free (same slots as the obstacles').

@@ -113,7 +113,7 @@ from .corridor_layouts import (  # noqa: F401  (re-exported: the corridor's publ
     CLEARANCE_RATE_HZ, CORRIDOR_LENGTH, CORRIDOR_WIDTH, ENTRANCE_X, LANES, LAYOUTS, N_LAYOUTS,
     N_POSITIONS, NAME, OBSTACLE_SIZE, OUTCOMES, RANDOM_CORRIDORS, ROWS, START_POSE, TIME_LIMIT,
     WALL_HEIGHT, WALL_THICKNESS, CorridorLayout, layout_for_seed, layout_positions, position,
-    random_layouts, sighted_path, way_table, way_through)
+    SPARE_MARGINS, random_layouts, sighted_path, way_spare, way_table, way_through)
 from .corridor_monitor import Monitor
 from .corridor_people import PERSONS, describe_person, make_person, person_params  # noqa: F401
 from .runs import ScenarioResult, bag_target, run_dir, write_bag, write_json, write_log
@@ -122,7 +122,7 @@ __all__ = [
     "CORRIDOR_WIDTH", "CORRIDOR_LENGTH", "ROWS", "LANES", "OBSTACLE_SIZE", "START_POSE",
     "N_LAYOUTS", "LAYOUTS", "OUTCOMES", "CorridorLayout", "layout_positions", "layout_for_seed",
     "default_planner", "simulate", "run", "random_layouts", "RANDOM_CORRIDORS", "PERSONS",
-    "person_params", "way_through", "way_table", "sighted_path",
+    "person_params", "way_through", "way_table", "sighted_path", "way_spare", "SPARE_MARGINS",
 ]
 
 # --------------------------------------------------------------------------------- planner

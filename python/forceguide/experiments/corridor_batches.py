@@ -14,7 +14,7 @@ import numpy as np
 
 from .corridor import _line, _options, _title, simulate
 from .corridor_layouts import (LAYOUTS, N_LAYOUTS, N_POSITIONS, NAME, OUTCOMES, RANDOM_CORRIDORS,
-                               CorridorLayout, position, random_layouts)
+                               SPARE_MARGINS, CorridorLayout, position, random_layouts, way_spare)
 from .runs import ScenarioResult, atomic_path, run_dir, write_json, worker_init
 
 __all__ = ["run_all", "run_random", "thesis_figures", "THESIS_FIGURES"]
@@ -22,7 +22,7 @@ __all__ = ["run_all", "run_random", "thesis_figures", "THESIS_FIGURES"]
 # ---------------------------------------------------------------------------------- all runs
 
 
-_ROW_KEYS = ("layout", "seed", "positions", "passable", "way_exists", "way_reason", "person",
+_ROW_KEYS = ("layout", "seed", "positions", "passable", "way_exists", "way_spare", "way_reason", "person",
              "outcome", "stop_reason", "time", "min_clearance", "min_clearance_walls",
              "collision_robot_geom", "collision_obstacle_geom", "shared_control", "wall_time")
 
@@ -33,6 +33,7 @@ def _row(summary: dict[str, Any]) -> dict[str, Any]:
     return {"layout": summary["layout"], "seed": summary["seed"],
             "positions": "-".join(str(p) for p in summary["positions"]),
             "passable": summary["passable"], "way_exists": summary.get("way_exists"),
+            "way_spare": summary.get("way_spare"),
             "way_reason": (summary.get("way") or {}).get("reason"),
             "person": summary.get("person"), "outcome": summary["outcome"],
             "stop_reason": summary["stop_reason"], "time": summary["time"],
@@ -79,6 +80,8 @@ def _one(args) -> tuple[dict[str, Any], np.ndarray]:
         config = config.restore()
     result = simulate(config=config, seed=seed, layout=layout, shared_control=shared_control,
                       **options)
+    if isinstance(layout, CorridorLayout) and layout.source == "random" and result.summary.get("way_exists"):
+        result.summary["way_spare"] = way_spare(layout, result.spec)
     pose = result.log.pose
     trail = pose[::50, :].copy()  # 20 Hz, for the overview figure
     if len(pose):
@@ -254,6 +257,7 @@ def run_random(out_dir: Path, n: int, *, config=None, seed: int = 0, shared_cont
                      **{o: sum(r["outcome"] == o for r in with_way) for o in OUTCOMES}},
         "without_way": {"corridors": len(without),
                         **{o: sum(r["outcome"] == o for r in without) for o in OUTCOMES}},
+        "with_way_by_spare": _by_spare(with_way),
         "way_search_seconds": {"median": float(np.median([s["way"]["seconds"] for s, _, _ in results
                                                          if s.get("way")] or [math.nan])),
                                "max": float(max([s["way"]["seconds"] for s, _, _ in results
@@ -286,8 +290,20 @@ def run_random(out_dir: Path, n: int, *, config=None, seed: int = 0, shared_cont
                  f"{o} {summary['with_way'][o]}" for o in OUTCOMES),
              f"  without a way ({len(without)}): " + ", ".join(
                  f"{o} {summary['without_way'][o]}" for o in OUTCOMES),
+             "  with a way that leaves at least: " + ", ".join(
+                 f"{k} m {v['reached_end']}/{v['corridors']}" for k, v in summary["with_way_by_spare"].items()),
              f"wall time {wall:.1f} s ({summary['sim']['real_time_factor']:.1f}x real time); wrote {out}"]
     return ScenarioResult(f"{NAME}_random", summary, lines, out)
+
+
+def _by_spare(with_way: list[dict[str, Any]]) -> dict[str, dict[str, int]]:
+    """Corridors with a way that leaves at least each spare (SPARE_MARGINS), and how many reached."""
+    out = {}
+    for spare in (0.0,) + SPARE_MARGINS:
+        rows = [r for r in with_way if (r.get("way_spare") or 0.0) >= spare - 1e-9]
+        out[f"{spare:.2f}"] = {"corridors": len(rows),
+                               "reached_end": sum(r["outcome"] == "reached_end" for r in rows)}
+    return out
 
 
 def _one_trail(args):

@@ -16,6 +16,7 @@ __all__ = [
     "WALL_THICKNESS", "WALL_HEIGHT", "START_POSE", "TIME_LIMIT", "CLEARANCE_RATE_HZ", "N_POSITIONS",
     "LAYOUTS", "N_LAYOUTS", "OUTCOMES", "position", "layout_positions", "layout_for_seed",
     "CorridorLayout", "RANDOM_CORRIDORS", "random_layouts", "way_through", "way_table", "sighted_path",
+    "SPARE_MARGINS", "way_spare",
 ]
 
 NAME = "corridor"
@@ -231,6 +232,29 @@ def way_through(layout: CorridorLayout, spec=None, *, params=None,
     footprint = Footprint.from_spec(spec)
     return _way(layout, footprint, params or LatticeParams(), tuple(float(v) for v in start),
                 bool(refine))
+
+
+#: [m] The footprint grown by these, a way still exists: the spare a way leaves (chosen: the
+#: planner keeps a 5 cm safety margin, and its map measures to the returns to about 1 cm).
+SPARE_MARGINS = (0.05, 0.10, 0.15)
+
+
+def way_spare(layout: CorridorLayout, spec=None, *, start: Sequence[float] = START_POSE) -> float | None:
+    """The largest of :data:`SPARE_MARGINS` by which the real footprint can grow and still find
+    a way through (0.0: a way only for the footprint itself; None: no way at all)."""
+    import dataclasses
+
+    from .lattice import LatticeParams
+
+    if not way_through(layout, spec, start=start).way_exists:
+        return None
+    spare = 0.0
+    for margin in SPARE_MARGINS:
+        params = dataclasses.replace(LatticeParams(), margin=margin)
+        if not way_through(layout, spec, params=params, start=start, refine=False).way_exists:
+            break
+        spare = margin
+    return spare
 
 
 def way_table(spec=None) -> list[dict[str, Any]]:
