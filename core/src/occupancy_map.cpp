@@ -349,25 +349,27 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
   }
 }
 
-void OccupancyMap::mark_return(Vec2 q) {
+int OccupancyMap::cell_at(Vec2 q) const {
   const double inv = 1.0 / params_.resolution, o = origin();
   const double gx = std::floor((q.x - o) * inv), gy = std::floor((q.y - o) * inv);
-  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return;
-  const std::size_t k = index(static_cast<int>(gx), static_cast<int>(gy));
-  grid_[k] = CellState::kOccupied;
-  returned_[k] = 1;
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return -1;  // also NaN
+  return static_cast<int>(index(static_cast<int>(gx), static_cast<int>(gy)));
 }
 
-int OccupancyMap::add_box_point(Vec2 q) {
-  const double x = q.x, y = q.y;
-  const double inv = 1.0 / params_.resolution, o = origin();
-  const double gx = std::floor((x - o) * inv), gy = std::floor((y - o) * inv);
-  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return -1;
-  const std::size_t k = index(static_cast<int>(gx), static_cast<int>(gy));
+void OccupancyMap::mark_return(Vec2 q) {
+  const int k = cell_at(q);
+  if (k < 0) return;
+  grid_[static_cast<std::size_t>(k)] = CellState::kOccupied;
+  returned_[static_cast<std::size_t>(k)] = 1;
+}
+
+void OccupancyMap::add_box_point(Vec2 q) {
+  const int cell = cell_at(q);
+  if (cell < 0) return;
+  const auto k = static_cast<std::size_t>(cell);
   if (!boxed_[k]) box_[k] = Box{};
-  box_[k].add(static_cast<float>(x), static_cast<float>(y));
+  box_[k].add(static_cast<float>(q.x), static_cast<float>(q.y));
   boxed_[k] = 1;
-  return static_cast<int>(k);
 }
 
 void OccupancyMap::add_surface_point(double x, double y, double wx, double wy, double time) {
@@ -601,33 +603,36 @@ void OccupancyMap::compute_obstacle_distances() {
   for (std::size_t k = 0; k < cells; ++k)
     if (boxed_[k]) boxed_list_.push_back(static_cast<std::int32_t>(k));
   const float* __restrict centre = centre_buffer_.data();  // cell centres along an axis [m]
+  float* __restrict ex2 = span_buffer_.data();             // per column of a box's disc: dx^2
+  auto outside = [](float v, float lo, float hi) {  // how far v lies outside [lo, hi]
+    const float below = lo - v, above = v - hi;
+    const float out = below > above ? below : above;
+    return out > 0.0f ? out : 0.0f;
+  };
   for (const std::int32_t b : boxed_list_) {
     const Box box = box_[static_cast<std::size_t>(b)];
     const int bx = b % n_, by = b / n_;
+    const int c0 = std::max(0, bx - reach), c1 = std::min(n_ - 1, bx + reach);
+    for (int ix = c0; ix <= c1; ++ix) {  // the box's distance is separable: dx^2 + dy^2
+      const float ex = outside(centre[ix], box.x0, box.x1);
+      ex2[ix - c0] = ex * ex;
+    }
     for (int dy = -reach; dy <= reach; ++dy) {
       const int iy = by + dy;
       if (iy < 0 || iy >= n_) continue;
       const int half = disc_half_[static_cast<std::size_t>(dy + reach)];
       const int x0 = std::max(0, bx - half), x1 = std::min(n_ - 1, bx + half);
-      const float ey = std::max(0.0f, std::max(box.y0 - centre[iy], centre[iy] - box.y1));
+      const float ey = outside(centre[iy], box.y0, box.y1);
       const float ey2 = ey * ey;
       float* __restrict row = d2 + static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_);
       std::int32_t* __restrict row_owner = owner + static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_);
-      float* __restrict span = span_buffer_.data();
-      const int width = x1 - x0 + 1;
-      const float* __restrict cx = centre + x0;
-      const float bx0 = box.x0, bx1 = box.x1;
-      for (int j = 0; j < width; ++j) {  // the distances, branch-free: the compiler vectorises it
-        const float below = bx0 - cx[j], above = cx[j] - bx1;
-        const float out = below > above ? below : above;
-        const float ex = out > 0.0f ? out : 0.0f;
-        span[j] = ex * ex + ey2;
-      }
-      for (int j = 0; j < width; ++j)  // then the owners, where this box is the nearest
-        if (span[j] < row[x0 + j]) {
-          row[x0 + j] = span[j];
-          row_owner[x0 + j] = b;
+      for (int ix = x0; ix <= x1; ++ix) {
+        const float e2 = ex2[ix - c0] + ey2;
+        if (e2 < row[ix]) {
+          row[ix] = e2;
+          row_owner[ix] = b;
         }
+      }
     }
   }
   for (std::size_t k = 0; k < cells; ++k) d2[k] = std::sqrt(d2[k]);

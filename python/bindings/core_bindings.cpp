@@ -45,6 +45,14 @@ Array new_array(std::initializer_list<size_t> shape) {
   return Array(data, shape, owner);
 }
 
+/// A per-cell field of the map as an (n, n) array indexed [iy, ix] (a copy).
+Matrix grid_copy(const fg::OccupancyMap& map, const std::vector<float>& field) {
+  const size_t n = static_cast<size_t>(map.cells_per_side());
+  Matrix out = new_array<Matrix>({n, n});
+  for (size_t k = 0; k < n * n; ++k) out.data()[k] = field[k];
+  return out;
+}
+
 /// Four values from a numpy array or any sequence; ValueError naming `field` on a wrong length
 /// or, with require_finite, on a NaN or infinite value.
 fg::WheelArray to_wheel_array(nb::handle h, const char* field, bool require_finite) {
@@ -768,18 +776,10 @@ void bind_shared_control(nb::module_& m) {
         const auto t = map.to_scan();
         return nb::make_tuple(t[0], t[1], t[2], t[3]);
       }, "(cos, sin, x, y): from the robot frame now to the robot frame of the last scan.")
-      .def_prop_ro("distance_field", [](const fg::OccupancyMap& map) {
-        const size_t n = static_cast<size_t>(map.cells_per_side());
-        Matrix out = new_array<Matrix>({n, n});
-        for (size_t k = 0; k < n * n; ++k) out.data()[k] = map.distance_cells()[k];
-        return out;
-      }, nb::rv_policy::move, "(n, n) distances [cells] from each cell centre to the nearest unknown cell's centre (a copy).")
-      .def_prop_ro("obstacle_distances", [](const fg::OccupancyMap& map) {
-        const size_t n = static_cast<size_t>(map.cells_per_side());
-        Matrix out = new_array<Matrix>({n, n});
-        for (size_t k = 0; k < n * n; ++k) out.data()[k] = map.obstacle_distances()[k];
-        return out;
-      }, nb::rv_policy::move, "(n, n) distances [m] from each cell centre to the nearest obstacle box (a copy).")
+      .def_prop_ro("distance_field", [](const fg::OccupancyMap& map) { return grid_copy(map, map.distance_cells()); },
+                   nb::rv_policy::move, "(n, n) distances [cells] from each cell centre to the nearest unknown cell's centre (a copy).")
+      .def_prop_ro("obstacle_distances", [](const fg::OccupancyMap& map) { return grid_copy(map, map.obstacle_distances()); },
+                   nb::rv_policy::move, "(n, n) distances [m] from each cell centre to the nearest obstacle box (a copy).")
       .def_prop_ro("obstacle_boxes", [](const fg::OccupancyMap& map) {
         const size_t cells = map.cells().size();
         size_t count = 0;

@@ -13,14 +13,18 @@
 // unknown cell. Unknown -- a shadow behind an obstacle, beyond the range, an invalid beam, or
 // outside the field of view and not seen free recently (a shadow: for shadow_memory_time) --
 // blocks as a whole cell: space is never assumed free (the disc the robot sweeps turning in
-// place is taken as seen free at the first scan, see initial_free_radius). An obstacle is not
-// its cells but its returns: each cell keeps the box that bounds the returns in it (and each
-// remembered world cell its own, in the odometry frame), and the clearance is measured to
-// those boxes. Departure from the thesis's 10 cm cells as obstacles: a cell-sized obstacle is
-// up to 12 cm nearer than the surface the laser saw (half a cell of range band, half a
-// diagonal), which closes every gap with less than ~15 cm to spare per side -- a doorway.
-// Occupied cells of the range band without a return of their own carry no geometry (the
-// returns beside them do). After a rejected scan every cell but the footprint's blocks.
+// place is taken as seen free at the first scan, see initial_free_radius). After a rejected
+// scan every cell but the footprint's blocks.
+//
+// An obstacle is not its cells but its returns (departure from the thesis's 10 cm cells as
+// obstacles: a cell-sized obstacle is up to 12 cm nearer than the surface the laser saw, half
+// a cell of range band and half a diagonal, which closes every gap with less than ~15 cm to
+// spare per side -- a doorway). Each cell keeps the box that bounds the raw returns in it, and
+// each remembered world cell its own, in the odometry frame; consecutive returns are joined
+// unless the range jumps (a silhouette), and the shadow just behind them (kShadowCells) is
+// bounded by them and by a ray beyond each silhouette, so it carries no cell geometry. The
+// cells' states stay the filtered scan's; occupied cells of the range band carry no geometry
+// of their own (the returns beside them do). docs/physics.md, "The local map".
 #pragma once
 
 #include <array>
@@ -188,8 +192,9 @@ class OccupancyMap {
   void seen_free(std::int32_t cx, std::int32_t cy, double time);  ///< world cell (cx, cy) seen free at time
   void mark_footprint_free();
   void add_surface_point(double x, double y, double wx, double wy, double time);
-  int add_box_point(Vec2 q);  ///< into its cell's box (robot frame); the cell, -1 outside
-  void mark_return(Vec2 q);   ///< a filtered return: its cell is occupied (robot frame)
+  int cell_at(Vec2 q) const;  ///< the grid cell of a robot-frame point, -1 outside the grid
+  void add_box_point(Vec2 q);  ///< into its cell's box (robot frame)
+  void mark_return(Vec2 q);    ///< a filtered return: its cell is occupied (robot frame)
   void compute_distance_field();
   void compute_obstacle_distances();
   void reset_scan_frame();
