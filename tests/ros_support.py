@@ -66,9 +66,14 @@ class Graph:
             self.lines.append(line)
 
     def stop(self, timeout: float = 10.0) -> int:
+        """SIGTERM and the exit code; a graph that outlives `timeout` is killed (-9)."""
         if self.process.poll() is None:
             self.process.terminate()
-        code = self.process.wait(timeout=timeout)
+        try:
+            code = self.process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            code = self.process.wait(timeout=5.0)
         self._reader.join(timeout=2.0)
         return code
 
@@ -138,9 +143,16 @@ class FakeRobot:
         self._stop = threading.Event()
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
-        self._spinner = threading.Thread(target=self.executor.spin, daemon=True)
+        self._spinner = threading.Thread(target=self._spin_until_stopped, daemon=True)
         self._spinner.start()
         self._loop = threading.Thread(target=self._run, daemon=True)
+
+    def _spin_until_stopped(self) -> None:
+        # spin_once with a timeout, not Executor.spin: close() stops this loop and joins it
+        # before the executor and the node go (rclpy's spin, shut down from another thread with
+        # the node destroyed under it, was seen to busy-loop holding the GIL and starve the test)
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
 
     def _on_cmd(self, msg) -> None:
         self.cmd.append((time.monotonic(), msg.linear.x, msg.linear.y, msg.angular.z))
@@ -164,9 +176,13 @@ class FakeRobot:
             self.heard_wheels = True
 
     def wait_for_graph(self, timeout: float = 10.0) -> None:
+        """Until discovery has matched both ways: the graph hears our joint states and scans, and
+        we hear its commands (a first push whose /wheel_commands are lost turns no wheel)."""
         deadline = time.monotonic() + timeout
         while (self.pub_joints.get_subscription_count() == 0
-               or self.pub_scan.get_subscription_count() == 0):
+               or self.pub_scan.get_subscription_count() == 0
+               or self.node.count_publishers("/wheel_commands") == 0
+               or self.node.count_publishers("/cmd_vel") == 0):
             assert time.monotonic() < deadline, "the graph's subscriptions never matched"
             time.sleep(0.05)
 
@@ -231,7 +247,8 @@ class FakeRobot:
 
     def close(self) -> None:
         self._stop.set()
-        if self._loop.is_alive():
-            self._loop.join(timeout=2.0)
+        for thread in (self._loop, self._spinner):
+            if thread.is_alive():
+                thread.join(timeout=2.0)
         self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
