@@ -275,6 +275,7 @@ INVALID = [
     ("local_planner", "unknown_cost", "2.5", "expected a whole number"),
     ("local_planner", "c_steer", "-0.2", "must be >= 0"),
     ("local_planner", "c_clearance", "-1", "must be >= 0"),
+    ("local_planner", "traversable", "0.7", "must be <= occupancy_map.clearance_cap"),
     ("local_planner", "comfort", "-0.25", "must be >= 0"),
     ("local_planner", "min_speed", "-0.02", "must be >= 0"),
     ("shared_control", "enabled", "1", "expected true or false"),

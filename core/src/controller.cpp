@@ -33,7 +33,7 @@ void ControllerParams::validate() const {
   monitor.validate();
   supervisor.validate();
   occupancy_map.validate();
-  local_planner.validate();
+  local_planner.validate_with(occupancy_map);
   shared_control.validate();
   options.validate();
 }

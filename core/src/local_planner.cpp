@@ -78,6 +78,12 @@ void LocalPlannerParams::validate() const {
   detail::require_non_negative(min_speed, "LocalPlannerParams.min_speed");
 }
 
+void LocalPlannerParams::validate_with(const OccupancyMapParams& map) const {
+  validate();
+  if (traversable > map.clearance_cap)  // the map's distances to obstacles end there
+    detail::fail("LocalPlannerParams.traversable", "at most OccupancyMapParams.clearance_cap", traversable);
+}
+
 Footprint robot_footprint(const Geometry& geometry, const LocalPlannerParams& p) {
   // The chassis rectangle as nine covering circles (a 3 x 3 division, each circle through its
   // cell's corners: the union bulges out by at most 0.03 m), and each wheel's swept disc: the
@@ -107,7 +113,7 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
     : params_(params) {
   geometry.validate();
   map.validate();
-  params_.validate();
+  params_.validate_with(map);
   footprint_ = robot_footprint(geometry, params_);
   const auto n = static_cast<std::size_t>(std::ceil(map.size / map.resolution - 1e-9));
   goal_field_.assign(n * n, kUnreached);

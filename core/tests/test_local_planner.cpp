@@ -1042,6 +1042,7 @@ TEST(LocalPlanner, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](LocalPlannerParams& p) { p.chassis_half_y = -0.2; }), "LocalPlannerParams.chassis_half_y");
   expect_invalid(with([](LocalPlannerParams& p) { p.wheel_width = -0.01; }), "LocalPlannerParams.wheel_width");
   expect_invalid(with([](LocalPlannerParams& p) { p.traversable = -0.1; }), "LocalPlannerParams.traversable");
+  expect_invalid(with([](LocalPlannerParams& p) { p.traversable = 0.61; }), "LocalPlannerParams.traversable");  // > clearance_cap
   expect_invalid(with([](LocalPlannerParams& p) { p.unknown_cost = 0; }), "LocalPlannerParams.unknown_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.unknown_cost = 21; }), "LocalPlannerParams.unknown_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 2; }), "LocalPlannerParams.blocked_cost");  // < unknown_cost

@@ -540,7 +540,8 @@ SCHEMA: tuple[Param, ...] = (
        check=non_negative),
     _p("local_planner", "traversable", 0.35, "m", "chosen",
        "the wavefronts (d_goal, d_path through free space) cross cells this far from an obstacle's "
-       "returns: the footprint's half width over the wheels (0.287 m) plus safety_margin",
+       "returns: the footprint's half width over the wheels (0.287 m) plus safety_margin; at most "
+       "occupancy_map.clearance_cap, where the map's distances end",
        check=non_negative),
     _p("local_planner", "unknown_cost", 3, "-", "chosen",
        "a wavefront step into an unknown cell costs this many: a seen way beats a shadow",
@@ -900,6 +901,9 @@ def _check_relations(values: Mapping[str, Any], where: str) -> None:
     if values["occupancy_map.suspect_time"] > values["occupancy_map.memory_time"]:
         raise ConfigError(f"{where}occupancy_map.suspect_time must be <= occupancy_map.memory_time "
                           "(an obstacle must still be remembered to be found erased)")
+    if values["local_planner.traversable"] > values["occupancy_map.clearance_cap"]:
+        raise ConfigError(f"{where}local_planner.traversable must be <= occupancy_map.clearance_cap "
+                          "(the map's distances to obstacles end there)")
     rho, gamma = values["push_intent.rho_max"], _RAD(values["push_intent.gamma_max_deg"])
     longest_arc = rho * gamma / math.sin(gamma)  # chord rho at bearing gamma on a tangent arc
     spacing = values["push_intent.path_spacing"]

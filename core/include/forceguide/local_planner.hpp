@@ -82,6 +82,8 @@ struct LocalPlannerParams {
   double stop_distance = 0.15;
 
   void validate() const;
+  /// validate(), and what must hold against the map the planner plans on.
+  void validate_with(const OccupancyMapParams& map) const;
 };
 
 struct Plan {
