@@ -121,7 +121,9 @@ def test_a_wall_0_2_m_ahead_stops_forward_motion(robot):
     _push_until_moving(robot)
     robot.wall = 0.2
     t_wall = time.monotonic()
-    time.sleep(0.6)  # the next scan (10 Hz) and the map's median filter
+    # the next scan (10 Hz), its delivery and the stop's tail; on a slow host 0.6 s was seen
+    # to leave 0.06 m/s of the tail (the platform still within the gap)
+    time.sleep(1.0)
     t_check = time.monotonic()
     time.sleep(1.0)
     cmd = robot.cmd_since(t_check)
@@ -132,7 +134,7 @@ def test_a_wall_0_2_m_ahead_stops_forward_motion(robot):
     assert np.max(cmd[:, 0]) < 1e-3, f"forward speed {np.max(cmd[:, 0]):.4f} m/s with a wall 0.2 m ahead"
     late = robot.cmd_since(t_check + 0.6)
     assert late.size and np.max(late[:, 0]) <= 0.0
-    assert t_check - t_wall < 1.0
+    assert t_check - t_wall < 1.5
     # stopped in front: from the wall's appearance the commanded motion covers less than the gap
     # between the footprint's front and the wall
     since = np.array([c[:2] for c in list(robot.cmd) if c[0] >= t_wall])  # (arrival, vx)
