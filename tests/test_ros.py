@@ -91,9 +91,14 @@ def _error_naming(robot, word: str, since: float, timeout: float) -> float | Non
                                         for d in list(robot.diagnostics)), timeout=timeout)
 
 
-def _twist_is_zero_now(robot) -> None:
-    cmd = robot.cmd_since(time.monotonic() - 0.05)
-    assert cmd.size and np.all(cmd == 0.0)
+def _twist_is_zero_now(robot, timeout: float = 1.0) -> None:
+    """The last 50 ms of /cmd_vel are all zero, within `timeout`: the core's clock runs on the
+    joint states' stamps, which a slow host's 1 kHz test loop delivers late."""
+    def zero() -> bool:
+        cmd = robot.cmd_since(time.monotonic() - 0.05)
+        return cmd.size > 0 and bool(np.all(cmd == 0.0))
+    assert robot.wait_until(zero, timeout=timeout) is not None, "the twist is not zero"
+
 
 
 def _drives_again(robot) -> None:
