@@ -213,14 +213,15 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external, co
 }
 
 void Controller::choose_wrench(const Wrench* external, double dt) {
-  // The statics hold for wheels whose axles meet at one ICR and that follow their set points;
-  // otherwise (reconfiguring at rest, a wheel off its model) the torques are the steering's
-  // own: the last consistent estimate stands in, for hold_time at most, then nothing is known.
+  // The statics hold for wheels that roll about one ICR and follow their set points; otherwise
+  // (a wheel off its model, the wheel speeds off one ICR) the torques are the steering's own:
+  // the last consistent estimate stands in, for hold_time at most, then nothing is known.
+  // Wheels reconfiguring at rest roll only as their steering makes them (the odometry removes
+  // it) and the estimator removes the steering's own inertia: their estimate stands.
   Command& c = command_;
   const ControllerOptions& o = params_.options;
   since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
-  const bool steady = !motion_control_.last().reconfiguring && c.odometry_residual <= o.consistency_residual &&
-                      tracking_ok_ && !estimator_.model_mismatch();
+  const bool steady = c.odometry_residual <= o.consistency_residual && tracking_ok_ && !estimator_.model_mismatch();
   const bool slewing = since_slew_ < o.settle_time;
   if (steady && !slewing) {
     consistent_ = c.estimate;

@@ -11,21 +11,10 @@ namespace {
 constexpr double kSlack = 1e-9;  // rate checks tolerate round-off
 constexpr double kStopped = 1e-4;  // [m/s] on the sphere: below, a decaying speed is zero
 constexpr int kBisections = 6;   // a blocked slew is located to 1/64 of a tick's step
+constexpr double kLanding = 0.05;  // [s] time constant of the ICR's approach to a near target
 
 double dot(const Icr& a, const Icr& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
-// The point a fraction t of the way from a to b along their great circle (unit vectors).
-Icr slerp(const Icr& a, const Icr& b, double angle, double t) {
-  if (angle < 1e-12) return b;
-  const double s = std::sin(angle);
-  const double wa = std::sin((1.0 - t) * angle) / s, wb = std::sin(t * angle) / s;
-  Icr out{wa * a.x + wb * b.x, wa * a.y + wb * b.y, wa * a.z + wb * b.z, 0.0};
-  const double n = std::sqrt(dot(out, out));
-  out.x /= n;
-  out.y /= n;
-  out.z /= n;
-  return out;
-}
 }  // namespace
 
 double icr_angle(const Icr& a, const Icr& b) {
@@ -58,7 +47,7 @@ void MotionControl::reset(const WheelArray& steer, const Icr& rest) {
   icr_ = rest;
   icr_.eta = 0.0;
   eta_ = eta_inner_ = 0.0;
-  icr_speed_ = 0.0;
+  icr_velocity_ = {};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     bool flipped = false;  // a measured angle outside the range is brought back into it
     steer_[i] = limit_steer(geometry_.wheels[i], steer[i], steer[i], flipped);
@@ -118,7 +107,7 @@ double MotionControl::speed_preserving(const Icr& goal, const Twist& target, dou
 void MotionControl::halt() {
   configured_ = false;
   eta_ = eta_inner_ = 0.0;
-  icr_speed_ = 0.0;
+  icr_velocity_ = {};
 }
 
 double MotionControl::smooth(double eta, double target, double dt) {
@@ -158,7 +147,7 @@ void MotionControl::reconfigure(const Icr& rest, const WheelArray& measured, dou
       there = false;
   }
   eta_ = eta_inner_ = 0.0;
-  icr_speed_ = 0.0;
+  icr_velocity_ = {};
   if (there) {
     steer_ = target;
     icr_ = rest;
@@ -171,22 +160,56 @@ void MotionControl::reconfigure(const Icr& rest, const WheelArray& measured, dou
 void MotionControl::run(const Icr& target, double eta_target, double dt) {
   const MotionControlParams& p = params_;
   const double angle = icr_angle(icr_, target);
-  // Slew speed: accelerate to icr_rate, and brake in time to land on the target.
-  const double wanted = std::min(p.icr_rate, std::sqrt(2.0 * p.icr_accel * angle));
-  icr_speed_ = std::min(wanted, icr_speed_ + p.icr_accel * dt);
-  double step = std::min(icr_speed_ * dt, angle);
-  bool moved = step <= 0.0;
+  // The ICR has a velocity on the sphere (tangent at icr_), not only a speed toward the target:
+  // when the target moves behind it (a turn given up midway) the slew brakes through zero at
+  // icr_accel and comes back, rather than reversing in one tick (which sent every steering set
+  // point from +0.4 to -0.4 rad/s in 40 ms: the wheels fell behind and fought by 30 N).
+  const double h[3] = {icr_.x, icr_.y, icr_.z};
+  const double g[3] = {target.x, target.y, target.z};
+  const double along = g[0] * h[0] + g[1] * h[1] + g[2] * h[2];
+  double toward[3] = {g[0] - along * h[0], g[1] - along * h[1], g[2] - along * h[2]};
+  const double norm = std::sqrt(toward[0] * toward[0] + toward[1] * toward[1] + toward[2] * toward[2]);
+  // Accelerate to icr_rate toward the target, braking in time to land on it; the last
+  // hundredth of a radian is approached in proportion (time constant kLanding), since braking
+  // at icr_accel alone has no damping near the target and would circle a target that jitters.
+  const double braking = std::min(std::sqrt(2.0 * p.icr_accel * angle), angle / kLanding);
+  const double wanted = norm > 1e-12 ? std::min(p.icr_rate, braking) / norm : 0.0;
+  double change[3] = {toward[0] * wanted - icr_velocity_[0], toward[1] * wanted - icr_velocity_[1],
+                      toward[2] * wanted - icr_velocity_[2]};
+  const double size = std::sqrt(change[0] * change[0] + change[1] * change[1] + change[2] * change[2]);
+  const double allowed = p.icr_accel * dt;
+  const double scale = size > allowed ? allowed / size : 1.0;
+  for (int k = 0; k < 3; ++k) icr_velocity_[k] += scale * change[k];
+  const double speed = icr_speed();
+  bool moved = speed * dt <= 0.0;
   WheelArray steer{};
-  for (int k = 0; k <= kBisections && !moved; ++k, step *= 0.5) {
-    const Icr h = slerp(icr_, target, angle, step / angle);
-    if (follow(h, steer, dt)) {
-      icr_ = h;
+  if (!moved && angle <= speed * dt) {  // the target is within this tick's step: land on it
+    if (follow(target, steer, dt)) {
+      icr_ = target;
       steer_ = steer;
+      icr_velocity_ = {};
+      moved = true;
+    }
+  }
+  double step = speed * dt;
+  for (int k = 0; k <= kBisections && !moved; ++k, step *= 0.5) {
+    // Along the great circle of the velocity: h cos(s) + v_hat sin(s), the velocity carried along.
+    const double c = std::cos(step), s = std::sin(step);
+    Icr next{c * h[0] + s * icr_velocity_[0] / speed, c * h[1] + s * icr_velocity_[1] / speed,
+             c * h[2] + s * icr_velocity_[2] / speed, 0.0};
+    const double n = std::sqrt(dot(next, next));
+    next.x /= n;
+    next.y /= n;
+    next.z /= n;
+    if (follow(next, steer, dt)) {
+      icr_ = next;
+      steer_ = steer;
+      for (int j = 0; j < 3; ++j) icr_velocity_[j] = c * icr_velocity_[j] - s * speed * h[j];
       moved = true;
     }
   }
   const bool blocked = !moved;
-  if (blocked) icr_speed_ = 0.0;
+  if (blocked) icr_velocity_ = {};
   // Speed along the ICR: the target's, unless the ICR cannot follow it; then brake to a stop
   // (reconfiguring at rest takes over).
   if (blocked) {
@@ -213,11 +236,11 @@ const MotionControlOutput& MotionControl::step(const Twist& target, const Icr& r
     // Stop along the current ICR (smoothly: the twist was only just above the deadband).
     eta_ = smooth(eta_, 0.0, dt);
     if (std::abs(eta_) < kStopped) eta_ = 0.0;
-    icr_speed_ = 0.0;
+    icr_velocity_ = {};
   } else if (zero_target) {
     // At rest, take the mode's rest configuration (annex B).
     configured_ = false;
-    icr_speed_ = 0.0;
+    icr_velocity_ = {};
     const WheelArray home = steer_for(rest, steer_);
     bool home_now = icr_angle(icr_, rest) < 1e-9;
     for (std::size_t i = 0; i < kNumWheels; ++i)
@@ -246,7 +269,7 @@ const MotionControlOutput& MotionControl::step(const Twist& target, const Icr& r
       run(goal, speed_preserving(goal, target, eta_goal), dt);
       // Held at the edge of the wheels' range with the target out of reach: at rest, the
       // wheels reconfigure for it (the motion waits, as after a mode change).
-      if (!configured_ && icr_speed_ == 0.0 && std::abs(eta_) < kStopped && standstill &&
+      if (!configured_ && icr_speed() == 0.0 && std::abs(eta_) < kStopped && standstill &&
           icr_angle(icr_, goal) > 1e-6)
         start_reconfiguring(goal, measured, dt);
     }

@@ -1,5 +1,6 @@
 #include "forceguide/wrench_estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "validation.hpp"
@@ -13,6 +14,12 @@ void WrenchEstimatorParams::validate() const {
   detail::require_positive(accel_ripple_db, "WrenchEstimatorParams.accel_ripple_db");
   detail::require_non_negative(c_acc, "WrenchEstimatorParams.c_acc");
   detail::require_non_negative(j_acc, "WrenchEstimatorParams.j_acc");
+  detail::require_non_negative(steer_inertia, "WrenchEstimatorParams.steer_inertia");
+  if (steer_inertia > 10.0)
+    detail::fail("WrenchEstimatorParams.steer_inertia", "at most 10 kg m^2 (a wheel, not a vehicle)", steer_inertia);
+  detail::require_positive(max_steer_accel, "WrenchEstimatorParams.max_steer_accel");
+  detail::require_non_negative(slew_mass, "WrenchEstimatorParams.slew_mass");
+  if (slew_mass > 1e4) detail::fail("WrenchEstimatorParams.slew_mass", "at most 10000 kg", slew_mass);
   detail::require_non_negative(t_dz, "WrenchEstimatorParams.t_dz");
   if (t_dz > 10.0) detail::fail("WrenchEstimatorParams.t_dz", "at most 10 N m (wider than any push's torque)", t_dz);
   detail::require_positive(drive_time_constant, "WrenchEstimatorParams.drive_time_constant");
@@ -184,6 +191,8 @@ WrenchEstimator::WrenchEstimator(const Geometry& geometry, const WrenchEstimator
       design_lowpass(params_.accel_filter, params_.accel_cutoff, params_.accel_ripple_db);
   for (std::size_t i = 0; i < kNumWheels; ++i) torque_filter_[i] = Biquad(torque);
   for (Biquad& f : accel_filter_) f = Biquad(accel);
+  for (Biquad& f : steer_accel_filter_) f = Biquad(accel);
+  for (Biquad& f : slew_filter_) f = Biquad(accel);
   // The sensed mass: C_acc = L_arm r m / 4 per wheel (docs/physics.md), with the mean arm.
   double arm = 0.0;
   for (const WheelGeometry& w : geometry_.wheels) arm += w.arm / static_cast<double>(kNumWheels);
@@ -193,8 +202,11 @@ WrenchEstimator::WrenchEstimator(const Geometry& geometry, const WrenchEstimator
 void WrenchEstimator::reset() {
   for (Biquad& f : torque_filter_) f.reset();
   for (Biquad& f : accel_filter_) f.reset();
+  for (Biquad& f : steer_accel_filter_) f.reset();
+  for (Biquad& f : slew_filter_) f.reset();
   steer_model_ = {};
   steer_model_rate_ = {};
+  steer_model_accel_ = {};
   twist_model_ = {};
   accel_raw_ = {};
   model_mismatch_ = false;
@@ -225,10 +237,12 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
     // steering-coupled spin of the offset wheel (its contact moves by -arm_side L_arm beta_dot
     // along u), which the odometry removes. The measured angle is not differentiated: an
     // encoder differentiated turns its noise into speed.
-    const double before = steer_model_[i];
+    const double before = steer_model_[i], rate_before = steer_model_rate_[i];
     const double target = before + angle_step(executing.steer_angle[i], before);
     steer_model_[i] = wrap_angle(lag_step(before, target, tau, dt));
     steer_model_rate_[i] = started_ ? angle_step(steer_model_[i], before) / dt : 0.0;
+    const double bound = params_.max_steer_accel;
+    steer_model_accel_[i] = started_ ? std::clamp((steer_model_rate_[i] - rate_before) / dt, -bound, bound) : 0.0;
   }
   // The chassis: the executed twist through the lag, corrected toward the odometry at
   // speed_correction_hz; its rate of change is the acceleration of eq. 4.3.
@@ -280,6 +294,11 @@ void WrenchEstimator::update_statics(const WheelArray& steer_angle) {
   const WrenchEstimatorParams& p = params_;
   const ContactRows rows = rows_of(geometry_, steer_angle);
   statics_ = statics_of(rows, p.rho, WheelArray{1.0, 1.0, 1.0, 1.0});
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (int r = 0; r < 3; ++r) {
+      rolling_rows_[i][r] = rows.a[i][r];
+      axle_rows_[i][r] = rows.l[i][r];
+    }
   const Statics& st = statics_;
   // Bayesian least squares of f = G w + noise (noise std force_noise per wheel) with the prior
   // w ~ N(0, diag(prior_force^2, prior_force^2, prior_torque^2)): posterior covariance
@@ -346,6 +365,26 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
   return step(frame, follow, odometry, odometry, dt);
 }
 
+Wrench WrenchEstimator::slew_wrench() {
+  // Not in the thesis. While the ICR moves, each rolling wheel's heading turns (beta_dot_i) and
+  // its tyre is pushed across its axle by k v_i beta_dot_i; the contacts balance those pushes
+  // among themselves through the same compliances as a push, so the rolling forces they make
+  // are G of the wrench rho k L^T (v beta_dot), and it is subtracted with the inertial wrench
+  // (docs/physics.md: 98 % of the fight in every simulated ICR change, at one k).
+  double source[3] = {0.0, 0.0, 0.0};
+  const double scale = params_.rho * params_.slew_mass;
+  if (scale > 0.0) {
+    const Twist& v = twist_model_;
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      const double* a = rolling_rows_[i];  // at the measured angles, to kStaticsTolerance
+      const double rolling_speed = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
+      const double push = scale * rolling_speed * steer_model_rate_[i];
+      for (int r = 0; r < 3; ++r) source[r] += axle_rows_[i][r] * push;
+    }
+  }
+  return {slew_filter_[0].step(source[0]), slew_filter_[1].step(source[1]), slew_filter_[2].step(source[2])};
+}
+
 Twist WrenchEstimator::odometry_of(const Frame& frame) const {
   WheelArray rolling{};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
@@ -371,10 +410,12 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
   }
   const Twist& v = twist_model_;
   estimate_.accel = {a.vx - v.wz * v.vy, a.vy + v.wz * v.vx, a.wz};
-  const double inertia[3] = {mass_ * estimate_.accel.vx, mass_ * estimate_.accel.vy,
-                             params_.j_acc * estimate_.accel.wz};
   update_statics(frame.steer_angle);
   const Statics& st = statics_;
+  estimate_.slew_wrench = slew_wrench();
+  const Wrench& slew = estimate_.slew_wrench;
+  const double inertia[3] = {mass_ * estimate_.accel.vx + slew.fx, mass_ * estimate_.accel.vy + slew.fy,
+                             params_.j_acc * estimate_.accel.wz + slew.tz};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
     double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
@@ -382,10 +423,14 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
       torque_filter_[i].reset();
       filtered = 0.0;
     }
+    // Not in the thesis: the DEA also turns the wheel itself, and I beta_ddot of its torque is
+    // no ground force (0.065 N m, a 0.7 N push per wheel, as a reconfiguration at rest starts).
+    const double steering = params_.steer_inertia * steer_accel_filter_[i].step(steer_model_accel_[i]);
+    estimate_.steer_inertial[i] = steering;
     // Eq. 4.3: accelerating the chassis by a takes the wrench M a from the ground, which the
     // contacts share as they share a push: G (-M a) of it along the rolling directions.
     const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]);
-    const double net = dead_zone(filtered - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
+    const double net = dead_zone(filtered - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
     estimate_.torque_filtered[i] = filtered;
     estimate_.inertial_force[i] = inertial;
     estimate_.torque_net[i] = net;

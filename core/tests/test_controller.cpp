@@ -68,15 +68,32 @@ struct Robot {
         inertia(p.estimator.j_acc),
         steer(initial_steer) {}
 
+  // Two effects of steering that the simulated AZIMUT-3 shows (docs/physics.md), with its
+  // measured constants: each DEA spends kSteerInertia beta_ddot turning its own wheel (the
+  // statics of a reconfiguration at rest), and a rolling wheel whose heading turns is pushed
+  // across its axle by rho kSlewMass v_i beta_dot_i (fitted to 98 % of MuJoCo's fight).
+  static constexpr double kSteerInertia = 0.0131, kSlewMass = 40.0;
+  WheelArray steer_rate{}, steer_accel{};
+
   Frame sense(const Wrench& push, double dt) const {
     // d'Alembert: the ground carries the push and the chassis's own inertial load.
     const double ax = (twist.vx - previous_twist.vx) / dt - twist.wz * twist.vy;
     const double ay = (twist.vy - previous_twist.vy) / dt + twist.wz * twist.vx;
     const double alpha = (twist.wz - previous_twist.wz) / dt;
-    const Wrench load{push.fx - mass * ax, push.fy - mass * ay, push.tz - inertia * alpha};
+    Wrench load{push.fx - mass * ax, push.fy - mass * ay, push.tz - inertia * alpha};
+    for (std::size_t i = 0; i < kNumWheels; ++i) {  // the lateral pushes, as wrenches at P
+      const forceguide::Vec2 b = forceguide::testing::contact_by_hand(g.wheels[i], steer[i]);
+      const double c = std::cos(steer[i]), s = std::sin(steer[i]);
+      const double rolling = c * (twist.vx - twist.wz * b.y) + s * (twist.vy + twist.wz * b.x);
+      const double across = rho * kSlewMass * rolling * steer_rate[i];  // along n = (-s, c), at B
+      load.fx -= -s * across;
+      load.fy -= c * across;
+      load.tz -= (b.x * c + b.y * s) * across;
+    }
     const WheelArray roll = forceguide::testing::compliant_rolling_forces(g, steer, load, rho);
     Frame f;
     f.steer_torque = forceguide::testing::torques_of_rolling(g, roll);
+    for (std::size_t i = 0; i < kNumWheels; ++i) f.steer_torque[i] += kSteerInertia * steer_accel[i];
     f.steer_angle = steer;
     for (std::size_t i = 0; i < kNumWheels; ++i) f.wheel_speed[i] = speed[i] + coupling[i];
     return f;
@@ -87,9 +104,13 @@ struct Robot {
   // those of one rigid twist.
   double accel_limit = std::numeric_limits<double>::infinity();
   void follow(const Command& c) {
-    for (std::size_t i = 0; i < kNumWheels; ++i)  // contact velocity -arm_side*L_arm*beta_dot along u
-      coupling[i] = -g.wheels[i].arm_side * g.wheels[i].arm *
-                    std::remainder(c.wheels.steer_angle[i] - steer[i], 2.0 * kPi) / (kDt * g.wheel_radius);
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      const double rate = std::remainder(c.wheels.steer_angle[i] - steer[i], 2.0 * kPi) / kDt;
+      steer_accel[i] = (rate - steer_rate[i]) / kDt;
+      steer_rate[i] = rate;
+      // contact velocity -arm_side*L_arm*beta_dot along u
+      coupling[i] = -g.wheels[i].arm_side * g.wheels[i].arm * rate / g.wheel_radius;
+    }
     steer = c.wheels.steer_angle;
     previous_twist = twist;
     if (!std::isfinite(accel_limit)) {
@@ -268,9 +289,12 @@ TEST(Controller, LateralPushFromRestEndsInMode2) {
   EXPECT_LT(speed, 1.01 * ideal);
   EXPECT_GT(c.twist.vy, 0.0);
   EXPECT_NEAR(c.twist.vx / c.twist.vy, std::tan(m), 1e-9);  // along e = (sin m, cos m)
-  EXPECT_NEAR(c.twist.wz, 0.0, 1e-6);
+  // Changed by design (1e-6 before): the estimator removes the steering's own dynamics on
+  // its model of the steering (the command through the drive's lag), this robot steers at
+  // once; the difference leaves micro-radians.
+  EXPECT_NEAR(c.twist.wz, 0.0, 2e-5);
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    EXPECT_NEAR(c.wheels.steer_angle[i], kPi / 2 - m, 1e-6);
+    EXPECT_NEAR(c.wheels.steer_angle[i], kPi / 2 - m, 2e-5);
   }
 }
 

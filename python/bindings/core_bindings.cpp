@@ -335,6 +335,9 @@ void bind_params(nb::module_& m) {
       .def_rw("accel_ripple_db", &fg::WrenchEstimatorParams::accel_ripple_db)
       .def_rw("c_acc", &fg::WrenchEstimatorParams::c_acc)
       .def_rw("j_acc", &fg::WrenchEstimatorParams::j_acc)
+      .def_rw("steer_inertia", &fg::WrenchEstimatorParams::steer_inertia)
+      .def_rw("max_steer_accel", &fg::WrenchEstimatorParams::max_steer_accel)
+      .def_rw("slew_mass", &fg::WrenchEstimatorParams::slew_mass)
       .def_rw("t_dz", &fg::WrenchEstimatorParams::t_dz)
       .def_rw("drive_time_constant", &fg::WrenchEstimatorParams::drive_time_constant)
       .def_rw("speed_correction_hz", &fg::WrenchEstimatorParams::speed_correction_hz)
@@ -556,9 +559,12 @@ void bind_components(nb::module_& m) {
       .def_ro("observable", &fg::WrenchEstimate::observable, "AXIS_FX | AXIS_FY | AXIS_TZ bits reported.")
       .def_ro("residual", &fg::WrenchEstimate::residual, "rms of the rolling forces no wrench explains [N].")
       .def_prop_ro("torque_filtered", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_filtered, s); })
+      .def_ro("slew_wrench", &fg::WrenchEstimate::slew_wrench,
+              "The moving ICR's tyre fight as a wrench, rho k L^T (v beta_dot), filtered [N, N, N m].")
       .def_ro("accel", &fg::WrenchEstimate::accel,
               "Filtered acceleration of the chassis at P, robot frame, centripetal terms included.")
       .def_prop_ro("inertial_force", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).inertial_force, s); })
+      .def_prop_ro("steer_inertial", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).steer_inertial, s); })
       .def_prop_ro("torque_net", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_net, s); })
       .def_prop_ro("rolling_force", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).rolling_force, s); });
   m.def("wrench_from_steer_torques",

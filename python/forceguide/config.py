@@ -286,6 +286,20 @@ SCHEMA: tuple[Param, ...] = (
     _p("estimator", "j_acc", 1.4, "kg m^2", "chosen",
        "yaw inertia about P of the sensed part (chassis and forks; the simulated AZIMUT-3's): "
        "eq. 4.3's compensation of a yaw acceleration", check=non_negative),
+    _p("estimator", "steer_inertia", 0.0131, "kg m^2", "chosen",
+       "what each DEA accelerates itself when it steers a wheel on the ground (rotor reflected, "
+       "fork, the wheel about its vertical diameter; the wheel's mass at its arm is moved by the "
+       "ground; the simulated AZIMUT-3's): I beta_ddot is removed from each reading (0: the "
+       "thesis's model)",
+       check=_check("in [0, 10]", lambda v: 0 <= v <= 10)),
+    _p("estimator", "slew_mass", 40.0, "kg", "chosen",
+       "mass-like coefficient of the tyre force a rolling wheel's change of heading makes, k v_i "
+       "beta_dot_i across each axle while the ICR moves: the fight it makes is removed (fitted on "
+       "the simulated AZIMUT-3 by `forceguide calibrate`; 0: the thesis's model)",
+       check=_check("in [0, 10000]", lambda v: 0 <= v <= 1e4)),
+    _p("estimator", "max_steer_accel", 20.0, "rad/s^2", "chosen",
+       "bound on the steering acceleration of the model of the commanded steering (a set point "
+       "that jumps is no acceleration the wheels can make)", check=positive),
     _p("estimator", "t_dz", 2e-2, "N m", _T42,
        "T_dz of eq. 4.4: dead zone on each compensated steering torque (a zone wider than "
        "any push's torque is a platform that never moves)",

@@ -13,6 +13,9 @@
 //    could not reach), with zero wheel speed; motion waits until they are there.
 #pragma once
 
+#include <array>
+#include <cmath>
+
 #include "forceguide/geometry.hpp"
 #include "forceguide/kinematics.hpp"
 #include "forceguide/types.hpp"
@@ -66,7 +69,10 @@ class MotionControl {
 
   const MotionControlOutput& last() const { return out_; }
   /// How fast the ICR moves on the sphere now [rad/s] (0: steady, or reconfiguring at rest).
-  double icr_speed() const { return icr_speed_; }
+  double icr_speed() const {
+    return std::sqrt(icr_velocity_[0] * icr_velocity_[0] + icr_velocity_[1] * icr_velocity_[1] +
+                     icr_velocity_[2] * icr_velocity_[2]);
+  }
   const MotionControlParams& params() const { return params_; }
   /// Steering angles that put every axle through the ICR `h` (unit vector), each the one of
   /// beta, beta +- pi in its range closest to `current` (a wheel whose axis is the ICR keeps it).
@@ -89,7 +95,7 @@ class MotionControl {
   Icr icr_{};              ///< unit vector; eta signed (negative: the twist of -icr)
   double eta_ = 0.0;
   double eta_inner_ = 0.0; ///< the first of the two smoothing lags
-  double icr_speed_ = 0.0; ///< angular speed of the ICR's slew [rad/s]
+  std::array<double, 3> icr_velocity_{};  ///< the ICR's slew, tangent to the sphere at icr_ [rad/s]
   WheelArray steer_{};     ///< set points
   WheelArray steer_rate_{};  ///< their rates over the last tick [rad/s]
   bool reconfiguring_ = false;

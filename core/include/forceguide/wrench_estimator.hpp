@@ -46,6 +46,21 @@ struct WrenchEstimatorParams {
   double c_acc = 5.87e-2;          ///< C_acc of eq. 4.3 [kg m^2] (table 4.2): per wheel L_arm r m/4, so
                                    ///< the sensed (above-the-wheels) mass is 4 C_acc / (r L_arm).
   double j_acc = 1.4;              ///< yaw inertia about P of the sensed part [kg m^2] (not given).
+  /// What each DEA accelerates itself when it steers a wheel on the ground [kg m^2] (not given;
+  /// the simulated AZIMUT-3's): the rotor reflected, the fork and the wheel's own inertia about
+  /// its vertical diameter, 0.0131 (the wheel's mass swung at its arm, m_w L_arm^2, is moved by
+  /// the ground: the drive rolls it). It spends I beta_ddot on them, no ground force. 0 is the
+  /// thesis's model.
+  double steer_inertia = 0.0131;
+  /// Mass-like coefficient of the tyre forces a rolling wheel's change of heading makes [kg]
+  /// (not given; fitted on the simulated AZIMUT-3 by `forceguide calibrate`): while the ICR
+  /// moves, each contact is pushed across its axle by k v_i beta_dot_i (v_i its rolling speed,
+  /// beta_dot_i its steering rate), which the contacts balance among themselves as G does a
+  /// push -- a fight that is no push (docs/physics.md). 0 is the thesis's model.
+  double slew_mass = 40.0;
+  /// Bound on the model's steering acceleration [rad/s^2]: a set point that jumps (the steering
+  /// held where the wheels are after a stop) is no acceleration the wheels can make.
+  double max_steer_accel = 20.0;
   double t_dz = 2e-2;              ///< T_dz of eq. 4.4 [N m] (table 4.2).
   /// The drive follows its set points through this first-order lag [s]: the model whose
   /// acceleration eq. 4.3 compensates (the simulated velocity servo follows in about 1.3 ms;
@@ -84,7 +99,10 @@ struct WrenchEstimate {
   WheelArray torque_filtered{};   ///< T_{0->i-chebychev}, eq. 4.2 [N m].
   Twist accel{};                  ///< filtered acceleration of the chassis at P, robot frame, with
                                    ///< the centripetal terms [m/s^2, m/s^2, rad/s^2].
-  WheelArray inertial_force{};    ///< rolling force the platform's own acceleration causes [N].
+  WheelArray inertial_force{};    ///< rolling force the platform's own motion causes (its
+                                   ///< acceleration, eq. 4.3, and the fight of a moving ICR) [N].
+  Wrench slew_wrench{};           ///< the fight's share, rho k L^T (v beta_dot), filtered [N, N, N m].
+  WheelArray steer_inertial{};    ///< torque spent accelerating each wheel's steering [N m].
   WheelArray torque_net{};        ///< T_{0->i} after eqs. 4.3-4.4 [N m].
   WheelArray rolling_force{};     ///< ground force on wheel i along its rolling direction [N].
 };
@@ -143,6 +161,7 @@ class WrenchEstimator {
   void update_statics(const WheelArray& steer_angle);
   void solve_statics();
   Twist odometry_of(const Frame& frame) const;
+  Wrench slew_wrench();
 
   Geometry geometry_;
   WrenchEstimatorParams params_;
@@ -153,6 +172,9 @@ class WrenchEstimator {
   std::array<Biquad, 3> accel_filter_{};  ///< the chassis acceleration's components
   WheelArray steer_model_{};        ///< the executed steering set points through the drive lag
   WheelArray steer_model_rate_{};
+  WheelArray steer_model_accel_{};  ///< the model's steering acceleration, bounded [rad/s^2]
+  std::array<Biquad, kNumWheels> steer_accel_filter_{};
+  std::array<Biquad, 3> slew_filter_{};  ///< the fight's wrench-like source, filtered as the torques
   Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
   Twist accel_raw_{};               ///< its rate of change over the last step
   bool model_mismatch_ = false;
@@ -163,6 +185,8 @@ class WrenchEstimator {
   bool has_statics_ = false;        ///< the statics below are those of statics_steer_
   WheelArray statics_steer_{};
   Statics statics_{};
+  double rolling_rows_[kNumWheels][3] = {};  ///< a_i at statics_steer_ (docs/physics.md)
+  double axle_rows_[kNumWheels][3] = {};     ///< l_i at statics_steer_
   double gain_[3][kNumWheels] = {};  ///< E: the estimate is E f
   double std_[3] = {}, resolution_[3] = {};
   WrenchEstimate estimate_{};
