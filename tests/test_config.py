@@ -184,6 +184,7 @@ INVALID = [
     ("controller", "consistency_angle_deg", "0", "inside (0, 45]"),
     ("controller", "consistency_icr_rate", "-1", "must be > 0"),
     ("controller", "settle_time", "-0.1", "must be >= 0"),
+    ("controller", "consistency_jerk", "0", "must be > 0"),
     ("controller", "hold_time", "-1", "must be >= 0"),
     ("controller", "max_dt", "1e17", "in (0, 10]"),
     ("estimator", "drive_time_constant", "0", "must be > 0"),

@@ -18,6 +18,7 @@ void ControllerOptions::validate() const {
   detail::require_non_negative(hold_time, "ControllerOptions.hold_time");
   detail::require_positive(consistency_icr_rate, "ControllerOptions.consistency_icr_rate");
   detail::require_non_negative(settle_time, "ControllerOptions.settle_time");
+  detail::require_positive(consistency_jerk, "ControllerOptions.consistency_jerk");
   detail::require_positive(max_dt, "ControllerOptions.max_dt");
   if (max_dt > 10.0) detail::fail("ControllerOptions.max_dt", "at most 10 s", max_dt);
 }
@@ -39,6 +40,7 @@ void ControllerParams::validate() const {
 }
 
 namespace {
+constexpr double kJerkArm = 0.25;  // [m] yaw jerks times this are commensurable with a jerk at P
 bool all_finite(const WheelArray& values) {
   return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
 }
@@ -80,6 +82,8 @@ void Controller::reset() {
   consistent_ = {};
   inconsistent_time_ = 0.0;
   since_slew_ = 1e9;
+  since_jolt_ = 1e9;
+  previous_accel_ = {};
   command_ = Command{};
   command_.mode = mode_selector_.mode();
   command_.wheels.steer_angle = supervisor_.default_steer(command_.mode);
@@ -221,8 +225,18 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
   Command& c = command_;
   const ControllerOptions& o = params_.options;
   since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
-  const bool steady = c.odometry_residual <= o.consistency_residual && tracking_ok_ && !estimator_.model_mismatch();
+  const Twist& a = c.estimate.accel;
+  const double jerk = std::hypot(a.vx - previous_accel_.vx, a.vy - previous_accel_.vy,
+                                 (a.wz - previous_accel_.wz) * kJerkArm) / dt;
+  previous_accel_ = a;
+  since_jolt_ = jerk > o.consistency_jerk ? 0.0 : since_jolt_ + dt;
+  const bool jolted = since_jolt_ < o.settle_time;
+  const bool steady = c.odometry_residual <= o.consistency_residual && tracking_ok_ &&
+                      !estimator_.model_mismatch() && !jolted;
   const bool slewing = since_slew_ < o.settle_time;
+  // Turning in place, the wheels leave up to 0.8 N m of their steering in the torque (the
+  // forces stay within 0.3 N): no fresh evidence of a deliberate turn for the push intent.
+  if (motion_control_.last().reconfiguring) c.status |= kStatusSteering;
   if (steady && !slewing) {
     consistent_ = c.estimate;
     inconsistent_time_ = 0.0;

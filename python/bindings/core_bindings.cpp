@@ -497,6 +497,7 @@ void bind_params(nb::module_& m) {
       .def_rw("hold_time", &fg::ControllerOptions::hold_time)
       .def_rw("max_dt", &fg::ControllerOptions::max_dt)
       .def_rw("consistency_icr_rate", &fg::ControllerOptions::consistency_icr_rate)
+      .def_rw("consistency_jerk", &fg::ControllerOptions::consistency_jerk)
       .def_rw("settle_time", &fg::ControllerOptions::settle_time)
       .def("validate", &fg::ControllerOptions::validate);
   nb::class_<fg::ControllerParams>(m, "ControllerParams", "All parameters of the Controller; defaults = thesis table 4.2.")

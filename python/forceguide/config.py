@@ -624,8 +624,13 @@ SCHEMA: tuple[Param, ...] = (
        "while the ICR slews faster (and settle_time after), the wheels' tracking transients make "
        "internal forces the statics would read as a push: the last consistent estimate is held",
        check=positive),
+    _p("controller", "consistency_jerk", 15.0, "m/s^3", "chosen",
+       "while the model's acceleration changes faster (yaw jerks times 0.25 m; and settle_time "
+       "after), eq. 4.3's compensation is behind the chassis ringing on its DEA springs: the last "
+       "consistent estimate is held", check=positive),
     _p("controller", "settle_time", 0.15, "s", "chosen",
-       "after a fast ICR slew, the estimate is held this long more", check=non_negative),
+       "after a fast ICR slew or a jolt of the acceleration, the estimate is held this long more",
+       check=non_negative),
     _p("controller", "hold_time", 2.5, "s", "chosen",
        "an inconsistent estimate is replaced by the last consistent one this long at most, "
        "then the wrench is unknown", check=non_negative),

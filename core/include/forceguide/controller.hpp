@@ -73,6 +73,11 @@ struct ControllerOptions {
   /// tracking transients make internal forces (mm/s of creep is newtons of tyre force) that the
   /// statics would read as a push: the estimate is not consistent.
   double consistency_icr_rate = 0.05;
+  /// While the model's acceleration changes faster than this [m/s^3; yaw jerks times 0.25 m],
+  /// and for settle_time after, eq. 4.3's compensation is behind the chassis (it rings on the
+  /// DEA springs at 10-17 Hz: +-20 N of estimate when the planner brakes at 2 m/s^2): the
+  /// estimate is not consistent.
+  double consistency_jerk = 15.0;
   double settle_time = 0.15;  ///< [s]
   /// An inconsistent estimate is replaced by the last consistent one for at most this long;
   /// then the wrench is unknown (zero, no component observable) [s]. Unfaded: where the ICR
@@ -198,6 +203,8 @@ class Controller {
   WrenchEstimate consistent_{}; ///< the last kinematically consistent estimate
   double inconsistent_time_ = 0.0;
   double since_slew_ = 0.0;     ///< time since the ICR last slewed fast [s]
+  double since_jolt_ = 0.0;     ///< time since the model's acceleration last changed fast [s]
+  Twist previous_accel_{};      ///< the estimator's model acceleration at the last estimate
   Command command_{};
 };
 
