@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 import forceguide as fg
-from test_controller import ideal_wheels, push_torques
+from test_controller import ideal_params, ideal_wheels, push_torques
 
 FOV = math.radians(240.0)
 BEAMS = 683
@@ -72,7 +72,7 @@ def drive(segments, push=10.0, torque=0.0, seconds=8.0, scan_every=100, params=N
     if params is None:
         params = fg.ControllerParams()
         params.shared_control.enabled = True
-    ctl = fg.Controller(params)
+    ctl = fg.Controller(ideal_params(params))
     g = params.geometry
     side = np.array([w.arm_side for w in g.wheels])
     frame = fg.Frame(np.zeros(4), np.asarray(ctl.last.wheels.steer_angle), np.zeros(4))

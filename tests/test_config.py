@@ -202,6 +202,7 @@ INVALID = [
     ("supervisor", "mode2_margin_deg", "15", "in [0, 15)"),
     ("motion_control", "icr_rate", "0", "must be > 0"),
     ("motion_control", "icr_accel", "-2", "must be > 0"),
+    ("motion_control", "icr_brake", "0", "must be > 0"),
     ("motion_control", "steer_rate", "0", "must be > 0"),
     ("motion_control", "steer_accel", "0", "must be > 0"),
     ("motion_control", "decel", "0", "must be > 0"),

@@ -42,6 +42,18 @@ def shrink_fx_parallel(params) -> float:
     return s2 / (s2 + (params.estimator.force_noise / params.estimator.prior_force) ** 2)
 
 
+def ideal_params(params=None):
+    """ControllerParams for ideal wheels (default ones unless given): they steer without inertia
+    and their tyres never fight while the ICR moves, so the estimator is told to remove neither
+    (estimator.steer_inertia and slew_mass 0; docs/physics.md, "Applied wrench")."""
+    params = fg.ControllerParams() if params is None else params
+    estimator = params.estimator
+    estimator.steer_inertia = 0.0
+    estimator.slew_mass = 0.0
+    params.estimator = estimator
+    return params
+
+
 def ideal_wheels(geometry, command, previous_steer, dt):
     """What ideal wheels measure after a tick: the commanded angles, and the commanded rolling
     speed less the spin the steering itself causes (turning about A_i moves the offset contact
@@ -111,7 +123,7 @@ def test_forward_push_from_rest_goes_to_mode_1_and_approaches_f_over_d():
 
 
 def test_hard_push_saturates_at_vymax_and_torque_turns_left():
-    ctl = fg.Controller()
+    ctl = fg.Controller(ideal_params())
     h = drive(ctl, 30.0, 4.0, tz=3.0)
     assert h[-1, 1] == pytest.approx(ctl.params.motion_assistance.v_max)
     assert h[-1, 3] > 0
@@ -236,7 +248,8 @@ def test_run_matches_step_by_step():
     speed = np.zeros((n, 4))
     batch = fg.Controller().run(t, torque, angle, speed)
     ctl = fg.Controller()
-    fx = [ctl.step(fg.Frame(torque[k], angle[k], speed[k]), DT).estimate.wrench.fx for k in range(n)]
+    dt = np.diff(t, prepend=t[0] - (t[1] - t[0]))  # the batch's own steps, to the last bit
+    fx = [ctl.step(fg.Frame(torque[k], angle[k], speed[k]), dt[k]).estimate.wrench.fx for k in range(n)]
     np.testing.assert_allclose(batch["fx"], fx, rtol=0, atol=1e-15)
     assert batch["torque_filtered"].shape == (n, 4)
 

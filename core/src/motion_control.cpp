@@ -11,7 +11,6 @@ namespace {
 constexpr double kSlack = 1e-9;  // rate checks tolerate round-off
 constexpr double kStopped = 1e-4;  // [m/s] on the sphere: below, a decaying speed is zero
 constexpr int kBisections = 6;   // a blocked slew is located to 1/64 of a tick's step
-constexpr double kLanding = 0.05;  // [s] time constant of the ICR's approach to a near target
 
 double dot(const Icr& a, const Icr& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
@@ -26,6 +25,7 @@ double icr_angle(const Icr& a, const Icr& b) {
 void MotionControlParams::validate() const {
   detail::require_positive(icr_rate, "MotionControlParams.icr_rate");
   detail::require_positive(icr_accel, "MotionControlParams.icr_accel");
+  detail::require_positive(icr_brake, "MotionControlParams.icr_brake");
   detail::require_positive(steer_rate, "MotionControlParams.steer_rate");
   detail::require_positive(steer_accel, "MotionControlParams.steer_accel");
   detail::require_positive(decel, "MotionControlParams.decel");
@@ -160,26 +160,30 @@ void MotionControl::reconfigure(const Icr& rest, const WheelArray& measured, dou
 void MotionControl::run(const Icr& target, double eta_target, double dt) {
   const MotionControlParams& p = params_;
   const double angle = icr_angle(icr_, target);
-  // The ICR has a velocity on the sphere (tangent at icr_), not only a speed toward the target:
-  // when the target moves behind it (a turn given up midway) the slew brakes through zero at
-  // icr_accel and comes back, rather than reversing in one tick (which sent every steering set
-  // point from +0.4 to -0.4 rad/s in 40 ms: the wheels fell behind and fought by 30 N).
+  // The ICR's slew is a velocity on the sphere (tangent at icr_). Toward the target it turns to
+  // it at once, its speed continuous; when the target moves behind it (a turn given up midway)
+  // it brakes through zero at icr_brake first, rather than reversing in one tick (which sent
+  // every steering set point from +0.4 to -0.4 rad/s in 40 ms: the wheels fell behind and
+  // fought by 30 N).
   const double h[3] = {icr_.x, icr_.y, icr_.z};
   const double g[3] = {target.x, target.y, target.z};
   const double along = g[0] * h[0] + g[1] * h[1] + g[2] * h[2];
   double toward[3] = {g[0] - along * h[0], g[1] - along * h[1], g[2] - along * h[2]};
   const double norm = std::sqrt(toward[0] * toward[0] + toward[1] * toward[1] + toward[2] * toward[2]);
-  // Accelerate to icr_rate toward the target, braking in time to land on it; the last
-  // hundredth of a radian is approached in proportion (time constant kLanding), since braking
-  // at icr_accel alone has no damping near the target and would circle a target that jitters.
-  const double braking = std::min(std::sqrt(2.0 * p.icr_accel * angle), angle / kLanding);
-  const double wanted = norm > 1e-12 ? std::min(p.icr_rate, braking) / norm : 0.0;
-  double change[3] = {toward[0] * wanted - icr_velocity_[0], toward[1] * wanted - icr_velocity_[1],
-                      toward[2] * wanted - icr_velocity_[2]};
-  const double size = std::sqrt(change[0] * change[0] + change[1] * change[1] + change[2] * change[2]);
+  // Accelerate to icr_rate toward the target, braking in time to land on it.
+  const double wanted = std::min(p.icr_rate, std::sqrt(2.0 * p.icr_accel * angle));
+  const double now = icr_speed();
+  const double ahead = toward[0] * icr_velocity_[0] + toward[1] * icr_velocity_[1] + toward[2] * icr_velocity_[2];
   const double allowed = p.icr_accel * dt;
-  const double scale = size > allowed ? allowed / size : 1.0;
-  for (int k = 0; k < 3; ++k) icr_velocity_[k] += scale * change[k];
+  if (ahead >= 0.0 || now <= allowed) {
+    // Toward the target (or sideways): the slew turns to it at once, its speed continuous.
+    const double speed = std::min(wanted, now + allowed);
+    for (int k = 0; k < 3; ++k) icr_velocity_[k] = norm > 1e-12 ? toward[k] / norm * speed : 0.0;
+  } else {
+    // The target is behind: brake along the current slew first (icr_brake), then turn to it.
+    const double brake = std::min(now, p.icr_brake * dt);
+    for (int k = 0; k < 3; ++k) icr_velocity_[k] *= (now - brake) / now;
+  }
   const double speed = icr_speed();
   bool moved = speed * dt <= 0.0;
   WheelArray steer{};

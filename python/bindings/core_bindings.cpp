@@ -391,6 +391,7 @@ void bind_params(nb::module_& m) {
       .def(nb::init<>())
       .def_rw("icr_rate", &fg::MotionControlParams::icr_rate)
       .def_rw("icr_accel", &fg::MotionControlParams::icr_accel)
+      .def_rw("icr_brake", &fg::MotionControlParams::icr_brake)
       .def_rw("steer_rate", &fg::MotionControlParams::steer_rate)
       .def_rw("steer_accel", &fg::MotionControlParams::steer_accel)
       .def_rw("decel", &fg::MotionControlParams::decel)

@@ -401,6 +401,9 @@ SCHEMA: tuple[Param, ...] = (
     _p("motion_control", "icr_rate", 0.5, "rad/s", "chosen",
        "fastest the ICR moves on the unit sphere: straight to a 0.5 m turn is 0.46 rad",
        check=positive),
+    _p("motion_control", "icr_brake", 10.0, "rad/s^2", "chosen",
+       "how fast the ICR's slew brakes before it reverses (a slew reversed at once reverses every "
+       "steering rate, which the wheels cannot follow)", check=positive),
     _p("motion_control", "icr_accel", 2.0, "rad/s^2", "chosen", "the ICR's angular acceleration limit",
        check=positive),
     _p("motion_control", "steer_rate", 1.5, "rad/s", "chosen",

@@ -25,6 +25,10 @@ namespace forceguide {
 struct MotionControlParams {
   double icr_rate = 0.5;        ///< max angular speed of the ICR on the unit sphere [rad/s] (not given).
   double icr_accel = 2.0;       ///< max angular acceleration of the ICR [rad/s^2] (not given).
+  /// How fast the ICR's slew brakes before it reverses [rad/s^2] (not given): a slew reversed
+  /// in one tick reversed every steering rate, which the wheels cannot follow (30 N of fight);
+  /// a brake as slow as icr_accel ratchets the ICR toward the first of two alternating targets.
+  double icr_brake = 10.0;
   double steer_rate = 1.5;      ///< max rate of a steering set point [rad/s]: below the DEA's 2 rad/s.
   double steer_accel = 5.0;     ///< max acceleration of a reconfiguring set point [rad/s^2] (DEA: 10).
   double decel = 1.0;           ///< braking when the ICR cannot follow the target [m/s^2 at P].
