@@ -217,11 +217,12 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external, co
 }
 
 void Controller::choose_wrench(const Wrench* external, double dt) {
-  // The statics hold for wheels that roll about one ICR and follow their set points; otherwise
-  // (a wheel off its model, the wheel speeds off one ICR) the torques are the steering's own:
-  // the last consistent estimate stands in, for hold_time at most, then nothing is known.
-  // Wheels reconfiguring at rest roll only as their steering makes them (the odometry removes
-  // it) and the estimator removes the steering's own inertia: their estimate stands.
+  // The statics hold for wheels that roll about one ICR and follow their set points, while the
+  // chassis's acceleration changes slowly enough for eq. 4.3 to follow; otherwise (a wheel off
+  // its model, the wheel speeds off one ICR, a jolt) the last consistent estimate stands in,
+  // for hold_time at most, then nothing is known. A moving ICR no longer breaks them: the
+  // estimator removes the tyre fight it makes (estimator.slew_mass), and wheels reconfiguring
+  // at rest roll only as their steering makes them, its own inertia removed.
   Command& c = command_;
   const ControllerOptions& o = params_.options;
   since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
@@ -234,10 +235,11 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
   const bool steady = c.odometry_residual <= o.consistency_residual && tracking_ok_ &&
                       !estimator_.model_mismatch() && !jolted;
   const bool slewing = since_slew_ < o.settle_time;
-  // Turning in place, the wheels leave up to 0.8 N m of their steering in the torque (the
-  // forces stay within 0.3 N): no fresh evidence of a deliberate turn for the push intent.
-  if (motion_control_.last().reconfiguring) c.status |= kStatusSteering;
-  if (steady && !slewing) {
+  // While the wheels turn (the ICR slews, or they reconfigure at rest and leave up to 0.8 N m of
+  // their steering in the torque) a torque is no fresh evidence of a deliberate turn for the
+  // push intent: with a hand off the pole the push's own couple would swing its goal.
+  if (slewing || motion_control_.last().reconfiguring) c.status |= kStatusSteering;
+  if (steady) {
     consistent_ = c.estimate;
     inconsistent_time_ = 0.0;
   } else {
@@ -246,14 +248,6 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
     // Off the model of its own motion the platform is not doing what it is told: nothing it
     // senses is a push, and nothing from before is to be continued.
     if (inconsistent_time_ > o.hold_time || estimator_.model_mismatch()) consistent_ = {};
-    // While the ICR slews (the wheels otherwise steady) the transients fight mostly across the
-    // axles and about z: the forward force stays the live estimate, the rest is held.
-    if (steady && slewing) {
-      consistent_.wrench.fx = c.estimate.wrench.fx;
-      consistent_.std.fx = c.estimate.std.fx;
-      const std::uint32_t fx_bit = static_cast<std::uint32_t>(kAxisFx);
-      consistent_.observable = (consistent_.observable & ~fx_bit) | (c.estimate.observable & fx_bit);
-    }
   }
   c.wrench = external != nullptr ? *external : consistent_.wrench;
   c.wrench_observable = external != nullptr ? static_cast<std::uint32_t>(kAxesAll) : consistent_.observable;

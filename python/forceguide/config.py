@@ -624,8 +624,9 @@ SCHEMA: tuple[Param, ...] = (
        "... and every wheel is this close to the model of its commanded angle",
        check=half_open(0.0, 45.0), core="consistency_angle", to_core=_RAD),
     _p("controller", "consistency_icr_rate", 0.05, "rad/s", "chosen",
-       "while the ICR slews faster (and settle_time after), the wheels' tracking transients make "
-       "internal forces the statics would read as a push: the last consistent estimate is held",
+       "while the ICR slews faster (and settle_time after), the push intent takes no torque as "
+       "fresh evidence of a deliberate turn (the estimate stands: the estimator removes the tyre "
+       "fight of a moving ICR)",
        check=positive),
     _p("controller", "consistency_jerk", 15.0, "m/s^3", "chosen",
        "while the model's acceleration changes faster (yaw jerks times 0.25 m; and settle_time "

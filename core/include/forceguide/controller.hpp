@@ -69,9 +69,9 @@ struct ControllerOptions {
   double consistency_residual = 0.02;
   /// ... and every wheel is within this of the model of its commanded angle [rad].
   double consistency_angle = 0.05061454830783556;  // 2.9 deg
-  /// While the ICR slews faster than this [rad/s], and for settle_time after, the wheels'
-  /// tracking transients make internal forces (mm/s of creep is newtons of tyre force) that the
-  /// statics would read as a push: the estimate is not consistent.
+  /// While the ICR slews faster than this [rad/s], and for settle_time after, the push intent
+  /// takes no torque as fresh evidence of a deliberate turn (kStatusSteering). The estimate
+  /// itself stands: the estimator removes the tyre fight of a moving ICR (before, it was held).
   double consistency_icr_rate = 0.05;
   /// While the model's acceleration changes faster than this [m/s^3; yaw jerks times 0.25 m],
   /// and for settle_time after, eq. 4.3's compensation is behind the chassis (it rings on the
