@@ -198,6 +198,7 @@ INVALID = [
     ("estimator", "steer_inertia", "11", "in [0, 10]"),
     ("estimator", "max_steer_accel", "0", "must be > 0"),
     ("estimator", "slew_mass", "-1", "in [0, 10000]"),
+    ("estimator", "slew_relaxation", "11", "in [0, 10]"),
     ("mode_selector", "c_dwell", "-0.1", "must be >= 0"),
     ("supervisor", "mode2_margin_deg", "15", "in [0, 15)"),
     ("motion_control", "icr_rate", "0", "must be > 0"),

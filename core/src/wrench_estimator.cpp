@@ -20,6 +20,9 @@ void WrenchEstimatorParams::validate() const {
   detail::require_positive(max_steer_accel, "WrenchEstimatorParams.max_steer_accel");
   detail::require_non_negative(slew_mass, "WrenchEstimatorParams.slew_mass");
   if (slew_mass > 1e4) detail::fail("WrenchEstimatorParams.slew_mass", "at most 10000 kg", slew_mass);
+  detail::require_non_negative(slew_relaxation, "WrenchEstimatorParams.slew_relaxation");
+  if (slew_relaxation > 10.0)
+    detail::fail("WrenchEstimatorParams.slew_relaxation", "at most 10 s", slew_relaxation);
   detail::require_non_negative(t_dz, "WrenchEstimatorParams.t_dz");
   if (t_dz > 10.0) detail::fail("WrenchEstimatorParams.t_dz", "at most 10 N m (wider than any push's torque)", t_dz);
   detail::require_positive(drive_time_constant, "WrenchEstimatorParams.drive_time_constant");
@@ -204,6 +207,7 @@ void WrenchEstimator::reset() {
   for (Biquad& f : accel_filter_) f.reset();
   for (Biquad& f : steer_accel_filter_) f.reset();
   for (Biquad& f : slew_filter_) f.reset();
+  for (double& s : slew_source_) s = 0.0;
   steer_model_ = {};
   steer_model_rate_ = {};
   steer_model_accel_ = {};
@@ -365,7 +369,7 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
   return step(frame, follow, odometry, odometry, dt);
 }
 
-Wrench WrenchEstimator::slew_wrench() {
+Wrench WrenchEstimator::slew_wrench(double dt) {
   // Not in the thesis. While the ICR moves, each rolling wheel's heading turns (beta_dot_i) and
   // its tyre is pushed across its axle by k v_i beta_dot_i; the contacts balance those pushes
   // among themselves through the same compliances as a push, so the rolling forces they make
@@ -382,7 +386,10 @@ Wrench WrenchEstimator::slew_wrench() {
       for (int r = 0; r < 3; ++r) source[r] += axle_rows_[i][r] * push;
     }
   }
-  return {slew_filter_[0].step(source[0]), slew_filter_[1].step(source[1]), slew_filter_[2].step(source[2])};
+  // The tyres' forces build up behind the heading (their relaxation), then reach the sensors.
+  for (int r = 0; r < 3; ++r) slew_source_[r] = lag_step(slew_source_[r], source[r], params_.slew_relaxation, dt);
+  return {slew_filter_[0].step(slew_source_[0]), slew_filter_[1].step(slew_source_[1]),
+          slew_filter_[2].step(slew_source_[2])};
 }
 
 Twist WrenchEstimator::odometry_of(const Frame& frame) const {
@@ -412,7 +419,7 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
   estimate_.accel = {a.vx - v.wz * v.vy, a.vy + v.wz * v.vx, a.wz};
   update_statics(frame.steer_angle);
   const Statics& st = statics_;
-  estimate_.slew_wrench = slew_wrench();
+  estimate_.slew_wrench = slew_wrench(dt);
   const Wrench& slew = estimate_.slew_wrench;
   const double inertia[3] = {mass_ * estimate_.accel.vx + slew.fx, mass_ * estimate_.accel.vy + slew.fy,
                              params_.j_acc * estimate_.accel.wz + slew.tz};

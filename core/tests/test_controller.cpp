@@ -71,11 +71,12 @@ struct Robot {
   // Two effects of steering that the simulated AZIMUT-3 shows (docs/physics.md), with its
   // measured constants: each DEA spends kSteerInertia beta_ddot turning its own wheel (the
   // statics of a reconfiguration at rest), and a rolling wheel whose heading turns is pushed
-  // across its axle by rho kSlewMass v_i beta_dot_i (fitted to 98 % of MuJoCo's fight).
-  static constexpr double kSteerInertia = 0.0131, kSlewMass = 40.0;
-  WheelArray steer_rate{}, steer_accel{};
+  // across its axle by rho kSlewMass v_i beta_dot_i, built up over kSlewRelaxation (fitted to
+  // 96 % of MuJoCo's fight).
+  static constexpr double kSteerInertia = 0.0131, kSlewMass = 40.0, kSlewRelaxation = 0.02;
+  WheelArray steer_rate{}, steer_accel{}, across{};
 
-  Frame sense(const Wrench& push, double dt) const {
+  Frame sense(const Wrench& push, double dt) {
     // d'Alembert: the ground carries the push and the chassis's own inertial load.
     const double ax = (twist.vx - previous_twist.vx) / dt - twist.wz * twist.vy;
     const double ay = (twist.vy - previous_twist.vy) / dt + twist.wz * twist.vx;
@@ -85,10 +86,10 @@ struct Robot {
       const forceguide::Vec2 b = forceguide::testing::contact_by_hand(g.wheels[i], steer[i]);
       const double c = std::cos(steer[i]), s = std::sin(steer[i]);
       const double rolling = c * (twist.vx - twist.wz * b.y) + s * (twist.vy + twist.wz * b.x);
-      const double across = rho * kSlewMass * rolling * steer_rate[i];  // along n = (-s, c), at B
-      load.fx -= -s * across;
-      load.fy -= c * across;
-      load.tz -= (b.x * c + b.y * s) * across;
+      across[i] += (rho * kSlewMass * rolling * steer_rate[i] - across[i]) * dt / (kSlewRelaxation + dt);
+      load.fx -= -s * across[i];  // along n = (-s, c), at B
+      load.fy -= c * across[i];
+      load.tz -= (b.x * c + b.y * s) * across[i];
     }
     const WheelArray roll = forceguide::testing::compliant_rolling_forces(g, steer, load, rho);
     Frame f;

@@ -338,6 +338,7 @@ void bind_params(nb::module_& m) {
       .def_rw("steer_inertia", &fg::WrenchEstimatorParams::steer_inertia)
       .def_rw("max_steer_accel", &fg::WrenchEstimatorParams::max_steer_accel)
       .def_rw("slew_mass", &fg::WrenchEstimatorParams::slew_mass)
+      .def_rw("slew_relaxation", &fg::WrenchEstimatorParams::slew_relaxation)
       .def_rw("t_dz", &fg::WrenchEstimatorParams::t_dz)
       .def_rw("drive_time_constant", &fg::WrenchEstimatorParams::drive_time_constant)
       .def_rw("speed_correction_hz", &fg::WrenchEstimatorParams::speed_correction_hz)

@@ -297,6 +297,9 @@ SCHEMA: tuple[Param, ...] = (
        "beta_dot_i across each axle while the ICR moves: the fight it makes is removed (fitted on "
        "the simulated AZIMUT-3 by `forceguide calibrate`; 0: the thesis's model)",
        check=_check("in [0, 10000]", lambda v: 0 <= v <= 1e4)),
+    _p("estimator", "slew_relaxation", 0.02, "s", "chosen",
+       "the tyres' forces build up behind a wheel's heading with this time constant (fitted with "
+       "slew_mass)", check=_check("in [0, 10]", lambda v: 0 <= v <= 10)),
     _p("estimator", "max_steer_accel", 20.0, "rad/s^2", "chosen",
        "bound on the steering acceleration of the model of the commanded steering (a set point "
        "that jumps is no acceleration the wheels can make)", check=positive),

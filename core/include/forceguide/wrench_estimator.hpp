@@ -58,6 +58,9 @@ struct WrenchEstimatorParams {
   /// beta_dot_i its steering rate), which the contacts balance among themselves as G does a
   /// push -- a fight that is no push (docs/physics.md). 0 is the thesis's model.
   double slew_mass = 40.0;
+  /// The tyres' forces build up behind the heading with this time constant [s] (not given;
+  /// fitted with slew_mass: 96 % of the fight in alternating turns, 91 % without the lag).
+  double slew_relaxation = 0.02;
   /// Bound on the model's steering acceleration [rad/s^2]: a set point that jumps (the steering
   /// held where the wheels are after a stop) is no acceleration the wheels can make.
   double max_steer_accel = 20.0;
@@ -161,7 +164,7 @@ class WrenchEstimator {
   void update_statics(const WheelArray& steer_angle);
   void solve_statics();
   Twist odometry_of(const Frame& frame) const;
-  Wrench slew_wrench();
+  Wrench slew_wrench(double dt);
 
   Geometry geometry_;
   WrenchEstimatorParams params_;
@@ -175,6 +178,7 @@ class WrenchEstimator {
   WheelArray steer_model_accel_{};  ///< the model's steering acceleration, bounded [rad/s^2]
   std::array<Biquad, kNumWheels> steer_accel_filter_{};
   std::array<Biquad, 3> slew_filter_{};  ///< the fight's wrench-like source, filtered as the torques
+  double slew_source_[3] = {};           ///< that source through the tyres' relaxation
   Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
   Twist accel_raw_{};               ///< its rate of change over the last step
   bool model_mismatch_ = false;
