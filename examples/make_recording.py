@@ -13,7 +13,8 @@ with this controller in charge:
    1 kHz, 12001 rows.
 2. Platform: it starts at rest with the wheels at the Mode 3 default angles (tangent to the
    circle through the steering axes). Each tick, the measured steering angles follow the
-   controller's commanded angles through a first-order lag (tau = 50 ms), and the wheels'
+   controller's commanded angles through a first-order lag (tau = 5 ms, the drive the controller
+   models: estimator.drive_time_constant; 50 ms made eq. 4.3 compensate the wrong motion), and the wheels'
    rolling speeds follow the commanded wheel speeds through the same lag (exact
    discretisation, x += (1 - exp(-dt/tau)) (command - x)). The wheels roll without slipping:
    turning a wheel about its steering axis moves its offset contact by -arm_side_i l_arm b_dot_i
@@ -26,9 +27,14 @@ with this controller in charge:
    on the side arm_side_i), a_i = (u_i, (B_i x u_i)_z) and l_i = (n_i, (B_i x n_i)_z) in twist
    coordinates, the chassis yields by d with (sum a_i a_i^T + RHO sum l_i l_i^T) d = w and the
    rolling forces are f_i = -a_i . d. Each steering torque is
-   tau_i = arm_side_i l_arm f_i + arm_side_i c_acc a_i + noise, with a_i the acceleration of
-   the wheel's rolling speed (backward difference) and Gaussian noise of 0.01 N m (numpy
-   default_rng, seeded: the file is reproducible bit for bit).
+   tau_i = arm_side_i l_arm f_i + arm_side_i c_acc a_i + I_s b_ddot_i + noise, with a_i the
+   acceleration of the wheel's rolling speed (backward difference), I_s b_ddot_i what the DEA
+   spends turning its own wheel (I_s = 0.0131 kg m^2), and Gaussian noise of 0.01 N m (numpy
+   default_rng, seeded: the file is reproducible bit for bit). While the wheels steer as they
+   roll, each contact is also pushed across its axle by RHO k_s v_i b_dot_i (k_s = 40 kg, built
+   up over 20 ms; v_i its rolling speed): the tyres' fight of a moving ICR, balanced by the
+   contacts like a push. Both are the simulated AZIMUT-3's, as measured in MuJoCo
+   (docs/physics.md).
 4. Quantisation: the values are rounded to the resolution written in the file (t 1 ms, torques
    1e-4 N m, angles 1e-5 rad, speeds 1e-4 rad/s) before the controller sees them, so that
    replaying the file reproduces the commands that drove the simulation exactly.
@@ -55,9 +61,12 @@ DEFAULT_OUT = Path(__file__).resolve().parent / "recording_push_turn_release.csv
 SEED = 2011
 RATE_HZ = 1000
 DURATION = 12.0        # [s]
-LAG_TAU = 0.05         # [s], steering and wheel-speed servos
+LAG_TAU = 0.005        # [s], steering and wheel-speed servos: the drive the controller models (estimator.drive_time_constant)
 RHO = 2.0              # lateral (tyre) over rolling (drive) contact stiffness (the simulated AZIMUT-3: 1.96)
 TORQUE_NOISE = 0.01    # [N m], standard deviation
+STEER_INERTIA = 0.0131  # [kg m^2] what each DEA turns itself (rotor, fork, wheel about its diameter)
+SLEW_MASS = 40.0        # [kg] the tyres' push across the axle per unit v_i b_dot_i (over RHO)
+SLEW_RELAXATION = 0.02  # [s] over which that push builds up
 PUSH_FORCE = 12.0      # [N], forward
 TURN_TORQUE = 3.0      # [N m], to the left
 PUSH_AT, TURN_AT, RELEASE_AT, RAMP = 1.0, 4.0, 7.0, 0.3  # [s]
@@ -79,9 +88,9 @@ def applied_wrench(t: float) -> tuple[float, float, float]:
     return PUSH_FORCE * ramp(t, PUSH_AT) * held, 0.0, TURN_TORQUE * ramp(t, TURN_AT) * held
 
 
-def rolling_forces(config: Config, steer: np.ndarray, wrench: tuple[float, float, float]) -> np.ndarray:
-    """Ground forces f_i [N] along each rolling direction when the wrench is balanced by
-    contacts of stiffness k along u_i and RHO k along the axle n_i (k cancels)."""
+def contact_rows(config: Config, steer: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(a_i, l_i) per wheel (4 x 3 each): a unit force at the contact B_i along u_i, and along
+    the axle n_i, as a wrench at P."""
     g = config.geometry
     u = np.column_stack((np.cos(steer), np.sin(steer)))
     axle = np.column_stack((-np.sin(steer), np.cos(steer)))
@@ -89,6 +98,13 @@ def rolling_forces(config: Config, steer: np.ndarray, wrench: tuple[float, float
     contact = np.asarray(config.wheel_axes()) + offset[:, None] * axle
     along = np.column_stack((u, contact[:, 0] * u[:, 1] - contact[:, 1] * u[:, 0]))
     across = np.column_stack((axle, contact[:, 0] * axle[:, 1] - contact[:, 1] * axle[:, 0]))
+    return along, across
+
+
+def rolling_forces(config: Config, steer: np.ndarray, wrench) -> np.ndarray:
+    """Ground forces f_i [N] along each rolling direction when the wrench is balanced by
+    contacts of stiffness k along u_i and RHO k along the axle n_i (k cancels)."""
+    along, across = contact_rows(config, steer)
     stiffness = along.T @ along + RHO * across.T @ across
     return -along @ np.linalg.solve(stiffness, np.asarray(wrench))
 
@@ -114,13 +130,20 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
     rolling = np.zeros(4)  # the contacts' rolling speeds over r [rad/s]
     speed = np.zeros(4)    # the wheels' own (measured) speeds [rad/s]
     previous_rolling = rolling.copy()
+    steer_rate = np.zeros(4)  # [rad/s] over the last tick
+    steer_accel = np.zeros(4)
+    pushed_across = np.zeros(4)  # [N] the tyres' push across each axle
     out = {name: np.zeros((n, 4)) for name in ("steer_torque", "steer_angle", "wheel_speed")}
     out["t"], out["applied"] = t, np.zeros((n, 3))
     for k in range(n):
         dt = t[1] - t[0] if k == 0 else t[k] - t[k - 1]
         wrench = applied_wrench(t[k])
         accel = (rolling - previous_rolling) / dt
-        torque = side * arm * rolling_forces(config, steer, wrench) + side * c_acc * accel
+        pushed_across += (RHO * SLEW_MASS * rolling * g.wheel_radius * steer_rate - pushed_across) * (
+            1.0 - math.exp(-dt / SLEW_RELAXATION))
+        load = np.asarray(wrench) - contact_rows(config, steer)[1].T @ pushed_across
+        torque = side * arm * rolling_forces(config, steer, load) + side * c_acc * accel
+        torque += STEER_INERTIA * steer_accel
         torque += rng.normal(0.0, TORQUE_NOISE, 4)
         measured = {
             "steer_torque": [quantise(v, "steer_torque") for v in torque],
@@ -135,6 +158,8 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
         previous_rolling = rolling.copy()
         turned = gain * (np.asarray(command.wheels.steer_angle) - steer)
         steer = steer + turned
+        steer_accel = (turned / dt - steer_rate) / dt
+        steer_rate = turned / dt
         rolling = rolling + gain * (np.asarray(command.wheels.wheel_speed) - rolling)
         speed = rolling - side * arm * (turned / dt) / g.wheel_radius
     return out

@@ -29,13 +29,13 @@ def test_a_turning_state_reports_what_the_wheels_see(turning):
     assert cells["forward"]["seen"]["fx"] >= 0.9
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11 target missed by choice: the forward force stays "
-                   "live while the ICR slews (held, the corridor lost 2 of 90 runs and the 5 m path "
-                   "timed out), and during a straight -> R = 0.5 m change it carries 4.3 N rms of "
-                   "the wheels' tracking transients (held: 0.4 N)")
+# Issue 11's target, a strict xfail until the estimator removed the tyre fight of a moving ICR
+# (4.3 N rms with the forward force live, the rest held). Now nothing is held while it slews.
 def test_the_wrench_acted_on_during_a_change_of_icr_stays_small(turning):
     _, result = turning
-    assert result.summary["fake_icr_change"]["force_rms_n"] <= 2.0
+    fake = result.summary["fake_icr_change"]
+    assert fake["force_rms_n"] <= 2.0
+    assert fake["rms"]["tz"] <= 0.4  # [N m]: a fifth of the grid's 2 N m couple
 
 
 def test_the_command_prints_the_table_and_writes_its_summary(tmp_path, monkeypatch):

@@ -13,7 +13,6 @@ import math
 import numpy as np
 import pytest
 
-import forceguide as fg
 from forceguide.experiments import path_following
 from forceguide.sim.people import PathFollowerParams, s_path
 
@@ -30,11 +29,6 @@ def trial(tmp_path_factory):
 # of the ticks, seed 0: backing up at 0.43 m/s while pushed forward, 0.59 m off the path). Since
 # issue 12's "the forward force stays live while the ICR slews" the path is completed; the person
 # still needs more torque with the estimate than with the sensor (see the xfail below).
-EFFORT = pytest.mark.xfail(strict=True, reason=(
-    "with the estimate driving, the person twists 1.67 x harder than with the sensor (max 14.8 vs "
-    "5.1 N m, 0.12 s at the torque limit, seed 0) though the torque is sensed whole"))
-
-
 @pytest.mark.parametrize("source", ["estimate", "truth"])
 def test_the_path_is_completed_with_both_wrench_sources(trial, source):
     r = trial.summary["runs"][source]
@@ -48,32 +42,33 @@ def test_the_path_is_completed_with_both_wrench_sources(trial, source):
     assert [c["to"] for c in r["motion"]["mode_changes"]] == [1]
 
 
-def test_the_sensor_driven_run_follows_closer(trial):
+def test_the_estimate_driven_run_follows_as_close_as_the_sensor_driven_one(trial):
+    # Changed by design (the sensor-driven run followed closer: 0.05 against 0.13 m): with the
+    # tyre fight of a moving ICR removed, nothing is held while it slews, and the estimate
+    # drives the platform as the six-axis sensor does (seed 0: 0.048 and 0.047 m).
     runs = trial.summary["runs"]
     assert runs["truth"]["deviation"]["max"] < 0.1
-    assert runs["truth"]["deviation"]["max"] < runs["estimate"]["deviation"]["max"]
+    assert runs["estimate"]["deviation"]["max"] < runs["truth"]["deviation"]["max"] + 0.02
 
 
 @pytest.mark.parametrize("source", ["estimate", "truth"])
 def test_in_mode_1_the_torque_is_sensed_whole(trial, source):
     # Before issue 11 about half of a torque was sensed in Mode 1 (0.35 < gain < 0.75: the
     # tyres carry the rest, which the thesis's statics ignore); the statics G(beta, rho) now
-    # model the tyres' share (docs/physics.md). Measured on the ticks the Controller acts on:
-    # while the ICR slews (STATUS_STEERING) the wheels' tracking transients corrupt the estimate
-    # by design, and the Controller holds its last consistent wrench instead.
+    # model the tyres' share (docs/physics.md). Measured on every Mode-1 tick: the ICR slews on
+    # most of them, and the estimator removes the tyre fight that makes.
     log = np.load(trial.out_dir / ("timeseries.npz" if source == "estimate" else "timeseries_truth.npz"))
-    status = log["status"].astype(int)
-    used = (log["mode"] == 1) & (status & fg.STATUS_STEERING == 0)
+    used = log["mode"] == 1
     x, y = log["wrench_true"][used, 2], log["wrench_est"][used, 2]
     assert used.sum() > 1000
     assert np.dot(x, y) / np.dot(x, x) == pytest.approx(1.0, abs=0.1)
     assert np.corrcoef(x, y)[0, 1] > 0.95
 
 
-@EFFORT
 def test_with_the_torque_sensed_whole_the_estimate_needs_no_more_torque(trial):
     # Before issue 11 the person had to twist harder with the estimate (effort ratio > 1.5),
-    # because about half of a torque was sensed; sensed whole, it should not (see above).
+    # because about half of a torque was sensed; sensed whole, it should not (see above). A
+    # strict xfail while the torque was held as the ICR slewed (1.67 x, 0.12 s at the limit).
     runs = trial.summary["runs"]
     assert trial.summary["comparison"]["torque_effort_ratio_estimate_over_truth"] < 1.5
     assert runs["estimate"]["person"]["time_at_torque_limit"] == 0.0

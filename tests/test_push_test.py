@@ -51,25 +51,24 @@ def test_the_other_windows_show_what_the_wheels_can_sense(default_run):
     assert np.all(est[mode1, 1] == 0.0) and not np.any(log["observable"][mode1] & fg.AXIS_FY)
     # ... while the torque is sensed whole: the statics G(beta, rho) now model the tyres'
     # share, which made the thesis's statics read about half of it (old bound: 0.3 < gain < 0.8).
-    # On the ticks the Controller acts on; while the ICR slews (STATUS_STEERING) the wheels'
-    # tracking transients corrupt it (docs/physics.md), and the Controller holds its last wrench.
-    consistent = mode1 & (status & fg.STATUS_STEERING == 0)
-    x, y = true[consistent, 2], est[consistent, 2]
+    x, y = true[mode1, 2], est[mode1, 2]
     assert np.dot(x, y) / np.dot(x, x) == pytest.approx(1.0, abs=0.1)
     assert np.corrcoef(x, y)[0, 1] > 0.95
-    slewing = mode1 & ~consistent
-    assert slewing.any()
+    # ... and while the ICR slews (STATUS_STEERING) too: the estimator removes the tyre fight it
+    # makes (before, its rms error was the larger and the Controller held its last wrench)
+    slewing = mode1 & (status & fg.STATUS_STEERING != 0)
+    assert slewing.sum() > 500
     rms = lambda m: np.sqrt(np.mean((est[m, 2] - true[m, 2]) ** 2))  # noqa: E731
-    assert rms(slewing) > rms(consistent)
-    # The wheels turning under the first push: no longer the estimator's worst moment (they now
-    # reconfigure at rest on a trapezoid, the drive rolling with their steering-coupled spin;
-    # old bound: rms error > 5 x Mode 1's), but the statics do not hold then and the Controller
-    # does not act on it: from the tick after the switch, the wrench used is the estimate of the
-    # switch, held
+    assert rms(slewing) < 0.15 * np.sqrt(np.mean(true[slewing, 2] ** 2)) + 0.1
+    assert np.all(log["wrench_used"][mode1] == est[mode1])
+    # The wheels turning under the first push, at rest: they roll only as their steering makes
+    # them (the odometry removes it) and the estimator removes the steering's own inertia, so the
+    # Controller acts on the live estimate, within 10 % of the 8 N push (before: the estimate of
+    # the switch, held); its torque is no evidence of a turn for the push intent (STEERING)
     turning = (t > s["events"]["mode1_at"]) & (t < w["mode1"]["start"])
-    switch = np.argmin(np.abs(t - s["events"]["mode1_at"]))
     assert np.all(status[turning] & fg.STATUS_STEERING)
-    assert np.all(log["wrench_used"][turning] == est[switch])
+    assert np.all(log["wrench_used"][turning] == est[turning])
+    assert np.sqrt(np.mean((est[turning, 0] - true[turning, 0]) ** 2)) < 0.1 * 8.0
     assert w["all"]["fx"]["nrmse"] > w["mode1"]["fx"]["nrmse"]
 
 
