@@ -582,6 +582,39 @@ TEST(Controller, DriveIsAnOpenLoopTick) {
   EXPECT_NEAR(c.odometry.vx, c.twist.vx, 1e-3);
 }
 
+// Nobody pushing, the platform driven straight, into a turn at R = 0.5 m and out of it, on a
+// plant whose tyres fight while the ICR moves and whose DEAs turn their own wheels (the Robot
+// above, with the simulated AZIMUT-3's constants): the estimate reads no push, because the
+// estimator removes both. Without the two compensations the same drive reads a push of newtons
+// (the fight), so the test sees what they do.
+TEST(Controller, ATurnWithNobodyPushingReadsNoPush) {
+  auto worst = [](const ControllerParams& p) {
+    Controller controller(p);
+    Robot robot(p, kTangent);
+    double fx = 0.0, tz = 0.0;
+    for (int n = 0; n < 7000; ++n) {
+      const Twist target = n < 3000 ? Twist{0.3, 0.0, 0.0} : n < 5000 ? Twist{0.3, 0.0, 0.6} : Twist{0.3, 0.0, 0.0};
+      const Command& c = controller.drive(robot.sense({}, kDt), Mode::kForward, target, kDt);
+      if (n > 2000) {  // rolling
+        fx = std::max(fx, std::abs(c.wrench.fx));
+        tz = std::max(tz, std::abs(c.wrench.tz));
+      }
+      robot.follow(c);
+    }
+    return std::make_pair(fx, tz);
+  };
+  const ControllerParams p;
+  const auto [fx, tz] = worst(p);
+  EXPECT_LT(fx, 0.6);
+  EXPECT_LT(tz, 0.25);  // [N m] the yaw inertia, compensated on the model of the drive (5 ms), not the robot
+  ControllerParams thesis = p;
+  thesis.estimator.slew_mass = 0.0;
+  thesis.estimator.steer_inertia = 0.0;
+  const auto [fx0, tz0] = worst(thesis);
+  EXPECT_GT(fx0, 5.0);  // measured 11.7 N, and 7 N m (with them: 0.46 N, 0.16 N m)
+  EXPECT_GT(tz0, 2.0);
+}
+
 // Each invalid parameter, in any component, is rejected at construction naming the field.
 TEST(Controller, InvalidParamsThrowNamingTheField) {
   auto with = [](auto change) {
@@ -594,6 +627,12 @@ TEST(Controller, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](ControllerParams& p) { p.motion_assistance.m_ttf = -10.0; }), "m_ttf");
   expect_invalid(with([](ControllerParams& p) { p.geometry.wheels[0].arm = 0.0; }), "arm");
   expect_invalid(with([](ControllerParams& p) { p.estimator.torque_cutoff = 1.0; }), "torque_cutoff");
+  expect_invalid(with([](ControllerParams& p) { p.estimator.steer_inertia = -0.01; }), "steer_inertia");
+  expect_invalid(with([](ControllerParams& p) { p.estimator.max_steer_accel = 0.0; }), "max_steer_accel");
+  expect_invalid(with([](ControllerParams& p) { p.estimator.slew_mass = -1.0; }), "slew_mass");
+  expect_invalid(with([](ControllerParams& p) { p.estimator.slew_relaxation = -0.01; }), "slew_relaxation");
+  expect_invalid(with([](ControllerParams& p) { p.motion_control.icr_brake = 0.0; }), "icr_brake");
+  expect_invalid(with([](ControllerParams& p) { p.options.consistency_jerk = 0.0; }), "consistency_jerk");
   expect_invalid(with([](ControllerParams& p) { p.mode_selector.c_tf = 0.0; }), "c_tf");
   expect_invalid(with([](ControllerParams& p) { p.push_intent.path_spacing = -0.1; }), "path_spacing");
   expect_invalid(with([](ControllerParams& p) { p.kinematics.icr_length_scale = 0.0; }), "icr_length_scale");

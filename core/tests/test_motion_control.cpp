@@ -164,6 +164,48 @@ TEST(MotionControl, SlewBetweenTurnsKeepsTheAxlesConcurrent) {
   }
 }
 
+// A turn given up midway: moving at 0.3 m/s, the ICR slews toward an R = 0.5 m turn, and after
+// 0.3 s the target is straight again, behind the slew. The slew brakes through zero at
+// icr_brake before it comes back: every steering set point's rate changes by at most what the
+// brake allows per tick (bounded by hand: a wheel's rate is at most 2 x the ICR's here), never
+// reversing in one tick (as it did: a jump of about twice the rate), and the ICR's speed falls
+// by icr_brake dt per tick until it turns.
+TEST(MotionControl, AReversedSlewBrakesThroughZero) {
+  const Geometry g = forceguide::azimut3_geometry();
+  const MotionControlParams p;
+  const forceguide::Supervisor sup(g, forceguide::SupervisorParams{});
+  MotionControl mc = make(g, p, Mode::kForward);
+  WheelArray measured = sup.default_steer(Mode::kForward), rate{};
+  const Twist straight{0.3, 0.0, 0.0}, left{0.3, 0.0, 0.6};
+  double worst_change = 0.0, peak_rate = 0.0, speed_before = 0.0;
+  int braking_ticks = 0;
+  bool reversing = false;
+  for (int n = 0; n < 3000; ++n) {
+    const Twist& target = n < 1000 ? straight : n < 1300 ? left : straight;
+    const WheelArray before = mc.last().wheels.steer_angle;
+    const MotionControlOutput& o = mc.step(target, sup.rest_icr(Mode::kForward), false, false, measured, kDt);
+    measured = o.wheels.steer_angle;
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      const double r = (o.wheels.steer_angle[i] - before[i]) / kDt;
+      if (n > 1000) worst_change = std::max(worst_change, std::abs(r - rate[i]));
+      peak_rate = std::max(peak_rate, std::abs(r));
+      rate[i] = r;
+    }
+    if (n == 1300) reversing = true;  // the first tick with the target behind the slew
+    if (reversing && speed_before > p.icr_brake * kDt) {
+      EXPECT_NEAR(speed_before - mc.icr_speed(), p.icr_brake * kDt, 1e-9) << n;
+      ++braking_ticks;
+    } else if (reversing) {
+      reversing = false;  // stopped: from here it slews toward the target
+    }
+    speed_before = mc.icr_speed();
+  }
+  EXPECT_GT(braking_ticks, 10);
+  EXPECT_GT(peak_rate, 0.2);  // the wheels did steer fast
+  EXPECT_LT(worst_change, 2.0 * std::max(p.icr_brake, p.icr_accel) * kDt + 1e-9);
+  EXPECT_NEAR(mc.last().twist.wz, 0.0, 1e-6);  // and it lands straight
+}
+
 // The speed along the ICR follows the target's through two cascaded lags of tau / 2 (tau =
 // speed_time_constant): from rest along the rest ICR, s(t) = S (1 - (1 + t / T) e^{-t / T}),
 // T = tau / 2. halt() zeroes it at once.
