@@ -387,7 +387,11 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
     }
   }
   // The tyres' forces build up behind the heading (their relaxation), then reach the sensors.
-  for (int r = 0; r < 3; ++r) slew_source_[r] = lag_step(slew_source_[r], source[r], params_.slew_relaxation, dt);
+  if (dt != slew_dt_) {  // the lag's exact step, recomputed only when the tick's length changes
+    slew_dt_ = dt;
+    slew_gain_ = -std::expm1(-dt / params_.slew_relaxation);
+  }
+  for (int r = 0; r < 3; ++r) slew_source_[r] += slew_gain_ * (source[r] - slew_source_[r]);
   return {slew_filter_[0].step(slew_source_[0]), slew_filter_[1].step(slew_source_[1]),
           slew_filter_[2].step(slew_source_[2])};
 }

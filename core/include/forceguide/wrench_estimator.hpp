@@ -8,7 +8,9 @@
 // it executes) times its mass and yaw inertia is an inertial wrench, which G below spreads over
 // the wheels as it spreads a push (per wheel and straight, it is the thesis's C_acc term; in a
 // change of ICR the yaw acceleration and the centripetal force are carried by the tyres too, and
-// the per-wheel term misreads them as a push). Then the statics, which the thesis writes
+// the per-wheel term misreads them as a push), with two terms the thesis does not have: the
+// torque each DEA spends turning its own wheel, and the tyres' fight while the ICR moves (each
+// rolling wheel whose heading turns is pushed across its axle). Then the statics, which the thesis writes
 // as F = -sum f_i u_i (eqs. 4.5-4.17) and which hold only if the ground could resist along the
 // rolling directions alone. It cannot: the tyres carry part of every push across their axles,
 // unsensed. Here the four rolling forces f are modelled as f = G(beta, rho) w, the compliance-
@@ -179,6 +181,7 @@ class WrenchEstimator {
   std::array<Biquad, kNumWheels> steer_accel_filter_{};
   std::array<Biquad, 3> slew_filter_{};  ///< the fight's wrench-like source, filtered as the torques
   double slew_source_[3] = {};           ///< that source through the tyres' relaxation
+  double slew_dt_ = -1.0, slew_gain_ = 0.0;  ///< the relaxation's step for the last tick length
   Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
   Twist accel_raw_{};               ///< its rate of change over the last step
   bool model_mismatch_ = false;
