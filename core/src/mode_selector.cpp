@@ -19,6 +19,7 @@ void ModeSelector::reset() {
   mode_ = Mode::kRotation;
   inactive_time_ = 0.0;
   pushed_time_ = 0.0;
+  pushed_fx_ = pushed_fy_ = 0.0;
 }
 
 Mode ModeSelector::step(const Wrench& wrench, bool standstill, double dt) {
@@ -27,10 +28,14 @@ Mode ModeSelector::step(const Wrench& wrench, bool standstill, double dt) {
   const bool perceived = pushed || std::abs(wrench.tz) > params_.c_tt;
   inactive_time_ = perceived ? 0.0 : inactive_time_ + dt;  // the thesis's counter c_in
   pushed_time_ = pushed ? pushed_time_ + dt : 0.0;
+  pushed_fx_ = pushed ? pushed_fx_ + wrench.fx * dt : 0.0;
+  pushed_fy_ = pushed ? pushed_fy_ + wrench.fy * dt : 0.0;
 
   if (!standstill) return mode_;  // fig. 4.7: the wheels re-orient only at rest
   if (mode_ == Mode::kRotation && pushed && pushed_time_ >= params_.c_dwell - 1e-12) {
-    mode_ = std::abs(wrench.fx) >= std::abs(wrench.fy) ? Mode::kForward : Mode::kLateral;
+    // The direction over the dwell, not the last tick's: at a push's onset near C_tf a tick's
+    // estimate in Mode 3 is +-0.8 N in each component (a forward push once chose Mode 2).
+    mode_ = std::abs(pushed_fx_) >= std::abs(pushed_fy_) ? Mode::kForward : Mode::kLateral;
   } else if (mode_ != Mode::kRotation && inactive_time_ >= params_.c_in) {
     mode_ = Mode::kRotation;
   }

@@ -159,17 +159,28 @@ TEST(ModeSelector, Reset) {
 }
 
 // c_dwell: from Mode 3 the force must stay above C_tf for c_dwell before its direction picks
-// the mode (at 1 kHz: 80 ticks of 1 ms for the default 0.08 s); the direction is the one at
-// the end of the dwell, not at the onset, and an interruption starts the dwell again.
+// the mode (at 1 kHz: 80 ticks of 1 ms for the default 0.08 s); the direction is the force's
+// over the whole dwell, neither the onset's nor the last tick's, and an interruption starts the
+// dwell again.
 TEST(ModeSelector, DwellBeforeLeavingMode3) {
   const double dt = 1.0 / 1024.0;  // exact in binary
   ModeSelectorParams p = params();
   p.c_dwell = 80.0 * dt;
   {
     ModeSelector s(p);
-    for (int n = 1; n < 80; ++n) EXPECT_EQ(s.step({0.0, 3.0, 0.0}, true, dt), Mode::kRotation) << n;
-    // The onset looked lateral; by the end of the dwell the push is forward: Mode 1.
+    // The onset looked lateral (the torques crossing the dead zone one by one), the rest of the
+    // dwell is forward: Mode 1.
+    for (int n = 1; n < 20; ++n) EXPECT_EQ(s.step({0.0, 3.0, 0.0}, true, dt), Mode::kRotation) << n;
+    for (int n = 20; n < 80; ++n) EXPECT_EQ(s.step({3.0, 0.5, 0.0}, true, dt), Mode::kRotation) << n;
     EXPECT_EQ(s.step({3.0, 0.5, 0.0}, true, dt), Mode::kForward);
+  }
+  {
+    // A forward push near C_tf whose estimate swings by +-0.8 N a tick in each component, the
+    // last tick of the dwell pointing sideways (changed by design: that tick chose Mode 2; a
+    // simulated person pushing a 5 m path forward then drove it sideways, 1.2 m off).
+    ModeSelector s(p);
+    for (int n = 1; n < 80; ++n) s.step({2.5 + (n % 2 ? 0.8 : -0.8), n % 2 ? -0.8 : 0.8, 0.0}, true, dt);
+    EXPECT_EQ(s.step({1.4, -1.5, 0.0}, true, dt), Mode::kForward);
   }
   {
     ModeSelector s(p);

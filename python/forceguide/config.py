@@ -578,8 +578,8 @@ SCHEMA: tuple[Param, ...] = (
        "the short way, yet a goal behind obstacles keeps a distance set by the way around",
        kind="integer", check=_check("in [1, 200]", lambda v: 1 <= v <= 200)),
     _p("local_planner", "c_steer", 0.2, "1/(1/m)", "chosen",
-       "per 1/m of curvature away from the executed one: every change slews the ICR, whose "
-       "transients blur the estimate", check=non_negative),
+       "per 1/m of curvature away from the executed one: the wheels are not swung between shapes "
+       "that score alike", check=non_negative),
     _p("local_planner", "min_speed", 0.02, "m/s", "chosen", "a shape slower than this is not admissible",
        check=non_negative),
     _p("local_planner", "c_clearance", 1.0, "1/m", "chosen",
@@ -636,7 +636,7 @@ SCHEMA: tuple[Param, ...] = (
        "after), eq. 4.3's compensation is behind the chassis ringing on its DEA springs: the last "
        "consistent estimate is held", check=positive),
     _p("controller", "settle_time", 0.15, "s", "chosen",
-       "after a fast ICR slew or a jolt of the acceleration, the estimate is held this long more",
+       "after a fast ICR slew (the push intent's torque) or a jolt (the estimate), this long more",
        check=non_negative),
     _p("controller", "hold_time", 2.5, "s", "chosen",
        "an inconsistent estimate is replaced by the last consistent one this long at most, "

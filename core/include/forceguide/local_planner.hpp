@@ -69,8 +69,8 @@ struct LocalPlannerParams {
   double c_d_goal = 0.8;         ///< table 4.2.
   double c_d_path = 0.6;         ///< table 4.2.
   double c_speed = 0.1;          ///< table 4.2.
-  double c_steer = 0.2;          ///< per 1/m away from the executed curvature (not given): every change
-                                 ///< slews the ICR, and a slew's transients blur the estimate.
+  double c_steer = 0.2;          ///< per 1/m away from the executed curvature (not given): the wheels
+                                 ///< are not swung between shapes that score alike.
   /// Per metre of shortfall of a shape's least clearance below `comfort` (not given; ROS
   /// base_local_planner's occdist term in spirit): in a gap, the middle is preferred to a side.
   double c_clearance = 1.0;

@@ -23,7 +23,8 @@ class ModeSelector {
  public:
   explicit ModeSelector(const ModeSelectorParams& params);
 
-  /// Starts in Mode 3. From Mode 3, a force above C_tf for c_dwell selects Mode 1 (|fx| >= |fy|) or Mode 2;
+  /// Starts in Mode 3. From Mode 3, a force above C_tf for c_dwell selects Mode 1 or Mode 2 by
+  /// the force's direction over that dwell (|mean fx| >= |mean fy|: Mode 1);
   /// after C_in seconds without a perceived force or torque the machine returns to Mode 3.
   /// Every change waits for `standstill` (the wheels must stop to re-orient).
   Mode step(const Wrench& wrench, bool standstill, double dt);
@@ -38,6 +39,7 @@ class ModeSelector {
   Mode mode_ = Mode::kRotation;
   double inactive_time_ = 0.0;
   double pushed_time_ = 0.0;  ///< how long the force has been above C_tf [s]
+  double pushed_fx_ = 0.0, pushed_fy_ = 0.0;  ///< the force integrated over that time [N s]
 };
 
 }  // namespace forceguide
