@@ -3,8 +3,8 @@ with the estimated wrench driving the Controller and once with the applied wrenc
 
 Deviation bound: 0.25 m, the chassis's half-width -- the line drawn on the floor stays under
 the platform all along (the thesis's fig. 4.12 shows the participants' trajectories about as
-far from the reference). Measured here (seeds 0-4): max 0.13-0.14 m with the estimate, 0.05 m
-with the applied wrench."""
+far from the reference). Measured here (seeds 0-4): max 0.047-0.048 m with the estimate, 0.048 m
+with the applied wrench (0.13-0.14 m with the estimate while it was held as the ICR slewed)."""
 from __future__ import annotations
 
 import json
