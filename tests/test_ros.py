@@ -132,7 +132,8 @@ def test_a_wall_0_2_m_ahead_stops_forward_motion(robot):
     t_check = time.monotonic()
     time.sleep(1.0)
     cmd = robot.cmd_since(t_check)
-    assert len(cmd) > 500, "the graph stopped answering"
+    # still answering (1 kHz nominal; a loaded host's 1 kHz fake robot delivered 445 in the second)
+    assert len(cmd) > 100, "the graph stopped answering"
     # Since issue 11 the stop goes through MotionControl's two 50 ms lags, whose tail
     # v0 (1 + s/tau) exp(-s/tau) is cut to zero below 1e-4 m/s (~12 tau): below 1e-3 m/s here,
     # exactly zero 0.6 s later (it was exactly zero here before).
