@@ -71,3 +71,22 @@ def test_simulation_calibration_makes_the_simulated_couple_read_true(tmp_path):
     assert couple.gain["tz"] == pytest.approx(1.0, abs=0.05)
     push = measure_cell(calibrated, STATES[6], next(p for p in PUSHES if p.name == "forward"))
     assert push.gain["fx"] == pytest.approx(1.0, abs=0.05)
+
+
+def test_the_fitted_tyre_fight_makes_an_icr_change_read_no_push(tmp_path):
+    """`calibrate --slew`: fitted on unloaded turns in the simulator, the law of the tyre fight
+    (docs/physics.md) explains most of the rolling forces the simulator makes while the ICR
+    moves, better with its build-up than without; with the fitted values the estimator-grid's
+    ICR change (nobody pushing, straight -> R = 0.5 m) reads under issue 11's 2 N, which it
+    does not with the fight left in (slew_mass 0, the thesis's model)."""
+    from forceguide.experiments.estimator_grid import fake_wrench
+
+    result = cli_runner().invoke(main, ["calibrate", "--slew", "--json", "--out", str(tmp_path / "c.toml")])
+    assert result.exit_code == 0, result.output
+    fight = json.loads(result.stdout)["slew"]
+    assert fight["explained"] > 0.9 and fight["explained"] > fight["explained_static"]
+    calibrated = fg.load_config(tmp_path / "c.toml")
+    assert calibrated.estimator.slew_mass == pytest.approx(fight["slew_mass"], rel=1e-3)
+    assert fake_wrench(calibrated)["force_rms_n"] < 2.0
+    (tmp_path / "thesis.toml").write_text("[estimator]\nslew_mass = 0.0\n")
+    assert fake_wrench(fg.load_config(tmp_path / "thesis.toml"))["force_rms_n"] > 2.0

@@ -168,14 +168,16 @@ def _known_columns(path: Path, rows: int) -> np.ndarray:
     return np.array(values)
 
 
-def write_toml(calibration: Calibration, path: str | Path) -> Path:
+def write_toml(calibration: Calibration, path: str | Path, extra: str = "") -> Path:
+    """The [estimator] section with rho, and `extra` lines of the same section (the tyre fight's,
+    calibrate_slew.slew_toml)."""
     from forceguide.experiments.runs import atomic_path
 
     path = Path(path)
     text = (f"# forceguide calibrate: rho fitted from {calibration.source}\n"
             f"# {calibration.samples} samples; rms misfit {calibration.rms_misfit:.3f} N per wheel "
             f"(at rho = {calibration.rho_before:g}: {calibration.rms_misfit_before:.3f} N)\n"
-            f"[estimator]\nrho = {calibration.rho:.4g}\n")
+            f"[estimator]\nrho = {calibration.rho:.4g}\n{extra}")
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return path

@@ -28,7 +28,7 @@ from pathlib import Path
 import click
 
 from forceguide import config as config_module
-from forceguide.config import ConfigError, load_config
+from forceguide.config import ConfigError, config_from_mapping, load_config
 
 __all__ = ["main"]
 
@@ -472,12 +472,17 @@ def _flatten(tree: dict, prefix: str = ""):
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), default="calibration.toml",
               show_default=True, help="TOML file to write ([estimator] rho); load it with --config.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Simulation seed.")
+@click.option("--slew", is_flag=True,
+              help="Also fit the tyre fight of a moving ICR (estimator.slew_mass, slew_relaxation) "
+                   "from unloaded turns in simulation, at the fitted rho.")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @CONFIG_OPTION
 @user_errors
-def calibrate_command(recording, out_path, seed, as_json, config_path) -> None:
-    """Fit rho, the contacts' lateral/rolling stiffness ratio of the estimator's statics G."""
+def calibrate_command(recording, out_path, seed, slew, as_json, config_path) -> None:
+    """Fit rho, the contacts' lateral/rolling stiffness ratio of the estimator's statics G (and,
+    with --slew, the tyre fight of a moving ICR)."""
     from forceguide import calibrate as cal
+    from forceguide import calibrate_slew as cs
 
     cfg = load_config(config_path)
     try:
@@ -487,13 +492,23 @@ def calibrate_command(recording, out_path, seed, as_json, config_path) -> None:
             samples, source = cal.samples_from_simulation(cfg, seed=seed), f"simulated known pushes (seed {seed})"
         params = cfg.to_params()
         result = cal.fit_rho(samples, params.geometry, params.estimator.rho, source)
+        fight = None
+        if slew:
+            document = cfg.to_dict()
+            document.setdefault("estimator", {})["rho"] = result.rho
+            at_rho = config_from_mapping(document)
+            fight = cs.fit_slew(cs.slew_samples_from_simulation(at_rho, seed=seed), at_rho,
+                                f"simulated unloaded turns (seed {seed})")
     except cal.CalibrationError as exc:
         raise InputError(str(exc)) from exc
-    written = cal.write_toml(result, out_path)
+    written = cal.write_toml(result, out_path, cs.slew_toml(fight) if fight is not None else "")
     if as_json:
-        click.echo(json.dumps({**result.as_dict(), "out": str(written)}, indent=2))
+        out = {**result.as_dict(), "out": str(written)}
+        if fight is not None:
+            out["slew"] = fight.as_dict()
+        click.echo(json.dumps(out, indent=2))
     else:
-        for line in cal.describe(result):
+        for line in cal.describe(result) + (list(cs.describe_slew(fight)) if fight is not None else []):
             click.echo(line)
         click.echo(f"wrote {written} (use it with --config)")
 

@@ -295,7 +295,7 @@ SCHEMA: tuple[Param, ...] = (
     _p("estimator", "slew_mass", 40.0, "kg", "chosen",
        "mass-like coefficient of the tyre force a rolling wheel's change of heading makes, k v_i "
        "beta_dot_i across each axle while the ICR moves: the fight it makes is removed (fitted on "
-       "the simulated AZIMUT-3, docs/physics.md; 0: the thesis's model)",
+       "the simulated AZIMUT-3 by `forceguide calibrate --slew`; 0: the thesis's model)",
        check=_check("in [0, 10000]", lambda v: 0 <= v <= 1e4)),
     _p("estimator", "slew_relaxation", 0.02, "s", "chosen",
        "the tyres' forces build up behind a wheel's heading with this time constant (fitted with "

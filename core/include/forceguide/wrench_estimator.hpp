@@ -55,7 +55,7 @@ struct WrenchEstimatorParams {
   /// thesis's model.
   double steer_inertia = 0.0131;
   /// Mass-like coefficient of the tyre forces a rolling wheel's change of heading makes [kg]
-  /// (not given; fitted on the simulated AZIMUT-3, docs/physics.md): while the ICR
+  /// (not given; fitted on the simulated AZIMUT-3 by `forceguide calibrate --slew`): while the ICR
   /// moves, each contact is pushed across its axle by k v_i beta_dot_i (v_i its rolling speed,
   /// beta_dot_i its steering rate), which the contacts balance among themselves as G does a
   /// push -- a fight that is no push (docs/physics.md). 0 is the thesis's model.
