@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import forceguide as fg
@@ -126,6 +126,10 @@ def test_resolution_and_std_follow_the_geometry(geometry):
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(st.sampled_from([0.0, 1.0, -1.0, 1e300, -1e300, 1.7e308, math.nan, math.inf]),
                           st.integers(0, 11)), min_size=1, max_size=30))
+# found by hypothesis: a first frame's absurd angle wrapped to a legal one the wheel was not at;
+# while the wheels reconfigured the estimate read a 2 N push and chose Mode 2 (the mode selector
+# now sees no push while they reconfigure)
+@example(sequence=[(1.7e308, 4)])
 def test_no_input_leaves_the_controller_deaf_or_non_finite(sequence):
     """Any sequence of frames with extreme, NaN or infinite readings: every Command stays finite,
     and afterwards a push at rest in Mode 3 is estimated as if nothing had happened."""

@@ -321,7 +321,12 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   if (standstill) c.status |= kStatusStandstill;
 
   const Mode previous_mode = c.mode;
-  c.mode = open_loop != nullptr ? open_loop_mode : mode_selector_.step(wrench, standstill, dt);
+  // No mode is chosen on the wheels' own turning: while they reconfigure, the estimate carries
+  // what the model of their steering assumes (a wheel that did not turn read as a push of 2 N,
+  // and chose Mode 2), so the mode selector sees no push meanwhile.
+  const Wrench none{};
+  const Wrench& for_mode = motion_control_.last().reconfiguring ? none : wrench;
+  c.mode = open_loop != nullptr ? open_loop_mode : mode_selector_.step(for_mode, standstill, dt);
   if (c.mode != previous_mode) {  // at a standstill (fig. 4.7): the wheels reconfigure first
     motion_assistance_.reset();
     motion_control_.halt();

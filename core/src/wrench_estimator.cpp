@@ -245,8 +245,10 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
     const double target = before + angle_step(executing.steer_angle[i], before);
     steer_model_[i] = wrap_angle(lag_step(before, target, tau, dt));
     steer_model_rate_[i] = started_ ? angle_step(steer_model_[i], before) / dt : 0.0;
-    const double bound = params_.max_steer_accel;
-    steer_model_accel_[i] = started_ ? std::clamp((steer_model_rate_[i] - rate_before) / dt, -bound, bound) : 0.0;
+    // Bounded, and never a NaN (a first frame's absurd angle makes an infinite rate once): the
+    // filters below must not hold one.
+    const double bound = params_.max_steer_accel, accel = (steer_model_rate_[i] - rate_before) / dt;
+    steer_model_accel_[i] = started_ && std::isfinite(accel) ? std::clamp(accel, -bound, bound) : 0.0;
   }
   // The chassis: the executed twist through the lag, corrected toward the odometry at
   // speed_correction_hz; its rate of change is the acceleration of eq. 4.3.
@@ -385,6 +387,9 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
       const double push = scale * rolling_speed * steer_model_rate_[i];
       for (int r = 0; r < 3; ++r) source[r] += axle_rows_[i][r] * push;
     }
+    // A model that jumped (a first frame's absurd angle) is no fight: nothing enters the filters.
+    if (!(std::isfinite(source[0]) && std::isfinite(source[1]) && std::isfinite(source[2])))
+      source[0] = source[1] = source[2] = 0.0;
   }
   // The tyres' forces build up behind the heading (their relaxation), then reach the sensors.
   if (dt != slew_dt_) {  // the lag's exact step, recomputed only when the tick's length changes
@@ -392,8 +397,12 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
     slew_gain_ = -std::expm1(-dt / params_.slew_relaxation);
   }
   for (int r = 0; r < 3; ++r) slew_source_[r] += slew_gain_ * (source[r] - slew_source_[r]);
-  return {slew_filter_[0].step(slew_source_[0]), slew_filter_[1].step(slew_source_[1]),
-          slew_filter_[2].step(slew_source_[2])};
+  const Wrench out{slew_filter_[0].step(slew_source_[0]), slew_filter_[1].step(slew_source_[1]),
+                   slew_filter_[2].step(slew_source_[2])};
+  if (std::isfinite(out.fx) && std::isfinite(out.fy) && std::isfinite(out.tz)) return out;
+  for (Biquad& f : slew_filter_) f.reset();  // an overflow restarts the filters, never stays
+  for (double& s : slew_source_) s = 0.0;
+  return {};
 }
 
 Twist WrenchEstimator::odometry_of(const Frame& frame) const {
