@@ -26,7 +26,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["Calibration", "CalibrationError", "fit_rho", "samples_from_simulation",
+__all__ = ["Calibration", "CalibrationError", "fit_rho", "samples_from_simulation", "statics_stack",
            "samples_from_recording", "write_toml", "KNOWN_COLUMNS"]
 
 KNOWN_COLUMNS = ("fx_known", "fy_known", "tz_known")
@@ -60,8 +60,9 @@ class Samples:
     wrench: np.ndarray
 
 
-def _g_stack(geometry, steer: np.ndarray, rho: float) -> np.ndarray:
-    """G for each sample (N, 4, 3), computed once per distinct set of angles."""
+def statics_stack(geometry, steer: np.ndarray, rho: float) -> np.ndarray:
+    """G(beta, rho) for each sample (N, 4, 3), computed once per distinct set of angles (to
+    1e-4 rad): the fit of rho and the tyre fight's (calibrate_slew) share it."""
     from forceguide import _core
 
     out = np.empty((len(steer), 4, 3))
@@ -76,7 +77,7 @@ def _g_stack(geometry, steer: np.ndarray, rho: float) -> np.ndarray:
 
 def misfit(samples: Samples, geometry, rho: float) -> float:
     """rms over samples and wheels of f - G(beta, rho) w [N]."""
-    g = _g_stack(geometry, samples.steer, rho)
+    g = statics_stack(geometry, samples.steer, rho)
     predicted = np.einsum("nij,nj->ni", g, samples.wrench)
     return float(np.sqrt(np.mean((samples.rolling - predicted) ** 2)))
 

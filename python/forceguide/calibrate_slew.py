@@ -98,10 +98,10 @@ def _axle_rows(config, steer: np.ndarray) -> np.ndarray:
 
 def _predictor(config, samples: SlewSamples, rho: float) -> np.ndarray:
     """The fight's rolling forces (N, 4) for k = 1 and no build-up: -G (rho L^T (v beta_dot))."""
-    from forceguide.calibrate import _g_stack
+    from forceguide.calibrate import statics_stack
 
     params = config.to_params()
-    g = _g_stack(params.geometry, samples.steer, rho)           # (N, 4, 3)
+    g = statics_stack(params.geometry, samples.steer, rho)           # (N, 4, 3)
     source = rho * np.einsum("nij,ni->nj", _axle_rows(config, samples.steer),
                              samples.rolling_speed * samples.steer_rate)
     return -np.einsum("nij,nj->ni", g, source)
