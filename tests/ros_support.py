@@ -21,6 +21,8 @@ import forceguide as fg
 from test_controller import push_torques
 
 JOINTS = [f"steer_{i}" for i in range(4)] + [f"wheel_{i}" for i in range(4)]
+LOCKSTEP = 3          # [ticks] the answers the fake robot lets the graph owe it
+LOCKSTEP_WAIT = 0.02  # [s] of wall time it waits for one, at most
 
 
 _DOMAINS = random.Random(os.getpid() ^ time.time_ns()).sample(range(1, 101), 20)
@@ -104,8 +106,11 @@ class FakeRobot:
     stamps, as the simulated platform's drive does; DDS may drop or repeat a command).
     The wheels start where the graph's watchdog holds them (a graph that has driven a robot
     before holds its last steering), else at the Controller's rest configuration (Mode 3's),
-    as a fresh graph's Controller. It records every /cmd_vel and /diagnostics it hears, with
-    the wall time of arrival."""
+    as a fresh graph's Controller. Like a ros2_control loop (read, update, write in one cycle),
+    it sends a tick's joint states only once the graph has answered the one LOCKSTEP ticks
+    before (or after LOCKSTEP_WAIT of wall time, as a robot whose controller is late): on a
+    loaded host its time then runs slower than wall time, but the loop stays closed. It records
+    every /cmd_vel and /diagnostics it hears, with the wall time of arrival."""
 
     def __init__(self, context):
         from diagnostic_msgs.msg import DiagnosticArray
@@ -130,6 +135,8 @@ class FakeRobot:
         self.speed = np.zeros(4)
         self.steer_cmd, self.speed_cmd = self.steer.copy(), np.zeros(4)
         self._cmd_stamp: int | None = None
+        self._answered = threading.Condition()
+        self._answered_ns = 0  # the stamp of the last /wheel_commands heard
         self._steer_rate = np.zeros(4)
         self._spin = np.array([w.arm_side * w.arm for w in self.geometry.wheels]) / self.geometry.wheel_radius
         self.fx = 0.0
@@ -138,6 +145,7 @@ class FakeRobot:
         self.blind = False           # every beam +inf: a covered laser
         self.stamp_jump_ns = 0       # added to the next /joint_states stamp only (then 0)
         self.heard_wheels = False
+        self.ticks = 0               # 1 ms ticks the loop has run: the time of the stamps it sends
         self.joint_names = list(JOINTS)
         self.lock = threading.Lock()
         self._stop = threading.Event()
@@ -174,6 +182,9 @@ class FakeRobot:
             self.steer_cmd = steer
             self.speed_cmd = np.array(msg.velocity[4:8]) - self._spin * self._steer_rate
             self.heard_wheels = True
+        with self._answered:
+            self._answered_ns = stamp
+            self._answered.notify_all()
 
     def wait_for_graph(self, timeout: float = 10.0) -> None:
         """Until discovery has matched both ways: the graph hears our joint states and scans, and
@@ -204,10 +215,12 @@ class FakeRobot:
         k = 0
         while not self._stop.is_set():
             k += 1
+            self.ticks = k
             ahead = t0 + k * 1e-3 - time.monotonic()
             if ahead > 0:
                 time.sleep(ahead)
             ns = stamp0 + k * 1_000_000
+            self._await_answer(ns - LOCKSTEP * 1_000_000)
             if k % 100 == 1 and self.scan_on:
                 ranges, angle_min, increment = wall_ranges(self.wall)
                 if self.blind:
@@ -236,12 +249,28 @@ class FakeRobot:
     def cmd_since(self, t: float) -> np.ndarray:
         return np.array([c[1:] for c in list(self.cmd) if c[0] >= t]).reshape(-1, 3)
 
-    def wait_until(self, predicate, timeout: float) -> float | None:
-        """Seconds until ``predicate()`` holds (polled every 5 ms), None if it never does."""
-        start = time.monotonic()
-        while time.monotonic() - start < timeout:
+    def _await_answer(self, ns: int) -> None:
+        """Until the graph has answered the joint states stamped ``ns`` (at most LOCKSTEP_WAIT)."""
+        with self._answered:
+            self._answered.wait_for(lambda: self._answered_ns >= ns or self._stop.is_set(),
+                                    timeout=LOCKSTEP_WAIT)
+
+    def robot_time(self) -> float:
+        """Seconds of the stamps this robot has sent: the core's clock. On a loaded host the 1 kHz
+        loop falls behind wall time (445 ticks in a second were seen), and so does the core."""
+        return self.ticks * 1e-3
+
+    def wait_until(self, predicate, timeout: float, robot_time: bool = False) -> float | None:
+        """Seconds until ``predicate()`` holds (polled every 5 ms), None if it never does.
+
+        ``robot_time``: ``timeout`` and the answer are in the robot's time (what the core runs
+        on, for a wait on the core's own timing), bounded by 10 times it in wall time; else in
+        wall time (what the graph's watchdog and DDS run on)."""
+        clock = self.robot_time if robot_time else time.monotonic
+        start, wall_deadline = clock(), time.monotonic() + (10.0 * timeout if robot_time else timeout)
+        while clock() - start < timeout and time.monotonic() < wall_deadline:
             if predicate():
-                return time.monotonic() - start
+                return clock() - start
             time.sleep(0.005)
         return None
 
