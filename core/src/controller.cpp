@@ -123,7 +123,7 @@ void Controller::safe_stop(std::uint32_t faults) {
 bool Controller::at_standstill(const Twist& measured) const {
   const ControllerOptions& o = params_.options;
   auto still = [&o](const Twist& t) {
-    return std::hypot(t.vx, t.vy) < o.standstill_speed && std::abs(t.wz) < o.standstill_yaw_rate;
+    return norm(t.vx, t.vy) < o.standstill_speed && std::abs(t.wz) < o.standstill_yaw_rate;
   };
   return still(measured) && still(command_.twist);
 }
@@ -227,7 +227,7 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
   const ControllerOptions& o = params_.options;
   since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
   const Twist& a = c.estimate.accel;
-  const double jerk = std::hypot(a.vx - previous_accel_.vx, a.vy - previous_accel_.vy,
+  const double jerk = norm(a.vx - previous_accel_.vx, a.vy - previous_accel_.vy,
                                  (a.wz - previous_accel_.wz) * kJerkArm) / dt;
   previous_accel_ = a;
   since_jolt_ = jerk > o.consistency_jerk ? 0.0 : since_jolt_ + dt;

@@ -58,8 +58,7 @@ Geometry azimut3_geometry() {
 }
 
 Vec2 contact_point(const WheelGeometry& wheel, double beta) {
-  const double offset = wheel.arm_side * wheel.arm;  // along the axle n = (-sin b, cos b)
-  return {wheel.axis.x - offset * std::sin(beta), wheel.axis.y + offset * std::cos(beta)};
+  return contact_point(wheel, std::cos(beta), std::sin(beta));
 }
 
 }  // namespace forceguide

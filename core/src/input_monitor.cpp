@@ -52,17 +52,19 @@ void InputMonitor::reset() {
 double InputMonitor::odometry_residual(const Frame& frame, const WheelArray& steer_model_rate,
                                        Twist& twist) const {
   // The contact's rolling speed is the wheel's plus the spin the steering itself causes.
-  WheelArray rolling{};
+  WheelArray rolling{}, cos_steer{}, sin_steer{};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& w = geometry_.wheels[i];
     rolling[i] = frame.wheel_speed[i] + w.arm_side * w.arm * steer_model_rate[i] / geometry_.wheel_radius;
+    cos_steer[i] = std::cos(frame.steer_angle[i]);
+    sin_steer[i] = std::sin(frame.steer_angle[i]);
   }
-  const Twist t = kinematics_.to_twist(frame.steer_angle, rolling);
+  const Twist t = kinematics_.to_twist(cos_steer, sin_steer, rolling);
   twist = t;
   double sum = 0.0;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double c = std::cos(frame.steer_angle[i]), s = std::sin(frame.steer_angle[i]);
-    const Vec2 b = contact_point(geometry_.wheels[i], frame.steer_angle[i]);
+    const double c = cos_steer[i], s = sin_steer[i];
+    const Vec2 b = contact_point(geometry_.wheels[i], c, s);
     const double vx = t.vx - t.wz * b.y, vy = t.vy + t.wz * b.x;  // the contact, rigidly
     const double along = vx * c + vy * s - geometry_.wheel_radius * rolling[i];
     const double across = -vx * s + vy * c;

@@ -1,5 +1,6 @@
 #include "forceguide/kinematics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -45,6 +46,13 @@ double limit_steer(const WheelGeometry& wheel, double beta, double current, bool
   // beta + k pi for k = 0, -1, 1, ..., +-4 covers ranges within [-2 pi, 2 pi]; on a tie the
   // smallest |k| wins, so the unflipped wheel is preferred.
   const double wrapped = wrap_angle(beta);
+  // The common case, decided at once: the unflipped angle in range and within pi/2 of the
+  // current one; every other candidate is then at least pi/2 + kTol away and cannot win.
+  if (wrapped >= wheel.steer_min - kTol && wrapped <= wheel.steer_max + kTol &&
+      std::abs(wrapped - current) <= 0.5 * kPi - kTol) {
+    flipped = false;
+    return std::clamp(wrapped, wheel.steer_min, wheel.steer_max);
+  }
   for (int j = 0; j <= 8; ++j) {
     const int k = (j % 2 == 0) ? j / 2 : -(j + 1) / 2;
     const double candidate = wrapped + k * kPi;
@@ -80,7 +88,7 @@ WheelCommand Kinematics::to_wheels(const Twist& twist, const WheelArray& current
     const double ax = twist.vx - twist.wz * wheel.axis.y;
     const double ay = twist.vy + twist.wz * wheel.axis.x;
     double beta = current_steer[i];
-    if (std::hypot(ax, ay) >= params_.min_contact_speed) {
+    if (norm(ax, ay) >= params_.min_contact_speed) {
       bool flipped = false;
       beta = limit_steer(wheel, std::atan2(ay, ax), current_steer[i], flipped);
     } else if (beta < wheel.steer_min || beta > wheel.steer_max) {
@@ -100,38 +108,40 @@ WheelCommand Kinematics::to_wheels(const Twist& twist, const WheelArray& current
 }
 
 Twist Kinematics::to_twist(const WheelArray& steer_angle, const WheelArray& wheel_speed) const {
-  // Normal equations N x = r of the 8 rows: rolling  [c, s, bx s - by c] x = radius * phi_dot,
-  //                                          no slip [-s, c, bx c + by s] x = 0.
-  double n[3][3] = {};
+  WheelArray c{}, s{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    c[i] = std::cos(steer_angle[i]);
+    s[i] = std::sin(steer_angle[i]);
+  }
+  return to_twist(c, s, wheel_speed);
+}
+
+Twist Kinematics::to_twist(const WheelArray& cos_steer, const WheelArray& sin_steer,
+                           const WheelArray& wheel_speed) const {
+  // Least squares of the 8 rows: rolling  [c, s, bx s - by c] x = radius * phi_dot,
+  //                              no slip [-s, c, bx c + by s] x = 0.
+  // Each wheel's two rows are the rigid motion of its contact B_i in an orthonormal frame, so
+  // their normal matrix is that of the point B_i alone, [[1, 0, -by], [0, 1, bx], [-by, bx, |b|^2]]:
+  // summed, N = [[n, 0, -Sy], [0, n, Sx], [-Sy, Sx, S2]], solved by eliminating vx and vy.
+  double sx = 0.0, sy = 0.0, s2 = 0.0;
   double r[3] = {};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double c = std::cos(steer_angle[i]), s = std::sin(steer_angle[i]);
-    const Vec2 b = contact_point(geometry_.wheels[i], steer_angle[i]);
-    const double rolling[3] = {c, s, b.x * s - b.y * c};
-    const double lateral[3] = {-s, c, b.x * c + b.y * s};
+    const double c = cos_steer[i], s = sin_steer[i];
+    const Vec2 b = contact_point(geometry_.wheels[i], c, s);
     const double speed = geometry_.wheel_radius * wheel_speed[i];
-    for (int row = 0; row < 3; ++row) {
-      r[row] += rolling[row] * speed;
-      for (int col = 0; col < 3; ++col)
-        n[row][col] += rolling[row] * rolling[col] + lateral[row] * lateral[col];
-    }
+    sx += b.x;
+    sy += b.y;
+    s2 += b.x * b.x + b.y * b.y;
+    r[0] += c * speed;
+    r[1] += s * speed;
+    r[2] += (b.x * s - b.y * c) * speed;
   }
-  // Cramer's rule on the symmetric 3x3 system.
-  auto det3 = [](const double m[3][3]) {
-    return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-           m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-           m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-  };
-  const double det = det3(n);
-  if (std::abs(det) < 1e-15) return {};
-  double x[3];
-  for (int col = 0; col < 3; ++col) {
-    double m[3][3];
-    for (int row = 0; row < 3; ++row)
-      for (int k = 0; k < 3; ++k) m[row][k] = k == col ? r[row] : n[row][k];
-    x[col] = det3(m) / det;
-  }
-  return {x[0], x[1], x[2]};
+  constexpr double n = static_cast<double>(kNumWheels);
+  // The polar moment of the contacts about their centroid: zero only if they all coincide.
+  const double spread = s2 - (sx * sx + sy * sy) / n;
+  if (!(spread > 1e-12)) return {};
+  const double wz = (r[2] + (sy * r[0] - sx * r[1]) / n) / spread;
+  return {(r[0] + sy * wz) / n, (r[1] - sx * wz) / n, wz};
 }
 
 }  // namespace forceguide

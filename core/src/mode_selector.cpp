@@ -23,7 +23,7 @@ void ModeSelector::reset() {
 }
 
 Mode ModeSelector::step(const Wrench& wrench, bool standstill, double dt) {
-  const double force = std::hypot(wrench.fx, wrench.fy);
+  const double force = norm(wrench.fx, wrench.fy);
   const bool pushed = force > params_.c_tf;
   const bool perceived = pushed || std::abs(wrench.tz) > params_.c_tt;
   inactive_time_ = perceived ? 0.0 : inactive_time_ + dt;  // the thesis's counter c_in

@@ -26,6 +26,12 @@ double first_order_step(double x, double u, double m, double d, double dt) {
   return decay * x + gain * u;
 }
 
+double MotionAssistance::lag(double x, double u, double m, double d, double dt, LagGain& gain) {
+  if (d == 0.0) return first_order_step(x, u, m, d, dt);
+  const double g = gain(m / d, dt);  // first_order_step with its exponentials remembered
+  return (1.0 - g) * x + g * u / d;
+}
+
 MotionAssistance::MotionAssistance(const MotionAssistanceParams& params) : params_(params) {
   params_.validate();
 }
@@ -54,8 +60,8 @@ Twist MotionAssistance::step(Mode mode, const Wrench& wrench, double dt) {
   saturated_ = false;
   // Eq. 4.18 along the mode's axis (Mode 1: thesis F'_APPy, our fx; Mode 2: the lateral force).
   const double force = mode == Mode::kForward ? wrench.fx : mode == Mode::kLateral ? wrench.fy : 0.0;
-  speed_ = mode == Mode::kRotation ? 0.0 : first_order_step(speed_, force, p.m_ttf, p.d_ttf, dt);
-  yaw_rate_ = first_order_step(yaw_rate_, wrench.tz, p.j_rtf, p.d_rtf, dt);  // eq. 4.19
+  speed_ = mode == Mode::kRotation ? 0.0 : lag(speed_, force, p.m_ttf, p.d_ttf, dt, speed_gain_);
+  yaw_rate_ = lag(yaw_rate_, wrench.tz, p.j_rtf, p.d_rtf, dt, yaw_gain_);  // eq. 4.19
   // Clamping the state itself is the anti-windup: released at the limit, it decays at once.
   speed_ = saturate(speed_, p.v_max, saturated_);
   yaw_rate_ = saturate(yaw_rate_, p.w_max, saturated_);

@@ -69,7 +69,7 @@ WheelArray MotionControl::steer_for(const Icr& h, const WheelArray& current) con
     const WheelGeometry& wheel = geometry_.wheels[i];
     // The axle through the ICR is perpendicular to the velocity of the steering axis A_i.
     const double ax = unit.vx - unit.wz * wheel.axis.y, ay = unit.vy + unit.wz * wheel.axis.x;
-    if (std::hypot(ax, ay) < 1e-9) continue;  // the ICR is on A_i: any angle, keep it
+    if (ax * ax + ay * ay < 1e-18) continue;  // the ICR is on A_i: any angle, keep it
     bool flipped = false;
     out[i] = limit_steer(wheel, std::atan2(ay, ax), current[i], flipped);
   }
@@ -96,8 +96,8 @@ double MotionControl::speed_preserving(const Icr& goal, const Twist& target, dou
   // target's speed (or turns at its rate, in place), not so that the sphere's norm matches:
   // that would overshoot the speed when the ICR is straighter than the target's.
   (void)goal;
-  const double planar = std::hypot(icr_.x, icr_.y);
-  const double speed = std::hypot(target.vx, target.vy);
+  const double planar = norm(icr_.x, icr_.y);
+  const double speed = norm(target.vx, target.vy);
   double eta = std::abs(eta_goal);
   if (speed > 1e-9 && planar > 1e-6) eta = speed / planar;
   else if (std::abs(icr_.z) > 1e-6) eta = std::abs(target.wz) * kinematics_.icr_length_scale / std::abs(icr_.z);
@@ -116,8 +116,9 @@ double MotionControl::smooth(double eta, double target, double dt) {
   // (~16 Hz), which the torques would read as a push.
   const double tau = 0.5 * params_.speed_time_constant;
   if (tau <= 0.0) return eta_inner_ = target;
-  eta_inner_ -= std::expm1(-dt / tau) * (target - eta_inner_);
-  return eta - std::expm1(-dt / tau) * (eta_inner_ - eta);
+  const double gain = smooth_gain_(tau, dt);
+  eta_inner_ += gain * (target - eta_inner_);
+  return eta + gain * (eta_inner_ - eta);
 }
 
 void MotionControl::start_reconfiguring(const Icr& to, const WheelArray& measured, double dt) {
@@ -297,8 +298,8 @@ void MotionControl::output() {
   out_.wheels.steer_angle = steer_;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     // The contact B_i lies on the axle through the ICR: its velocity is along u(beta).
-    const Vec2 b = contact_point(geometry_.wheels[i], steer_[i]);
     const Vec2 u = rolling_direction(steer_[i]);
+    const Vec2 b = contact_point(geometry_.wheels[i], u.x, u.y);
     const double bx = out_.twist.vx - out_.twist.wz * b.y, by = out_.twist.vy + out_.twist.wz * b.x;
     out_.wheels.wheel_speed[i] = (bx * u.x + by * u.y) / geometry_.wheel_radius;
   }

@@ -46,7 +46,7 @@ PushIntent::PushIntent(const PushIntentParams& params) : params_(params) { param
 void PushIntent::reset() {
   active_ = false;
   origin_ = {};
-  heading_ = 0.0;
+  set_heading(0.0);
   deliberate_ = idle_ = reach_ = 0.0;
 }
 
@@ -70,35 +70,41 @@ void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose
     thesis_path(out);
     return;
   }
-  const double c = std::cos(heading_), s = std::sin(heading_);
   const double rho = std::max(0.0, out.rho);
   if (!active_) {  // a new push: the intent is where the robot heads, from where it is
     active_ = true;
     origin_ = {pose.x, pose.y};
-    heading_ = pose.yaw;
+    set_heading(pose.yaw);
     reach_ = rho;
   } else {
     const double tau = p.reach_time_constant;
-    reach_ = tau > 0.0 ? reach_ + (rho - reach_) * (1.0 - std::exp(-dt / tau)) : rho;
+    reach_ = tau > 0.0 ? reach_ + (rho - reach_) * reach_gain_(tau, dt) : rho;
   }
   if (turning && out.gamma != 0.0) {
     // A deliberate torque turns the line about the robot's projection on it.
+    const double c = heading_cos_, s = heading_sin_;
     const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
     origin_ = {origin_.x + along * c, origin_.y + along * s};
-    heading_ = wrap_angle(heading_ + out.gamma * dt / p.turn_time_constant);
+    set_heading(wrap_angle(heading_ + out.gamma * dt / p.turn_time_constant));
   }
   world_goal(pose, reach_, turning ? out.gamma : 0.0, out);
 }
 
+void PushIntent::set_heading(double heading) {
+  heading_ = heading;
+  heading_cos_ = std::cos(heading);
+  heading_sin_ = std::sin(heading);
+}
+
 void PushIntent::world_goal(const Pose& pose, double rho, double gamma, PushGoal& out) const {
   const PushIntentParams& p = params_;
-  const double c = std::cos(heading_), s = std::sin(heading_);
+  const double c = heading_cos_, s = heading_sin_;
   // The robot's projection on the intent line, then the goal rho_g ahead of it, turned by
   // gamma_g from the line's heading (eq. 4.21 relative to the intent, not to the robot).
   const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
   const Vec2 anchor{origin_.x + along * c, origin_.y + along * s};
-  const double bearing = heading_ + gamma;
-  const Vec2 goal{anchor.x + rho * std::cos(bearing), anchor.y + rho * std::sin(bearing)};
+  const Vec2 bearing = gamma == 0.0 ? Vec2{c, s} : Vec2{std::cos(heading_ + gamma), std::sin(heading_ + gamma)};
+  const Vec2 goal{anchor.x + rho * bearing.x, anchor.y + rho * bearing.y};
   out.active = true;
   out.anchor_world = anchor;
   out.goal_world = goal;
@@ -110,15 +116,16 @@ void PushIntent::world_goal(const Pose& pose, double rho, double gamma, PushGoal
     return Vec2{cy * dx + sy * dy, -sy * dx + cy * dy};
   };
   out.point = to_robot(goal);
-  out.rho = std::hypot(out.point.x, out.point.y);
+  out.rho = norm(out.point.x, out.point.y);
   out.gamma = out.rho > 0.0 ? std::atan2(out.point.y, out.point.x) : 0.0;
   // The path: the segment from the anchor to the goal, every path_spacing.
   const Vec2 start = to_robot(anchor);
-  const double length = std::hypot(out.point.x - start.x, out.point.y - start.y);
+  const double length = norm(out.point.x - start.x, out.point.y - start.y);
   const auto count = std::clamp<std::size_t>(
       static_cast<std::size_t>(std::ceil(length / p.path_spacing - 1e-9)) + 1, 1, kMaxPathPoints);
+  const double fraction = count == 1 ? 0.0 : 1.0 / static_cast<double>(count - 1);
   for (std::size_t j = 0; j < count; ++j) {
-    const double f = count == 1 ? 1.0 : static_cast<double>(j) / static_cast<double>(count - 1);
+    const double f = j + 1 == count ? 1.0 : static_cast<double>(j) * fraction;  // ends on the goal exactly
     out.path[j] = {start.x + f * (out.point.x - start.x), start.y + f * (out.point.y - start.y)};
   }
   out.path_size = count;

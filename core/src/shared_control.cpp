@@ -79,7 +79,7 @@ Twist SharedControl::checked_user(Mode mode, const Twist& user, const OccupancyM
     const double scale = t_free / p.time_to_collision;
     twist = {twist.vx * scale, twist.vy * scale, twist.wz * scale};
     out_.flags |= kSharedLimited;
-    if (std::hypot(twist.vx, twist.vy) < params_.min_speed && std::abs(twist.wz) < params_.min_speed) {
+    if (norm(twist.vx, twist.vy) < params_.min_speed && std::abs(twist.wz) < params_.min_speed) {
       twist = {};
       out_.flags |= kSharedBlocked;
     }

@@ -68,7 +68,7 @@ Twist Supervisor::constrain(Mode mode, const Twist& twist) const {
 }
 
 bool Supervisor::is_zero(const Twist& twist) const {
-  return std::hypot(twist.vx, twist.vy) < params_.zero_speed && std::abs(twist.wz) < params_.zero_speed;
+  return norm(twist.vx, twist.vy) < params_.zero_speed && std::abs(twist.wz) < params_.zero_speed;
 }
 
 const WheelArray& Supervisor::default_steer(Mode mode) const { return default_steer_[mode_index(mode)]; }

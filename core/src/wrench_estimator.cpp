@@ -95,10 +95,8 @@ double dead_zone(double torque, double threshold) {
   return std::abs(torque) > threshold ? torque : 0.0;
 }
 
-// One exact step of a first-order lag x' = (target - x) / tau over dt.
-double lag_step(double x, double target, double tau, double dt) {
-  return x - std::expm1(-dt / tau) * (target - x);
-}
+// One exact step of a first-order lag x' = (target - x) / tau, with its gain (a LagGain).
+double lag_step(double x, double target, double gain) { return x + gain * (target - x); }
 
 }  // namespace
 
@@ -236,6 +234,7 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
     steer_model_rate_ = {};
     twist_model_ = *odometry;
   }
+  const double steer_gain = steer_gain_(tau, dt);
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     // The steering set points reach the wheels through the lag; the model's rate is the
     // steering-coupled spin of the offset wheel (its contact moves by -arm_side L_arm beta_dot
@@ -243,7 +242,7 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
     // encoder differentiated turns its noise into speed.
     const double before = steer_model_[i], rate_before = steer_model_rate_[i];
     const double target = before + angle_step(executing.steer_angle[i], before);
-    steer_model_[i] = wrap_angle(lag_step(before, target, tau, dt));
+    steer_model_[i] = wrap_angle(lag_step(before, target, steer_gain));
     steer_model_rate_[i] = started_ ? angle_step(steer_model_[i], before) / dt : 0.0;
     // Bounded, and never a NaN (a first frame's absurd angle makes an infinite rate once): the
     // filters below must not hold one.
@@ -255,9 +254,10 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
   const double k = odometry != nullptr ? 2.0 * kPi * params_.speed_correction_hz : 0.0;
   const double rate = 1.0 / tau + k;
   const Twist before = twist_model_;
+  const double twist_gain = twist_gain_(1.0 / rate, dt);
   auto follow = [&](double model, double command, double measured) {
     const double goal = (command / tau + k * measured) / rate;
-    return lag_step(model, goal, 1.0 / rate, dt);
+    return lag_step(model, goal, twist_gain);
   };
   const Twist measured = odometry != nullptr ? *odometry : before;
   twist_model_ = {follow(before.vx, twist.vx, measured.vx), follow(before.vy, twist.vy, measured.vy),
@@ -268,7 +268,7 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
   // no acceleration (a re-synchronisation is no motion), and the estimate is flagged (the
   // Controller does not act on it) until the platform does what it is told again.
   if (odometry != nullptr) {
-    const double off = std::max(std::hypot(twist_model_.vx - measured.vx, twist_model_.vy - measured.vy),
+    const double off = std::max(norm(twist_model_.vx - measured.vx, twist_model_.vy - measured.vy),
                                 std::abs(twist_model_.wz - measured.wz) * kinematics_scale_);
     const bool off_model = off > params_.model_tolerance || expect_mismatch_;
     expect_mismatch_ = false;
@@ -392,11 +392,8 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
       source[0] = source[1] = source[2] = 0.0;
   }
   // The tyres' forces build up behind the heading (their relaxation), then reach the sensors.
-  if (dt != slew_dt_) {  // the lag's exact step, recomputed only when the tick's length changes
-    slew_dt_ = dt;
-    slew_gain_ = -std::expm1(-dt / params_.slew_relaxation);
-  }
-  for (int r = 0; r < 3; ++r) slew_source_[r] += slew_gain_ * (source[r] - slew_source_[r]);
+  const double gain = slew_gain_(params_.slew_relaxation, dt);
+  for (int r = 0; r < 3; ++r) slew_source_[r] += gain * (source[r] - slew_source_[r]);
   const Wrench out{slew_filter_[0].step(slew_source_[0]), slew_filter_[1].step(slew_source_[1]),
                    slew_filter_[2].step(slew_source_[2])};
   if (std::isfinite(out.fx) && std::isfinite(out.fy) && std::isfinite(out.tz)) return out;

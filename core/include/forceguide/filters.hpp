@@ -3,6 +3,9 @@
 // run in transposed direct form II as scipy.signal.lfilter does.
 #pragma once
 
+#include <cmath>
+#include <limits>
+
 namespace forceguide {
 
 /// Coefficients of H(z) = (b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2).
@@ -45,6 +48,23 @@ class Biquad {
  private:
   BiquadCoefficients c_{};
   double z1_ = 0.0, z2_ = 0.0;
+};
+
+/// The gain 1 - exp(-dt / tau) of one exact step of a first-order lag, remembered for the last
+/// (tau, dt): both rarely change between ticks, and expm1 is among a tick's dearest operations.
+class LagGain {
+ public:
+  double operator()(double tau, double dt) {
+    if (!(tau == tau_ && dt == dt_)) {
+      tau_ = tau;
+      dt_ = dt;
+      gain_ = -std::expm1(-dt / tau);
+    }
+    return gain_;
+  }
+
+ private:
+  double tau_ = std::numeric_limits<double>::quiet_NaN(), dt_ = tau_, gain_ = 0.0;
 };
 
 }  // namespace forceguide

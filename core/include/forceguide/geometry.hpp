@@ -42,5 +42,10 @@ Geometry square_geometry(double l_diag, const WheelArray& alpha, double arm, dou
 inline Vec2 rolling_direction(double beta) { return {std::cos(beta), std::sin(beta)}; }
 /// Ground contact B_i for a steering angle beta.
 Vec2 contact_point(const WheelGeometry& wheel, double beta);
+/// The same for a steering angle given by its cosine and sine (computed once per tick).
+inline Vec2 contact_point(const WheelGeometry& wheel, double cos_beta, double sin_beta) {
+  const double offset = wheel.arm_side * wheel.arm;  // along the axle n = (-sin b, cos b)
+  return {wheel.axis.x - offset * sin_beta, wheel.axis.y + offset * cos_beta};
+}
 
 }  // namespace forceguide

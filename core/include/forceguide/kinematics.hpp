@@ -50,6 +50,8 @@ class Kinematics {
   /// Least-squares twist from measured steering angles and wheel speeds: each wheel gives its
   /// rolling speed and a no-side-slip condition at its contact B_i (8 equations, 3 unknowns).
   Twist to_twist(const WheelArray& steer_angle, const WheelArray& wheel_speed) const;
+  /// The same from the angles' cosines and sines (a caller that needs them too computes them once).
+  Twist to_twist(const WheelArray& cos_steer, const WheelArray& sin_steer, const WheelArray& wheel_speed) const;
 
   const Geometry& geometry() const { return geometry_; }
   const KinematicsParams& params() const { return params_; }

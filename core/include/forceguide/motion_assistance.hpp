@@ -2,6 +2,7 @@
 // mass-damper in translation and an inertia-damper in rotation.
 #pragma once
 
+#include "forceguide/filters.hpp"
 #include "forceguide/types.hpp"
 
 namespace forceguide {
@@ -42,6 +43,9 @@ class MotionAssistance {
   double speed_ = 0.0;
   double yaw_rate_ = 0.0;
   bool saturated_ = false;
+  LagGain speed_gain_, yaw_gain_;  ///< eqs. 4.18-4.19's exact steps for the last tick length
+
+  static double lag(double x, double u, double m, double d, double dt, LagGain& gain);
 };
 
 /// One exact ZOH step of x' = (u - d x) / m over dt.

@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 
+#include "forceguide/filters.hpp"
 #include "forceguide/geometry.hpp"
 #include "forceguide/kinematics.hpp"
 #include "forceguide/types.hpp"
@@ -99,6 +100,7 @@ class MotionControl {
   Icr icr_{};              ///< unit vector; eta signed (negative: the twist of -icr)
   double eta_ = 0.0;
   double eta_inner_ = 0.0; ///< the first of the two smoothing lags
+  LagGain smooth_gain_;     ///< their exact step for the last tick length
   std::array<double, 3> icr_velocity_{};  ///< the ICR's slew, tangent to the sphere at icr_ [rad/s]
   WheelArray steer_{};     ///< set points
   WheelArray steer_rate_{};  ///< their rates over the last tick [rad/s]

@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "forceguide/filters.hpp"
 #include "forceguide/types.hpp"
 
 namespace forceguide {
@@ -88,6 +89,7 @@ class PushIntent {
   bool active() const { return active_; }
 
  private:
+  void set_heading(double heading);
   void world_goal(const Pose& pose, double rho, double gamma, PushGoal& out) const;
   void thesis_goal(const Wrench& wrench, PushGoal& out) const;  ///< eqs. 4.20-4.21, no path
   void thesis_path(PushGoal& out) const;                         ///< the arc through P to it
@@ -97,6 +99,8 @@ class PushIntent {
   bool active_ = false;
   Vec2 origin_{};          ///< a point of the intent line (odometry frame)
   double heading_ = 0.0;   ///< its heading
+  double heading_cos_ = 1.0, heading_sin_ = 0.0;  ///< of heading_, kept with it (set_heading)
+  LagGain reach_gain_;     ///< the reach's lag, its exact step for the last tick length
   double deliberate_ = 0.0;  ///< how long the torque has been beyond the deadband [s]
   double idle_ = 0.0;        ///< how long nobody has pushed [s]
   double reach_ = 0.0;       ///< the lagged rho_g of the world goal [m]

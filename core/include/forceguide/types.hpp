@@ -21,6 +21,12 @@ inline double wrap_angle(double a) {
   return std::remainder(a, kTwoPi);
 }
 
+/// Euclidean norms of bounded physical quantities on the control step. libm's hypot guards
+/// against overflow at ~15 times the cost; here every argument is a checked reading or a
+/// bounded model value, and an overflow would give +inf, which every caller reads as "large".
+inline double norm(double x, double y) { return std::sqrt(x * x + y * y); }
+inline double norm(double x, double y, double z) { return std::sqrt(x * x + y * y + z * z); }
+
 /// Number of steerable wheels on AZIMUT-3. Every array of four follows the documented order:
 /// 0 front-left, 1 rear-left, 2 rear-right, 3 front-right.
 inline constexpr std::size_t kNumWheels = 4;

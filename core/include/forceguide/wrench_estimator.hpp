@@ -181,7 +181,7 @@ class WrenchEstimator {
   std::array<Biquad, kNumWheels> steer_accel_filter_{};
   std::array<Biquad, 3> slew_filter_{};  ///< the fight's wrench-like source, filtered as the torques
   double slew_source_[3] = {};           ///< that source through the tyres' relaxation
-  double slew_dt_ = -1.0, slew_gain_ = 0.0;  ///< the relaxation's step for the last tick length
+  LagGain slew_gain_, steer_gain_, twist_gain_;  ///< the lags' exact steps for the last tick length
   Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
   Twist accel_raw_{};               ///< its rate of change over the last step
   bool model_mismatch_ = false;
