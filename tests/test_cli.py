@@ -108,7 +108,7 @@ def test_bench_prints_what_the_bench_module_returns(monkeypatch):
     import forceguide.bench
 
     monkeypatch.setattr(forceguide.bench, "run",
-                        lambda json_output, ros, sweep: {"controller": {"tick_ns": 812.5}, "ticks": 10})
+                        lambda json_output, ros, sweep, sim: {"controller": {"tick_ns": 812.5}, "ticks": 10})
     as_json = invoke("bench", "--json")
     assert as_json.exit_code == 0 and json.loads(as_json.stdout)["controller"]["tick_ns"] == 812.5
     text = invoke("bench")

@@ -249,3 +249,13 @@ TEST(FilterDesign, InvalidArgumentsThrowNamingTheField) {
   expect_throw([] { forceguide::design_butter_lowpass(1.5); }, "cutoff");
   expect_throw([] { forceguide::design_butter_lowpass(0.0); }, "cutoff");
 }
+
+// LagGain is 1 - exp(-dt / tau), whichever of the two changed since the last call.
+TEST(LagGain, IsTheExactStepOfAFirstOrderLagForTheCurrentTauAndDt) {
+  forceguide::LagGain gain;
+  EXPECT_NEAR(gain(0.005, 1e-3), 1.0 - std::exp(-0.2), 1e-15);
+  EXPECT_NEAR(gain(0.005, 1e-3), 1.0 - std::exp(-0.2), 1e-15);  // remembered
+  EXPECT_NEAR(gain(0.005, 2e-3), 1.0 - std::exp(-0.4), 1e-15);  // a longer tick
+  EXPECT_NEAR(gain(0.010, 2e-3), 1.0 - std::exp(-0.2), 1e-15);  // another time constant
+  EXPECT_NEAR(gain(1e9, 1e-3), 1e-12, 1e-24);                   // no cancellation for a slow lag
+}

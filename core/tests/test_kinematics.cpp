@@ -309,6 +309,41 @@ TEST(Kinematics, OdometryHandCase) {
   EXPECT_NEAR(turn.vx, 2.5 * kRadius, 1e-12);  // symmetric: the mean
 }
 
+// Odometry is the least-squares twist of the 8 rows (rolling speed, no side slip): at the
+// answer the residual is orthogonal to every row's column, i.e. the gradient of the squared
+// residual, summed here row by row from the rows themselves, vanishes -- for any angles and
+// speeds, consistent or not, and for the two entry points (angles, or their cosines and sines).
+TEST(Kinematics, OdometryIsTheLeastSquaresTwistOfTheEightRows) {
+  const Geometry g = forceguide::azimut3_geometry();
+  const Kinematics kin(g, KinematicsParams{});
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5), speed(-8.0, 8.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    WheelArray beta{}, phi{}, c{}, s{};
+    for (std::size_t i = 0; i < 4; ++i) {
+      beta[i] = angle(rng);
+      phi[i] = speed(rng);
+      c[i] = std::cos(beta[i]);
+      s[i] = std::sin(beta[i]);
+    }
+    const Twist t = kin.to_twist(beta, phi);
+    const Twist same = kin.to_twist(c, s, phi);
+    EXPECT_EQ(t.vx, same.vx);
+    EXPECT_EQ(t.wz, same.wz);
+    double gradient[3] = {0.0, 0.0, 0.0};
+    for (std::size_t i = 0; i < 4; ++i) {
+      const forceguide::WheelGeometry& w = g.wheels[i];
+      const double bx = w.axis.x - w.arm_side * w.arm * s[i], by = w.axis.y + w.arm_side * w.arm * c[i];
+      const double rolling[3] = {c[i], s[i], bx * s[i] - by * c[i]};
+      const double lateral[3] = {-s[i], c[i], bx * c[i] + by * s[i]};
+      const double e_roll = rolling[0] * t.vx + rolling[1] * t.vy + rolling[2] * t.wz - g.wheel_radius * phi[i];
+      const double e_lat = lateral[0] * t.vx + lateral[1] * t.vy + lateral[2] * t.wz;
+      for (int k = 0; k < 3; ++k) gradient[k] += rolling[k] * e_roll + lateral[k] * e_lat;
+    }
+    for (double d : gradient) EXPECT_NEAR(d, 0.0, 1e-12);
+  }
+}
+
 // Invalid parameters and geometries are rejected, naming the field.
 TEST(Kinematics, InvalidParamsThrowNamingTheField) {
   const Geometry g = forceguide::azimut3_geometry();

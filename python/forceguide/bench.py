@@ -122,12 +122,16 @@ def sweep_figures(worker_counts=(1, 2)) -> dict:
     return out
 
 
-def run(json_output: bool = False, ros: bool = True, sweep: bool = False) -> dict:
+def run(json_output: bool = False, ros: bool = True, sweep: bool = False, sim: bool = False) -> dict:
     """All benchmark figures as a dict (the CLI prints it)."""
     figures = {"controller": controller_figures(), "shared_control": shared_control_figures(),
                "ticks": TICKS, "repeats": REPEATS}
     if ros:
         figures["ros"] = ros_figures()
-    if sweep:
+    if sim:
+        from .bench_sim import sim_figures
+
+        figures["sim"] = sim_figures()
+    if sweep or sim:
         figures["sweep"] = sweep_figures()
     return figures

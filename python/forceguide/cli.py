@@ -228,13 +228,17 @@ def demo_command(out_dir: str, recording: str | None, config_path: str | None) -
 @click.option("--no-ros", is_flag=True, help="Skip the ROS 2 graph's latency (about 10 s).")
 @click.option("--sweep", is_flag=True,
               help="Also the sweeps' throughput: corridor trials per minute, 1 and 2 workers (~1 min).")
+@click.option("--sim", is_flag=True,
+              help="Also the simulation's speed: real-time factors of the corridor, push test and "
+                   "path, their growth with obstacles and beams, a worker's peak memory, and the "
+                   "sweeps' throughput (~2 min).")
 @user_errors
-def bench_command(as_json: bool, no_ros: bool, sweep: bool) -> None:
+def bench_command(as_json: bool, no_ros: bool, sweep: bool, sim: bool) -> None:
     """Benchmarks: ns per control tick in C++ and through Python, the planner, and the ROS 2
     graph's latency (figures, not pass/fail)."""
     from forceguide import bench
 
-    results = bench.run(json_output=as_json, ros=not no_ros, sweep=sweep)
+    results = bench.run(json_output=as_json, ros=not no_ros, sweep=sweep, sim=sim)
     if as_json:
         click.echo(json.dumps(results, indent=2, default=str))
     else:
