@@ -13,7 +13,6 @@ constexpr float kUnreached = 1e3f;  // [m] a wavefront value where no free way l
 constexpr double kSeedRadius = 0.5;  // [m] cells this close to the goal seed its wavefront (by distance)
 constexpr std::int32_t kNoCost = std::numeric_limits<std::int32_t>::max();
 constexpr double kMarginJitter = 0.02;  // [m] what a new scan's cell rounding may take from a clearance
-constexpr std::size_t kMaxBucket = 1u << 16;
 
 // Pose advanced by ds along a path of curvature k: the exact arc, by its series (|k ds| <= 0.25
 // here, so the terms kept are exact to ~1e-7), rotating (c, s) without a sine or cosine.
@@ -118,14 +117,21 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
   const auto n = static_cast<std::size_t>(std::ceil(map.size / map.resolution - 1e-9));
   goal_field_.assign(n * n, kUnreached);
   path_field_.assign(n * n, kUnreached);
-  cost_.assign(n * n, kNoCost);
-  next_.assign(n * n, -1);
-  prev_.assign(n * n, -1);
-  settled_.assign(n * n, 0);
-  // A shortest way crosses at most ~2n cells at 14 x blocked_cost each; beyond kMaxBucket costs
-  // share the last bucket (still settled in order of push: exact up to there, a bound after).
-  bucket_head_.assign(std::min<std::size_t>(14 * 2 * n * static_cast<std::size_t>(params_.blocked_cost) + 16, kMaxBucket), -1);
-  traversable_.assign(n * n, 0);
+  // The wavefronts run on the grid with a border of cells that no step enters (weight 0), so
+  // that a cell's eight neighbours are fixed offsets, never checked against the edges.
+  const std::size_t padded = (n + 2) * (n + 2);
+  cost_.assign(padded, kNoCost);
+  settled_.assign(padded, 0);
+  traversable_.assign(padded, 0);
+  // Each queued cell is an entry; a cell is queued at most once per neighbour that lowers its
+  // cost, plus once as a seed.
+  entry_cell_.assign(9 * padded, 0);
+  entry_next_.assign(9 * padded, -1);
+  // Dial's circular buckets: every queued cost lies within the largest step (or the seeds'
+  // spread, at the start) of the cost being settled.
+  const auto heaviest = static_cast<std::size_t>(std::max({1, params_.unknown_cost, params_.blocked_cost}));
+  const auto seeds = static_cast<std::size_t>(std::ceil(10.0 * kSeedRadius / map.resolution)) + 1;
+  bucket_head_.assign(std::max<std::size_t>(14 * heaviest, seeds) + 1, -1);
 }
 
 bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double yaw) const {
@@ -210,43 +216,34 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
   // Dijkstra over the grid, 8-connected, from the goal's neighbourhood (or from the path's free
   // cells), each step weighted by the cell it enters (free 1, unknown unknown_cost, within
   // `traversable` of an obstacle blocked_cost). Steps cost 10 and 14 (sqrt 2, to 1 %): integer
-  // costs let a bucket queue (Dial's algorithm) replace the heap -- every cell is settled once,
-  // in order, from buffers allocated in the constructor.
-  const int n = map.cells_per_side();
+  // costs let a bucket queue (Dial's algorithm) replace the heap. Its buckets are circular, as
+  // wide as the largest step, so every cost is exact however large; a cell queued again at a
+  // lower cost leaves its old entry behind, skipped once the cell is settled. Buffers are
+  // allocated in the constructor.
+  const int n = map.cells_per_side(), m = n + 2;  // m: the padded grid's side
   const double res = map.params().resolution, o = map.origin();
   const auto to_scan = map.to_scan();  // cos, sin, x, y: robot frame now -> frame of the scan
   auto scan_point = [&](const Vec2& v) {
     return Vec2{to_scan[0] * v.x - to_scan[1] * v.y + to_scan[2], to_scan[1] * v.x + to_scan[0] * v.y + to_scan[3]};
   };
-  const std::size_t cells = field.size();
   std::fill(cost_.begin(), cost_.end(), kNoCost);
   std::fill(settled_.begin(), settled_.end(), std::uint8_t{0});
   std::fill(bucket_head_.begin(), bucket_head_.end(), -1);
-  std::int32_t lowest = static_cast<std::int32_t>(bucket_head_.size());
-  std::size_t queued = 0;  // cells in the queue: the empty buckets beyond the last are not visited
-  const auto last_bucket = static_cast<std::int32_t>(bucket_head_.size()) - 1;
-  auto bucket_of = [&](std::int32_t value) { return std::min(value, last_bucket); };
-  auto unlink = [&](int k) {  // out of its bucket's (doubly linked) list
-    const auto kk = static_cast<std::size_t>(k);
-    const std::int32_t before = prev_[kk], after = next_[kk];
-    if (before >= 0) next_[static_cast<std::size_t>(before)] = after;
-    else bucket_head_[static_cast<std::size_t>(bucket_of(cost_[kk]))] = after;
-    if (after >= 0) prev_[static_cast<std::size_t>(after)] = before;
-  };
-  auto push = [&](int k, std::int32_t value) {
+  const auto buckets = static_cast<std::int32_t>(bucket_head_.size());
+  std::int32_t entries = 0, queued = 0, lowest = std::numeric_limits<std::int32_t>::max();
+  auto push_to = [&](int k, std::int32_t value, std::int32_t bucket_of_value) {
     const auto kk = static_cast<std::size_t>(k);
     if (value >= cost_[kk] || settled_[kk]) return;
-    if (cost_[kk] != kNoCost) unlink(k);  // a shorter way: move it to its new bucket
-    else ++queued;
     cost_[kk] = value;
-    const std::int32_t bucket = bucket_of(value);
-    const std::int32_t head = bucket_head_[static_cast<std::size_t>(bucket)];
-    prev_[kk] = -1;
-    next_[kk] = head;
-    if (head >= 0) prev_[static_cast<std::size_t>(head)] = k;
-    bucket_head_[static_cast<std::size_t>(bucket)] = k;
-    lowest = std::min(lowest, bucket);
+    const auto e = static_cast<std::size_t>(entries++);
+    const auto bucket = static_cast<std::size_t>(bucket_of_value);
+    entry_cell_[e] = k;
+    entry_next_[e] = bucket_head_[bucket];
+    bucket_head_[bucket] = static_cast<std::int32_t>(e);
+    ++queued;
+    lowest = std::min(lowest, value);
   };
+  auto push = [&](int k, std::int32_t value) { push_to(k, value, value % buckets); };
   auto seed_near = [&](const Vec2& p, double radius, bool by_distance, bool free_only = false) {
     const int r = static_cast<int>(std::ceil(radius / res));
     const double fx = std::floor((p.x - o) / res), fy = std::floor((p.y - o) / res);
@@ -255,38 +252,49 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
     for (int iy = std::max(0, cy - r); iy <= std::min(n - 1, cy + r); ++iy)
       for (int ix = std::max(0, cx - r); ix <= std::min(n - 1, cx + r); ++ix) {
         const double d = std::hypot(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y);
-        if (d > radius || (free_only && traversable_[static_cast<std::size_t>(iy * n + ix)] != 1)) continue;
-        push(iy * n + ix, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
+        const int k = (iy + 1) * m + ix + 1;
+        if (d > radius || (free_only && traversable_[static_cast<std::size_t>(k)] != 1)) continue;
+        push(k, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
       }
   };
   if (from_path) {  // the path's free cells (all of them where it lies wholly in obstacles)
     const std::size_t points = std::min<std::size_t>(goal.path_size, kMaxPathPoints);  // a caller's goal may lie
     for (std::size_t j = 0; j < points; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, true);
-    if (lowest == static_cast<std::int32_t>(bucket_head_.size()))
+    if (queued == 0)
       for (std::size_t j = 0; j < points; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, false);
   } else {
     seed_near(scan_point(goal.point), kSeedRadius, true);
   }
   // Settle the cells bucket by bucket, in order of cost.
-  for (std::int32_t b = lowest; b <= last_bucket && queued > 0; ++b) {
-    while (bucket_head_[static_cast<std::size_t>(b)] >= 0) {
-      const int k = bucket_head_[static_cast<std::size_t>(b)];
-      unlink(k);
+  const int offset[8] = {-m - 1, -m, -m + 1, -1, 1, m - 1, m, m + 1};
+  const std::int32_t step[8] = {14, 10, 14, 10, 10, 14, 10, 14};
+  std::int32_t bucket = queued > 0 ? lowest % buckets : 0;  // cost % buckets, without a division a cost
+  for (std::int32_t cost = lowest; queued > 0; ++cost, bucket = bucket + 1 == buckets ? 0 : bucket + 1) {
+    std::int32_t& head = bucket_head_[static_cast<std::size_t>(bucket)];
+    while (head >= 0) {
+      const auto e = static_cast<std::size_t>(head);
+      head = entry_next_[e];
       --queued;
-      settled_[static_cast<std::size_t>(k)] = 1;
-      const std::int32_t here = cost_[static_cast<std::size_t>(k)];
-      const int ix = k % n, iy = k / n;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          if ((dx == 0 && dy == 0) || ix + dx < 0 || iy + dy < 0 || ix + dx >= n || iy + dy >= n) continue;
-          const int to = (iy + dy) * n + ix + dx;
-          push(to, here + ((dx != 0 && dy != 0) ? 14 : 10) * traversable_[static_cast<std::size_t>(to)]);
-        }
+      const int k = entry_cell_[e];
+      const auto kk = static_cast<std::size_t>(k);
+      if (settled_[kk]) continue;  // queued again at a lower cost, and settled then
+      settled_[kk] = 1;
+      for (int d = 0; d < 8; ++d) {
+        const int to = k + offset[d];
+        const std::uint8_t weight = traversable_[static_cast<std::size_t>(to)];
+        if (weight == 0) continue;  // the border, off the grid
+        const std::int32_t delta = step[d] * weight;  // < buckets: lands ahead, never wraps twice
+        const std::int32_t to_bucket = bucket + delta;
+        push_to(to, cost + delta, to_bucket >= buckets ? to_bucket - buckets : to_bucket);
+      }
     }
   }
   const float per_unit = static_cast<float>(res / 10.0);
-  for (std::size_t k = 0; k < cells; ++k)
-    field[k] = cost_[k] == kNoCost ? kUnreached : static_cast<float>(cost_[k]) * per_unit;
+  for (int iy = 0; iy < n; ++iy)
+    for (int ix = 0; ix < n; ++ix) {
+      const std::int32_t c = cost_[static_cast<std::size_t>((iy + 1) * m + ix + 1)];
+      field[static_cast<std::size_t>(iy * n + ix)] = c == kNoCost ? kUnreached : static_cast<float>(c) * per_unit;
+    }
 }
 
 void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) {
@@ -310,8 +318,13 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
   const auto unknown = static_cast<std::uint8_t>(params_.unknown_cost);
   const auto blocked = static_cast<std::uint8_t>(params_.blocked_cost);
   const auto near = static_cast<float>(params_.traversable);
-  for (std::size_t k = 0; k < traversable_.size(); ++k)
-    traversable_[k] = obstacle[k] < near ? blocked : cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
+  const auto n = static_cast<std::size_t>(map.cells_per_side());
+  for (std::size_t iy = 0; iy < n; ++iy)
+    for (std::size_t ix = 0; ix < n; ++ix) {
+      const std::size_t k = iy * n + ix;
+      traversable_[(iy + 1) * (n + 2) + ix + 1] =
+          obstacle[k] < near ? blocked : cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
+    }
   wavefront(map, goal_field_, false, goal);
   wavefront(map, path_field_, true, goal);
   fields_valid_ = true;

@@ -148,11 +148,12 @@ class LocalPlanner {
   Footprint footprint_{};
   // Wavefront fields over the map's grid (the frame of its last scan), buffers allocated once.
   std::vector<float> goal_field_, path_field_;
+  // The wavefronts' work buffers are on the grid padded by one cell each side (see wavefront).
   std::vector<std::int32_t> cost_;         ///< wavefront costs, 10 per cell step
-  std::vector<std::int32_t> next_, prev_;  ///< bucket queue: doubly linked lists of cells
   std::vector<std::uint8_t> settled_;
-  std::vector<std::int32_t> bucket_head_;  ///< the first cell of each cost's list
-  std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell
+  std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: the border)
+  std::vector<std::int32_t> entry_cell_, entry_next_;  ///< the queue's entries: a cell, the next in its bucket
+  std::vector<std::int32_t> bucket_head_;  ///< the first entry of each circular bucket of cost
   std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
   Vec2 fields_goal_{};                             ///< and the goal (scan frame)
   bool fields_valid_ = false;
