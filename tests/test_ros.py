@@ -219,6 +219,38 @@ def test_one_joint_state_stamped_far_ahead_does_not_poison_the_next(robot):
     assert robot.diagnostics[-1][1] != ERROR, robot.diagnostics[-3:]  # healthy again, and stays
 
 
+def _answer(client, request, timeout: float = 5.0):
+    done = threading.Event()
+    future = client.call_async(request)
+    future.add_done_callback(lambda _: done.set())
+    assert done.wait(timeout), f"no answer from {client.srv_name} within {timeout} s"
+    return future.result()
+
+
+def test_a_parameter_set_on_the_live_graph_is_refused_with_the_reason(robot):
+    """`ros2 param set` on a running graph: refused, naming why, and the value stays."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
+
+    name, node = "motion_assistance.v_max", "/user_force_control"
+    clients = {kind: robot.node.create_client(srv, f"{node}/{kind}") for kind, srv in
+               (("set_parameters", SetParameters), ("get_parameters", GetParameters),
+                ("describe_parameters", DescribeParameters))}
+    assert all(c.wait_for_service(timeout_sec=5.0) for c in clients.values())
+
+    def value():
+        return _answer(clients["get_parameters"], GetParameters.Request(names=[name])).values[0].double_value
+
+    before = value()
+    change = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                       double_value=before / 5.0))
+    result = _answer(clients["set_parameters"], SetParameters.Request(parameters=[change])).results[0]
+    assert not result.successful and "read-only" in result.reason, result
+    assert value() == before
+    described = _answer(clients["describe_parameters"], DescribeParameters.Request(names=[name])).descriptors[0]
+    assert described.read_only and "restart" in described.additional_constraints
+
+
 def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):
     robot.fx = PUSH
     robot.joint_names = [n if n != "steer_2" else "steering_2" for n in JOINTS]

@@ -22,7 +22,7 @@ from typing import Any, Iterable, Mapping
 
 from forceguide.config import PARAMS, SCHEMA, SECTIONS, Config, ConfigError, config_from_mapping
 
-__all__ = ["NODE_SECTIONS", "ros_defaults", "read_params_file", "params_yaml",
+__all__ = ["NODE_SECTIONS", "READ_ONLY", "ros_defaults", "read_params_file", "params_yaml",
            "declare_sections", "gather_config"]
 
 #: The configuration sections each node of annex B owns (the stage it runs).
@@ -146,16 +146,24 @@ def _ros_value(value: Any) -> Any:
     return value
 
 
+#: Why every parameter is read-only on a live graph (what ``ros2 param describe`` shows).
+READ_ONLY = ("read-only while the graph runs: the Controller is built once from the whole "
+             "configuration, validated as one; set it in a parameters file "
+             "(`forceguide ros params`) and restart the graph with --params")
+
+
 def declare_sections(node, sections: Iterable[str], config: Config) -> None:
     """Declare the node's parameters, one per key of ``sections``, at ``config``'s values (the
-    parameters file's overrides, already in ``config``, win either way)."""
+    parameters file's overrides, already in ``config``, win either way). Each is read-only:
+    ``ros2 param set`` is refused with rclpy's reason, never accepted and then ignored."""
     from rcl_interfaces.msg import ParameterDescriptor
 
     values = config.to_dict()
     for section in sections:
         for p in (p for p in SCHEMA if p.section == section):
             descriptor = ParameterDescriptor(description=f"[{p.unit}] {p.reason}",
-                                             dynamic_typing=True)
+                                             additional_constraints=READ_ONLY,
+                                             dynamic_typing=True, read_only=True)
             node.declare_parameter(p.name, _ros_value(values[section][p.key]), descriptor)
 
 
