@@ -201,6 +201,20 @@ def test_the_local_pool_runs_every_trial_and_tabulates_them(local_run):
     assert all(r["collided"] == "0.0" for r in rows.values())
 
 
+def test_the_summary_gives_the_real_time_factor_of_what_the_workers_simulated(local_run):
+    """Simulated seconds per worker second: each row's simulated time (up to the time limit,
+    past the outcome's time) over its wall time, summed over the run's trials."""
+    spec, out, summary = local_run
+    rows = [json.loads(p.read_text()) for p in (out / "trials").glob("*.json")]
+    assert len(rows) == summary.ran == 8
+    for r in rows:
+        assert r["time"] - 1e-9 <= r["sim_time"] <= spec.time_limit + 1e-3
+    expected = sum(r["sim_time"] for r in rows) / sum(r["wall_time"] for r in rows)
+    assert summary.real_time_factor == pytest.approx(expected, rel=1e-12)
+    on_disk = json.loads((out / "summary.json").read_text())
+    assert on_disk["real_time_factor"] == pytest.approx(expected, rel=1e-12)
+
+
 def test_rerunning_skips_every_finished_trial(local_run, monkeypatch):
     spec, out, _ = local_run
     monkeypatch.setattr(sw, "run_trial", lambda trial: pytest.fail("a finished trial ran again"))

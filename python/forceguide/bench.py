@@ -118,6 +118,7 @@ def sweep_figures(worker_counts=(1, 2)) -> dict:
         with tempfile.TemporaryDirectory(prefix="forceguide-sweep-bench-") as tmp:
             summary = run_sweep(spec, tmp, workers=workers, progress=False, report=False)
         out[f"workers_{workers}"] = {"trials_per_minute": summary.trials_per_minute,
+                                     "real_time_factor_per_worker": summary.real_time_factor,
                                      "wall_time_s": summary.wall_time, "failed": summary.failed}
     return out
 

@@ -53,7 +53,7 @@ METRICS = ("collided", "completed", "time", "min_clearance", "est_fx_nrmse", "es
            "fault_to_flag", "fault_to_stop",
            "rise_time", "settling_time", "overshoot", "oscillation", "final_speed",
            "yaw_rise_time", "yaw_oscillation", "completion_time", "mean_deviation", "max_deviation")
-BASE_COLUMNS = ("trial", "scenario", "seed", "status", "error", "wall_time")
+BASE_COLUMNS = ("trial", "scenario", "seed", "status", "error", "wall_time", "sim_time")
 
 #: Axes that are neither a configuration key nor a person's parameter.
 _SCENARIO_AXES = {"corridor": {"layout", "shared_control", "random_corridor", "person_kind", "fault",
@@ -404,9 +404,11 @@ def run_trial(trial: Mapping[str, Any]) -> dict[str, Any]:
         metrics = _RUNNERS[trial["scenario"]](trial)
         row.update({"status": "ok", "error": ""})
         row.update({m: metrics.get(m, math.nan) for m in METRICS})
+        row["sim_time"] = float(metrics["sim_time"])
     except Exception as exc:  # noqa: BLE001 - a failed trial is a result, not the end of a sweep
         row.update({"status": "failed", "error": f"{type(exc).__name__}: {exc}"})
         row.update({m: math.nan for m in METRICS})
+        row["sim_time"] = math.nan
     row["wall_time"] = time.perf_counter() - wall0
     return row
 
@@ -453,7 +455,8 @@ def _corridor(trial) -> dict[str, float]:
             "time": s["time"], "min_clearance": s["min_clearance_any"],
             "est_fx_nrmse": _nrmse(result.log, 0), "est_tz_nrmse": _nrmse(result.log, 2),
             "fault_to_flag": _or_nan(report.get("fault_to_flag_s")),
-            "fault_to_stop": _or_nan(report.get("fault_to_stop_s"))}
+            "fault_to_stop": _or_nan(report.get("fault_to_stop_s")),
+            "sim_time": result.log.meta["sim_time"]}
 
 
 def _or_nan(value) -> float:
@@ -478,6 +481,7 @@ def _step(trial) -> dict[str, float]:
                             force=scenario.get("force", 4.0), torque=scenario.get("torque", 0.0),
                             time_limit=trial["time_limit"])
     metrics["est_fx_nrmse"] = _nrmse(log, 0)
+    metrics["sim_time"] = log.meta["sim_time"]
     return metrics
 
 
@@ -492,7 +496,8 @@ def _path(trial) -> dict[str, float]:
     dev = s.get("deviation", {})
     return {"completed": float(s["reached_end"]), "completion_time": s["completion_time"],
             "mean_deviation": dev.get("mean", math.nan), "max_deviation": dev.get("max", math.nan),
-            "est_fx_nrmse": _nrmse(log, 0), "est_tz_nrmse": _nrmse(log, 2)}
+            "est_fx_nrmse": _nrmse(log, 0), "est_tz_nrmse": _nrmse(log, 2),
+            "sim_time": log.meta["sim_time"]}
 
 
 _RUNNERS: dict[str, Callable[[Mapping[str, Any]], dict[str, float]]] = {
@@ -516,6 +521,8 @@ class SweepSummary:
     workers: int
     wall_time: float       #: of this run [s]
     trials_per_minute: float  #: of this run's trials
+    #: simulated seconds per second a worker spent on a trial, over this run's trials (NaN: none)
+    real_time_factor: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         return {k: (str(v) if isinstance(v, Path) else v) for k, v in self.__dict__.items()}
@@ -525,7 +532,7 @@ class SweepSummary:
         return (f"sweep {self.name}: {state}: {self.done}/{self.trials} trials "
                 f"({self.ran} run now, {self.skipped} finished before, {self.failed} failed) "
                 f"in {self.wall_time:.1f} s on {self.workers} {self.backend} worker(s): "
-                f"{self.trials_per_minute:.1f} trials/min")
+                f"{self.trials_per_minute:.1f} trials/min, {self.real_time_factor:.1f}x real time per worker")
 
 
 def _result_path(out_dir: Path, tid: str) -> Path:
@@ -567,6 +574,7 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, backend: str = "local",
     bar = _progress(len(all_trials), len(done), spec.name, progress)
     failed = sum(1 for r in done.values() if r.get("status") != "ok")
     ran = 0
+    simulated = worked = 0.0  # of this run's trials that simulated
     interrupted = False
     wall0 = time.perf_counter()
     try:
@@ -575,6 +583,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, backend: str = "local",
             done[row["trial"]] = row
             ran += 1
             failed += row["status"] != "ok"
+            if math.isfinite(row.get("sim_time", math.nan)):
+                simulated += row["sim_time"]
+                worked += row["wall_time"]
             bar.update(1)
             bar.set_postfix(failed=failed, refresh=False)
             if on_result is not None:
@@ -588,7 +599,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, backend: str = "local",
     summary = SweepSummary(name=spec.name, out_dir=out_dir, trials=len(all_trials), done=len(done),
                            ran=ran, skipped=len(all_trials) - len(todo), failed=failed,
                            interrupted=interrupted, backend=backend, workers=runner.workers,
-                           wall_time=wall, trials_per_minute=60.0 * ran / wall if wall > 0 else 0.0)
+                           wall_time=wall, trials_per_minute=60.0 * ran / wall if wall > 0 else 0.0,
+                           real_time_factor=simulated / worked if worked > 0 else math.nan)
     rows = [done[t["id"]] for t in all_trials if t["id"] in done]
     write_results(out_dir / "results.csv", rows, list(spec.axes))
     write_json(out_dir / "summary.json", summary.as_dict())

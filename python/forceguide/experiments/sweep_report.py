@@ -350,6 +350,7 @@ _SUMMARY_KEYS = (  # (label, keys the runner may use, unit)
     ("failed", ("failed", "n_failed"), ""),
     ("wall time", ("wall_time", "elapsed", "elapsed_s", "wall_time_s"), "s"),
     ("trials per minute", ("trials_per_minute", "rate_per_minute"), ""),
+    ("real-time factor per worker", ("real_time_factor",), "x"),
     ("workers", ("workers", "n_workers", "jobs"), ""),
     ("backend", ("backend",), ""),
 )
