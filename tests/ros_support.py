@@ -115,6 +115,7 @@ class FakeRobot:
     def __init__(self, context):
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import Twist
+        from nav_msgs.msg import Odometry
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rclpy.qos import QoSProfile
@@ -129,6 +130,8 @@ class FakeRobot:
         self.node.create_subscription(Twist, "/cmd_vel", self._on_cmd, QoSProfile(depth=1000))
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, QoSProfile(depth=100))
         self.node.create_subscription(JointState, "/wheel_commands", self._on_wheels, QoSProfile(depth=10))
+        self.odom: list[tuple[float, float, str, str]] = []  # (x, vx, frame, child) of the graph's /odom
+        self.node.create_subscription(Odometry, "/odom", self._on_odom, QoSProfile(depth=100))
         self._JointState, self._LaserScan = JointState, LaserScan
         params = fg.load_config().to_params()
         self.steer = np.array(fg.Supervisor(params.geometry, params.supervisor).default_steer(fg.Mode.ROTATION))
@@ -164,6 +167,11 @@ class FakeRobot:
 
     def _on_cmd(self, msg) -> None:
         self.cmd.append((time.monotonic(), msg.linear.x, msg.linear.y, msg.angular.z))
+
+    def _on_odom(self, msg) -> None:
+        with self.lock:
+            self.odom.append((msg.pose.pose.position.x, msg.twist.twist.linear.x,
+                              msg.header.frame_id, msg.child_frame_id))
 
     def _on_diag(self, msg) -> None:
         for status in msg.status:

@@ -73,7 +73,7 @@ def test_sim_bag_has_every_topic_at_its_rate(run):
                   "/ground_truth_wrench", "/mode", "/wheel_commands"):
         assert counts[topic] == ticks, topic
     assert abs(counts["/scan"] - DURATION * 10) <= 1 and counts["/local_costmap"] == counts["/scan"]
-    assert counts["/odom"] == counts["/tf"] == ticks // 10
+    assert counts["/odom"] == counts["/ground_truth_odom"] == counts["/tf"] == ticks // 10
     assert counts["/push_goal"] == counts["/push_path"] == ticks // 20
     assert counts["/diagnostics"] == ticks // 100 and counts["/tf_static"] == 1
     for topic, items in messages.items():
@@ -145,11 +145,35 @@ def test_scans_are_float32_in_the_sim_and_in_the_bag(run):
     assert first.ranges[ahead] == pytest.approx(1.2 - 0.2 + 0.6 - 0.27, abs=0.05)
 
 
+def _planar(msg):
+    pose = msg.pose.pose
+    return pose.position.x, pose.position.y, 2 * math.atan2(pose.orientation.z, pose.orientation.w)
+
+
+def test_odom_is_the_controllers_odometry_and_follows_the_true_motion(run):
+    """/odom starts at the origin of the odometry frame and moves as the simulator's true pose
+    does, seen from the start: wheels that do not slip integrate to the true path (to 2 % of the
+    distance driven), while /ground_truth_odom is in the world."""
+    odom = [_planar(m) for _, m in run["messages"]["/odom"]]
+    truth = [_planar(m) for _, m in run["messages"]["/ground_truth_odom"]]
+    assert odom[0] == pytest.approx((0.0, 0.0, 0.0), abs=1e-3)
+    x0, y0, yaw0 = truth[0]
+    c, s = math.cos(yaw0), math.sin(yaw0)
+    seen = [(c * (x - x0) + s * (y - y0), -s * (x - x0) + c * (y - y0)) for x, y, _ in truth]
+    driven = sum(math.dist(a, b) for a, b in zip(seen, seen[1:]))
+    assert driven > 0.1, "the platform moved"
+    error = max(math.dist(o[:2], t) for o, t in zip(odom, seen))
+    assert error <= 0.02 * driven, (error, driven)
+    for _, msg in run["messages"]["/odom"] + run["messages"]["/ground_truth_odom"]:
+        assert (msg.header.frame_id, msg.child_frame_id) == ("odom", "base_link")
+
+
 def test_costmap_marks_the_obstacles_the_laser_sees(run):
-    """Occupied cells of /local_costmap lie on obstacles or walls (world frame, via /odom)."""
+    """Occupied cells of /local_costmap lie on obstacles or walls (world frame, via the
+    simulator's /ground_truth_odom)."""
     from forceguide.experiments.corridor import CorridorLayout
 
-    odom = {t: m for t, m in run["messages"]["/odom"]}
+    odom = {t: m for t, m in run["messages"]["/ground_truth_odom"]}
     boxes = [(b.center, b.size) for b in CorridorLayout.of(1).obstacles()]
     near, total = 0, 0
     for t, grid in run["messages"]["/local_costmap"]:

@@ -127,6 +127,12 @@ def test_a_forward_push_in_open_space_moves_forward_within_3_s(robot, graph):
     assert took is not None, "no forward /cmd_vel within 3 s of the robot's time:\n" + graph.output
     cmd = robot.cmd_since(t0)
     assert np.all(np.abs(cmd[:, 1]) < 1e-9)  # Mode 1: straight ahead, no sideways motion
+    # the graph's /odom: the core's odometry of the wheels, which follow the commands here
+    robot.wait_until(lambda: False, 0.3, robot_time=True)
+    with robot.lock:
+        odom = list(robot.odom)
+    assert odom and {(f, c) for *_, f, c in odom} == {("odom", "base_link")}
+    assert odom[-1][0] > 0.0 and odom[-1][1] > 0.0, odom[-1]  # moved forward, moving forward
 
 
 def test_a_wall_0_2_m_ahead_stops_forward_motion(robot):

@@ -25,6 +25,7 @@ topic                  type                                rate      frame
 /push_goal             geometry_msgs/msg/PoseStamped       50 Hz     base_link
 /push_path             nav_msgs/msg/Path                   50 Hz     base_link
 /odom                  nav_msgs/msg/Odometry               100 Hz    odom -> base_link
+/ground_truth_odom     nav_msgs/msg/Odometry               100 Hz    odom -> base_link
 /tf                    tf2_msgs/msg/TFMessage              100 Hz    odom -> base_link
 /tf_static             tf2_msgs/msg/TFMessage              once      base_link -> laser
 /diagnostics           diagnostic_msgs/msg/DiagnosticArray 10 Hz     -
@@ -39,8 +40,9 @@ way (steer_i position, wheel_i velocity) and no effort. /local_costmap is the co
 own occupancy grid right after the scan (0 free, 100 occupied, -1 unknown), only when it ran
 shared control. /ground_truth_wrench (the wrench applied to the simulated platform, reduced to
 P) is logged at every tick like the estimate /applied_wrench, so that the estimator's delay
-(a few ms) can be measured from the bag. /odom and /tf carry the simulator's true pose and
-twist (a perfect odometry). The run's configuration (the whole TOML, with
+(a few ms) can be measured from the bag. /odom and /tf carry the controller's odometry (the
+pose it integrates from the wheels, and the measured twist), as the live graph publishes it;
+/ground_truth_odom the simulator's true pose and twist. The run's configuration (the whole TOML, with
 ``shared_control.enabled`` as the controller really ran), the scenario, its options and the
 seed go in the metadata's ``custom_data`` (keys ``forceguide.*``), so that a replay can
 reproduce the run.
@@ -97,6 +99,7 @@ TOPICS: Mapping[str, tuple[str, str]] = {
     "/push_goal": ("geometry_msgs/msg/PoseStamped", "50 Hz"),
     "/push_path": ("nav_msgs/msg/Path", "50 Hz"),
     "/odom": ("nav_msgs/msg/Odometry", "100 Hz"),
+    "/ground_truth_odom": ("nav_msgs/msg/Odometry", "100 Hz"),
     "/tf": ("tf2_msgs/msg/TFMessage", "100 Hz"),
     "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", "10 Hz"),
 }
@@ -478,12 +481,15 @@ def _write(log, path: Path, config, custom: Mapping[str, str], compress: bool) -
                 np.concatenate((nan4, log.cmd_wheel_speed[k])), np.zeros(0)))
             put("/ground_truth_wrench", ns, m.wrench(ns, *log.wrench_true[k]))
             if tick % every["odom"] == 0:
-                x, y, yaw = log.pose[k]
-                vx, vy, wz = log.twist[k]
-                put("/odom", ns, m.Odometry(
-                    header=m.header(ns, ODOM_FRAME), child_frame_id=ROBOT_FRAME,
-                    pose=m.PoseWithCovariance(pose=m.planar_pose(x, y, yaw), covariance=m.zero_cov),
-                    twist=m.TwistWithCovariance(twist=m.twist(vx, vy, wz), covariance=m.zero_cov)))
+                def odometry(pose, twist):
+                    return m.Odometry(
+                        header=m.header(ns, ODOM_FRAME), child_frame_id=ROBOT_FRAME,
+                        pose=m.PoseWithCovariance(pose=m.planar_pose(*pose), covariance=m.zero_cov),
+                        twist=m.TwistWithCovariance(twist=m.twist(*twist), covariance=m.zero_cov))
+                # the controller's odometry, as the live graph publishes it, and the truth apart
+                x, y, yaw = log.odom_pose[k]
+                put("/odom", ns, odometry((x, y, yaw), log.odometry[k]))
+                put("/ground_truth_odom", ns, odometry(log.pose[k], log.twist[k]))
                 put("/tf", ns, m.TFMessage(transforms=[
                     m.transform(ns, ODOM_FRAME, ROBOT_FRAME, x, y, 0.0, yaw)]))
             if tick % every["goal"] == 0:

@@ -144,7 +144,7 @@ def sim(*, config_path=None, params_file=None, options=None, allow_network: bool
     spinner.start()
     announce(f"forceguide ros sim: azimut_sim, corridor layout {options.layout}, seed "
              f"{options.seed}, person {options.person} (DDS discovery {scope})")
-    announce("  out  /joint_states /scan /ground_truth_wrench /odom   in  /wheel_commands")
+    announce("  out  /joint_states /scan /ground_truth_wrench /ground_truth_odom   in  /wheel_commands")
     timer = None
     if duration is not None:
         timer = threading.Timer(duration, bridge.stop)

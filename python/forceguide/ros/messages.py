@@ -74,6 +74,20 @@ def _yaw_quaternion(q, yaw: float) -> None:
     q.x, q.y, q.z, q.w = 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
+def fill_odometry(msg, ns: int, odom_frame: str, base_frame: str, pose, twist) -> None:
+    """nav_msgs/Odometry of a planar pose (x, y, yaw) in ``odom_frame`` and a twist (vx, vy, wz)
+    in ``base_frame`` (REP-105); covariances left zero (none is estimated)."""
+    set_stamp(msg.header, ns, odom_frame)
+    msg.child_frame_id = base_frame
+    x, y, yaw = pose
+    p = msg.pose.pose
+    p.position.x, p.position.y = float(x), float(y)
+    _yaw_quaternion(p.orientation, float(yaw))
+    vx, vy, wz = twist
+    t = msg.twist.twist
+    t.linear.x, t.linear.y, t.angular.z = float(vx), float(vy), float(wz)
+
+
 def fill_goal(msg, goal) -> None:
     """PoseStamped of the push goal g: at (rho cos gamma, rho sin gamma), facing gamma."""
     p = msg.pose

@@ -49,7 +49,7 @@ from forceguide.bag import diagnostic_summary
 from forceguide.flags import JOINT_FAULTS, LASER_FAULTS
 from forceguide.config import Config
 
-from .messages import (JointIndex, JointStateError, fill_costmap, fill_goal, fill_path,
+from .messages import (JointIndex, JointStateError, fill_costmap, fill_goal, fill_odometry, fill_path,
                        fill_twist, fill_wheel_commands, fill_wrench, ranges_of, set_stamp,
                        stamp_ns, STEER_JOINTS, WHEEL_JOINTS)
 from .params import NODE_SECTIONS, declare_sections, gather_config
@@ -97,7 +97,7 @@ class ForceGuidanceGraph:
         import forceguide as fg
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
-        from nav_msgs.msg import OccupancyGrid, Path
+        from nav_msgs.msg import OccupancyGrid, Odometry, Path
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState, LaserScan, TimeReference
         from std_msgs.msg import UInt8
@@ -112,7 +112,7 @@ class ForceGuidanceGraph:
         self.controller = fg.Controller(self.config)
         self.frame = fg.Frame()
         ros = self.config.ros
-        self.base_frame = ros.base_frame
+        self.base_frame, self.odom_frame = ros.base_frame, ros.odom_frame
         self.shared_enabled = bool(self.config.shared_control.enabled)
         self.joint_timeout = float(ros.joint_states_timeout)
         self.scan_timeout = float(self.config.shared_control.scan_timeout)
@@ -132,6 +132,7 @@ class ForceGuidanceGraph:
         self.pub_cmd = shared.create_publisher(Twist, "cmd_vel", reliable)
         self.pub_diag = supervisor.create_publisher(DiagnosticArray, "diagnostics", reliable)
         self.pub_wheels = to_icr.create_publisher(JointState, "wheel_commands", reliable)
+        self.pub_odom = to_icr.create_publisher(Odometry, "odom", reliable)  # the wheels' odometry
         # best effort accepts reliable and best-effort publishers alike (drivers use both); a
         # deeper queue than the sensor-data profile's 5 rides out a burst at 1 kHz
         sensor = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -145,7 +146,7 @@ class ForceGuidanceGraph:
         self.msg_cmd, self.msg_user, self.msg_zero = Twist(), Twist(), Twist()
         self.msg_wrench, self.msg_mode = WrenchStamped(), UInt8()
         self.msg_goal, self.msg_path = PoseStamped(), Path()
-        self.msg_wheels = JointState()
+        self.msg_wheels, self.msg_odom = JointState(), Odometry()
         self.msg_wheels.name = list(STEER_JOINTS + WHEEL_JOINTS)
         self.msg_costmap = OccupancyGrid()
         self.msg_applied = TimeReference(source="scan")
@@ -292,6 +293,10 @@ class ForceGuidanceGraph:
             self.pub_wrench.publish(self.msg_wrench)
             self.msg_mode.data = int(cmd.mode)
             self.pub_mode.publish(self.msg_mode)
+            pose, odometry = cmd.pose, cmd.odometry  # the core's: integrated from the wheels
+            fill_odometry(self.msg_odom, stamp, self.odom_frame, self.base_frame,
+                          (pose.x, pose.y, pose.yaw), (odometry.vx, odometry.vy, odometry.wz))
+            self.pub_odom.publish(self.msg_odom)
         if stamp - self._last_goal >= self._goal_ns:
             self._last_goal = stamp
             set_stamp(self.msg_goal.header, stamp, self.base_frame)

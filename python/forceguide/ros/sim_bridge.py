@@ -10,7 +10,8 @@ line or a collision); then the world resets and a new person (the next seed) sta
 0.25 s silence on /joint_states that makes the graph restart its Controller from rest.
 
 Out: /joint_states (every 1 ms tick), /scan (10 Hz), /ground_truth_wrench (the applied wrench at
-P, ``truth_rate_hz``), /odom (``odom_rate_hz``; frame odom, child base_link). In:
+P, ``truth_rate_hz``), /ground_truth_odom (the true pose and twist, ``odom_rate_hz``; frame
+odom, child base_link). In:
 /wheel_commands. Stamps are the simulated hardware clock: the wall time of the episode's start
 plus the simulated time, so ticks are exactly 1 ms apart.
 """
@@ -118,7 +119,8 @@ class SimBridge:
         self.pub_joints = self.node.create_publisher(JointState, "joint_states", reliable)
         self.pub_scan = self.node.create_publisher(LaserScan, "scan", qos_profile_sensor_data)
         self.pub_truth = self.node.create_publisher(WrenchStamped, "ground_truth_wrench", reliable)
-        self.pub_odom = self.node.create_publisher(Odometry, "odom", reliable)
+        # the simulator's truth, beside the graph's own /odom (the wheels' odometry)
+        self.pub_odom = self.node.create_publisher(Odometry, "ground_truth_odom", reliable)
         self.node.create_subscription(JointState, "wheel_commands", self.on_wheel_commands, reliable)
         self.msg_joints = JointState()
         self.msg_joints.name = list(STEER_JOINTS + WHEEL_JOINTS)
@@ -177,20 +179,12 @@ class SimBridge:
         self.pub_truth.publish(m)
 
     def _publish_odom(self, ns: int) -> None:
-        from .messages import set_stamp
+        from .messages import fill_odometry
 
         platform = self.loop.platform
-        x, y, yaw = platform.pose().tolist()
-        vx, vy, wz = platform.twist().tolist()
-        m = self.msg_odom
-        set_stamp(m.header, ns, self.odom_frame)
-        m.child_frame_id = self.base_frame
-        p = m.pose.pose
-        p.position.x, p.position.y = x, y
-        p.orientation.z, p.orientation.w = math.sin(0.5 * yaw), math.cos(0.5 * yaw)
-        t = m.twist.twist
-        t.linear.x, t.linear.y, t.angular.z = vx, vy, wz
-        self.pub_odom.publish(m)
+        fill_odometry(self.msg_odom, ns, self.odom_frame, self.base_frame, platform.pose().tolist(),
+                      platform.twist().tolist())
+        self.pub_odom.publish(self.msg_odom)
 
     def on_scan(self, t: float, ranges, loop) -> None:
         from .messages import set_stamp
