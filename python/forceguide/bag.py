@@ -42,9 +42,9 @@ shared control. /ground_truth_wrench (the wrench applied to the simulated platfo
 P) is logged at every tick like the estimate /applied_wrench, so that the estimator's delay
 (a few ms) can be measured from the bag. /odom and /tf carry the controller's odometry (the
 pose it integrates from the wheels, and the measured twist), as the live graph publishes it;
-/ground_truth_odom the simulator's true pose and twist. The run's configuration (the whole TOML, with
-``shared_control.enabled`` as the controller really ran), the scenario, its options and the
-seed go in the metadata's ``custom_data`` (keys ``forceguide.*``), so that a replay can
+/ground_truth_odom the simulator's true pose and twist. The run's configuration (the whole
+TOML, with ``shared_control.enabled`` as the controller really ran), the scenario, its options
+and the seed go in the metadata's ``custom_data`` (keys ``forceguide.*``), so that a replay can
 reproduce the run.
 
 Replay (:func:`replay_bag`, ``forceguide replay --bag DIR --out OUT.csv``): /joint_states
@@ -455,6 +455,12 @@ def _write(log, path: Path, config, custom: Mapping[str, str], compress: bool) -
             x, y, z = laser["position"]
             put("/tf_static", stamps[0], m.TFMessage(transforms=[
                 m.transform(stamps[0], ROBOT_FRAME, LASER_FRAME, x, y, z, 0.0)]))
+        def odometry(ns: int, pose, twist):
+            return m.Odometry(
+                header=m.header(ns, ODOM_FRAME), child_frame_id=ROBOT_FRAME,
+                pose=m.PoseWithCovariance(pose=m.planar_pose(*pose), covariance=m.zero_cov),
+                twist=m.TwistWithCovariance(twist=m.twist(*twist), covariance=m.zero_cov))
+
         j = 0
         faults_or = shared_or = 0
         oldest_scan = 0.0  # the scan's largest age in the diagnostics period [s]
@@ -481,15 +487,10 @@ def _write(log, path: Path, config, custom: Mapping[str, str], compress: bool) -
                 np.concatenate((nan4, log.cmd_wheel_speed[k])), np.zeros(0)))
             put("/ground_truth_wrench", ns, m.wrench(ns, *log.wrench_true[k]))
             if tick % every["odom"] == 0:
-                def odometry(pose, twist):
-                    return m.Odometry(
-                        header=m.header(ns, ODOM_FRAME), child_frame_id=ROBOT_FRAME,
-                        pose=m.PoseWithCovariance(pose=m.planar_pose(*pose), covariance=m.zero_cov),
-                        twist=m.TwistWithCovariance(twist=m.twist(*twist), covariance=m.zero_cov))
                 # the controller's odometry, as the live graph publishes it, and the truth apart
                 x, y, yaw = log.odom_pose[k]
-                put("/odom", ns, odometry((x, y, yaw), log.odometry[k]))
-                put("/ground_truth_odom", ns, odometry(log.pose[k], log.twist[k]))
+                put("/odom", ns, odometry(ns, (x, y, yaw), log.odometry[k]))
+                put("/ground_truth_odom", ns, odometry(ns, log.pose[k], log.twist[k]))
                 put("/tf", ns, m.TFMessage(transforms=[
                     m.transform(ns, ODOM_FRAME, ROBOT_FRAME, x, y, 0.0, yaw)]))
             if tick % every["goal"] == 0:
