@@ -241,9 +241,11 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
     entry_next_[e] = bucket_head_[bucket];
     bucket_head_[bucket] = static_cast<std::int32_t>(e);
     ++queued;
-    lowest = std::min(lowest, value);
   };
-  auto push = [&](int k, std::int32_t value) { push_to(k, value, value % buckets); };
+  auto push = [&](int k, std::int32_t value) {  // a seed: the settling starts at the lowest
+    lowest = std::min(lowest, value);
+    push_to(k, value, value % buckets);
+  };
   auto seed_near = [&](const Vec2& p, double radius, bool by_distance, bool free_only = false) {
     const int r = static_cast<int>(std::ceil(radius / res));
     const double fx = std::floor((p.x - o) / res), fy = std::floor((p.y - o) / res);

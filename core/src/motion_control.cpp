@@ -117,8 +117,8 @@ double MotionControl::smooth(double eta, double target, double dt) {
   const double tau = 0.5 * params_.speed_time_constant;
   if (tau <= 0.0) return eta_inner_ = target;
   const double gain = smooth_gain_(tau, dt);
-  eta_inner_ += gain * (target - eta_inner_);
-  return eta + gain * (eta_inner_ - eta);
+  eta_inner_ = lag_toward(eta_inner_, target, gain);
+  return lag_toward(eta, eta_inner_, gain);
 }
 
 void MotionControl::start_reconfiguring(const Icr& to, const WheelArray& measured, double dt) {

@@ -78,7 +78,7 @@ void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose
     reach_ = rho;
   } else {
     const double tau = p.reach_time_constant;
-    reach_ = tau > 0.0 ? reach_ + (rho - reach_) * reach_gain_(tau, dt) : rho;
+    reach_ = tau > 0.0 ? lag_toward(reach_, rho, reach_gain_(tau, dt)) : rho;
   }
   if (turning && out.gamma != 0.0) {
     // A deliberate torque turns the line about the robot's projection on it.

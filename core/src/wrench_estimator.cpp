@@ -95,8 +95,6 @@ double dead_zone(double torque, double threshold) {
   return std::abs(torque) > threshold ? torque : 0.0;
 }
 
-// One exact step of a first-order lag x' = (target - x) / tau, with its gain (a LagGain).
-double lag_step(double x, double target, double gain) { return x + gain * (target - x); }
 
 }  // namespace
 
@@ -242,7 +240,7 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
     // encoder differentiated turns its noise into speed.
     const double before = steer_model_[i], rate_before = steer_model_rate_[i];
     const double target = before + angle_step(executing.steer_angle[i], before);
-    steer_model_[i] = wrap_angle(lag_step(before, target, steer_gain));
+    steer_model_[i] = wrap_angle(lag_toward(before, target, steer_gain));
     steer_model_rate_[i] = started_ ? angle_step(steer_model_[i], before) / dt : 0.0;
     // Bounded, and never a NaN (a first frame's absurd angle makes an infinite rate once): the
     // filters below must not hold one.
@@ -257,7 +255,7 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
   const double twist_gain = twist_gain_(1.0 / rate, dt);
   auto follow = [&](double model, double command, double measured) {
     const double goal = (command / tau + k * measured) / rate;
-    return lag_step(model, goal, twist_gain);
+    return lag_toward(model, goal, twist_gain);
   };
   const Twist measured = odometry != nullptr ? *odometry : before;
   twist_model_ = {follow(before.vx, twist.vx, measured.vx), follow(before.vy, twist.vy, measured.vy),
@@ -393,7 +391,7 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
   }
   // The tyres' forces build up behind the heading (their relaxation), then reach the sensors.
   const double gain = slew_gain_(params_.slew_relaxation, dt);
-  for (int r = 0; r < 3; ++r) slew_source_[r] += gain * (source[r] - slew_source_[r]);
+  for (int r = 0; r < 3; ++r) slew_source_[r] = lag_toward(slew_source_[r], source[r], gain);
   const Wrench out{slew_filter_[0].step(slew_source_[0]), slew_filter_[1].step(slew_source_[1]),
                    slew_filter_[2].step(slew_source_[2])};
   if (std::isfinite(out.fx) && std::isfinite(out.fy) && std::isfinite(out.tz)) return out;

@@ -50,6 +50,9 @@ class Biquad {
   double z1_ = 0.0, z2_ = 0.0;
 };
 
+/// One exact step of a first-order lag x' = (target - x) / tau, given its gain (a LagGain's).
+inline double lag_toward(double x, double target, double gain) { return x + gain * (target - x); }
+
 /// The gain 1 - exp(-dt / tau) of one exact step of a first-order lag, remembered for the last
 /// (tau, dt): both rarely change between ticks, and expm1 is among a tick's dearest operations.
 class LagGain {
