@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+import forceguide as fg
 from forceguide.experiments import corridor
 from forceguide.sim.faults import KINDS, Fault, FaultInjector, parse_fault
 
@@ -51,10 +52,13 @@ def _run(fault: str):
     return corridor.simulate(layout=1, seed=0, faults=[fault], time_limit=6.0, way_check=False).summary
 
 
+# Issue 13: a detectable fault gives a zero command within 100 ms (a safe stop, not a ramp).
 @pytest.mark.parametrize("fault, flag, detect_within", [
     ("laser_blind@3", "laser", 0.1),                # the next scan (10 Hz) is rejected
     ("torque_stuck@3/2", "steer_torque_stuck", 0.102),  # monitor.torque_stuck_time
-    ("wheel_stall@3/1", "latched", 0.1),             # the odometry residual, latched
+    ("torque_bias@3=1.0/1", "steer_torque_residual", 0.1),   # the statics residual, 4-5 N
+    ("torque_bias@3=-1.5/3", "steer_torque_residual", 0.1),
+    ("wheel_stall@3/1", "latched", 0.1),             # implausible speeds, then the residual
 ])
 def test_a_fault_in_the_closed_loop_is_named_and_stops_the_platform_without_a_collision(fault, flag, detect_within):
     s = _run(fault)
@@ -63,8 +67,7 @@ def test_a_fault_in_the_closed_loop_is_named_and_stops_the_platform_without_a_co
     assert s["outcome"] != "collided"
     assert flag in report["flags"], report
     assert report["fault_to_flag_s"] is not None and report["fault_to_flag_s"] <= detect_within, report
-    # stopped: at once (a safe stop), or braking from <= 0.5 m/s at MotionControl's 1 m/s^2
-    assert report["fault_to_stop_s"] is not None and report["fault_to_stop_s"] <= detect_within + 0.6, report
+    assert report["fault_to_stop_s"] is not None and report["fault_to_stop_s"] <= detect_within, report
 
 
 def test_the_adversarial_pusher_shoves_toward_the_boxes_and_jerks_yet_nothing_is_hit():
@@ -73,3 +76,17 @@ def test_the_adversarial_pusher_shoves_toward_the_boxes_and_jerks_yet_nothing_is
     assert s["pusher"]["jerks"] >= 2
     assert s["outcome"] != "collided" and s["min_clearance_any"] > 0.0
     assert s["distance_travelled"] > 1.0  # it did drive the platform into the course
+
+
+def test_a_jerked_handle_is_no_torque_sensor_fault():
+    """The adversarial pusher's jerks misfit the statics by up to 7 N for ~0.1 s while the
+    chassis rings (random corridor 301: twice, through the 0.06 s residual timer): healthy
+    sensors, so no fault is named and the run is not stopped for one (the monitor's bound is
+    statics_residual_jolt_max while the Controller's jerk test says the chassis rings)."""
+    from forceguide.experiments.sweep import _random_corridor
+
+    result = corridor.simulate(layout=_random_corridor(301), seed=0, person="adversarial",
+                               time_limit=30.0, way_check=False)
+    assert result.summary["pusher"]["jerks"] >= 2
+    assert np.max(result.log.residual) > 5.0  # the misfit is there
+    assert not np.any(result.log.faults & fg.FAULT_STEER_TORQUE_RESIDUAL)

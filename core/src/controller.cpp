@@ -191,7 +191,9 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external, co
     estimator_.skip(c.wheels, c.twist, dt);
   } else {
     c.estimate = estimator_.step(frame, c.wheels, c.twist, in.odometry, dt);
-    monitor_.check_statics(c.estimate.residual, dt);  // four torques must agree on one wrench
+    // Four torques must agree on one wrench; within settle_time of a jolt (the last tick's: a
+    // handle jerked) the chassis rings and misfits them without any sensor at fault.
+    monitor_.check_statics(c.estimate.residual, since_jolt_ < params_.options.settle_time, dt);
   }
   if (in.latched) {
     safe_stop(in.faults);

@@ -23,6 +23,8 @@ void InputMonitorParams::validate() const {
   detail::require_non_negative(torque_stuck_time, "InputMonitorParams.torque_stuck_time");
   detail::require_positive(statics_residual_max, "InputMonitorParams.statics_residual_max");
   detail::require_positive(statics_residual_time, "InputMonitorParams.statics_residual_time");
+  if (!(statics_residual_jolt_max >= statics_residual_max))
+    detail::fail("InputMonitorParams.statics_residual_jolt_max", "at least statics_residual_max", statics_residual_jolt_max);
 }
 
 namespace {
@@ -140,9 +142,10 @@ void InputMonitor::stuck_torques(const Frame& frame, double dt) {
   }
 }
 
-const InputCheck& InputMonitor::check_statics(double residual, double dt) {
+const InputCheck& InputMonitor::check_statics(double residual, bool jolted, double dt) {
   const InputMonitorParams& p = params_;
-  residual_time_ = residual > p.statics_residual_max ? residual_time_ + dt : std::max(0.0, residual_time_ - dt);
+  const double bound = jolted ? p.statics_residual_jolt_max : p.statics_residual_max;
+  residual_time_ = residual > bound ? residual_time_ + dt : std::max(0.0, residual_time_ - dt);
   if (residual_time_ >= p.statics_residual_time - 1e-12) {
     if (!latched_) latched_faults_ = kInputNone;
     latched_ = true;

@@ -954,9 +954,10 @@ TEST(ControllerRobustness, AHugeDtIsAGapThatMakesTheLastScanStale) {
 
 // Torque sensors that lie while the platform is pushed forward (noisy sensors, 0.01 N m): one
 // held at its last value is a stuck sensor within torque_stuck_time (its noise has gone while
-// the others' has not); a 1 N m bias on one is a statics residual no wrench explains, within
-// about statics_residual_time. Both stop the platform at once (a safe stop) and clear once the
-// sensor is healthy again; the push then drives again.
+// the others' has not); a 1 N m bias on one is a statics residual no wrench explains. Both are
+// detectable faults, so both stop the platform within 100 ms (issue 13's bound from fault to a
+// zero command), at once (a safe stop), and clear once the sensor is healthy again; the push
+// then drives again.
 TEST(ControllerRobustness, StuckOrBiasedTorqueSensorIsNamedAndStops) {
   for (const bool stuck : {true, false}) {
     const ControllerParams p;
@@ -979,7 +980,7 @@ TEST(ControllerRobustness, StuckOrBiasedTorqueSensorIsNamedAndStops) {
     for (int n = 0; n < 4000; ++n) ASSERT_EQ(tick(false).faults, 0u) << n;
     ASSERT_GT(controller.last().twist.vx, 0.2);
     const std::uint32_t named = stuck ? forceguide::kFaultSteerTorqueStuck : forceguide::kFaultSteerTorqueResidual;
-    const double allowed = stuck ? p.monitor.torque_stuck_time + 0.002 : 3.0 * p.monitor.statics_residual_time;
+    const double allowed = 0.1;
     double found = -1.0;
     for (int n = 0; n < 2000; ++n) {
       const Command& c = tick(true);

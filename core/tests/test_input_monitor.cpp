@@ -389,6 +389,36 @@ TEST(InputMonitor, NonFiniteFramesLatchAndRecover) {
   EXPECT_EQ(check(m, f, f.steer_angle).faults, 0u);
 }
 
+// A statics residual above statics_residual_max latches kInputTorqueResidual after
+// statics_residual_time of it; the same residual while the chassis rings after a jolt is below
+// the jolt's bound and latches nothing; a stalled wheel's residual is beyond even that bound.
+TEST(InputMonitor, StaticsResidualLatchesUnlessAJoltExplainsIt) {
+  const Geometry g = forceguide::azimut3_geometry();
+  const InputMonitorParams p;
+  const Frame f = cruising(g, {0.3, 0.0, 0.0});
+  const int sustained = static_cast<int>(std::lround(p.statics_residual_time / kDt));
+  const double jerked = 0.5 * (p.statics_residual_max + p.statics_residual_jolt_max);
+  for (const bool jolted : {false, true}) {
+    InputMonitor m(g, forceguide::KinematicsParams{}, p);
+    for (int n = 0; n < 20; ++n) check(m, f, f.steer_angle);
+    for (int n = 0; n < 4 * sustained; ++n) {
+      check(m, f, f.steer_angle);
+      const InputCheck& c = m.check_statics(jerked, jolted, kDt);
+      if (!jolted && n < sustained - 2) {
+        EXPECT_FALSE(c.latched) << n;
+      }
+    }
+    EXPECT_EQ(m.last().latched, !jolted);
+    EXPECT_EQ((m.last().faults & forceguide::kInputTorqueResidual) != 0, !jolted);
+  }
+  InputMonitor m(g, forceguide::KinematicsParams{}, p);
+  for (int n = 0; n < sustained + 2; ++n) {
+    check(m, f, f.steer_angle);
+    m.check_statics(2.0 * p.statics_residual_jolt_max, true, kDt);
+  }
+  EXPECT_NE(m.last().faults & forceguide::kInputTorqueResidual, 0u);
+}
+
 // Each invalid parameter is rejected at construction, naming the field.
 TEST(InputMonitor, InvalidParamsThrowNamingTheField) {
   const Geometry g = forceguide::azimut3_geometry();
@@ -412,5 +442,6 @@ TEST(InputMonitor, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](InputMonitorParams& p) { p.steer_track_max = 0.0; }), "steer_track_max");
   expect_invalid(with([](InputMonitorParams& p) { p.latch_time = 0.0; }), "latch_time");
   expect_invalid(with([](InputMonitorParams& p) { p.recovery_time = -0.2; }), "recovery_time");
+  expect_invalid(with([](InputMonitorParams& p) { p.statics_residual_jolt_max = 1.0; }), "statics_residual_jolt_max");
   EXPECT_NO_THROW(InputMonitorParams{}.validate());
 }

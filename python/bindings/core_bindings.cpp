@@ -417,6 +417,7 @@ void bind_params(nb::module_& m) {
       .def_rw("torque_stuck_time", &fg::InputMonitorParams::torque_stuck_time)
       .def_rw("statics_residual_max", &fg::InputMonitorParams::statics_residual_max)
       .def_rw("statics_residual_time", &fg::InputMonitorParams::statics_residual_time)
+      .def_rw("statics_residual_jolt_max", &fg::InputMonitorParams::statics_residual_jolt_max)
       .def("validate", &fg::InputMonitorParams::validate);
   nb::class_<fg::SupervisorParams>(m, "SupervisorParams")
       .def(nb::init<>())

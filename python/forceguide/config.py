@@ -462,8 +462,14 @@ SCHEMA: tuple[Param, ...] = (
        "rms rolling-force residual no wrench explains that marks a disagreeing torque sensor "
        "(<= 0.5 N under any grid push, <= 2.1 N in the corridor; 1 N m of bias: 3.2 N)",
        check=positive),
-    _p("monitor", "statics_residual_time", 0.3, "s", "chosen",
-       "... sustained this long (above counts up, below counts down)", check=positive),
+    _p("monitor", "statics_residual_time", 0.06, "s", "chosen",
+       "... sustained this long (above counts up, below counts down): longer than a jolt's "
+       "misfit (a handle jerked sideways: 6 N for 20 ms), short enough to stop within 0.1 s",
+       check=positive),
+    _p("monitor", "statics_residual_jolt_max", 12.0, "N", "chosen",
+       "the residual's bound while the chassis rings after a jolt (a jerked handle misfits the "
+       "statics by up to 7 N for 0.1 s, a stalled wheel by 60 N); >= statics_residual_max",
+       check=positive),
     # supervisor
     _p("supervisor", "mode1_min_turn_radius", 0.5, "m", "chosen",
        "Mode 1 keeps the ICR on the lateral axis at |y| >= this, outside the chassis",
@@ -924,6 +930,9 @@ def _check_relations(values: Mapping[str, Any], where: str) -> None:
                 f"{where}geometry.steer_max_deg must be >= geometry.steer_min_deg + 180 (every "
                 f"direction reachable): wheel {i} ({WHEEL_NAMES[i]}) steers in "
                 f"[{format_value(low)}, {format_value(high)}] deg, {format_value(high - low)} deg wide")
+    if values["monitor.statics_residual_jolt_max"] < values["monitor.statics_residual_max"]:
+        raise ConfigError(f"{where}monitor.statics_residual_jolt_max must be >= "
+                          "monitor.statics_residual_max (a jolt only widens the bound)")
     if values["occupancy_map.suspect_time"] > values["occupancy_map.memory_time"]:
         raise ConfigError(f"{where}occupancy_map.suspect_time must be <= occupancy_map.memory_time "
                           "(an obstacle must still be remembered to be found erased)")

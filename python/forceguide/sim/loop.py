@@ -71,6 +71,7 @@ _COLS = (
     "fx_used", "fy_used", "tz_used",      # Command.wrench: the wrench the tick acted on
     "goal_x", "goal_y", "goal_heading", "goal_active",  # Command.goal in odometry (nan: none)
     "odom_x", "odom_y", "odom_yaw",       # Command.pose: the odometry pose (nan: none)
+    "residual",                           # WrenchEstimate.residual: the statics' misfit [N]
 )
 _WHEEL_COLS = ("steer_torque", "steer_angle", "wheel_speed", "cmd_steer", "cmd_wheel_speed")
 
@@ -113,6 +114,9 @@ class SimLog:
     goal_odom: np.ndarray | None = None
     #: (N, 3) Command.pose: x, y [m], yaw [rad] of P in the odometry frame (nan: none)
     odom_pose: np.ndarray | None = None
+    #: (N,) WrenchEstimate.residual: rms of the rolling forces no wrench explains [N], what the
+    #: monitor's torque-sensor check (kFaultSteerTorqueResidual) watches
+    residual: np.ndarray | None = None
     #: (M, n, n) uint8 the controller's occupancy grid right after each scan's on_scan hook
     #: ([iy, ix], 0 unknown, 1 free, 2 occupied; see meta["map"]), if kept
     maps: np.ndarray | None = None
@@ -274,7 +278,7 @@ class SimLoop:
         no_push = (0.0, 0.0, 0.0)
         no_goal = _NoGoal()
         no_goal_xy, no_pose = _NoGoalXY(), _NoPose()
-        atan2, cos, sin = math.atan2, math.cos, math.sin
+        atan2, cos, sin, nan = math.atan2, math.cos, math.sin, math.nan
         # the state at the start: does the robot touch an obstacle? (then after every step)
         self.collision = collided = has_obstacles and in_collision()
         wall0 = time.perf_counter()
@@ -371,7 +375,7 @@ class SimLoop:
                      cmd.status, cmd.faults, collided, shared, goal.rho, goal.gamma,
                      getattr(estimate, "observable", 7), used.fx, used.fy, used.tz,
                      goal_xy.goal_x, goal_xy.goal_y, goal_xy.heading, goal_xy.active,
-                     odom_pose.x, odom_pose.y, odom_pose.yaw,
+                     odom_pose.x, odom_pose.y, odom_pose.yaw, getattr(estimate, "residual", nan),
                      *torque, *angle, *speed, *cmd_steer, *cmd_speed)
             # 6. physics
             if inline_step:
@@ -404,6 +408,7 @@ class SimLoop:
             shared=rows[:, 26].astype(np.uint32), goal=rows[:, 27:29].copy(),
             observable=rows[:, 29].astype(np.uint8), wrench_used=rows[:, 30:33].copy(),
             goal_odom=rows[:, 33:37].copy(), odom_pose=rows[:, 37:40].copy(),
+            residual=rows[:, 40].copy(),
             steer_torque=wheels[0].copy(), steer_angle=wheels[1].copy(),
             wheel_speed=wheels[2].copy(), cmd_steer=wheels[3].copy(),
             cmd_wheel_speed=wheels[4].copy(),
