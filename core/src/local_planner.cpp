@@ -12,7 +12,9 @@ namespace {
 constexpr float kUnreached = 1e3f;  // [m] a wavefront value where no free way leads
 constexpr double kSeedRadius = 0.5;  // [m] cells this close to the goal seed its wavefront (by distance)
 constexpr std::int32_t kNoCost = std::numeric_limits<std::int32_t>::max();
-constexpr double kMarginJitter = 0.02;  // [m] what a new scan's cell rounding may take from a clearance
+// [m] inside the margin, what a motion "along" an obstacle may lose of its clearance (the
+// shapes' poses are 0.1 m apart, a wall beside them is not exactly parallel)
+constexpr double kAlongTolerance = 1e-3;
 
 // Pose advanced by ds along a path of curvature k: the exact arc, by its series (|k ds| <= 0.25
 // here, so the terms kept are exact to ~1e-7), rotating (c, s) without a sine or cosine.
@@ -114,6 +116,7 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
   map.validate();
   params_.validate_with(map);
   footprint_ = robot_footprint(geometry, params_);
+  margin_floor_ = params_.safety_margin;
   const auto n = static_cast<std::size_t>(std::ceil(map.size / map.resolution - 1e-9));
   goal_field_.assign(n * n, kUnreached);
   path_field_.assign(n * n, kUnreached);
@@ -177,23 +180,33 @@ double LocalPlanner::free_distance(const OccupancyMap& map, double curvature, do
   return limit;
 }
 
-double LocalPlanner::margin_now(const OccupancyMap& map) const {
-  // Already closer than the margin to something (it appeared, or the map's cells shifted): the
-  // margin is what is left now, less the cell rounding one scan to the next can bring
-  // (kMarginJitter), so that the platform may move along or away, not stop beside a free way.
-  // Never below 0: the map's clearance is a lower bound, so the real body still touches nothing.
+double LocalPlanner::update_margin(const OccupancyMap& map) {
+  // Already closer than the margin to something (it appeared, or a new scan's cells read the
+  // obstacle nearer): the margin is the least clearance the map has read since, so that the
+  // platform may move along or away, not stop beside a free way -- but never closer by its own
+  // motion. (It was what is left now less 2 cm, re-read at every plan: in stop-and-go pushes
+  // toward a box the platform crept 4 cm into its margin, 2 mm a plan.) The floor follows the
+  // map down, never the motion; it is the full margin again once that is clear. Never below 0:
+  // the map's clearance is a lower bound, so the real body still touches nothing.
   double spare = std::numeric_limits<double>::infinity();  // exact, circle by circle
   for (std::size_t k = 0; k < footprint_.count; ++k)
     spare = std::min(spare, map.clearance(footprint_.centre[k].x, footprint_.centre[k].y) - footprint_.radius[k]);
   if (!(spare >= 0.0)) return params_.safety_margin;  // touching already, by the map: nothing moves
-  return spare >= params_.safety_margin ? params_.safety_margin : std::max(0.0, spare - kMarginJitter);
+  margin_floor_ = spare >= params_.safety_margin ? params_.safety_margin
+                                                  : std::min(margin_floor_, std::max(0.0, spare - kAlongTolerance));
+  return margin_floor_;
 }
 
-double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) const {
+void LocalPlanner::reset() {
+  margin_floor_ = params_.safety_margin;
+  fields_valid_ = false;
+}
+
+double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) {
   // Exact poses of a constant twist every sim_dt (any twist, also sideways or in place).
   const LocalPlannerParams& p = params_;
   if (!(std::isfinite(twist.vx) && std::isfinite(twist.vy) && std::isfinite(twist.wz))) return 0.0;
-  const double margin = margin_now(map);
+  const double margin = update_margin(map);
   const int steps = static_cast<int>(std::ceil(p.horizon / p.sim_dt - 1e-9));
   for (int k = 1; k <= steps; ++k) {
     const double t = std::min(k * p.sim_dt, p.horizon), yaw = twist.wz * t;
@@ -385,10 +398,10 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
   goal_point_ = goal.point;
   path_size_ = std::min<std::size_t>(goal.path_size, kMaxPathPoints);
   std::copy(goal.path.begin(), goal.path.begin() + static_cast<std::ptrdiff_t>(path_size_), path_.begin());
-  // Already closer than the margin to something (it appeared, or the map shifted by a cell):
-  // the margin is what is left now, so that the platform may move along or away but never
-  // closer -- rather than every shape failing at its first step, a stop beside a free way.
-  const double margin = margin_now(map);
+  // Already closer than the margin to something: the platform may move along or away but never
+  // closer (update_margin) -- rather than every shape failing at its first step, a stop beside
+  // a free way.
+  const double margin = update_margin(map);
   const double k_max = 1.0 / p.min_turn_radius;
   const double k_now = (v_now > 1e-3 && std::isfinite(current.wz)) ? clamp_curvature(current.wz / v_now, k_max) : 0.0;
   // How fast the curvature can change per metre: MotionControl slews the ICR in time.

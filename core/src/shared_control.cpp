@@ -27,6 +27,7 @@ void SharedControl::reset() {
   since_plan_ = 0.0;
   has_plan_ = false;
   planned_scan_ = 0;
+  planner_.reset();
 }
 
 namespace {

@@ -29,6 +29,7 @@
 
 namespace {
 
+using forceguide::LocalPlanner;
 using forceguide::LocalPlannerParams;
 using forceguide::Mode;
 using forceguide::OccupancyMap;
@@ -385,7 +386,8 @@ TEST(SharedControl, BackwardTowardRememberedObstacleIsScaledDown) {
       EXPECT_EQ(out.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
       continue;
     }
-    const double scale = sc.planner().time_free(map, user) / lp.time_to_collision;
+    LocalPlanner planner(forceguide::azimut3_geometry(), OccupancyMapParams{}, lp);
+    const double scale = planner.time_free(map, user) / lp.time_to_collision;
     ASSERT_GT(scale, 0.0);
     ASSERT_LT(scale, 1.0);
     EXPECT_NEAR(out.twist.vx, scale * user.vx, 1e-12);
@@ -396,9 +398,9 @@ TEST(SharedControl, BackwardTowardRememberedObstacleIsScaledDown) {
   }
 }
 
-// Rotating in place toward a post by the front-left wheel (0.45 m from P, 70 degrees: 0.03 m
-// beyond the reach of its swept disc, within the margin of it): the
-// rotation is scaled down to T / time_to_collision of itself, keeps its sense, and at the
+// Rotating in place toward a post by the front-left wheel (0.45 m from P, 70 degrees: 0.08 m
+// from its swept disc now, 0.03 m when the wheel's axis turns to the post, within the margin):
+// the rotation is scaled down to T / time_to_collision of itself, keeps its sense, and at the
 // scaled rate the real body stays clear for time_to_collision; the other way (the post then
 // recedes from the front-left wheel, and the rear-left wheel does not reach it within the
 // horizon at unseen_yaw_rate) it passes, and the body is clear along it.
@@ -413,7 +415,8 @@ TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   SharedControl sc = make(p);
   const Twist toward_push{0.0, 0.0, p.unseen_yaw_rate};
   const SharedControlOutput& toward = sc.step(Mode::kRotation, toward_push, straight_goal(), map, 0.1, kDt);
-  const double scale = sc.planner().time_free(map, toward_push) / lp.time_to_collision;
+  LocalPlanner planner(forceguide::azimut3_geometry(), OccupancyMapParams{}, lp);
+  const double scale = planner.time_free(map, toward_push) / lp.time_to_collision;
   ASSERT_GT(scale, 0.0);
   ASSERT_LT(scale, 1.0);
   EXPECT_NEAR(toward.twist.wz, scale * p.unseen_yaw_rate, 1e-12);
@@ -424,6 +427,33 @@ TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   const SharedControlOutput& away = sc.step(Mode::kRotation, away_push, straight_goal(), map, 0.1, kDt);
   EXPECT_EQ(away.twist.wz, -p.unseen_yaw_rate);
   EXPECT_EQ(away.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
+  EXPECT_TRUE(clear_of_scene(scene, away_push, lp.horizon));
+}
+
+// Already within the margin of a post (0.437 m from P, 60 degrees: 0.04 m from the front-left
+// wheel's swept disc, whose axis is at 45 degrees, 0.25 m; 0.021 m when the axis turns to the
+// post; the margin is 0.05 m): rotating toward it is refused --
+// inside the margin no motion brings the body closer, not even by a little at a time (it used
+// to be allowed 2 cm at every plan: stop-and-go pushes crept 4 cm into the margin) -- and
+// pushing again and again does not wear the refusal down; the other way passes.
+TEST(SharedControl, InsideTheMarginNothingMovesCloser) {
+  const SharedControlParams p = enabled();
+  const LocalPlannerParams lp;
+  OccupancyMap map(OccupancyMapParams{});
+  Scene scene;
+  const double bearing = 60.0 * kPi / 180.0;
+  scene.circles.push_back({{0.437 * std::cos(bearing), 0.437 * std::sin(bearing)}, 0.03});
+  scan(map, scene, 0.0);
+  SharedControl sc = make(p);
+  const Twist toward_push{0.0, 0.0, p.unseen_yaw_rate};
+  for (int n = 0; n < 50; ++n) {
+    const SharedControlOutput& toward = sc.step(Mode::kRotation, toward_push, straight_goal(), map, 0.1, kDt);
+    ASSERT_EQ(toward.twist.wz, 0.0) << n;
+    EXPECT_TRUE(has(toward, forceguide::kSharedBlocked)) << n;
+  }
+  const Twist away_push{0.0, 0.0, -p.unseen_yaw_rate};
+  const SharedControlOutput& away = sc.step(Mode::kRotation, away_push, straight_goal(), map, 0.1, kDt);
+  EXPECT_EQ(away.twist.wz, -p.unseen_yaw_rate);
   EXPECT_TRUE(clear_of_scene(scene, away_push, lp.horizon));
 }
 

@@ -124,8 +124,10 @@ class LocalPlanner {
   /// to `reach` [m] (reach is clamped to what the map can hold).
   double free_distance(const OccupancyMap& map, double curvature, double reach) const;
   /// Time along the arc (v, w) until the footprint first collides, up to the horizon [s] (with
-  /// the margin that is left where the robot stands, as plan()).
-  double time_free(const OccupancyMap& map, const Twist& twist) const;
+  /// the margin that is left where the robot stands, as plan(): see update_margin).
+  double time_free(const OccupancyMap& map, const Twist& twist);
+  /// Forgets the margin left from a pose inside the margin (and the cached fields).
+  void reset();
 
   /// The wavefront distances [m] through free cells to the goal and to the path, sampled at a
   /// robot-frame point (as of the last plan); large where no free way leads there.
@@ -139,13 +141,16 @@ class LocalPlanner {
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
   bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,
                          double look, double margin, double& slack) const;
-  double margin_now(const OccupancyMap& map) const;
+  /// The margin for the motions planned now: safety_margin, or, closer than that to something,
+  /// the least clearance read since (the platform moves along or away, never closer).
+  double update_margin(const OccupancyMap& map);
   void update_fields(const OccupancyMap& map, const PushGoal& goal);
   void wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path, const PushGoal& goal);
   double sample(const OccupancyMap& map, const std::vector<float>& field, double x, double y) const;
 
   LocalPlannerParams params_;
   Footprint footprint_{};
+  double margin_floor_ = 0.0;  ///< the margin inside the margin (safety_margin: not inside) [m]
   // Wavefront fields over the map's grid (the frame of its last scan), buffers allocated once.
   std::vector<float> goal_field_, path_field_;
   // The wavefronts' work buffers are on the grid padded by one cell each side (see wavefront).
