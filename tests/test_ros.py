@@ -135,6 +135,30 @@ def test_a_forward_push_in_open_space_moves_forward_within_3_s(robot, graph):
     assert odom[-1][0] > 0.0 and odom[-1][1] > 0.0, odom[-1]  # moved forward, moving forward
 
 
+def test_the_graph_offers_the_contracts_topics_with_their_types_and_qos(robot):
+    """Every topic forceguide.contract gives the graph is published (or, the robot's, taken)
+    by it under that name and type; /local_costmap is transient-local, so that a late RViz or
+    Foxglove sees the last map at once."""
+    from rclpy.qos import DurabilityPolicy
+
+    from forceguide.contract import TOPICS
+
+    node = robot.node
+    mine = [t for t in TOPICS if t.live in ("graph", "robot")]
+    assert {t.name for t in mine} >= {"joint_states", "scan", "cmd_vel", "wheel_commands", "odom"}
+    deadline = time.monotonic() + 5.0
+    missing = mine
+    while missing and time.monotonic() < deadline:
+        missing = [t for t in mine if not [
+            i for i in (node.get_publishers_info_by_topic(t.path) if t.live == "graph"
+                        else node.get_subscriptions_info_by_topic(t.path))
+            if i.topic_type == t.type and i.node_name != "fake_robot"]]
+        time.sleep(0.1)
+    assert not missing, [t.path for t in missing]
+    costmap = [i for i in node.get_publishers_info_by_topic("/local_costmap") if i.node_name != "fake_robot"]
+    assert {i.qos_profile.durability for i in costmap} == {DurabilityPolicy.TRANSIENT_LOCAL}
+
+
 def test_a_wall_0_2_m_ahead_stops_forward_motion(robot):
     # 0.2 m from the laser is 0.15 m from the footprint's front: within the safety margin and
     # stop_distance of it, so no shape is admissible (the map measures to the wall's returns;

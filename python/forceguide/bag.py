@@ -70,6 +70,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from forceguide.contract import (BAG_TOPICS, DIAGNOSTIC_ERROR, DIAGNOSTIC_NAME, DIAGNOSTIC_OK,
+                                 DIAGNOSTIC_WARN, JOINT_NAMES, LASER_FRAME, LIVE_ONLY_TOPICS, NOT_MEASURED,
+                                 ODOM_FRAME, ROBOT_FRAME, STEER_JOINTS, WHEEL_JOINTS, diagnostic_summary,
+                                 topic as contract_topic)
 from forceguide.leftovers import temporary_beside
 from forceguide.replay import ReplayError, ReplaySummary, check_output, save_result, summarise
 
@@ -80,44 +84,15 @@ __all__ = [
     "read_bag", "replay_bag", "run_bag", "bag_config", "write_sim_bag",
 ]
 
-STEER_JOINTS = tuple(f"steer_{i}" for i in range(4))
-WHEEL_JOINTS = tuple(f"wheel_{i}" for i in range(4))
-JOINT_NAMES = STEER_JOINTS + WHEEL_JOINTS
-
-#: topic -> (message type, rate) of a simulator bag
-TOPICS: Mapping[str, tuple[str, str]] = {
-    "/tf_static": ("tf2_msgs/msg/TFMessage", "once, at the start"),
-    "/scan": ("sensor_msgs/msg/LaserScan", "every scan"),
-    "/local_costmap": ("nav_msgs/msg/OccupancyGrid", "every scan, with shared control"),
-    "/joint_states": ("sensor_msgs/msg/JointState", "every tick"),
-    "/cmd_vel": ("geometry_msgs/msg/Twist", "every tick"),
-    "/user_cmd_vel": ("geometry_msgs/msg/Twist", "every tick"),
-    "/applied_wrench": ("geometry_msgs/msg/WrenchStamped", "every tick"),
-    "/ground_truth_wrench": ("geometry_msgs/msg/WrenchStamped", "every tick"),
-    "/mode": ("std_msgs/msg/UInt8", "every tick"),
-    "/wheel_commands": ("sensor_msgs/msg/JointState", "every tick"),
-    "/push_goal": ("geometry_msgs/msg/PoseStamped", "50 Hz"),
-    "/push_path": ("nav_msgs/msg/Path", "50 Hz"),
-    "/odom": ("nav_msgs/msg/Odometry", "100 Hz"),
-    "/ground_truth_odom": ("nav_msgs/msg/Odometry", "100 Hz"),
-    "/tf": ("tf2_msgs/msg/TFMessage", "100 Hz"),
-    "/diagnostics": ("diagnostic_msgs/msg/DiagnosticArray", "10 Hz"),
-}
+# The contract (topics, joints, frames, diagnostics) is forceguide.contract's; the names below
+# are kept for the users of this module.
+TOPICS = BAG_TOPICS
+LIVE_TOPICS = LIVE_ONLY_TOPICS
 GOAL_RATE_HZ = 50.0
 ODOM_RATE_HZ = 100.0
 DIAGNOSTICS_RATE_HZ = 10.0
-ROBOT_FRAME, LASER_FRAME, ODOM_FRAME = "base_link", "laser", "odom"
-#: Topics only the live graph publishes (forceguide ros record takes them too).
-LIVE_TOPICS: Mapping[str, tuple[str, str]] = {
-    # header.stamp: the joint state before which the graph applied the scan stamped time_ref
-    "/scan_applied": ("sensor_msgs/msg/TimeReference", "every scan the graph applies"),
-}
-
 CUSTOM_PREFIX = "forceguide."
 FORMAT_VERSION = "1"
-DIAGNOSTIC_NAME = "forceguide: controller"
-
-DIAGNOSTIC_OK, DIAGNOSTIC_WARN, DIAGNOSTIC_ERROR = 0, 1, 2  # diagnostic_msgs/DiagnosticStatus
 
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _LASER_SCAN = "sensor_msgs/msg/LaserScan"
@@ -129,65 +104,7 @@ class BagError(ValueError):
 
 
 # --------------------------------------------------------------------------------------------
-# Plain functions, shared with the live ROS nodes.
-
-
-def diagnostic_summary(faults: int, status: int, shared: int = 0, scan_age: float = math.inf, *,
-                       shared_control: bool = True, scan_timeout: float = 0.5,
-                       mode: int | None = None) -> tuple[int, str, list[tuple[str, str]]]:
-    """The controller's health as (level, message, [(key, value)]) for a
-    ``diagnostic_msgs/DiagnosticStatus``: level 0 OK, 1 WARN, 2 ERROR.
-
-    ``faults``, ``status``, ``shared``: the Command's FAULT_*, STATUS_* and SHARED_* bits (a
-    publisher at a few Hz should pass the faults and shared flags OR-ed over its period, so
-    that a one-tick event is not lost, and the latest status); ``scan_age``: seconds since the
-    last laser scan (inf: none yet); ``shared_control``: whether the controller runs shared
-    control (without it the scan does not matter); ``scan_timeout``: the controller's
-    ``shared_control.scan_timeout`` [s].
-
-    ERROR: any fault (a non-finite input or dt: the controller stops the platform). WARN:
-    shared control stopped the platform (no admissible motion), or its scan is stale or
-    missing (forward motion stopped). OK otherwise; the message then says what holds the
-    motion, if anything (speed limited by obstacles, wheels aligning, speed limit, standstill).
-    """
-    from forceguide import _core as c
-    from forceguide.flags import SHARED_NAMES, STATUS_NAMES, names_of
-
-    faults, status, shared = int(faults), int(status), int(shared)
-    scan_age = float(scan_age)
-    values = [("faults", ", ".join(names_of(faults)) or "none"),
-              ("status", ", ".join(names_of(status, STATUS_NAMES)) or "none"),
-              ("shared_control", ("on: " + (", ".join(names_of(shared, SHARED_NAMES)) or "user twist"))
-               if shared_control else "off"),
-              ("scan_age", f"{scan_age:.3f} s" if math.isfinite(scan_age) else "no scan yet")]
-    if mode is not None:
-        values.insert(0, ("mode", str(int(mode))))
-    if faults == c.FAULT_LASER:
-        return (DIAGNOSTIC_ERROR, "fault (laser): the scan was rejected or erased obstacles seen a "
-                f"moment ago; shared control stops once the last trusted one is {scan_timeout:g} s old",
-                values)
-    if faults:
-        bad = ", ".join(names_of(faults)) or f"0x{faults:x}"
-        return DIAGNOSTIC_ERROR, f"fault ({bad}): the controller stops the platform", values
-    warnings = []
-    if shared_control:
-        if shared & c.SHARED_BLOCKED:
-            warnings.append("no admissible motion: stopped by shared control")
-        if not math.isfinite(scan_age):
-            warnings.append("no laser scan yet: forward motion stopped")
-        elif shared & c.SHARED_STALE_SCAN or scan_age > scan_timeout:
-            warnings.append(f"laser scan stale ({scan_age:.2f} s old, timeout {scan_timeout:g} s): "
-                            "forward motion stopped")
-    if warnings:
-        return DIAGNOSTIC_WARN, "; ".join(warnings), values
-    notes = []
-    if shared_control and shared & c.SHARED_LIMITED:
-        notes.append("speed limited by obstacles")
-    for bit, text in ((c.STATUS_ALIGNING, "wheels aligning"), (c.STATUS_SATURATED, "at the speed limit"),
-                      (c.STATUS_STANDSTILL, "standstill")):
-        if status & bit:
-            notes.append(text)
-    return DIAGNOSTIC_OK, "ok" + (": " + ", ".join(notes) if notes else ""), values
+# Plain functions, shared with the live ROS nodes (diagnostic_summary is the contract's).
 
 
 def push_path_points(rho: float, gamma: float, spacing: float) -> np.ndarray:
@@ -442,13 +359,13 @@ def _write(log, path: Path, config, custom: Mapping[str, str], compress: bool) -
                 continue
             conn[topic] = writer.add_connection(
                 topic, msgtype, typestore=ts,
-                offered_qos_profiles=[latched] if topic == "/tf_static" else ())
+                offered_qos_profiles=[latched] if contract_topic(topic[1:]).qos == "latched" else ())
         serialize = ts.serialize_cdr
 
         def put(topic: str, ns: int, message) -> None:
             writer.write(conn[topic], int(ns), serialize(message, message.__msgtype__))
 
-        nan4 = np.full(4, np.nan)
+        nan4 = np.full(4, NOT_MEASURED)
         goal = log.goal if log.goal is not None else np.full((n, 2), np.nan)
         shared = log.shared if log.shared is not None else np.zeros(n, np.uint32)
         if laser is not None and n:

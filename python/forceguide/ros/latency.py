@@ -24,6 +24,8 @@ import time
 
 import numpy as np
 
+from forceguide.contract import topic
+
 __all__ = ["measure"]
 
 _JOINTS = [f"steer_{i}" for i in range(4)] + [f"wheel_{i}" for i in range(4)]
@@ -63,7 +65,7 @@ def measure(seconds: float = 5.0, warmup: float = 1.0, rate_hz: float = 1000.0) 
         answers: list[tuple[int, int]] = []  # (stamp, arrival) [ns, wall clock]
         report: dict = {}
         node.create_subscription(
-            JointState, "/wheel_commands",
+            JointState, topic("wheel_commands").path,
             lambda m: answers.append((m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
                                       time.time_ns())), QoSProfile(depth=1000))
 
@@ -71,7 +73,7 @@ def measure(seconds: float = 5.0, warmup: float = 1.0, rate_hz: float = 1000.0) 
             for status in msg.status:
                 report.update({kv.key: kv.value for kv in status.values})
 
-        node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, QoSProfile(depth=10))
+        node.create_subscription(DiagnosticArray, topic("diagnostics").path, on_diagnostics, QoSProfile(depth=10))
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         threading.Thread(target=executor.spin, daemon=True).start()
@@ -116,8 +118,8 @@ def _send(duration: float, rate_hz: float) -> None:
 
     context = init([])
     node = Node("forceguide_latency_driver", context=context)
-    pub = node.create_publisher(JointState, "/joint_states", QoSProfile(depth=10))
-    scan_pub = node.create_publisher(LaserScan, "/scan", QoSProfile(depth=10))
+    pub = node.create_publisher(JointState, topic("joint_states").path, QoSProfile(depth=10))
+    scan_pub = node.create_publisher(LaserScan, topic("scan").path, QoSProfile(depth=10))
     deadline = time.monotonic() + 30.0
     while pub.get_subscription_count() == 0 or scan_pub.get_subscription_count() == 0:
         if time.monotonic() > deadline:

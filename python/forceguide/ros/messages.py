@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
-from forceguide.bag import STEER_JOINTS, WHEEL_JOINTS  # the one list of the contract's joints
+from forceguide.contract import NOT_MEASURED, STEER_JOINTS, WHEEL_JOINTS
 
 __all__ = ["STEER_JOINTS", "WHEEL_JOINTS", "JointIndex", "JointStateError", "stamp_ns",
            "set_stamp", "fill_twist", "fill_wrench", "fill_goal", "fill_path", "fill_costmap",
@@ -132,11 +132,12 @@ def fill_costmap(msg, occupancy_map) -> None:
 
 
 def fill_wheel_commands(msg, wheels) -> None:
-    """JointState of the set points: steer_i position, wheel_i velocity."""
+    """JointState of the set points: steer_i position, wheel_i velocity (the rest is not
+    commanded: NaN, as in the bags)."""
     steer = wheels.steer_angle.tolist()
     speed = wheels.wheel_speed.tolist()
-    msg.position = steer + [0.0] * 4
-    msg.velocity = [0.0] * 4 + speed
+    msg.position = steer + [NOT_MEASURED] * 4
+    msg.velocity = [NOT_MEASURED] * 4 + speed
 
 
 def ranges_of(msg) -> tuple:

@@ -42,12 +42,13 @@ from typing import Any
 
 import numpy as np
 
-from forceguide.bag import DIAGNOSTIC_ERROR as ERROR
-from forceguide.bag import DIAGNOSTIC_OK as OK
-from forceguide.bag import DIAGNOSTIC_WARN as WARN
-from forceguide.bag import diagnostic_summary
-from forceguide.flags import JOINT_FAULTS, LASER_FAULTS
 from forceguide.config import Config
+from forceguide.contract import DIAGNOSTIC_ERROR as ERROR
+from forceguide.contract import DIAGNOSTIC_OK as OK
+from forceguide.contract import DIAGNOSTIC_WARN as WARN
+from forceguide.contract import (DIAGNOSTIC_NAME, HARDWARE_ID, NOT_MEASURED, RELIABLE_DEPTH, SENSOR_DEPTH,
+                                 diagnostic_summary, topic)
+from forceguide.flags import JOINT_FAULTS, LASER_FAULTS
 
 from .messages import (JointIndex, JointStateError, fill_costmap, fill_goal, fill_odometry, fill_path,
                        fill_twist, fill_wheel_commands, fill_wrench, ranges_of, set_stamp,
@@ -98,7 +99,7 @@ class ForceGuidanceGraph:
         from diagnostic_msgs.msg import DiagnosticArray
         from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
         from nav_msgs.msg import OccupancyGrid, Odometry, Path
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState, LaserScan, TimeReference
         from std_msgs.msg import UInt8
 
@@ -121,23 +122,30 @@ class ForceGuidanceGraph:
         self._goal_ns = int(1e9 / ros.goal_rate_hz)
         self._PoseStamped = PoseStamped
 
-        reliable = QoSProfile(depth=10)
-        self.pub_user = ufc.create_publisher(Twist, "user_cmd_vel", reliable)
-        self.pub_wrench = ufc.create_publisher(WrenchStamped, "applied_wrench", reliable)
-        self.pub_mode = ufc.create_publisher(UInt8, "mode", reliable)
-        self.pub_goal = ufc.create_publisher(PoseStamped, "push_goal", reliable)
-        self.pub_path = ufc.create_publisher(Path, "push_path", reliable)
-        self.pub_costmap = avoidance.create_publisher(OccupancyGrid, "local_costmap", reliable)
-        self.pub_applied = avoidance.create_publisher(TimeReference, "scan_applied", reliable)
-        self.pub_cmd = shared.create_publisher(Twist, "cmd_vel", reliable)
-        self.pub_diag = supervisor.create_publisher(DiagnosticArray, "diagnostics", reliable)
-        self.pub_wheels = to_icr.create_publisher(JointState, "wheel_commands", reliable)
-        self.pub_odom = to_icr.create_publisher(Odometry, "odom", reliable)  # the wheels' odometry
-        # best effort accepts reliable and best-effort publishers alike (drivers use both); a
-        # deeper queue than the sensor-data profile's 5 rides out a burst at 1 kHz
-        sensor = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
-        ufc.create_subscription(JointState, "joint_states", self.on_joint_states, sensor)
-        avoidance.create_subscription(LaserScan, "scan", self.on_scan, sensor)
+        # names, QoS: forceguide.contract's (relative names: under the nodes' namespace)
+        qos = {"reliable": QoSProfile(depth=RELIABLE_DEPTH),
+               "latched": QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+               "sensor": QoSProfile(depth=SENSOR_DEPTH, reliability=ReliabilityPolicy.BEST_EFFORT)}
+
+        def publisher(node, kind, name):
+            t = topic(name)
+            return node.create_publisher(kind, t.name, qos[t.qos])
+
+        self.pub_user = publisher(ufc, Twist, "user_cmd_vel")
+        self.pub_wrench = publisher(ufc, WrenchStamped, "applied_wrench")
+        self.pub_mode = publisher(ufc, UInt8, "mode")
+        self.pub_goal = publisher(ufc, PoseStamped, "push_goal")
+        self.pub_path = publisher(ufc, Path, "push_path")
+        self.pub_costmap = publisher(avoidance, OccupancyGrid, "local_costmap")  # a late RViz sees it
+        self.pub_applied = publisher(avoidance, TimeReference, "scan_applied")
+        self.pub_cmd = publisher(shared, Twist, "cmd_vel")
+        self.pub_diag = publisher(supervisor, DiagnosticArray, "diagnostics")
+        self.pub_wheels = publisher(to_icr, JointState, "wheel_commands")
+        self.pub_odom = publisher(to_icr, Odometry, "odom")  # the wheels' odometry
+        for node, kind, name, callback in ((ufc, JointState, "joint_states", self.on_joint_states),
+                                           (avoidance, LaserScan, "scan", self.on_scan)):
+            t = topic(name)
+            node.create_subscription(kind, t.name, callback, qos[t.qos])
         supervisor.create_timer(1.0 / ros.watchdog_rate_hz, self.watchdog)
         supervisor.create_timer(1.0 / ros.diagnostics_rate_hz, self.publish_diagnostics)
         avoidance.create_timer(1.0 / ros.costmap_rate_hz, self.publish_costmap)
@@ -271,8 +279,8 @@ class ForceGuidanceGraph:
         return None
 
     def _hold_wheels(self, steer) -> None:
-        self.msg_wheels.position = list(steer) + [0.0] * 4
-        self.msg_wheels.velocity = [0.0] * 8
+        self.msg_wheels.position = list(steer) + [NOT_MEASURED] * 4
+        self.msg_wheels.velocity = [NOT_MEASURED] * 4 + [0.0] * 4
 
     def _stop(self, problem: str, stamp) -> None:
         self.pub_cmd.publish(self.msg_zero)
@@ -360,8 +368,8 @@ class ForceGuidanceGraph:
         from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
         report = self.diagnostics()
-        status = DiagnosticStatus(level=bytes([report["level"]]), name="forceguide: force guidance",
-                                  message=report["message"], hardware_id="azimut3")
+        status = DiagnosticStatus(level=bytes([report["level"]]), name=DIAGNOSTIC_NAME,
+                                  message=report["message"], hardware_id=HARDWARE_ID)
         status.values = [KeyValue(key=k, value=_text(v)) for k, v in report["values"].items()]
         array = self._DiagnosticArray()
         array.header.stamp = self.supervisor_node.get_clock().now().to_msg()

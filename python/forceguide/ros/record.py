@@ -30,10 +30,10 @@ def message_class(msgtype: str):
 
 
 def _contract_topics() -> dict[str, str]:
-    from forceguide.bag import LIVE_TOPICS, TOPICS
+    from forceguide.contract import TOPICS
 
     out = {}
-    for topic, (msgtype, _) in {**TOPICS, **LIVE_TOPICS}.items():
+    for topic, msgtype in ((t.path, t.type) for t in TOPICS):
         try:
             message_class(msgtype)
         except (ImportError, AttributeError):

@@ -22,6 +22,8 @@ import threading
 import time
 from dataclasses import dataclass
 
+from forceguide.contract import NOT_MEASURED
+
 __all__ = ["BridgeOptions", "SimBridge"]
 
 _EPISODE_PAUSE = 0.25  #: [s] of silence before each episode (> ros.joint_states_timeout)
@@ -107,6 +109,8 @@ class SimBridge:
         from rclpy.qos import QoSProfile, qos_profile_sensor_data
         from sensor_msgs.msg import JointState, LaserScan
 
+        from forceguide.contract import RELIABLE_DEPTH, topic
+
         from .messages import STEER_JOINTS, WHEEL_JOINTS
         from .params import declare_sections
 
@@ -115,13 +119,16 @@ class SimBridge:
         self.base_frame, self.odom_frame = config.ros.base_frame, config.ros.odom_frame
         self.node = Node("azimut_sim", context=context)
         declare_sections(self.node, ("dea",), config)
-        reliable = QoSProfile(depth=10)
-        self.pub_joints = self.node.create_publisher(JointState, "joint_states", reliable)
-        self.pub_scan = self.node.create_publisher(LaserScan, "scan", qos_profile_sensor_data)
-        self.pub_truth = self.node.create_publisher(WrenchStamped, "ground_truth_wrench", reliable)
+        reliable = QoSProfile(depth=RELIABLE_DEPTH)
+        name = {t: topic(t).name for t in ("joint_states", "scan", "ground_truth_wrench",
+                                           "ground_truth_odom", "wheel_commands")}
+        # the robot's side: it publishes the wheel states reliably (the graph takes either)
+        self.pub_joints = self.node.create_publisher(JointState, name["joint_states"], reliable)
+        self.pub_scan = self.node.create_publisher(LaserScan, name["scan"], qos_profile_sensor_data)
+        self.pub_truth = self.node.create_publisher(WrenchStamped, name["ground_truth_wrench"], reliable)
         # the simulator's truth, beside the graph's own /odom (the wheels' odometry)
-        self.pub_odom = self.node.create_publisher(Odometry, "ground_truth_odom", reliable)
-        self.node.create_subscription(JointState, "wheel_commands", self.on_wheel_commands, reliable)
+        self.pub_odom = self.node.create_publisher(Odometry, name["ground_truth_odom"], reliable)
+        self.node.create_subscription(JointState, name["wheel_commands"], self.on_wheel_commands, reliable)
         self.msg_joints = JointState()
         self.msg_joints.name = list(STEER_JOINTS + WHEEL_JOINTS)
         self.msg_scan, self.msg_truth, self.msg_odom = LaserScan(), WrenchStamped(), Odometry()
@@ -159,9 +166,9 @@ class SimBridge:
         m = self.msg_joints
         set_stamp(m.header, ns, self.base_frame)
         angle, torque = frame.steer_angle.tolist(), frame.steer_torque.tolist()
-        m.position = angle + [0.0] * 4
-        m.effort = torque + [0.0] * 4
-        m.velocity = [0.0] * 4 + frame.wheel_speed.tolist()
+        m.position = angle + [NOT_MEASURED] * 4  # what a wheel does not measure: NaN (the contract)
+        m.effort = torque + [NOT_MEASURED] * 4
+        m.velocity = [NOT_MEASURED] * 4 + frame.wheel_speed.tolist()
         self.pub_joints.publish(m)
         tick = self.loop.tick_in_run
         if tick % self._truth_every == 0:
