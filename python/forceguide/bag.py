@@ -74,6 +74,7 @@ from forceguide.contract import (BAG_TOPICS, DIAGNOSTIC_ERROR, DIAGNOSTIC_NAME, 
                                  DIAGNOSTIC_WARN, JOINT_NAMES, LASER_FRAME, LIVE_ONLY_TOPICS, NOT_MEASURED,
                                  ODOM_FRAME, ROBOT_FRAME, STEER_JOINTS, WHEEL_JOINTS, diagnostic_summary,
                                  topic as contract_topic)
+from forceguide.jsonable import jsonable
 from forceguide.leftovers import temporary_beside
 from forceguide.replay import ReplayError, ReplaySummary, check_output, save_result, summarise
 
@@ -217,12 +218,12 @@ def write_sim_bag(log, out_dir: str | Path, config, *, scenario: str, seed: int,
         "version": _version(),
         "scenario": str(scenario),
         "seed": str(int(seed)),
-        "options": json.dumps(_jsonable(options or {}), sort_keys=True),
+        "options": json.dumps(jsonable(options or {}), sort_keys=True),
         "config_toml": toml,
         "shared_control_enabled": "true" if enabled else "false",
         "wrench_source": str(meta.get("wrench_source", "estimate")),
         "dt": repr(float(meta["dt"])),
-        "laser": json.dumps(_jsonable(meta.get("laser"))),
+        "laser": json.dumps(jsonable(meta.get("laser"))),
         "joints": "steer_0..3 (position: steering angle [rad], effort: steering torque [N m]), "
                   "wheel_0..3 (velocity: wheel speed [rad/s]); 0 front-left, 1 rear-left, "
                   "2 rear-right, 3 front-right; NaN: not measured",
@@ -248,12 +249,6 @@ def _version() -> str:
         import forceguide
 
         return forceguide.__version__
-
-
-def _jsonable(value: Any) -> Any:
-    from forceguide.experiments.runs import jsonable
-
-    return jsonable(value)
 
 
 class _Messages:

@@ -19,7 +19,6 @@ naming the problem and exits with status 2, without a traceback.
 
 from __future__ import annotations
 
-import functools
 import importlib
 import json
 import math
@@ -28,39 +27,10 @@ from pathlib import Path
 import click
 
 from forceguide import config as config_module
-from forceguide.config import ConfigError, config_from_mapping, load_config
+from forceguide.cli_errors import InputError, user_errors
+from forceguide.config import config_from_mapping, load_config
 
 __all__ = ["main"]
-
-
-class InputError(click.ClickException):
-    """A user error: message on stderr, exit status 2."""
-
-    exit_code = 2
-
-
-def user_errors(command):
-    """Turn the errors a user can cause into InputError (no traceback)."""
-
-    @functools.wraps(command)
-    def wrapper(*args, **kwargs):
-        from forceguide.extras import MissingExtra, missing_extra_for
-        from forceguide.replay import ReplayError
-
-        try:
-            return command(*args, **kwargs)
-        except (ConfigError, ReplayError, MissingExtra) as exc:
-            raise InputError(str(exc)) from exc
-        except ImportError as exc:  # a module of an optional extra, imported where it is needed
-            missing = missing_extra_for(exc, click.get_current_context().command_path)
-            if missing is None:
-                raise
-            raise InputError(str(missing)) from exc
-        except OSError as exc:
-            name = f" {exc.filename}" if exc.filename else ""
-            raise InputError(f"cannot access{name}: {exc.strerror or exc}") from exc
-
-    return wrapper
 
 
 CONFIG_OPTION = click.option("--config", "config_path", type=click.Path(dir_okay=False),

@@ -208,7 +208,7 @@ def plot_corridor_run(log: Any, png_path: str | Path, *, layout, spec=None, titl
 
 def layout_of_summary(s: dict[str, Any]):
     """The CorridorLayout a run's summary describes (a thesis layout or any boxes)."""
-    from .corridor import CorridorLayout
+    from .corridor_layouts import CorridorLayout
 
     if s.get("source") == "random" or (s.get("positions") == [] and s.get("obstacles")):
         boxes = tuple((tuple(o["center"]), tuple(o["size"])) for o in s["obstacles"])
@@ -224,7 +224,7 @@ def plot_corridor_all(summaries: Sequence[dict], trails: Sequence[np.ndarray], p
     """The 20 layouts (4 x 5 grid, K in reading order), each run's trajectory coloured by its
     outcome (green reached the end, orange stopped, red collided); "[no way]" on layouts the
     lattice search finds no way through for the real footprint."""
-    from .corridor import N_LAYOUTS, CorridorLayout
+    from .corridor_layouts import N_LAYOUTS, CorridorLayout
 
     figure = Figure(figsize=(16, 10), layout="constrained")
     FigureCanvasAgg(figure)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import os
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -16,6 +15,8 @@ from pathlib import Path
 from typing import Any, Iterator
 
 import numpy as np
+
+from forceguide.jsonable import jsonable
 
 __all__ = ["ScenarioResult", "run_dir", "atomic_path", "write_json", "write_log", "jsonable",
            "check_options", "check_seed", "bag_target", "write_bag", "DEFAULT_RUNS"]
@@ -98,25 +99,6 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
-
-
-def jsonable(value: Any) -> Any:
-    """numpy scalars and arrays to plain Python; non-finite floats to None (strict JSON)."""
-    if isinstance(value, dict):
-        return {str(k): jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return jsonable(value.tolist())
-    if isinstance(value, (np.integer,)):
-        return int(value)
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, (np.bool_,)):
-        return bool(value)
-    if isinstance(value, Path):
-        return str(value)
-    return value
 
 
 def write_json(path: str | Path, obj: Any) -> Path:

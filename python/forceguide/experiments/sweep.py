@@ -41,6 +41,7 @@ import numpy as np
 from forceguide.config import PARAMS, ConfigError, config_from_mapping
 
 from .runs import atomic_path, jsonable, write_json
+from .sweep_backends import make_backend
 
 __all__ = ["SpecError", "SweepSpec", "load_spec", "parse_spec", "trials", "run_trial", "run_sweep",
            "SweepSummary", "METRICS", "SCENARIOS"]
@@ -559,8 +560,6 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, backend: str = "local",
 
     KeyboardInterrupt (Ctrl-C) stops the backend; what finished is kept and tabulated, and the
     summary says ``interrupted``."""
-    from .sweep_backends import make_backend
-
     out_dir = Path(out_dir)
     runner = make_backend(backend, workers=workers, address=address)  # bad options: nothing written
     (out_dir / "trials").mkdir(parents=True, exist_ok=True)
@@ -579,6 +578,8 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, backend: str = "local",
     wall0 = time.perf_counter()
     try:
         for row in runner.run(todo, run_trial):
+            for m in METRICS:  # a worker that died yields no metrics
+                row.setdefault(m, math.nan)
             write_json(_result_path(out_dir, row["trial"]), row)
             done[row["trial"]] = row
             ran += 1
@@ -641,7 +642,3 @@ def _cell(value: Any) -> str:
     if isinstance(value, float):
         return "" if math.isnan(value) else repr(value)
     return str(jsonable(value))
-
-
-def default_workers() -> int:
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)

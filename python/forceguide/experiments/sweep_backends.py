@@ -16,17 +16,20 @@ import math
 import os
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
-__all__ = ["make_backend", "LocalPool", "RayBackend", "failed_row"]
+__all__ = ["make_backend", "LocalPool", "RayBackend", "failed_row", "default_workers"]
 
 Trial = Mapping[str, Any]
 
 
-def failed_row(trial: Trial, error: str) -> dict[str, Any]:
-    from .sweep import METRICS
+def default_workers() -> int:
+    """Every core this process may run on."""
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
+
+def failed_row(trial: Trial, error: str) -> dict[str, Any]:
+    """The row of a trial whose worker died (the sweep adds its metrics, NaN)."""
     return {"trial": trial["id"], "scenario": trial["scenario"], "seed": trial["seed"],
-            **trial["params"], "status": "failed", "error": error, "wall_time": math.nan,
-            **{m: math.nan for m in METRICS}}
+            **trial["params"], "status": "failed", "error": error, "wall_time": math.nan}
 
 
 def make_backend(name: str, *, workers: int | None = None, address: str | None = None):
@@ -47,8 +50,6 @@ def _ignore_sigint() -> None:
 
 class LocalPool:
     def __init__(self, workers: int | None = None):
-        from .sweep import default_workers
-
         if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
             raise ValueError(f"workers must be a positive integer, got {workers!r}")
         self.workers = workers or default_workers()
@@ -89,7 +90,6 @@ class RayBackend:
         from forceguide.extras import require
 
         ray = require("ray", "the Ray sweep backend (--backend ray)")
-        from .sweep import default_workers
 
         self._ray = ray
         self._started = not ray.is_initialized()
