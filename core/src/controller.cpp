@@ -257,17 +257,11 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
 
 void Controller::integrate_pose(const Twist& t, double dt) {
   // The odometry pose: the measured twist, constant over the tick, integrated exactly (an arc).
-  const double dtheta = t.wz * dt;
-  double fx = dt, fy = 0.0;
-  if (std::abs(dtheta) > 1e-9) {
-    fx = std::sin(dtheta) / t.wz;
-    fy = (1.0 - std::cos(dtheta)) / t.wz;
-  }
-  const double dx = t.vx * fx - t.vy * fy, dy = t.vx * fy + t.vy * fx;
+  const Pose motion = twist_motion(t, dt);
   const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
-  pose_.x += c * dx - s * dy;
-  pose_.y += s * dx + c * dy;
-  pose_.yaw = wrap_angle(pose_.yaw + dtheta);
+  pose_.x += c * motion.x - s * motion.y;
+  pose_.y += s * motion.x + c * motion.y;
+  pose_.yaw = wrap_angle(pose_.yaw + motion.yaw);
 }
 
 void Controller::actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,

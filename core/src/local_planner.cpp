@@ -209,15 +209,10 @@ double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) {
   const double margin = update_margin(map);
   const int steps = static_cast<int>(std::ceil(p.horizon / p.sim_dt - 1e-9));
   for (int k = 1; k <= steps; ++k) {
-    const double t = std::min(k * p.sim_dt, p.horizon), yaw = twist.wz * t;
-    double x = twist.vx * t, y = twist.vy * t;
-    if (std::abs(yaw) > 1e-9) {
-      const double s = std::sin(yaw), c1 = 1.0 - std::cos(yaw);
-      x = (twist.vx * s - twist.vy * c1) / twist.wz;
-      y = (twist.vx * c1 + twist.vy * s) / twist.wz;
-    }
+    const Pose at = twist_motion(twist, std::min(k * p.sim_dt, p.horizon));
     double slack = 0.0;
-    if (!clear_with_margin(map, x, y, std::cos(yaw), std::sin(yaw), 0.0, margin, slack)) return (k - 1) * p.sim_dt;
+    if (!clear_with_margin(map, at.x, at.y, std::cos(at.yaw), std::sin(at.yaw), 0.0, margin, slack))
+      return (k - 1) * p.sim_dt;
   }
   return p.horizon;
 }

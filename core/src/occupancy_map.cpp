@@ -150,14 +150,8 @@ void OccupancyMap::move(const Twist& twist, double dt) {
     return;
   }
   // Exact integration of a constant twist over dt (an arc), in the odometry frame.
-  const double dtheta = twist.wz * dt;
-  double fx = dt, fy = 0.0;  // (sin(dth)/wz, (1-cos(dth))/wz) scaled, well conditioned
-  if (std::abs(dtheta) > 1e-9) {
-    fx = std::sin(dtheta) / twist.wz;
-    fy = (1.0 - std::cos(dtheta)) / twist.wz;
-  }
-  const double dx = twist.vx * fx - twist.vy * fy;
-  const double dy = twist.vx * fy + twist.vy * fx;
+  const Pose motion = twist_motion(twist, dt);
+  const double dx = motion.x, dy = motion.y, dtheta = motion.yaw;
   const double c = std::cos(pose_yaw_), s = std::sin(pose_yaw_);
   pose_x_ += c * dx - s * dy;
   pose_y_ += s * dx + c * dy;

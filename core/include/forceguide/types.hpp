@@ -52,6 +52,18 @@ struct Twist {
   double wz = 0.0;
 };
 
+/// Where a constant twist carries the robot in `t` [s], in the frame it starts from: the exact
+/// arc (the one integration of the odometry, the map's motion and the planner's roll-outs).
+inline Pose twist_motion(const Twist& twist, double t) {
+  const double dtheta = twist.wz * t;
+  double fx = t, fy = 0.0;  // sin(dtheta) / wz and (1 - cos(dtheta)) / wz, well conditioned
+  if (std::abs(dtheta) > 1e-9) {
+    fx = std::sin(dtheta) / twist.wz;
+    fy = (1.0 - std::cos(dtheta)) / twist.wz;
+  }
+  return {twist.vx * fx - twist.vy * fy, twist.vx * fy + twist.vy * fx, dtheta};
+}
+
 /// Planar wrench applied by the user, reduced to P, in the robot frame [N, N, N m].
 struct Wrench {
   double fx = 0.0;
