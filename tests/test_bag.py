@@ -446,7 +446,9 @@ def test_a_failed_write_leaves_nothing(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(fgbag, "_scan_message", broken)
+    import forceguide.logs.bag_write as bag_write
+
+    monkeypatch.setattr(bag_write, "_scan_message", broken)
     with pytest.raises(RuntimeError, match="disk full"):
         fgbag.write_sim_bag(log, tmp_path / "bag", fg.load_config(), scenario="test", seed=0)
     assert list(tmp_path.iterdir()) == []

@@ -30,7 +30,6 @@ import hashlib
 import itertools
 import json
 import math
-import os
 import time
 from dataclasses import dataclass, field, fields
 from pathlib import Path

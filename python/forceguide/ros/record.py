@@ -53,7 +53,7 @@ def record(bag_dir: str | Path, topics: Iterable[str] | None = None, *, config=N
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    from forceguide.bag import CUSTOM_PREFIX, _typestore, check_bag_target, config_toml
+    from forceguide.logs.bag_common import CUSTOM_PREFIX, _typestore, check_bag_target, config_toml
 
     from .launch import resolve_config
 
