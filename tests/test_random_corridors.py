@@ -147,11 +147,14 @@ def test_random_corridors_are_a_function_of_the_seed():
         corridor.random_layouts(0)
 
 
-def test_cli_random_writes_a_summary_per_corridor(tmp_path):
+# With figures the runs keep their logs for them (another worker function): the spare of each
+# way must be there too (it was None, so the overview's spare table counted no corridor).
+@pytest.mark.parametrize("figures", [False, True])
+def test_cli_random_writes_a_summary_per_corridor(tmp_path, figures):
     out = tmp_path / "rand"
     result = CliRunner().invoke(main, ["sim", "corridor", "--random", "3", "--seed", "5",
-                                       "--time-limit", "0.3", "--no-figures", "--out", str(out),
-                                       "--json"])
+                                       "--time-limit", "0.3", "--out", str(out), "--json"]
+                                + ([] if figures else ["--no-figures"]))
     assert result.exit_code == 0, result.output
     overview = json.loads(result.output)
     assert overview["corridors"] == 3 and len(overview["rows"]) == 3

@@ -74,7 +74,8 @@ def _portable(config):
     return config
 
 
-def _one(args) -> tuple[dict[str, Any], np.ndarray]:
+def _simulate(args):
+    """One trial of a batch; a random corridor's summary also has the spare of its way."""
     config, seed, layout, shared_control, options = args
     if isinstance(config, _PortableConfig):
         config = config.restore()
@@ -82,6 +83,11 @@ def _one(args) -> tuple[dict[str, Any], np.ndarray]:
                       **options)
     if isinstance(layout, CorridorLayout) and layout.source == "random" and result.summary.get("way_exists"):
         result.summary["way_spare"] = way_spare(layout, result.spec)
+    return result
+
+
+def _one(args) -> tuple[dict[str, Any], np.ndarray]:
+    result = _simulate(args)
     pose = result.log.pose
     trail = pose[::50, :].copy()  # 20 Hz, for the overview figure
     if len(pose):
@@ -315,11 +321,7 @@ def _one_logged(args):
     """A trial's summary, trail and a light log for its figure (what the figure reads)."""
     from types import SimpleNamespace
 
-    config, seed, layout, shared_control, options = args
-    if isinstance(config, _PortableConfig):
-        config = config.restore()
-    result = simulate(config=config, seed=seed, layout=layout, shared_control=shared_control,
-                      **options)
+    result = _simulate(args)  # the figures' runs keep the spare of the way too
     log = result.log
     pose = log.pose
     trail = np.vstack([pose[::50, :], pose[-1:]]) if len(pose) else pose[::50, :].copy()
