@@ -7,6 +7,7 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include <string>
 
 #include "forceguide/controller.hpp"
+#include "forceguide/event_driver.hpp"
 #include "forceguide/filters.hpp"
 #include "workload.hpp"  // core/bench: the workload the C++ benchmark times
 
@@ -929,6 +931,47 @@ void bind_controller(nb::module_& m) {
       .def("reset", &fg::Controller::reset)
       .def_prop_ro("last", &fg::Controller::last)
       .def_prop_ro("params", &fg::Controller::params);
+
+  nb::class_<fg::EventDriverParams>(m, "EventDriverParams", "The stamped-input policy's parameters.")
+      .def(nb::init<>())
+      .def_rw("scan_delay", &fg::EventDriverParams::scan_delay)
+      .def_rw("silence", &fg::EventDriverParams::silence)
+      .def_rw("nominal_dt", &fg::EventDriverParams::nominal_dt)
+      .def_rw("scan_capacity", &fg::EventDriverParams::scan_capacity)
+      .def("validate", &fg::EventDriverParams::validate);
+  nb::class_<fg::AppliedScan>(m, "AppliedScan", "A scan a joint state applied: its stamp [ns], the map's stats.")
+      .def_ro("stamp", &fg::AppliedScan::stamp)
+      .def_ro("stats", &fg::AppliedScan::stats);
+  nb::class_<fg::EventDriver>(m, "EventDriver",
+                              "The one policy by which stamped scans and joint states reach a Controller "
+                              "(event_driver.hpp): the live ROS graph and a bag's replay drive it alike.")
+      .def(nb::init<fg::Controller&, const fg::EventDriverParams&>(), "controller"_a, "params"_a,
+           nb::keep_alive<1, 2>())
+      .def("push_scan",
+           [](fg::EventDriver& d, std::int64_t stamp, std::int64_t apply_at, const InputVector& ranges,
+              double angle_min, double angle_max, double angle_increment) {
+             std::vector<double> buffer;  // the driver copies the ranges
+             return d.push_scan(stamp, apply_at, scan_view(ranges, buffer, angle_min, angle_max, angle_increment));
+           },
+           "stamp"_a, "apply_at"_a, "ranges"_a, "angle_min"_a, "angle_max"_a, "angle_increment"_a,
+           "A scan stamped `stamp` [ns] for the first joint state stamped >= `apply_at`; False: "
+           "dropped (too many beams) or the oldest waiting one was.")
+      .def("joint_state", &fg::EventDriver::joint_state, "stamp"_a, "frame"_a, "gap"_a,
+           nb::rv_policy::reference_internal,
+           "A joint state stamped `stamp` [ns], `gap` [s] after the last by the caller's clock: its "
+           "scans, then Controller.step with the policy's dt. The Command is the controller's own.")
+      .def("slot", &fg::EventDriver::slot, "stamp"_a)
+      .def("reset", &fg::EventDriver::reset)
+      .def_prop_ro("last_dt", &fg::EventDriver::last_dt)
+      .def_prop_ro("restarted", &fg::EventDriver::restarted)
+      .def_prop_ro("waiting", &fg::EventDriver::waiting)
+      .def_prop_ro("applied",
+                   [](const fg::EventDriver& d) {
+                     std::vector<fg::AppliedScan> out;
+                     for (size_t i = 0; i < d.applied_count(); ++i) out.push_back(d.applied(i));
+                     return out;
+                   })
+      .def_prop_ro("params", &fg::EventDriver::params);
 }
 
 }  // namespace

@@ -50,8 +50,10 @@ from ._core import (  # noqa: F401  (re-exported API)
     robot_footprint,
     BiquadCoefficients,
     Command,
+    AppliedScan,
     ControllerOptions,
     ControllerParams,
+    EventDriverParams,
     FilterKind,
     Frame,
     Geometry,
@@ -105,3 +107,19 @@ class Controller(_core.Controller):
             config = load_config()
         params = config.to_params() if isinstance(config, Config) else config
         super().__init__(params)
+
+
+class EventDriver(_core.EventDriver):
+    """The one policy by which stamped scans and joint states reach ``controller``
+    (core/include/forceguide/event_driver.hpp), as the live ROS graph and a bag's replay drive
+    it: its scan delay, silence and nominal dt from ``config`` (``ros.scan_delay``,
+    ``ros.joint_states_timeout``, 1 / ``estimator.sample_rate_hz``; None: the defaults)."""
+
+    def __init__(self, controller: _core.Controller, config: Config | None = None):
+        if config is None:
+            config = load_config()
+        params = EventDriverParams()
+        params.scan_delay = float(config.ros.scan_delay)
+        params.silence = float(config.ros.joint_states_timeout)
+        params.nominal_dt = 1.0 / float(config.estimator.sample_rate_hz)
+        super().__init__(controller, params)

@@ -51,8 +51,10 @@ Replay (:func:`replay_bag`, ``forceguide replay --bag DIR --out OUT.csv``): /joi
 (joints found by name, in any order) and /scan (if present) from any rosbag2 (MCAP or sqlite3,
 from the simulator or a real robot), in header-stamp order, a scan before a joint state of the
 same stamp (as in the simulator, where the scan reaches the controller before the tick's
-step); dt of message k is (stamp[k] - stamp[k-1]) / 1e9 from the integer nanoseconds (message 0
-uses message 1's), so a 1 ms tick replays with exactly the simulator's dt = 1e-3. The output is
+step); dt of message k is (stamp[k] - stamp[k-1]) / 1e9 from the integer nanoseconds (message 0,
+and the first after a silence, take the nominal 1 / estimator.sample_rate_hz), so a 1 ms tick
+replays with exactly the simulator's dt = 1e-3 -- the live graph's rule, one implementation:
+:class:`forceguide.EventDriver`. The output is
 the CSV replay's (:data:`forceguide.replay.OUTPUT_COLUMNS`, written atomically), with t [s]
 counted from the first /joint_states stamp. A simulator bag replays to the same bits: the
 laser's ranges and angles are float32 in the simulator too (``forceguide.sim.lidar``).

@@ -2,6 +2,7 @@
 the CSV replay's output."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -53,49 +54,44 @@ def bag_config(recording: BagRecording, config=None) -> tuple[Any, str, list[str
 
 
 def run_bag(recording: BagRecording, config) -> dict[str, np.ndarray]:
-    """Run the controller over a recording as the ROS graph runs it: every scan (update_scan)
-    before the first joint state stamped at least ``ros.scan_delay`` later (or where
-    /scan_applied says the graph applied it), a restart from rest after a silence longer than
-    ``ros.joint_states_timeout``, then step(frame, dt). Returns the dict of ``Controller.run`` (the keys write_columns takes), t
+    """Run the controller over a recording as the ROS graph runs it, through the same
+    :class:`forceguide.EventDriver`: every scan before the first joint state stamped at least
+    ``ros.scan_delay`` later (or where /scan_applied says the graph applied it), a restart from
+    rest after a silence longer than ``ros.joint_states_timeout`` (here between stamps), dt the
+    stamps' step. Returns the dict of ``Controller.run`` (the keys write_columns takes), t
     counted from the first stamp."""
     import forceguide as fg
 
     controller = fg.Controller(config)
+    driver = fg.EventDriver(controller, config)
     stamps = recording.stamps
     n = len(stamps)
-    dts = recording.dt if n > 1 else np.array([1.0 / config.estimator.sample_rate_hz])
     frame = fg.Frame()
     torque_view, angle_view, speed_view = frame.steer_torque, frame.steer_angle, frame.wheel_speed
     scan_stamps, scans = recording.scan_stamps, recording.scans
-    update_scan, step = controller.update_scan, controller.step
+    push_scan, joint_state = driver.push_scan, driver.joint_state
     rows = np.empty((n, len(_SCALARS) + 4 * len(_WHEELS)))
-    # each scan goes in before the first joint state stamped at or after its slot: its stamp +
-    # ros.scan_delay (the graph's rule), or where the live graph recorded applying it
+    # each scan's slot: where the live graph recorded applying it, or its stamp + ros.scan_delay
+    # (the graph's rule); handed over in slot order, as the graph's queue received them
     if recording.scan_applied_at is not None:
         order = [i for i in np.argsort(recording.scan_applied_at, kind="stable")
                  if recording.scan_applied_at[i] >= 0]  # -1: the graph never applied it
-        slots = recording.scan_applied_at[order]
+        slots = [int(recording.scan_applied_at[i]) for i in order]
     else:
         order = list(range(len(scans)))
-        slots = scan_stamps + round(float(config.ros.scan_delay) * 1e9)
+        slots = [driver.slot(int(s)) for s in scan_stamps]
     j, m = 0, len(order)
-    # a silence longer than ros.joint_states_timeout: the live graph restarts its Controller
-    # from rest at the next message (its watchdog stopped the robot meanwhile); so does this
-    silence_ns = round(float(config.ros.joint_states_timeout) * 1e9)
-    nominal_dt = 1.0 / float(config.estimator.sample_rate_hz)
     refs = None
     for k in range(n):
-        dt = float(dts[k])
-        if k and stamps[k] - stamps[k - 1] > silence_ns:
-            controller.reset()
-            dt = nominal_dt
-        while j < m and slots[j] <= stamps[k]:
-            update_scan(*scans[order[j]])
+        stamp = int(stamps[k])
+        while j < m and slots[j] <= stamp:
+            push_scan(int(scan_stamps[order[j]]), slots[j], *scans[order[j]])
             j += 1
         torque_view[:] = recording.steer_torque[k]
         angle_view[:] = recording.steer_angle[k]
         speed_view[:] = recording.wheel_speed[k]
-        cmd = step(frame, dt)
+        gap = (stamp - int(stamps[k - 1])) / 1e9 if k else math.inf
+        cmd = joint_state(stamp, frame, gap)
         if refs is None or refs[0] is not cmd:  # the Controller's own Command, updated in place
             e = cmd.estimate
             refs = (cmd, e.wrench, cmd.twist, cmd.user_twist, cmd.odometry, cmd.goal, cmd.goal.point,

@@ -37,11 +37,11 @@ from __future__ import annotations
 
 import math
 import time
-from collections import deque
 from typing import Any
 
 import numpy as np
 
+from forceguide._core import FAULT_DT
 from forceguide.config import Config
 from forceguide.contract import DIAGNOSTIC_ERROR as ERROR
 from forceguide.contract import DIAGNOSTIC_OK as OK
@@ -111,13 +111,15 @@ class ForceGuidanceGraph:
         self.supervisor_node = supervisor
         self.config = gather_config(self.nodes)  # the parameters as ROS resolved them
         self.controller = fg.Controller(self.config)
+        # the stamped-input policy (scan slots, dt, silences, stray stamps): the core's, which a
+        # bag's replay runs too
+        self.driver = fg.EventDriver(self.controller, self.config)
         self.frame = fg.Frame()
         ros = self.config.ros
         self.base_frame, self.odom_frame = ros.base_frame, ros.odom_frame
         self.shared_enabled = bool(self.config.shared_control.enabled)
         self.joint_timeout = float(ros.joint_states_timeout)
         self.scan_timeout = float(self.config.shared_control.scan_timeout)
-        self.nominal_dt = 1.0 / float(self.config.estimator.sample_rate_hz)
         self._telemetry_ns = 0 if ros.telemetry_rate_hz == 0 else int(1e9 / ros.telemetry_rate_hz)
         self._goal_ns = int(1e9 / ros.goal_rate_hz)
         self._PoseStamped = PoseStamped
@@ -160,14 +162,10 @@ class ForceGuidanceGraph:
         self.msg_applied = TimeReference(source="scan")
         self._DiagnosticArray = DiagnosticArray
 
-        self.scans: deque = deque(maxlen=8)  # (stamp, scan) waiting for their tick
-        self.scan_delay_ns = round(float(ros.scan_delay) * 1e9)
         self.latency = LatencyRecorder()
         self.stamp_delay = LatencyRecorder()
         self.index: JointIndex | None = None
-        self.last_stamp: int | None = None
-        self.stray_stamp: int | None = None  # the last stamp out of line, if the last message's
-        self.max_dt = self.controller.params.options.max_dt
+        self.last_stamp: int | None = None  # of the last joint state stepped in line
         self.last_joint_wall: float | None = None  # any /joint_states (for the watchdog)
         self.last_good_wall: float | None = None   # one the Controller could step on
         self.last_scan_wall: float | None = None
@@ -181,23 +179,22 @@ class ForceGuidanceGraph:
     # ------------------------------------------------------------------------- inputs
 
     def on_scan(self, msg) -> None:
-        """Queue the scan; :meth:`_apply_scans` hands it over at the tick its stamp says."""
-        self.scans.append((stamp_ns(msg.header.stamp) or time.time_ns(), ranges_of(msg)))
+        """Queue the scan in the driver, which hands it over at the tick its slot says
+        (ros.scan_delay after its stamp, whatever DDS's arrival order)."""
+        stamp = stamp_ns(msg.header.stamp) or time.time_ns()
+        self.driver.push_scan(stamp, self.driver.slot(stamp), *ranges_of(msg))
 
-    def _apply_scans(self, stamp: int) -> None:
-        # ros.scan_delay after its stamp, whatever DDS's arrival order: the replay of a bag
-        # (forceguide.bag.run_bag) follows the same rule; /scan_applied says where each went,
-        # so that a replay matches even a scan that DDS delivered late
-        scans = self.scans
-        while scans and scans[0][0] + self.scan_delay_ns <= stamp:
-            scan_stamp, scan = scans.popleft()
-            stats = self.controller.update_scan(*scan)
+    def _scans_applied(self, stamp: int) -> None:
+        # /scan_applied says where each scan went, so that a replay of a bag matches even a
+        # scan that DDS delivered late
+        for applied in self.driver.applied:
+            stats = applied.stats
             self.scan_invalid = stats.invalid / max(1, stats.beams)
             if not stats.suspect:  # a trusted scan (the core's rule)
                 self.last_scan_wall = time.monotonic()
             m = self.msg_applied
             set_stamp(m.header, stamp, self.base_frame)
-            m.time_ref.sec, m.time_ref.nanosec = divmod(scan_stamp, 1_000_000_000)
+            m.time_ref.sec, m.time_ref.nanosec = divmod(applied.stamp, 1_000_000_000)
             self.pub_applied.publish(m)
 
     def on_joint_states(self, msg) -> None:
@@ -213,12 +210,14 @@ class ForceGuidanceGraph:
             self._stop(str(exc), msg.header.stamp)
             return
         stamp = stamp_ns(msg.header.stamp) or time.time_ns()  # a driver without stamps
-        dt = self._step_of(stamp, now)
+        gap = math.inf if self.last_good_wall is None else now - self.last_good_wall
         self.last_joint_wall = self.last_good_wall = now
-        self._apply_scans(stamp)
         frame = self.frame
         frame.steer_torque, frame.steer_angle, frame.wheel_speed = torque, angle, speed
-        cmd = self.controller.step(frame, dt)
+        cmd = self.driver.joint_state(stamp, frame, gap)  # the scans due, then the step
+        self._scans_applied(stamp)
+        if not cmd.faults & FAULT_DT:
+            self.last_stamp = stamp
         self.ticks += 1
         graph_problem = self._graph_problem(now)
         problem = graph_problem or self._fault_problem(cmd)
@@ -240,25 +239,6 @@ class ForceGuidanceGraph:
         self.stamp_delay.add((time.time_ns() - stamp) * 1e-9)
         self._telemetry(cmd, stamp)
         self._set_level(problem, cmd)
-
-    def _step_of(self, stamp: int, now: float) -> float:
-        """The dt of a JointState stamped ``stamp``. A stamp out of line (not after the last, or
-        a gap beyond the core's max_dt) is the core's kFaultDt and does not become the time
-        reference -- one message stamped 1000 s ahead once made every later one "bad" -- unless
-        the next one follows it: then the driver's clock has moved for good and the controller
-        restarts from rest on it, as after a silence."""
-        restart = self.last_good_wall is None or now - self.last_good_wall > self.joint_timeout
-        if not restart:
-            dt = (stamp - self.last_stamp) / 1e9  # as the replay: out of range is kFaultDt
-            if 0.0 < dt <= self.max_dt:
-                self.last_stamp, self.stray_stamp = stamp, None
-                return dt
-            stray, self.stray_stamp = self.stray_stamp, stamp
-            if stray is None or not 0.0 < (stamp - stray) / 1e9 <= self.max_dt:
-                return dt
-        self.controller.reset()  # first message, back after a silence, or a new time base
-        self.last_stamp, self.stray_stamp = stamp, None
-        return self.nominal_dt
 
     def _fault_problem(self, cmd) -> str | None:
         """The core's fault flags, as a diagnostic (the command is the core's), or None."""
