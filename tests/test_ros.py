@@ -329,6 +329,49 @@ def test_the_parameters_file_reaches_the_nodes(own_domain, tmp_path):
         assert g.stop() == 0, g.output
 
 
+def test_a_namespace_and_a_stamped_cmd_vel_as_configured(own_domain, tmp_path):
+    """ros.namespace puts the graph's topics under it; ros.cmd_vel_stamped makes /cmd_vel a
+    TwistStamped, stamped with the joint state it answers, in base_frame."""
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    from sensor_msgs.msg import JointState
+
+    env, context = own_domain
+    config = tmp_path / "walker1.toml"
+    config.write_text('[ros]\nnamespace = "/walker1"\ncmd_vel_stamped = true\n')
+    g = Graph(["up", "--config", str(config)], env, tmp_path, READY)
+    node = Node("namespace_probe", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    heard = []
+    try:
+        node.create_subscription(TwistStamped, "/walker1/cmd_vel", heard.append, QoSProfile(depth=10))
+        pub = node.create_publisher(JointState, "/walker1/joint_states", QoSProfile(depth=10))
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not (node.get_publishers_info_by_topic("/walker1/cmd_vel")
+                                                   and node.get_subscriptions_info_by_topic("/walker1/scan")):
+            executor.spin_once(timeout_sec=0.05)
+        (info,) = [i for i in node.get_publishers_info_by_topic("/walker1/cmd_vel")]
+        assert info.topic_type == "geometry_msgs/msg/TwistStamped"
+        assert node.get_publishers_info_by_topic("/cmd_vel") == []
+        assert node.get_subscriptions_info_by_topic("/walker1/scan")
+        msg = JointState(name=JOINTS, position=[0.0] * 8, velocity=[0.0] * 8, effort=[0.0] * 8)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 12, 345
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and not heard:
+            pub.publish(msg)
+            executor.spin_once(timeout_sec=0.05)
+        assert heard, "no /walker1/cmd_vel answered the joint state:\n" + g.output
+        stamped = [h for h in heard if (h.header.stamp.sec, h.header.stamp.nanosec) == (12, 345)]
+        assert stamped and stamped[0].header.frame_id == "base_link"
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        assert g.stop() == 0, g.output
+
+
 def test_a_bad_parameters_file_fails_before_starting(ros_env, tmp_path):
     from click.testing import CliRunner
 

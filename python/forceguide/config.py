@@ -169,6 +169,15 @@ def frame_name(value: Any) -> None:
         raise _Invalid(f"must be a ROS frame id (letters, digits, '_', '/'), got {value!r}")
 
 
+def namespace(value: Any) -> None:
+    """empty (the root) or a ROS namespace: '/'-separated names of letters, digits and '_', each
+    not starting with a digit"""
+    names = value[1:].split("/") if value.startswith("/") else [None]
+    if value and not all(n and (n[0].isalpha() or n[0] == "_") and all(c.isalnum() or c == "_" for c in n)
+                         for n in names):
+        raise _Invalid(f"must be empty or a ROS namespace such as '/walker1', got {value!r}")
+
+
 def one_of(*choices: str) -> Callable[[Any], None]:
     def check(value: Any) -> None:
         if value not in choices:
@@ -679,6 +688,14 @@ SCHEMA: tuple[Param, ...] = (
        kind="string", check=frame_name, core=None),
     _p("ros", "odom_frame", "odom", "-", "REP-105", "odometry frame", kind="string",
        check=frame_name, core=None),
+    _p("ros", "namespace", "", "-", "chosen",
+       "the graph's (and the simulator bridge's) nodes and topics under this namespace, e.g. "
+       "'/walker1' for /walker1/cmd_vel; empty: the root", kind="string", check=namespace,
+       core=None),
+    _p("ros", "cmd_vel_stamped", False, "-", "chosen",
+       "publish /cmd_vel as geometry_msgs/TwistStamped (stamped with the joint state it answers, "
+       "frame base_frame), as ros2_control's drive controllers take it since Jazzy; false: Twist",
+       kind="boolean", check=anything, core=None),
 )
 
 #: Section name -> the core attribute of ControllerParams it fills ("" for config-only ones).

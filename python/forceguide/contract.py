@@ -16,7 +16,7 @@ __all__ = [
     "STEER_JOINTS", "WHEEL_JOINTS", "JOINT_NAMES", "NOT_MEASURED", "ROBOT_FRAME", "LASER_FRAME",
     "ODOM_FRAME", "Topic", "TOPICS", "BAG_TOPICS", "LIVE_ONLY_TOPICS", "SENSOR_DEPTH",
     "RELIABLE_DEPTH", "DIAGNOSTIC_NAME", "HARDWARE_ID", "DIAGNOSTIC_OK", "DIAGNOSTIC_WARN",
-    "DIAGNOSTIC_ERROR", "diagnostic_summary", "topic",
+    "DIAGNOSTIC_ERROR", "diagnostic_summary", "live_type", "topic",
 ]
 
 #: JointState names in the wheel order 0 front-left, 1 rear-left, 2 rear-right, 3 front-right:
@@ -83,6 +83,14 @@ BAG_TOPICS: Mapping[str, tuple[str, str]] = {t.path: (t.type, t.bag) for t in TO
 #: Topics only the live graph publishes (``forceguide ros record`` takes them too).
 LIVE_ONLY_TOPICS: Mapping[str, tuple[str, str]] = {
     t.path: (t.type, "every scan the graph applies") for t in TOPICS if t.bag is None}
+
+
+def live_type(name: str, *, cmd_vel_stamped: bool = False) -> str:
+    """The message type of topic ``name`` on the live graph: the contract's, but /cmd_vel is a
+    geometry_msgs/TwistStamped with ``ros.cmd_vel_stamped``."""
+    if name == "cmd_vel" and cmd_vel_stamped:
+        return "geometry_msgs/msg/TwistStamped"
+    return topic(name).type
 
 
 def topic(name: str) -> Topic:

@@ -86,7 +86,7 @@ class LatencyRecorder:
 def _stage_node(name: str, context, config: Config):
     from rclpy.node import Node
 
-    node = Node(name, context=context)
+    node = Node(name, context=context, namespace=config.ros.namespace or None)
     declare_sections(node, NODE_SECTIONS[name], config)
     return node
 
@@ -97,7 +97,7 @@ class ForceGuidanceGraph:
     def __init__(self, context, config: Config):
         import forceguide as fg
         from diagnostic_msgs.msg import DiagnosticArray
-        from geometry_msgs.msg import PoseStamped, Twist, WrenchStamped
+        from geometry_msgs.msg import PoseStamped, Twist, TwistStamped, WrenchStamped
         from nav_msgs.msg import OccupancyGrid, Odometry, Path
         from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState, LaserScan, TimeReference
@@ -140,7 +140,11 @@ class ForceGuidanceGraph:
         self.pub_path = publisher(ufc, Path, "push_path")
         self.pub_costmap = publisher(avoidance, OccupancyGrid, "local_costmap")  # a late RViz sees it
         self.pub_applied = publisher(avoidance, TimeReference, "scan_applied")
-        self.pub_cmd = publisher(shared, Twist, "cmd_vel")
+        # /cmd_vel: Twist, or TwistStamped (ros.cmd_vel_stamped) as ros2_control's drive
+        # controllers take it since Jazzy, stamped with the joint state it answers
+        self.cmd_stamped = bool(ros.cmd_vel_stamped)
+        self.msg_cmd_stamped = TwistStamped()
+        self.pub_cmd = publisher(shared, TwistStamped if self.cmd_stamped else Twist, "cmd_vel")
         self.pub_diag = publisher(supervisor, DiagnosticArray, "diagnostics")
         self.pub_wheels = publisher(to_icr, JointState, "wheel_commands")
         self.pub_odom = publisher(to_icr, Odometry, "odom")  # the wheels' odometry
@@ -226,10 +230,10 @@ class ForceGuidanceGraph:
         # the core cannot see -- the laser's absence -- zeroes the output here.
         if graph_problem is None:
             fill_twist(self.msg_cmd, cmd.twist)
-            self.pub_cmd.publish(self.msg_cmd)
+            self._publish_cmd(self.msg_cmd, stamp)
             fill_wheel_commands(self.msg_wheels, cmd.wheels)
         else:
-            self.pub_cmd.publish(self.msg_zero)
+            self._publish_cmd(self.msg_zero, stamp)
             self._hold_wheels(cmd.wheels.steer_angle)
         set_stamp(self.msg_wheels.header, stamp, self.base_frame)
         self.pub_wheels.publish(self.msg_wheels)
@@ -262,8 +266,23 @@ class ForceGuidanceGraph:
         self.msg_wheels.position = list(steer) + [NOT_MEASURED] * 4
         self.msg_wheels.velocity = [NOT_MEASURED] * 4 + [0.0] * 4
 
+    def _publish_cmd(self, twist, stamp: int | None) -> None:
+        """/cmd_vel, a Twist or (ros.cmd_vel_stamped) a TwistStamped stamped ``stamp`` [ns]
+        (None: now, for the watchdog's stop) in base_frame."""
+        if not self.cmd_stamped:
+            self.pub_cmd.publish(twist)
+            return
+        m = self.msg_cmd_stamped
+        if stamp is None:
+            m.header.stamp = self.supervisor_node.get_clock().now().to_msg()
+            m.header.frame_id = self.base_frame
+        else:
+            set_stamp(m.header, stamp, self.base_frame)
+        m.twist = twist
+        self.pub_cmd.publish(m)
+
     def _stop(self, problem: str, stamp) -> None:
-        self.pub_cmd.publish(self.msg_zero)
+        self._publish_cmd(self.msg_zero, stamp_ns(stamp))
         self._hold_wheels(self.controller.last.wheels.steer_angle)
         self.msg_wheels.header.stamp = stamp
         self.pub_wheels.publish(self.msg_wheels)
@@ -306,7 +325,7 @@ class ForceGuidanceGraph:
             return
         age = time.monotonic() - self.last_joint_wall
         if age > self.joint_timeout:
-            self.pub_cmd.publish(self.msg_zero)
+            self._publish_cmd(self.msg_zero, None)
             self._hold_wheels(self.controller.last.wheels.steer_angle)
             self.pub_wheels.publish(self.msg_wheels)
             self._set_level(f"/joint_states stale: none for {age * 1e3:.0f} ms", None)

@@ -29,11 +29,11 @@ def message_class(msgtype: str):
     return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
-def _contract_topics() -> dict[str, str]:
-    from forceguide.contract import TOPICS
+def _contract_topics(cmd_vel_stamped: bool = False) -> dict[str, str]:
+    from forceguide.contract import TOPICS, live_type
 
     out = {}
-    for topic, msgtype in ((t.path, t.type) for t in TOPICS):
+    for topic, msgtype in ((t.path, live_type(t.name, cmd_vel_stamped=cmd_vel_stamped)) for t in TOPICS):
         try:
             message_class(msgtype)
         except (ImportError, AttributeError):
@@ -58,7 +58,9 @@ def record(bag_dir: str | Path, topics: Iterable[str] | None = None, *, config=N
     from .launch import resolve_config
 
     target = check_bag_target(bag_dir)
-    contract = _contract_topics()
+    if config is None:
+        config = resolve_config(None, None)
+    contract = _contract_topics(bool(config.ros.cmd_vel_stamped))
     wanted = list(topics) if topics else list(contract)
     unknown = [t for t in wanted if t not in contract]
     if unknown:
@@ -67,13 +69,13 @@ def record(bag_dir: str | Path, topics: Iterable[str] | None = None, *, config=N
     context = init([], allow_network=allow_network, domain_id=domain_id)
     stop = threading.Event()
     restore_signals = stop_on_signals(stop.set)
-    node = Node("forceguide_recorder", context=context)
+    # under the graph's namespace (the topics are subscribed relative); the bag keeps the
+    # contract's names, so that a replay takes it as any other
+    node = Node("forceguide_recorder", context=context, namespace=config.ros.namespace or None)
     store = _typestore()
     tmp_parent = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     tmp = tmp_parent / target.name
     writer = Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP)
-    if config is None:
-        config = resolve_config(None, None)
     writer.set_custom_data(CUSTOM_PREFIX + "config_toml", config_toml(config))
     writer.set_custom_data(CUSTOM_PREFIX + "scenario", "ros record")
     writer.open()
@@ -87,7 +89,7 @@ def record(bag_dir: str | Path, topics: Iterable[str] | None = None, *, config=N
             writer.write(connection, time.time_ns(), data)
             counts[topic] += 1
 
-        node.create_subscription(message_class(contract[topic]), topic, on_message, qos, raw=True)
+        node.create_subscription(message_class(contract[topic]), topic[1:], on_message, qos, raw=True)
     announce(f"forceguide ros record: {len(wanted)} topics into {target} (MCAP); Ctrl-C stops")
     try:
         _spin(context, [node], stop, duration)

@@ -117,7 +117,7 @@ class SimBridge:
         options.validate()
         self.options, self.config = options, config
         self.base_frame, self.odom_frame = config.ros.base_frame, config.ros.odom_frame
-        self.node = Node("azimut_sim", context=context)
+        self.node = Node("azimut_sim", context=context, namespace=config.ros.namespace or None)
         declare_sections(self.node, ("dea",), config)
         reliable = QoSProfile(depth=RELIABLE_DEPTH)
         name = {t: topic(t).name for t in ("joint_states", "scan", "ground_truth_wrench",
