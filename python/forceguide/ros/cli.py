@@ -38,7 +38,7 @@ def _configuration_options(params_help: str):
 
 
 def _user_errors(command):
-    from forceguide.cli_errors import user_errors
+    from forceguide.cli_support import user_errors
 
     return user_errors(command)
 

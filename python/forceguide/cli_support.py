@@ -1,5 +1,6 @@
-"""The command line's user errors, shared by ``forceguide`` and ``forceguide ros``: one message
-on stderr naming the problem, exit status 2, no traceback."""
+"""What the command groups share (``forceguide``, ``forceguide sim``, ``forceguide ros``): the
+user errors -- one message on stderr naming the problem, exit status 2, no traceback -- and the
+--config option."""
 from __future__ import annotations
 
 import functools
@@ -8,7 +9,10 @@ import click
 
 from forceguide.config import ConfigError
 
-__all__ = ["InputError", "user_errors"]
+__all__ = ["CONFIG_OPTION", "InputError", "user_errors"]
+
+CONFIG_OPTION = click.option("--config", "config_path", type=click.Path(dir_okay=False),
+                             default=None, help="TOML file over the defaults (table 4.2).")
 
 
 class InputError(click.ClickException):
