@@ -83,7 +83,7 @@ def test_a_jerked_handle_is_no_torque_sensor_fault():
     chassis rings (random corridor 301: twice, through the 0.06 s residual timer): healthy
     sensors, so no fault is named and the run is not stopped for one (the monitor's bound is
     statics_residual_jolt_max while the Controller's jerk test says the chassis rings)."""
-    from forceguide.experiments.sweep import _random_corridor
+    from forceguide.experiments.sweep_trials import _random_corridor
 
     result = corridor.simulate(layout=_random_corridor(301), seed=0, person="adversarial",
                                time_limit=30.0, way_check=False)
