@@ -77,5 +77,24 @@ def test_no_import_cycle_among_the_packages_modules():
     assert _cycles(graph) == []
 
 
+#: Modules still over the ~400 lines of issue 15, at their size now: they may shrink, not grow,
+#: and no other module may pass 400. (sim/loop.py and sim/platform.py are the Python loop that
+#: the native simulation loop of issue 14 replaces.)
+LONG_MODULES = {
+    "experiments/path_following.py": 414, "experiments/corridor.py": 431,
+    "experiments/push_test.py": 489, "experiments/video.py": 508, "sim/model.py": 523,
+    "experiments/lattice.py": 532, "sim/loop.py": 536, "experiments/sweep_report.py": 552,
+    "sim/platform.py": 740,
+}
+
+
+def test_no_module_grows_past_400_lines():
+    sizes = {str(p.relative_to(PACKAGE)): len(p.read_text(encoding="utf-8").splitlines())
+             for p in PACKAGE.rglob("*.py")}
+    too_long = {name: n for name, n in sizes.items() if n > LONG_MODULES.get(name, 400)}
+    assert too_long == {}
+    assert set(LONG_MODULES) <= set(sizes)  # a module split or renamed: take it off the list
+
+
 def test_the_cycle_finder_finds_a_cycle():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
