@@ -264,8 +264,7 @@ void Controller::integrate_pose(const Twist& t, double dt) {
   pose_.yaw = wrap_angle(pose_.yaw + motion.yaw);
 }
 
-void Controller::actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,
-                         const Frame& frame, double dt) {
+void Controller::actuate(const Twist& safe, bool standstill, const Frame& frame, double dt) {
   Command& c = command_;
   const bool zero = supervisor_.is_zero(safe);
   const MotionControlOutput& motion =
@@ -285,12 +284,13 @@ void Controller::actuate(const Twist& safe, bool standstill, double held_speed, 
                             std::abs(angle_difference(frame.steer_angle[i], c.wheels.steer_angle[i])));
   if (motion.reconfiguring) c.status |= kStatusReconfiguring;
   if (motion.reconfiguring || misalignment > params_.options.steer_tolerance) {
-    c.status |= kStatusAligning;
-    motion_assistance_.set_state(held_speed, held_yaw_rate);
+    c.status |= kStatusAligning;  // the virtual velocity's step is not committed
     c.twist = {};
     c.wheels.wheel_speed = {};
     c.icr = icr_from_twist({}, params_.kinematics.icr_length_scale);
+    return;
   }
+  motion_assistance_.commit();  // the end of a tick whose motion went ahead
 }
 
 const Command& Controller::tick(const Frame& frame, double dt, const Wrench* external,
@@ -327,8 +327,7 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
     motion_assistance_.reset();
     motion_control_.halt();
   }
-  const double held_speed = motion_assistance_.speed(), held_yaw_rate = motion_assistance_.yaw_rate();
-  c.user_twist = open_loop != nullptr ? *open_loop : motion_assistance_.step(c.mode, wrench, dt);
+  c.user_twist = open_loop != nullptr ? *open_loop : motion_assistance_.propose(c.mode, wrench, dt);
   if (motion_assistance_.saturated() && open_loop == nullptr) c.status |= kStatusSaturated;
   // A held torque is no fresh evidence of a deliberate turn: the intent's torque is unknown then.
   const std::uint32_t fresh = (c.status & kStatusSteering) ? (c.wrench_observable & ~static_cast<std::uint32_t>(kAxisTz))
@@ -350,7 +349,7 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
       return c;
     }
   }
-  actuate(safe, standstill, held_speed, held_yaw_rate, frame, dt);
+  actuate(safe, standstill, frame, dt);
   return c;
 }
 

@@ -37,14 +37,25 @@ MotionAssistance::MotionAssistance(const MotionAssistanceParams& params) : param
 }
 
 void MotionAssistance::reset() {
-  speed_ = 0.0;
-  yaw_rate_ = 0.0;
+  state_ = next_ = {};
+  proposed_ = false;
   saturated_ = false;
 }
 
-void MotionAssistance::set_state(double speed, double yaw_rate) {
-  speed_ = speed;
-  yaw_rate_ = yaw_rate;
+void MotionAssistance::restore(const MotionAssistanceState& state) {
+  state_ = state;
+  proposed_ = false;
+}
+
+void MotionAssistance::commit() {
+  if (proposed_) state_ = next_;
+  proposed_ = false;
+}
+
+Twist MotionAssistance::step(Mode mode, const Wrench& wrench, double dt) {
+  const Twist twist = propose(mode, wrench, dt);
+  commit();
+  return twist;
 }
 
 namespace {
@@ -55,21 +66,23 @@ double saturate(double value, double limit, bool& saturated) {
 }
 }  // namespace
 
-Twist MotionAssistance::step(Mode mode, const Wrench& wrench, double dt) {
+Twist MotionAssistance::propose(Mode mode, const Wrench& wrench, double dt) {
   const MotionAssistanceParams& p = params_;
   saturated_ = false;
   // Eq. 4.18 along the mode's axis (Mode 1: thesis F'_APPy, our fx; Mode 2: the lateral force).
   const double force = mode == Mode::kForward ? wrench.fx : mode == Mode::kLateral ? wrench.fy : 0.0;
-  speed_ = mode == Mode::kRotation ? 0.0 : lag(speed_, force, p.m_ttf, p.d_ttf, dt, speed_gain_);
-  yaw_rate_ = lag(yaw_rate_, wrench.tz, p.j_rtf, p.d_rtf, dt, yaw_gain_);  // eq. 4.19
+  double speed = mode == Mode::kRotation ? 0.0 : lag(state_.speed, force, p.m_ttf, p.d_ttf, dt, speed_gain_);
+  double yaw_rate = lag(state_.yaw_rate, wrench.tz, p.j_rtf, p.d_rtf, dt, yaw_gain_);  // eq. 4.19
   // Clamping the state itself is the anti-windup: released at the limit, it decays at once.
-  speed_ = saturate(speed_, p.v_max, saturated_);
-  yaw_rate_ = saturate(yaw_rate_, p.w_max, saturated_);
+  speed = saturate(speed, p.v_max, saturated_);
+  yaw_rate = saturate(yaw_rate, p.w_max, saturated_);
+  next_ = {speed, yaw_rate};
+  proposed_ = true;
 
   Twist twist;
-  if (mode == Mode::kForward) twist.vx = speed_;
-  if (mode == Mode::kLateral) twist.vy = speed_;
-  twist.wz = yaw_rate_;
+  if (mode == Mode::kForward) twist.vx = speed;
+  if (mode == Mode::kLateral) twist.vy = speed;
+  twist.wz = yaw_rate;
   return twist;
 }
 

@@ -18,6 +18,7 @@ namespace {
 using forceguide::Mode;
 using forceguide::MotionAssistance;
 using forceguide::MotionAssistanceParams;
+using forceguide::MotionAssistanceState;
 using forceguide::Twist;
 using forceguide::Wrench;
 
@@ -188,6 +189,31 @@ TEST(MotionAssistance, Reset) {
 }
 
 // Each invalid parameter is rejected, and the message names it (zero damping is allowed).
+// propose() leaves the state as it was until commit(): a proposal not committed (a tick whose
+// motion was held back) is no step at all; step() is propose() then commit(); a snapshot
+// restored gives back the same future.
+TEST(MotionAssistance, AProposalIsTheStateOnlyOnceCommitted) {
+  const MotionAssistanceParams p;
+  MotionAssistance a(p);
+  const Wrench push{5.0, 0.0, 1.0};
+  for (int n = 0; n < 100; ++n) a.step(Mode::kForward, push, 1e-3);
+  const MotionAssistanceState before = a.state();
+  const Twist proposed = a.propose(Mode::kForward, push, 1e-3);
+  EXPECT_GT(proposed.vx, before.speed);
+  EXPECT_EQ(a.state().speed, before.speed);
+  EXPECT_EQ(a.state().yaw_rate, before.yaw_rate);
+  a.commit();
+  EXPECT_EQ(a.state().speed, proposed.vx);
+  EXPECT_EQ(a.state().yaw_rate, proposed.wz);
+  a.commit();  // nothing proposed since: nothing changes
+  EXPECT_EQ(a.state().speed, proposed.vx);
+  MotionAssistance b(p);
+  b.restore(before);
+  const Twist again = b.step(Mode::kForward, push, 1e-3);
+  EXPECT_EQ(again.vx, proposed.vx);
+  EXPECT_EQ(again.wz, proposed.wz);
+}
+
 TEST(MotionAssistance, InvalidParamsThrowNamingTheField) {
   auto with = [](auto change) {
     return [change] {

@@ -177,8 +177,7 @@ class Controller {
   void safe_stop(std::uint32_t faults);
   bool at_standstill(const Twist& measured) const;
   double scan_age() const;
-  void actuate(const Twist& safe, bool standstill, double held_speed, double held_yaw_rate,
-               const Frame& frame, double dt);
+  void actuate(const Twist& safe, bool standstill, const Frame& frame, double dt);
   void integrate_pose(const Twist& twist, double dt);
 
   ControllerParams params_;

@@ -18,6 +18,12 @@ struct MotionAssistanceParams {
   void validate() const;
 };
 
+/// The virtual velocity: all MotionAssistance carries from one tick to the next (a snapshot).
+struct MotionAssistanceState {
+  double speed = 0.0;     ///< along the mode's axis [m/s]
+  double yaw_rate = 0.0;  ///< [rad/s]
+};
+
 class MotionAssistance {
  public:
   explicit MotionAssistance(const MotionAssistanceParams& params);
@@ -27,21 +33,27 @@ class MotionAssistance {
   /// Mode 3 only rotates; the rotation from tz is computed in every mode (the Supervisor keeps
   /// the ICR on the mode's line). Speeds saturate at v_max and w_max, with the state clamped so
   /// that a long push does not wind up.
+  /// step() is propose() then commit().
   Twist step(Mode mode, const Wrench& wrench, double dt);
+  /// The twist of the next state, which becomes the state at commit(): the Controller commits
+  /// at the end of a tick whose motion went ahead, and a tick held back (the wheels still
+  /// turning) leaves the virtual velocity where it was, neither lost nor built up.
+  Twist propose(Mode mode, const Wrench& wrench, double dt);
+  void commit();
   void reset();
-  /// Sets the state (speed along the mode's axis [m/s], yaw rate [rad/s]), e.g. to undo a step
-  /// whose motion was held back.
-  void set_state(double speed, double yaw_rate);
+  const MotionAssistanceState& state() const { return state_; }
+  void restore(const MotionAssistanceState& state);
 
-  double speed() const { return speed_; }          ///< along the mode's axis [m/s]
-  double yaw_rate() const { return yaw_rate_; }    ///< [rad/s]
-  bool saturated() const { return saturated_; }
+  double speed() const { return state_.speed; }        ///< along the mode's axis [m/s]
+  double yaw_rate() const { return state_.yaw_rate; }  ///< [rad/s]
+  bool saturated() const { return saturated_; }        ///< the last proposal hit a limit
   const MotionAssistanceParams& params() const { return params_; }
 
  private:
   MotionAssistanceParams params_;
-  double speed_ = 0.0;
-  double yaw_rate_ = 0.0;
+  MotionAssistanceState state_{};
+  MotionAssistanceState next_{};
+  bool proposed_ = false;  ///< next_ awaits commit()
   bool saturated_ = false;
   LagGain speed_gain_, yaw_gain_;  ///< eqs. 4.18-4.19's exact steps for the last tick length
 
