@@ -404,14 +404,20 @@ TEST(SharedControl, BackwardTowardRememberedObstacleIsScaledDown) {
 // scaled rate the real body stays clear for time_to_collision; the other way (the post then
 // recedes from the front-left wheel, and the rear-left wheel does not reach it within the
 // horizon at unseen_yaw_rate) it passes, and the body is clear along it.
+/// A post of radius 0.03 m at `distance` from P and `bearing_deg`, in a map that has seen it.
+Scene post_seen(OccupancyMap& map, double distance, double bearing_deg) {
+  Scene scene;
+  const double bearing = bearing_deg * kPi / 180.0;
+  scene.circles.push_back({{distance * std::cos(bearing), distance * std::sin(bearing)}, 0.03});
+  scan(map, scene, 0.0);
+  return scene;
+}
+
 TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   const SharedControlParams p = enabled();
   const LocalPlannerParams lp;
   OccupancyMap map(OccupancyMapParams{});
-  Scene scene;
-  const double bearing = 70.0 * kPi / 180.0;
-  scene.circles.push_back({{0.45 * std::cos(bearing), 0.45 * std::sin(bearing)}, 0.03});
-  scan(map, scene, 0.0);
+  const Scene scene = post_seen(map, 0.45, 70.0);
   SharedControl sc = make(p);
   const Twist toward_push{0.0, 0.0, p.unseen_yaw_rate};
   const SharedControlOutput& toward = sc.step(Mode::kRotation, toward_push, straight_goal(), map, 0.1, kDt);
@@ -440,10 +446,7 @@ TEST(SharedControl, InsideTheMarginNothingMovesCloser) {
   const SharedControlParams p = enabled();
   const LocalPlannerParams lp;
   OccupancyMap map(OccupancyMapParams{});
-  Scene scene;
-  const double bearing = 60.0 * kPi / 180.0;
-  scene.circles.push_back({{0.437 * std::cos(bearing), 0.437 * std::sin(bearing)}, 0.03});
-  scan(map, scene, 0.0);
+  const Scene scene = post_seen(map, 0.437, 60.0);
   SharedControl sc = make(p);
   const Twist toward_push{0.0, 0.0, p.unseen_yaw_rate};
   for (int n = 0; n < 50; ++n) {
