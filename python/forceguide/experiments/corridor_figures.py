@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from .runs import atomic_path
-from .video import ROBOT_COLOR, RobotShape, draw_obstacles, log_field
+from .top_view import ROBOT_COLOR, RobotShape, draw_obstacles, log_field
 
 __all__ = ["plot_corridor_run", "plot_corridor_all", "plot_corridor_random",
            "plot_thesis_figures", "draw_corridor_run", "layout_of_summary", "OUTCOME_COLORS"]
