@@ -83,7 +83,7 @@ def test_no_import_cycle_among_the_packages_modules():
 LONG_MODULES = {
     "experiments/path_following.py": 414, "experiments/corridor.py": 431,
     "experiments/push_test.py": 489, "sim/model.py": 523,
-    "experiments/lattice.py": 532, "sim/loop.py": 536,
+    "sim/loop.py": 536,
     "sim/platform.py": 740,
 }
 
