@@ -51,9 +51,9 @@ struct InputMonitorParams {
   /// (measured: <= 0.5 N under any push of the estimator grid, <= 2.1 N in the corridor's
   /// closed loop and the platform's settling; a 1 N m bias on one DEA gives 3.2 N median).
   double statics_residual_max = 2.5;
-  /// ... sustained this long (time above counts up, time below counts down) [s]: longer than
-  /// the misfit of a jolt (a handle jerked sideways: up to 6 N for 20 ms), short enough for a
-  /// disagreeing sensor to stop the platform within 100 ms (issue 13).
+  /// ... sustained this long (time above counts up, time below counts down) [s]: short enough
+  /// for a disagreeing sensor to stop the platform within 100 ms (issue 13); the misfit of a
+  /// jolt is held to statics_residual_jolt_max instead.
   double statics_residual_time = 0.06;
   /// The residual's bound while the chassis rings after a jolt (the Controller's jerk test):
   /// a handle jerked sideways misfits the statics by up to 7 N for 0.1 s; a stalled wheel by
@@ -100,7 +100,8 @@ class InputMonitor {
   /// A frame with non-finite values or a bad dt (found by the caller): counts as rejected.
   const InputCheck& reject_non_finite(std::uint32_t faults, double dt);
   /// After the estimate of an accepted frame: its statics residual [N] (WrenchEstimate::residual).
-  /// Sustained beyond statics_residual_max (statics_residual_jolt_max while `jolted`), it latches kInputTorqueResidual (updates last()).
+  /// Sustained beyond statics_residual_max (statics_residual_jolt_max while `jolted`), it
+  /// latches kInputTorqueResidual (updates last()).
   const InputCheck& check_statics(double residual, bool jolted, double dt);
   void reset();
 

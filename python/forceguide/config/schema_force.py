@@ -240,8 +240,8 @@ FORCE_SCHEMA: tuple[Param, ...] = (
        "(<= 0.5 N under any grid push, <= 2.1 N in the corridor; 1 N m of bias: 3.2 N)",
        check=positive),
     _p("monitor", "statics_residual_time", 0.06, "s", "chosen",
-       "... sustained this long (above counts up, below counts down): longer than a jolt's "
-       "misfit (a handle jerked sideways: 6 N for 20 ms), short enough to stop within 0.1 s",
+       "... sustained this long (above counts up, below counts down): short enough to stop "
+       "within 0.1 s; a jolt's misfit is held to statics_residual_jolt_max instead",
        check=positive),
     _p("monitor", "statics_residual_jolt_max", 12.0, "N", "chosen",
        "the residual's bound while the chassis rings after a jolt (a jerked handle misfits the "
