@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "validation.hpp"
 
@@ -9,6 +10,19 @@ namespace forceguide {
 
 namespace {
 constexpr double kNs = 1e9;
+constexpr std::int64_t kMaxStamp = std::numeric_limits<std::int64_t>::max();
+constexpr std::int64_t kMinStamp = std::numeric_limits<std::int64_t>::min();
+
+// later - earlier in seconds, without the overflow of int64 (stamps come from anywhere).
+double seconds_between(std::int64_t later, std::int64_t earlier) {
+  if ((earlier > 0 && later < kMinStamp + earlier) || (earlier < 0 && later > kMaxStamp + earlier))
+    return later > earlier ? std::numeric_limits<double>::infinity() : -std::numeric_limits<double>::infinity();
+  return static_cast<double>(later - earlier) / kNs;
+}
+}  // namespace
+
+std::int64_t EventDriver::slot(std::int64_t stamp) const {
+  return stamp > kMaxStamp - delay_ns_ ? kMaxStamp : stamp + delay_ns_;  // delay_ns_ >= 0
 }
 
 void EventDriverParams::validate() const {
@@ -70,14 +84,14 @@ double EventDriver::dt_of(std::int64_t stamp, double gap) {
   const double max_dt = controller_.params().options.max_dt;
   const bool silent = !has_reference_ || !(gap <= params_.silence);  // NaN gap: a silence
   if (!silent) {
-    const double dt = static_cast<double>(stamp - reference_) / kNs;
+    const double dt = seconds_between(stamp, reference_);
     if (dt > 0.0 && dt <= max_dt) {
       reference_ = stamp;
       has_stray_ = false;
       return dt;
     }
     const bool follows_stray = has_stray_ && [&] {
-      const double from_stray = static_cast<double>(stamp - stray_) / kNs;
+      const double from_stray = seconds_between(stamp, stray_);
       return from_stray > 0.0 && from_stray <= max_dt;
     }();
     stray_ = stamp;

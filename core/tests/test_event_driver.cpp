@@ -6,6 +6,7 @@
 #include "test_support.hpp"
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "forceguide/event_driver.hpp"
@@ -132,6 +133,21 @@ TEST(EventDriver, ASilenceRestartsFromRest) {
   EXPECT_TRUE(r.driver.restarted());
   r.tick(4 * kMs);
   EXPECT_FALSE(r.driver.restarted());
+}
+
+// Stamps from anywhere (a driver's garbage, a fuzzer): the extremes of int64 are stray stamps
+// (kFaultDt), never an overflow, and a scan's slot saturates.
+TEST(EventDriver, ExtremeStampsAreOutOfLineNotOverflows) {
+  Rig r;
+  const std::int64_t lo = std::numeric_limits<std::int64_t>::min(), hi = std::numeric_limits<std::int64_t>::max();
+  r.tick(0, 1e9);
+  EXPECT_NE(r.tick(hi).faults & forceguide::kFaultDt, 0u);
+  EXPECT_NE(r.tick(lo).faults & forceguide::kFaultDt, 0u);  // after the stray hi: lo - hi overflows
+  EXPECT_EQ(r.tick(1 * kMs).faults & forceguide::kFaultDt, 0u);  // the old clock again
+  EXPECT_EQ(r.driver.slot(hi), hi);
+  EXPECT_TRUE(r.driver.push_scan(hi, r.driver.slot(hi), r.scan()));
+  r.tick(2 * kMs);
+  EXPECT_EQ(r.driver.applied_count(), 0u);  // its slot never comes
 }
 
 TEST(EventDriver, InvalidParamsThrowNamingTheField) {

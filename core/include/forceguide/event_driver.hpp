@@ -54,8 +54,8 @@ class EventDriver {
   /// Forgets the time reference and the waiting scans (the Controller is the caller's to reset).
   void reset();
 
-  /// The live slot of a scan stamped `stamp`: stamp + scan_delay [ns].
-  std::int64_t slot(std::int64_t stamp) const { return stamp + delay_ns_; }
+  /// The live slot of a scan stamped `stamp`: stamp + scan_delay [ns] (at most the last stamp).
+  std::int64_t slot(std::int64_t stamp) const;
   /// What the last joint_state() did: its dt [s], whether it restarted the Controller, and the
   /// scans it applied (in order).
   double last_dt() const { return last_dt_; }
