@@ -3,7 +3,8 @@
 // structured random fuzzer whose inputs are what a failing robot and a hostile caller send --
 // finite values of every magnitude, NaN, +-inf, denormals, single jumps, stuck values; dt of
 // every sign and size; scans of random geometry and ranges; resets; plans and clearance queries
-// with hostile twists and points. Every output is checked: the command must be finite and
+// with hostile twists and points; the event driver's stamps of every kind (the int64 extremes
+// too). Every output is checked: the command must be finite and
 // within the supervisor's limits, whatever came in. A sanitizer report, a crash, a hang (each
 // call must return) or a failed check exits non-zero, printing the seed and the input count.
 //
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "forceguide/controller.hpp"
+#include "forceguide/event_driver.hpp"
 #include "forceguide/local_planner.hpp"
 #include "forceguide/occupancy_map.hpp"
 
@@ -117,6 +119,46 @@ void fuzz_controller(Hostile& h, long inputs, std::uint64_t seed, long& n) {
   }
 }
 
+// The event driver: stamps in line, jittered, repeated, far ahead or behind, the int64 extremes;
+// gaps of every size; scans with every slot. The command must stay finite and within limits.
+void fuzz_event_driver(Hostile& h, long inputs, std::uint64_t seed, long& n) {
+  ControllerParams p;
+  p.shared_control.enabled = true;
+  Controller controller(p);
+  EventDriverParams dp;
+  dp.scan_delay = 0.005;
+  EventDriver driver(controller, dp);
+  Frame frame;
+  std::vector<double> ranges;
+  std::int64_t stamp = 0;
+  auto hostile_stamp = [&h, &stamp]() -> std::int64_t {
+    switch (h.pick(40)) {
+      case 0: return std::numeric_limits<std::int64_t>::max();
+      case 1: return std::numeric_limits<std::int64_t>::min();
+      case 2: return stamp;  // repeated
+      case 3: return stamp - 1'000'000;  // behind
+      case 4: return stamp + 1'000'000'000'000LL;  // 1000 s ahead
+      case 5: return static_cast<std::int64_t>(h.uniform(-9e18, 9e18));
+      default: return stamp += 1'000'000 + (h.chance(0.1) ? h.pick(400'000) - 200'000 : 0);
+    }
+  };
+  for (long k = 0; k < inputs; ++k, ++n) {
+    if (h.chance(0.02)) {
+      const std::int64_t s = hostile_stamp();
+      driver.push_scan(s, h.chance(0.9) ? driver.slot(s) : hostile_stamp(), scan_of(h, ranges));
+    }
+    if (h.chance(0.0005)) driver.reset();
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      frame.steer_torque[i] = h.chance(0.99) ? h.uniform(-2.0, 2.0) : h.value(60.0);
+      frame.steer_angle[i] = h.chance(0.99) ? h.uniform(-3.2, 3.2) : h.value(7.0);
+      frame.wheel_speed[i] = h.chance(0.99) ? h.uniform(-6.0, 6.0) : h.value(40.0);
+    }
+    const double gap = h.chance(0.95) ? 1e-3 : h.value(0.1);
+    check_command(driver.joint_state(hostile_stamp(), frame, gap), p, seed, n);
+    if (!std::isfinite(driver.last_dt()) && driver.restarted()) fail("a restart with a non-finite dt", seed, n);
+  }
+}
+
 void fuzz_planner(Hostile& h, long inputs, std::uint64_t seed, long& n) {
   const ControllerParams p;
   OccupancyMap map(p.occupancy_map);
@@ -170,7 +212,8 @@ int main(int argc, char** argv) {
   }
   Hostile h(seed);
   long n = 0;
-  fuzz_controller(h, inputs - inputs / 5, seed, n);
+  fuzz_controller(h, inputs - inputs / 5 - inputs / 10, seed, n);
+  fuzz_event_driver(h, inputs / 10, seed, n);
   fuzz_planner(h, inputs / 5, seed, n);
   std::printf("forceguide_fuzz: %ld inputs, seed %llu: no crash, no UB report, every output finite and within limits\n",
               n, static_cast<unsigned long long>(seed));
