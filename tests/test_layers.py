@@ -82,9 +82,8 @@ def test_no_import_cycle_among_the_packages_modules():
 #: the native simulation loop of issue 14 replaces.)
 LONG_MODULES = {
     "experiments/path_following.py": 414, "experiments/corridor.py": 431,
-    "sim/model.py": 523,
     "sim/loop.py": 536,
-    "sim/platform.py": 740,
+    "sim/platform.py": 741,
 }
 
 

@@ -13,8 +13,9 @@ from __future__ import annotations
 
 from .lidar import Laser
 from .loop import ConstantPush, SimLog, SimLoop, measure_speed
-from .model import (BoxObstacle, CylinderObstacle, LaserParams, PlatformSpec, SimParams,
-                    build_mjcf, build_model, corridor_walls, expected_c_acc, platform_spec)
+from .mjcf import build_mjcf, build_model, corridor_walls
+from .model import (BoxObstacle, CylinderObstacle, LaserParams, PlatformSpec, SimParams, expected_c_acc,
+                    platform_spec)
 from .platform import Contact, Platform, Push
 
 __all__ = [

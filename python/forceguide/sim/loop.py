@@ -516,7 +516,7 @@ def measure_speed(seconds: float = 5.0, *, with_laser: bool = True, obstacles=()
     and the closed loop's real-time factor under a constant 10 N push at the handle."""
     import mujoco
 
-    from .model import build_model
+    from .mjcf import build_model
 
     m, _ = build_model()
     d = mujoco.MjData(m)

@@ -38,7 +38,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from .model import Obstacle, PlatformSpec, SimParams, build_mjcf, obstacle_names, platform_spec
+from .mjcf import build_mjcf, obstacle_names
+from .model import Obstacle, PlatformSpec, SimParams, platform_spec
 
 __all__ = ["Platform", "Push", "Contact"]
 
