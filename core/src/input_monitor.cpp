@@ -45,7 +45,7 @@ void InputMonitor::reset() {
   since_accepted_ = 0.0;
   bad_time_ = off_track_time_ = good_time_ = 0.0;
   stuck_time_ = {};
-  residual_time_ = 0.0;
+  residual_time_ = bad_time_before_ = 0.0;
   latched_ = false;
   latched_faults_ = kInputNone;
   out_ = {};
@@ -79,6 +79,7 @@ void InputMonitor::update_latch(bool bad, double dt) {
   const InputMonitorParams& p = params_;
   // Leaky: a sensor bad most of the time latches even when good frames come in between (a
   // stalled wheel alternates implausible and accepted frames); a glitch decays away.
+  bad_time_before_ = bad_time_;
   bad_time_ = bad ? bad_time_ + dt : std::max(0.0, bad_time_ - dt);
   const bool stuck = (out_.faults & kInputTorqueStuck) != 0;
   if (bad_time_ >= p.latch_time - 1e-12 || off_track_time_ >= p.latch_time - 1e-12 || stuck) {
@@ -144,9 +145,16 @@ void InputMonitor::stuck_torques(const Frame& frame, double dt) {
 
 const InputCheck& InputMonitor::check_statics(double residual, bool jolted, double dt) {
   const InputMonitorParams& p = params_;
-  const double bound = jolted ? p.statics_residual_jolt_max : p.statics_residual_max;
-  residual_time_ = residual > bound ? residual_time_ + dt : std::max(0.0, residual_time_ - dt);
-  if (residual_time_ >= p.statics_residual_time - 1e-12) {
+  // A jolt's misfit stays below statics_residual_jolt_max; once a misfit beyond it has started
+  // the count (a stalled wheel's, 60 N and ringing), what follows is judged by the usual bound.
+  const double bound = jolted && residual_time_ == 0.0 ? p.statics_residual_jolt_max : p.statics_residual_max;
+  const bool misfit = residual > bound;
+  residual_time_ = misfit ? residual_time_ + dt : std::max(0.0, residual_time_ - dt);
+  // One sensor's failure seen both ways -- frames rejected, and the accepted ones between them
+  // misfitting the statics (a stalled wheel alternates the two) -- is one failure: a misfitting
+  // frame does not count the rejected time down, and the two times together latch.
+  if (misfit) bad_time_ = bad_time_before_;
+  if (residual_time_ + bad_time_ >= p.statics_residual_time - 1e-12) {
     if (!latched_) latched_faults_ = kInputNone;
     latched_ = true;
     latched_faults_ |= kInputTorqueResidual;

@@ -419,6 +419,33 @@ TEST(InputMonitor, StaticsResidualLatchesUnlessAJoltExplainsIt) {
   EXPECT_NE(m.last().faults & forceguide::kInputTorqueResidual, 0u);
 }
 
+// A stalled wheel seen both ways: frames rejected (its speed jumps) and, between them, accepted
+// frames whose statics misfit by 60 N while the chassis rings (jolted). One failure: it latches
+// within statics_residual_time, the misfitting frames counting the rejected time up, not down.
+TEST(InputMonitor, RejectedAndMisfittingFramesLatchTogether) {
+  const Geometry g = forceguide::azimut3_geometry();
+  const InputMonitorParams p;
+  InputMonitor m(g, forceguide::KinematicsParams{}, p);
+  const Frame good = cruising(g, {0.3, 0.0, 0.0});
+  for (int n = 0; n < 20; ++n) {
+    check(m, good, good.steer_angle);
+    m.check_statics(0.2, false, kDt);
+  }
+  Frame stalled = good;
+  stalled.wheel_speed[0] = 0.0;  // a jump of 3.75 rad/s in a tick: no drive does that
+  int n = 0;
+  const int allowed = static_cast<int>(std::lround(p.statics_residual_time / kDt)) + 2;
+  for (; n < 10 * allowed && !m.last().latched; ++n) {
+    const bool rejected_tick = n % 5 < 3;  // three rejected, two accepted, again
+    const InputCheck& c = check(m, rejected_tick ? stalled : good, good.steer_angle);
+    ASSERT_EQ(c.reject, rejected_tick) << n;
+    if (!c.reject) m.check_statics(60.0, true, kDt);
+  }
+  EXPECT_TRUE(m.last().latched);
+  EXPECT_LE(n, allowed);
+  EXPECT_NE(m.last().faults & forceguide::kInputTorqueResidual, 0u);
+}
+
 // Each invalid parameter is rejected at construction, naming the field.
 TEST(InputMonitor, InvalidParamsThrowNamingTheField) {
   const Geometry g = forceguide::azimut3_geometry();

@@ -19,7 +19,9 @@
 //    torque_stuck_time: a stuck sensor (a live one always carries some noise);
 //  - after the estimate (check_statics): four torques over-determine the planar wrench, and a
 //    residual that no wrench explains, sustained for statics_residual_time, is a sensor that
-//    disagrees with the others (a bias, a stuck value, a wrong scale). The fight of the wheels
+//    disagrees with the others (a bias, a stuck value, a wrong scale, a stalled wheel). While
+//    the chassis rings after a jolt the bound is statics_residual_jolt_max, until a misfit
+//    beyond it has started the count; frames rejected and frames misfitting count together. The fight of the wheels
 //    during an ICR change lies in G's column space and leaves no residual (docs/physics.md).
 #pragma once
 
@@ -129,6 +131,7 @@ class InputMonitor {
   double good_time_ = 0.0;        ///< consecutive time healthy since the latch [s]
   WheelArray stuck_time_{};       ///< per wheel: time its torque repeated while another's changed [s]
   double residual_time_ = 0.0;    ///< leaky time above statics_residual_max [s]
+  double bad_time_before_ = 0.0;  ///< bad_time_ before the last frame counted it down [s]
   bool latched_ = false;
   std::uint32_t latched_faults_ = kInputNone;
   InputCheck out_{};
