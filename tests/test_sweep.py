@@ -289,9 +289,11 @@ def test_ctrl_c_keeps_what_finished_and_the_rerun_completes(tmp_path):
 
 def test_the_example_specs_are_valid():
     root = Path(__file__).resolve().parents[1] / "examples"
-    for name in ("sweep.toml", "sweep_virtual_mass.toml"):
+    for name in ("sweep.toml", "sweep_virtual_mass.toml", "sweep_hand_offset.toml", "stress.toml",
+                 "stress_adversarial.toml", "stress_faults.toml"):
         spec = sw.load_spec(root / name)
-        assert spec.trial_count > 0
+        assert spec.trial_count > 0, name
+    assert sw.trial_count(sw.load_spec(root / "stress.toml")) == 10_000
 
 
 def test_dry_run_counts_and_runs_nothing(tmp_path, monkeypatch):
