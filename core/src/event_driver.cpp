@@ -52,8 +52,11 @@ void EventDriver::reset() {
 }
 
 bool EventDriver::push_scan(std::int64_t stamp, std::int64_t apply_at, const ScanView& scan) {
-  if (scan.count > max_beams_ || (scan.count > 0 && scan.ranges == nullptr)) return false;
-  bool kept_all = true;
+  // A scan of more beams than the map holds is queued all the same, its ranges cut to what the
+  // buffer holds and its count kept: the map then rejects it (and names why) at its slot,
+  // before reading a range, as it would have rejected it directly.
+  const std::size_t kept = scan.ranges == nullptr ? 0 : std::min(scan.count, max_beams_);
+  bool kept_all = kept == scan.count;
   if (count_ == pending_.size()) {  // full: the oldest goes, as a bounded queue drops it
     head_ = (head_ + 1) % pending_.size();
     --count_;
@@ -61,8 +64,9 @@ bool EventDriver::push_scan(std::int64_t stamp, std::int64_t apply_at, const Sca
   }
   const std::size_t slot = (head_ + count_) % pending_.size();
   double* ranges = ranges_.data() + slot * max_beams_;
-  std::copy(scan.ranges, scan.ranges + scan.count, ranges);
-  pending_[slot] = {stamp, apply_at, {ranges, scan.count, scan.angle_min, scan.angle_max, scan.angle_increment}};
+  if (kept > 0) std::copy(scan.ranges, scan.ranges + kept, ranges);
+  const double* view = scan.ranges == nullptr ? nullptr : ranges;
+  pending_[slot] = {stamp, apply_at, {view, scan.count, scan.angle_min, scan.angle_max, scan.angle_increment}};
   ++count_;
   return kept_all;
 }

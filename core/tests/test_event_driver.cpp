@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "forceguide/event_driver.hpp"
@@ -81,7 +82,7 @@ TEST(EventDriver, AScanGoesInAtItsSlot) {
 }
 
 // Beyond scan_capacity the oldest waiting scan is dropped (and said so); a scan with more
-// beams than the map holds is refused.
+// beams than the map holds goes in at its slot all the same, for the map to reject.
 TEST(EventDriver, AFullQueueDropsTheOldestScan) {
   Rig r;
   r.tick(0, 1e9);
@@ -92,8 +93,11 @@ TEST(EventDriver, AFullQueueDropsTheOldestScan) {
   EXPECT_FALSE(r.driver.push_scan(5 * kMs, 100 * kMs, {huge.data(), huge.size(), -1.0, 1.0, 2.0 / static_cast<double>(huge.size() - 1)}));
   r.tick(100 * kMs, 0.0);  // a 100 ms step (max_dt: a long tick): every scan whose slot has come
   ASSERT_EQ(r.driver.applied_count(), 3u);
-  EXPECT_EQ(r.driver.applied(0).stamp, 2 * kMs);
-  EXPECT_EQ(r.driver.applied(2).stamp, 4 * kMs);
+  EXPECT_EQ(r.driver.applied(0).stamp, 3 * kMs);
+  EXPECT_EQ(r.driver.applied(1).stamp, 4 * kMs);
+  EXPECT_EQ(r.driver.applied(2).stamp, 5 * kMs);
+  EXPECT_FALSE(r.driver.applied(2).stats.accepted);  // the huge one, rejected by the map
+  EXPECT_NE(std::string(r.driver.applied(2).stats.rejected_because).find("max_beams"), std::string::npos);
 }
 
 // One stamp far ahead is the Controller's kFaultDt and leaves the time reference alone: the

@@ -45,8 +45,9 @@ class EventDriver {
   EventDriver(Controller& controller, const EventDriverParams& params);
 
   /// A scan stamped `stamp` [ns], to go in before the first joint state stamped at or after
-  /// `apply_at` [ns] (live: stamp + scan_delay, see slot()). Returns false if it was dropped (more
-  /// beams than the map holds) or pushed the oldest waiting scan out (scan_capacity).
+  /// `apply_at` [ns] (live: stamp + scan_delay, see slot()). Returns false if it pushed the oldest
+  /// waiting scan out (scan_capacity), or has more beams than the map holds (it goes in all the
+  /// same, and the map rejects it at its slot, naming why).
   bool push_scan(std::int64_t stamp, std::int64_t apply_at, const ScanView& scan);
   /// A joint state stamped `stamp` [ns], `gap` [s] after the last one by the caller's clock:
   /// its scans, then Controller::step with the dt of the rule above.
