@@ -398,12 +398,6 @@ TEST(SharedControl, BackwardTowardRememberedObstacleIsScaledDown) {
   }
 }
 
-// Rotating in place toward a post by the front-left wheel (0.45 m from P, 70 degrees: 0.08 m
-// from its swept disc now, 0.03 m when the wheel's axis turns to the post, within the margin):
-// the rotation is scaled down to T / time_to_collision of itself, keeps its sense, and at the
-// scaled rate the real body stays clear for time_to_collision; the other way (the post then
-// recedes from the front-left wheel, and the rear-left wheel does not reach it within the
-// horizon at unseen_yaw_rate) it passes, and the body is clear along it.
 /// A post of radius 0.03 m at `distance` from P and `bearing_deg`, in a map that has seen it.
 Scene post_seen(OccupancyMap& map, double distance, double bearing_deg) {
   Scene scene;
@@ -413,6 +407,22 @@ Scene post_seen(OccupancyMap& map, double distance, double bearing_deg) {
   return scene;
 }
 
+/// Rotating the other way, at unseen_yaw_rate: it passes, and the body is clear along it.
+void expect_away_passes(SharedControl& sc, const OccupancyMap& map, const Scene& scene) {
+  const SharedControlParams& p = sc.params();
+  const Twist away_push{0.0, 0.0, -p.unseen_yaw_rate};
+  const SharedControlOutput& away = sc.step(Mode::kRotation, away_push, straight_goal(), map, 0.1, kDt);
+  EXPECT_EQ(away.twist.wz, -p.unseen_yaw_rate);
+  EXPECT_EQ(away.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
+  EXPECT_TRUE(clear_of_scene(scene, away_push, sc.planner().params().horizon));
+}
+
+// Rotating in place toward a post by the front-left wheel (0.45 m from P, 70 degrees: 0.08 m
+// from its swept disc now, 0.03 m when the wheel's axis turns to the post, within the margin):
+// the rotation is scaled down to T / time_to_collision of itself, keeps its sense, and at the
+// scaled rate the real body stays clear for time_to_collision; the other way (the post then
+// recedes from the front-left wheel, and the rear-left wheel does not reach it within the
+// horizon at unseen_yaw_rate) it passes, and the body is clear along it.
 TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   const SharedControlParams p = enabled();
   const LocalPlannerParams lp;
@@ -429,11 +439,7 @@ TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
   EXPECT_EQ(toward.twist.vx, 0.0);
   EXPECT_TRUE(has(toward, forceguide::kSharedLimited));
   EXPECT_TRUE(clear_of_scene(scene, toward.twist, lp.time_to_collision));
-  const Twist away_push{0.0, 0.0, -p.unseen_yaw_rate};
-  const SharedControlOutput& away = sc.step(Mode::kRotation, away_push, straight_goal(), map, 0.1, kDt);
-  EXPECT_EQ(away.twist.wz, -p.unseen_yaw_rate);
-  EXPECT_EQ(away.flags, static_cast<std::uint32_t>(forceguide::kSharedNone));
-  EXPECT_TRUE(clear_of_scene(scene, away_push, lp.horizon));
+  expect_away_passes(sc, map, scene);
 }
 
 // Already within the margin of a post (0.437 m from P, 60 degrees: 0.04 m from the front-left
@@ -444,7 +450,6 @@ TEST(SharedControl, RotationTowardObstacleIsScaledDown) {
 // pushing again and again does not wear the refusal down; the other way passes.
 TEST(SharedControl, InsideTheMarginNothingMovesCloser) {
   const SharedControlParams p = enabled();
-  const LocalPlannerParams lp;
   OccupancyMap map(OccupancyMapParams{});
   const Scene scene = post_seen(map, 0.437, 60.0);
   SharedControl sc = make(p);
@@ -454,10 +459,7 @@ TEST(SharedControl, InsideTheMarginNothingMovesCloser) {
     ASSERT_EQ(toward.twist.wz, 0.0) << n;
     EXPECT_TRUE(has(toward, forceguide::kSharedBlocked)) << n;
   }
-  const Twist away_push{0.0, 0.0, -p.unseen_yaw_rate};
-  const SharedControlOutput& away = sc.step(Mode::kRotation, away_push, straight_goal(), map, 0.1, kDt);
-  EXPECT_EQ(away.twist.wz, -p.unseen_yaw_rate);
-  EXPECT_TRUE(clear_of_scene(scene, away_push, lp.horizon));
+  expect_away_passes(sc, map, scene);
 }
 
 // Each invalid parameter is rejected at construction naming the field (validate()'s names).

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import click
 
+from forceguide.cli_support import CONFIG_OPTION, user_errors
+
 __all__ = ["ros_group"]
 
 NETWORK_OPTION = click.option(
@@ -23,24 +25,14 @@ DURATION_OPTION = click.option("--duration", type=float, default=None,
                                help="Stop after this many seconds (default: until Ctrl-C).")
 
 
-def _config_option(command):
-    return click.option("--config", "config_path", type=click.Path(dir_okay=False), default=None,
-                        help="TOML configuration over the defaults.")(command)
-
-
 def _configuration_options(params_help: str):
     """--params FILE (ROS YAML) and --config FILE (TOML): the configuration a command uses."""
     def decorate(command):
-        command = _config_option(command)
+        command = CONFIG_OPTION(command)
         return click.option("--params", "params_file", default=None, help=params_help,
                             type=click.Path(dir_okay=False, exists=True))(command)
     return decorate
 
-
-def _user_errors(command):
-    from forceguide.cli_support import user_errors
-
-    return user_errors(command)
 
 
 @click.group("ros")
@@ -72,7 +64,7 @@ def _sim_options(command):
 @_sim_options
 @NETWORK_OPTION
 @DURATION_OPTION
-@_user_errors
+@user_errors
 def up_command(with_sim, params_file, config_path, layout, seed, person, episode_seconds,
                subscribers, allow_network, duration) -> None:
     """Start the five annex-B nodes composed on one executor (and the bridge with --sim)."""
@@ -89,7 +81,7 @@ def up_command(with_sim, params_file, config_path, layout, seed, person, episode
 @_sim_options
 @NETWORK_OPTION
 @DURATION_OPTION
-@_user_errors
+@user_errors
 def sim_command(params_file, config_path, layout, seed, person, episode_seconds, subscribers,
                 allow_network, duration) -> None:
     """Run the azimut_sim bridge alone: the MuJoCo platform and a person on the topics."""
@@ -107,10 +99,10 @@ def sim_command(params_file, config_path, layout, seed, person, episode_seconds,
 
 
 @ros_group.command("params")
-@_config_option
+@CONFIG_OPTION
 @click.option("--out", type=click.Path(dir_okay=False), default=None,
               help="Write the YAML here (default: stdout).")
-@_user_errors
+@user_errors
 def params_command(config_path, out) -> None:
     """The ROS parameters file of a configuration (the graph's defaults without --config)."""
     from forceguide.experiments.runs import atomic_path
@@ -134,7 +126,7 @@ def params_command(config_path, out) -> None:
 @_configuration_options("The graph's ROS parameters file, stored in the bag for the replay.")
 @NETWORK_OPTION
 @DURATION_OPTION
-@_user_errors
+@user_errors
 def record_command(bag_dir, topics, params_file, config_path, allow_network, duration) -> None:
     """Record topics into a rosbag2 (MCAP) that `forceguide replay --bag` and Foxglove open.
 
@@ -151,7 +143,7 @@ def record_command(bag_dir, topics, params_file, config_path, allow_network, dur
 @click.option("--rate", type=float, default=2.0, show_default=True, help="Lines per second.")
 @NETWORK_OPTION
 @DURATION_OPTION
-@_user_errors
+@user_errors
 def watch_command(rate, allow_network, duration) -> None:
     """Print the graph's /cmd_vel, /applied_wrench, /mode and /diagnostics, as another ROS 2
     process sees them (no ROS installation needed beyond forceguide[ros])."""
