@@ -90,3 +90,28 @@ def test_the_fitted_tyre_fight_makes_an_icr_change_read_no_push(tmp_path):
     assert fake_wrench(calibrated)["force_rms_n"] < 2.0
     (tmp_path / "thesis.toml").write_text("[estimator]\nslew_mass = 0.0\n")
     assert fake_wrench(fg.load_config(tmp_path / "thesis.toml"))["force_rms_n"] > 2.0
+
+
+def test_the_fitted_fights_make_a_push_at_speed_read_true(tmp_path):
+    """`calibrate --fight`: fitted on known pushes on rolling wheels in the simulator (not the
+    grid's pushes), the two fights of a push at speed (docs/physics.md: the drives' load fight,
+    the DEAs' compliance steer) explain most of the rolling forces' misfit; with the fitted values
+    a lateral push while rolling sideways in Mode 2 reads no couple and a lateral push in a Mode-1
+    turn at R = 0.5 m reads its couple within issue 11's 10 %, which the thesis's statics (both
+    0) miss (simulated ground truth: a 10 N push at the handle, true tz = 0)."""
+    from forceguide.experiments import estimator_grid as eg
+
+    result = cli_runner().invoke(main, ["calibrate", "--fight", "--json", "--out", str(tmp_path / "c.toml")])
+    assert result.exit_code == 0, result.output
+    fight = json.loads(result.stdout)["fight"]
+    assert fight["rms_misfit"] < 0.5 * fight["rms_misfit_before"]
+    calibrated = fg.load_config(tmp_path / "c.toml")
+    assert calibrated.estimator.load_fight == pytest.approx(fight["load_fight"], rel=1e-3)
+    (tmp_path / "thesis.toml").write_text("[estimator]\nload_fight = 0.0\ncreep_damping = 0.0\n")
+    thesis = fg.load_config(tmp_path / "thesis.toml")
+    states = {s.name: s for s in eg.STATES}
+    pushes = {p.name: p for p in eg.PUSHES}
+    for state in ("mode2 sideways", "mode1 turn R=0.5"):
+        fitted = eg.measure_cell(calibrated, states[state], pushes["left"]).nrmse["tz"]
+        plain = eg.measure_cell(thesis, states[state], pushes["left"]).nrmse["tz"]
+        assert fitted <= 0.10 < plain, (state, fitted, plain)

@@ -194,6 +194,9 @@ INVALID = [
     ("estimator", "drive_time_constant", "0", "must be > 0"),
     ("estimator", "speed_correction_hz", "-2", "must be >= 0"),
     ("estimator", "rho", "-1", "inside [0, 1000]"),
+    ("estimator", "load_fight", "11", "in [0, 10]"),
+    ("estimator", "push_height", "0", "in (0, 10]"),
+    ("estimator", "creep_damping", "-1", "in [0, 1e6]"),
     ("estimator", "force_noise", "0", "must be > 0"),
     ("estimator", "prior_force", "0", "must be > 0"),
     ("estimator", "prior_torque", "-1", "must be > 0"),
@@ -433,15 +436,16 @@ def test_a_value_the_core_rejects_is_a_config_error_naming_the_section():
 
 def _core_rejects(p, value) -> bool:
     """Whether the core itself (its validate(), not this schema) rejects the value of ``p``."""
-    from forceguide.config import SECTIONS
+    from forceguide.config import core_field
 
     params = _core.ControllerParams()
-    struct = getattr(params, SECTIONS[p.section])
+    attribute, field = core_field(p)
+    struct = getattr(params, attribute)
     try:
-        setattr(struct, p.core, p.to_core(value))
+        setattr(struct, field, p.to_core(value))
     except (TypeError, ValueError):
         return True  # the binding's own type check
-    setattr(params, SECTIONS[p.section], struct)
+    setattr(params, attribute, struct)
     try:
         params.validate()
     except ValueError:

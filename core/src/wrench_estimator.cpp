@@ -27,6 +27,14 @@ void WrenchEstimatorParams::validate() const {
   if (t_dz > 10.0) detail::fail("WrenchEstimatorParams.t_dz", "at most 10 N m (wider than any push's torque)", t_dz);
   detail::require_positive(drive_time_constant, "WrenchEstimatorParams.drive_time_constant");
   detail::require_non_negative(speed_correction_hz, "WrenchEstimatorParams.speed_correction_hz");
+  detail::require_non_negative(load_fight, "WrenchEstimatorParams.load_fight");
+  if (load_fight > 10.0) detail::fail("WrenchEstimatorParams.load_fight", "at most 10 s/m", load_fight);
+  detail::require_positive(push_height, "WrenchEstimatorParams.push_height");
+  if (push_height > 10.0) detail::fail("WrenchEstimatorParams.push_height", "at most 10 m", push_height);
+  detail::require_non_negative(creep_damping, "WrenchEstimatorParams.creep_damping");
+  if (creep_damping > 1e6)
+    detail::fail("WrenchEstimatorParams.creep_damping", "at most 1e6 N s/m", creep_damping);
+  detail::require_positive(steer_stiffness, "WrenchEstimatorParams.steer_stiffness");
   detail::require_non_negative(rho, "WrenchEstimatorParams.rho");
   if (rho > 1e3) detail::fail("WrenchEstimatorParams.rho", "at most 1000", rho);
   detail::require_positive(force_noise, "WrenchEstimatorParams.force_noise");
@@ -42,6 +50,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kStaticsTolerance = 2e-3;  // [rad] G is recomputed when a wheel turned more
+// [m/s] ... and the load fight when a wheel's rolling speed changed more (0.1 N of fight per
+// wheel under a 30 N push)
+constexpr double kSpeedTolerance = 2e-2;
 
 // A symmetric 3x3 matrix, inverted by its adjugate (positive definite here: no pivoting needed).
 struct Sym3 {
@@ -162,6 +173,66 @@ Statics statics_of(const ContactRows& rows, double rho, const WheelArray& weight
 
 Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, double rho) {
   return statics_of(rows_of(geometry, steer_angle), rho, WheelArray{1.0, 1.0, 1.0, 1.0});
+}
+
+namespace {
+// How a horizontal push (fx, fy) at `height` above the floor changes the contacts' normal
+// loads: the chassis is rigid on four equal vertical springs, so dN_i = n0 + n1 x_i + n2 y_i
+// (B_i = (x_i, y_i)) with sum dN_i = 0, sum dN_i x_i = height fx, sum dN_i y_i = height fy.
+// Returns false for contacts on one line (no valid geometry has them).
+bool load_transfer(const Geometry& geometry, const WheelArray& steer_angle, double height,
+                   double out[kNumWheels][2]) {
+  double m[kNumWheels][3];
+  Sym3 mtm;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const Vec2 b = contact_point(geometry.wheels[i], steer_angle[i]);
+    m[i][0] = 1.0;
+    m[i][1] = b.x;
+    m[i][2] = b.y;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) mtm.m[r][c] += m[i][r] * m[i][c];
+  }
+  Sym3 inv;
+  if (!mtm.invert(inv, 1e-9)) return false;
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (int k = 0; k < 2; ++k)
+      out[i][k] = height * (m[i][0] * inv.m[0][k + 1] + m[i][1] * inv.m[1][k + 1] + m[i][2] * inv.m[2][k + 1]);
+  return true;
+}
+}  // namespace
+
+namespace {
+// Not in the thesis. A loaded tyre rolls on a smaller radius, so at rolling speed s_i wheel i
+// would go slower by load_fight s_i dN_i / k than its drive's set point: a prescribed
+// mismatch delta_i along u_i that the velocity servos (stiffness k) and the contacts' creep
+// share as they share a push. With the chassis displaced by d: f = k (delta - A d) and
+// S d = A^T delta, so the rolling forces of the fight are k (I - A S^-1 A^T) delta =
+// (I + G A^T) k delta (docs/physics.md). Linear in the push through dN: G' = G + F.
+void add_load_fight(const Geometry& geometry, const WheelArray& steer_angle, const double a[kNumWheels][3],
+                    const WheelArray& rolling_speed, double load_fight, double height, Statics& g) {
+  double transfer[kNumWheels][2];
+  if (!(load_fight > 0.0) || !load_transfer(geometry, steer_angle, height, transfer)) return;
+  double source[kNumWheels][2];  // k delta per unit of fx and fy: the loaded wheel lags
+  for (std::size_t j = 0; j < kNumWheels; ++j) {
+    const double s = std::isfinite(rolling_speed[j]) ? rolling_speed[j] : 0.0;
+    for (int k = 0; k < 2; ++k) source[j][k] = -load_fight * s * transfer[j][k];
+  }
+  const Statics plain = g;
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (std::size_t j = 0; j < kNumWheels; ++j) {
+      const double project = (i == j ? 1.0 : 0.0) + plain.g[i][0] * a[j][0] + plain.g[i][1] * a[j][1] +
+                             plain.g[i][2] * a[j][2];
+      for (int k = 0; k < 2; ++k) g.g[i][k] += project * source[j][k];
+    }
+}
+}  // namespace
+
+Statics push_statics_matrix(const Geometry& geometry, const WheelArray& steer_angle,
+                            const WheelArray& rolling_speed, double rho, double load_fight, double height) {
+  const ContactRows rows = rows_of(geometry, steer_angle);
+  Statics out = statics_of(rows, rho, WheelArray{1.0, 1.0, 1.0, 1.0});
+  add_load_fight(geometry, steer_angle, rows.a, rolling_speed, load_fight, height, out);
+  return out;
 }
 
 Wrench wrench_from_steer_torques(const Geometry& geometry, const WheelArray& steer_torque,
@@ -285,25 +356,41 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
 }
 
 void WrenchEstimator::update_statics(const WheelArray& steer_angle) {
-  // G and everything derived from it depend on the steering angles only: recomputed when a
-  // wheel has turned by more than kStaticsTolerance (G changes by ~1e-3 relative per mrad).
-  if (has_statics_) {
-    double turned = 0.0;
+  // G depends on the steering angles only: recomputed when a wheel has turned by more than
+  // kStaticsTolerance (G changes by ~1e-3 relative per mrad); the push's G' also on the
+  // rolling speeds (the load fight), recomputed when one changed by more than kSpeedTolerance.
+  const WrenchEstimatorParams& p = params_;
+  double turned = 0.0;
+  if (has_statics_)
     for (std::size_t i = 0; i < kNumWheels; ++i)
       turned = std::max(turned, std::abs(steer_angle[i] - statics_steer_[i]));
-    if (turned <= kStaticsTolerance) return;
+  const bool new_angles = !has_statics_ || turned > kStaticsTolerance;
+  if (new_angles) {
+    statics_steer_ = steer_angle;
+    const ContactRows rows = rows_of(geometry_, steer_angle);
+    statics_ = statics_of(rows, p.rho, WheelArray{1.0, 1.0, 1.0, 1.0});
+    for (std::size_t i = 0; i < kNumWheels; ++i)
+      for (int r = 0; r < 3; ++r) {
+        rolling_rows_[i][r] = rows.a[i][r];
+        axle_rows_[i][r] = rows.l[i][r];
+      }
   }
-  has_statics_ = true;
-  statics_steer_ = steer_angle;
-  const WrenchEstimatorParams& p = params_;
-  const ContactRows rows = rows_of(geometry_, steer_angle);
-  statics_ = statics_of(rows, p.rho, WheelArray{1.0, 1.0, 1.0, 1.0});
-  for (std::size_t i = 0; i < kNumWheels; ++i)
-    for (int r = 0; r < 3; ++r) {
-      rolling_rows_[i][r] = rows.a[i][r];
-      axle_rows_[i][r] = rows.l[i][r];
+  WheelArray speed{};
+  double sped = 0.0;
+  if (p.load_fight > 0.0) {
+    const Twist& v = twist_model_;
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      const double* a = rolling_rows_[i];
+      speed[i] = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
+      sped = std::max(sped, std::abs(speed[i] - statics_speed_[i]));
     }
-  const Statics& st = statics_;
+  }
+  if (has_statics_ && !new_angles && !(sped > kSpeedTolerance)) return;
+  has_statics_ = true;
+  statics_speed_ = speed;
+  push_statics_ = statics_;
+  add_load_fight(geometry_, statics_steer_, rolling_rows_, speed, p.load_fight, p.push_height, push_statics_);
+  const Statics& st = push_statics_;
   // Bayesian least squares of f = G w + noise (noise std force_noise per wheel) with the prior
   // w ~ N(0, diag(prior_force^2, prior_force^2, prior_torque^2)): posterior covariance
   // P = (G^T G / s^2 + Lambda^-1)^-1 and mean E f, E = P G^T / s^2. A direction the rolling
@@ -335,7 +422,7 @@ void WrenchEstimator::update_statics(const WheelArray& steer_angle) {
 
 void WrenchEstimator::solve_statics() {
   const WrenchEstimatorParams& p = params_;
-  const Statics& st = statics_;
+  const Statics& st = push_statics_;
   double w[3];
   for (int r = 0; r < 3; ++r) {
     w[r] = 0.0;
@@ -400,6 +487,26 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
   return {};
 }
 
+Wrench WrenchEstimator::creep_wrench(const WheelArray& torque) const {
+  // Not in the thesis. Each DEA yields to the moment it carries: wheel i heads off its set point
+  // by -tau_i / K, and rolling at s_i its tyre slides across its axle at s_i tau_i / K, which the
+  // floor resists by creep_damping times that. The contacts balance those pushes among
+  // themselves as they balance a push, so the rolling forces they make are G of their wrench,
+  // subtracted like the slew's (docs/physics.md: a lateral push in Mode 2 read as a couple).
+  const double scale = params_.creep_damping / params_.steer_stiffness;
+  if (!(scale > 0.0)) return {};
+  const Twist& v = twist_model_;
+  double source[3] = {0.0, 0.0, 0.0};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double* a = rolling_rows_[i];
+    const double rolling_speed = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
+    const double push = scale * rolling_speed * torque[i];
+    for (int r = 0; r < 3; ++r) source[r] += axle_rows_[i][r] * push;
+  }
+  const Wrench out{source[0], source[1], source[2]};
+  return std::isfinite(out.fx) && std::isfinite(out.fy) && std::isfinite(out.tz) ? out : Wrench{};
+}
+
 Twist WrenchEstimator::odometry_of(const Frame& frame) const {
   WheelArray rolling{};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
@@ -428,16 +535,22 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
   update_statics(frame.steer_angle);
   const Statics& st = statics_;
   estimate_.slew_wrench = slew_wrench(dt);
+  WheelArray filtered{};
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    filtered[i] = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
+    if (!std::isfinite(filtered[i])) {
+      torque_filter_[i].reset();
+      filtered[i] = 0.0;
+    }
+  }
+  estimate_.creep_wrench = creep_wrench(filtered);
   const Wrench& slew = estimate_.slew_wrench;
-  const double inertia[3] = {mass_ * estimate_.accel.vx + slew.fx, mass_ * estimate_.accel.vy + slew.fy,
-                             params_.j_acc * estimate_.accel.wz + slew.tz};
+  const Wrench& creep = estimate_.creep_wrench;
+  const double inertia[3] = {mass_ * estimate_.accel.vx + slew.fx + creep.fx,
+                             mass_ * estimate_.accel.vy + slew.fy + creep.fy,
+                             params_.j_acc * estimate_.accel.wz + slew.tz + creep.tz};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
-    double filtered = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
-    if (!std::isfinite(filtered)) {
-      torque_filter_[i].reset();
-      filtered = 0.0;
-    }
     // Not in the thesis: the DEA also turns the wheel itself, and I beta_ddot of its torque is
     // no ground force (0.065 N m, a 0.7 N push per wheel, as a reconfiguration at rest starts).
     const double steering = params_.steer_inertia * steer_accel_filter_[i].step(steer_model_accel_[i]);
@@ -445,8 +558,8 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
     // Eq. 4.3: accelerating the chassis by a takes the wrench M a from the ground, which the
     // contacts share as they share a push: G (-M a) of it along the rolling directions.
     const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]);
-    const double net = dead_zone(filtered - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
-    estimate_.torque_filtered[i] = filtered;
+    const double net = dead_zone(filtered[i] - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
+    estimate_.torque_filtered[i] = filtered[i];
     estimate_.inertial_force[i] = inertial;
     estimate_.torque_net[i] = net;
     estimate_.rolling_force[i] = rolling_force_from_torque(wheel, net);

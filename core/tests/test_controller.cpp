@@ -49,6 +49,16 @@ Wrench wrench_of(const Geometry& g, const WheelArray& f, const WheelArray& beta)
 
 using forceguide::testing::wheel_speeds_for;
 
+// The Robot below has rigid rolling radii and steering that does not yield: its drives do not
+// fight under a push's load transfer, nor its tyres creep under the DEAs' compliance, so the
+// estimator is told so where a test compares speeds or angles to the percent.
+ControllerParams rigid_drives() {
+  ControllerParams p;
+  p.estimator.load_fight = 0.0;
+  p.estimator.creep_damping = 0.0;
+  return p;
+}
+
 // The quasi-static robot around the controller.
 struct Robot {
   Geometry g;
@@ -206,7 +216,7 @@ TEST(Controller, InitialState) {
 // turn d); and the executed twist follows the mass-damper's through MotionControl's smoothing,
 // two lags of speed_time_constant / 2: a delay of speed_time_constant.
 TEST(Controller, ForwardPushFromRestEndsInMode1AtMassDamperSpeed) {
-  const ControllerParams p;
+  const ControllerParams p = rigid_drives();
   Controller controller(p);
   Robot robot(p, kTangent);
   const Wrench push{3.0, 0.0, 0.0};
@@ -268,7 +278,7 @@ TEST(Controller, StrongPushSaturatesAtVmax) {
 // mass-damper speed of the lateral force projected on e, 2 s after the wheels are aligned (the
 // executed twist delayed by MotionControl's smoothing, as above).
 TEST(Controller, LateralPushFromRestEndsInMode2) {
-  const ControllerParams p;
+  const ControllerParams p = rigid_drives();
   Controller controller(p);
   Robot robot(p, kTangent);
   const Wrench push{0.0, 3.0, 0.0};

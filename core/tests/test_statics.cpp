@@ -325,3 +325,66 @@ TEST(BayesianEstimate, InternalForcesGoToTheResidual) {
   EXPECT_NEAR(e.wrench.tz, 0.0, 1e-6);
   EXPECT_NEAR(e.residual, h, 1e-6);  // rms of (h, -h, -h, h)
 }
+
+// The drives' load fight (not in the thesis), by hand on AZIMUT-3 with the wheels along x, all
+// rolling at s: the contacts are the rectangle (+-a, +-b). A forward push fx at height H
+// loads the front and unloads the rear, dN_i = H fx x_i / (4 a^2); each wheel lags by
+// c s dN_i, a pattern (+, -, -, +) that neither a drive force common to all (fx) nor a yaw
+// (+-y) can absorb: the drives carry it whole, G'_fx = G_fx - c s H x_i / (4 a^2). A lateral
+// push loads left against right, dN_i = H fy y_i / (4 b^2): a yaw pattern, which the chassis
+// follows but the tyres' creep across the axles resists, so the drives keep the share
+// rho 4a^2 / (4b^2 + rho 4a^2) of it (S = diag(4, 4 rho, 4b^2 + rho 4a^2) in these
+// coordinates). A couple loads no wheel (G'_tz = G_tz). At rest, or with c = 0, G' = G.
+TEST(Statics, PushStaticsAddTheDrivesLoadFight) {
+  const Geometry g = forceguide::azimut3_geometry();
+  const WheelArray beta{0.0, 0.0, 0.0, 0.0};
+  const double rho = 2.0, c = 0.08, height = 0.85, s = 0.4;
+  const WheelArray speed{s, s, s, s};
+  const Statics plain = forceguide::statics_matrix(g, beta, rho);
+  const Statics push = forceguide::push_statics_matrix(g, beta, speed, rho, c, height);
+  double a2 = 0.0, b2 = 0.0;  // 4 a^2 and 4 b^2: sums over the contacts
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double y = g.wheels[i].axis.y + g.wheels[i].arm_side * g.wheels[i].arm;
+    a2 += g.wheels[i].axis.x * g.wheels[i].axis.x;
+    b2 += y * y;
+  }
+  const double kept = rho * a2 / (b2 + rho * a2);
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double x = g.wheels[i].axis.x, y = g.wheels[i].axis.y + g.wheels[i].arm_side * g.wheels[i].arm;
+    EXPECT_NEAR(push.g[i][0], plain.g[i][0] - c * s * height * x / a2, 1e-12) << i;
+    EXPECT_NEAR(push.g[i][1], plain.g[i][1] - kept * c * s * height * y / b2, 1e-12) << i;
+    EXPECT_NEAR(push.g[i][2], plain.g[i][2], 1e-12) << i;
+  }
+  const Statics rest = forceguide::push_statics_matrix(g, beta, WheelArray{}, rho, c, height);
+  const Statics rigid = forceguide::push_statics_matrix(g, beta, speed, rho, 0.0, height);
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(rest.g[i][k], plain.g[i][k]);
+      EXPECT_EQ(rigid.g[i][k], plain.g[i][k]);
+    }
+}
+
+// A couple loads no wheel, and wheels at rest do not fight: for any angles and speeds, the tz
+// column of G' is G's, and with the speeds zero all of G' is G.
+TEST(Statics, LoadFightNeedsLoadTransferAndSpeed) {
+  const Geometry g = forceguide::azimut3_geometry();
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-1.2, 1.2), v(-1.0, 1.0);
+  for (int n = 0; n < 50; ++n) {
+    WheelArray beta, speed;
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      beta[i] = angle(rng);
+      speed[i] = v(rng);
+    }
+    const Statics plain = forceguide::statics_matrix(g, beta, 0.5);
+    const Statics push = forceguide::push_statics_matrix(g, beta, speed, 0.5, 0.1, 0.85);
+    const Statics rest = forceguide::push_statics_matrix(g, beta, WheelArray{}, 0.5, 0.1, 0.85);
+    double moved = 0.0;
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      EXPECT_NEAR(push.g[i][2], plain.g[i][2], 1e-12) << n;
+      moved += std::abs(push.g[i][0] - plain.g[i][0]) + std::abs(push.g[i][1] - plain.g[i][1]);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(rest.g[i][k], plain.g[i][k], 1e-15) << n;
+    }
+    EXPECT_GT(moved, 0.0) << n;  // at speed, a push's load transfer does make the drives fight
+  }
+}

@@ -79,6 +79,8 @@ using forceguide::testing::expect_invalid;
 WrenchEstimatorParams thesis_params() {
   WrenchEstimatorParams p;
   p.rho = 0.0;
+  p.load_fight = 0.0;
+  p.creep_damping = 0.0;
   p.force_noise = 1e-4;
   return p;
 }
@@ -322,7 +324,9 @@ TEST(WrenchEstimator, DeadZone) {
 // m a / 4 = C_acc phi_ddot / L_arm on each, whatever rho: the same torque as the thesis's.)
 TEST(WrenchEstimator, InertialCompensationCancelsSelfAcceleration) {
   const Geometry g = forceguide::azimut3_geometry();
-  const WrenchEstimatorParams p;  // c_acc = 5.87e-2
+  WrenchEstimatorParams p;  // c_acc = 5.87e-2
+  p.load_fight = 0.0;       // the torques below are rigid drives' (no fight under load transfer)
+  p.creep_damping = 0.0;    // and steering that does not yield
   const double alpha = 20.0;      // rad/s^2, all wheels, rolling forward
   const double dt = 1e-3;
   WheelArray tau{};
@@ -362,6 +366,8 @@ TEST(WrenchEstimator, InertialCompensationWithPush) {
   WrenchEstimatorParams p;
   p.force_noise = 1e-2;  // a measurement sharper than the prior: the estimate is the inverse of G
   p.t_dz = 0.0;          // and no dead zone, so that the push's small rolling forces pass whole
+  p.load_fight = 0.0;    // the contacts below are G's alone: rigid drives,
+  p.creep_damping = 0.0;  // steering that does not yield
   const double yaw_accel = 1.5;  // rad/s^2
   const double dt = 1e-3;
   const Wrench push{-2.0, 3.0, 0.7};
@@ -399,6 +405,8 @@ TEST(WrenchEstimator, CentripetalAccelerationOfASteadyTurnIsCompensated) {
   WrenchEstimatorParams p;
   p.force_noise = 1e-2;  // the inverse of G, with no dead zone (most of a lateral force is
   p.t_dz = 0.0;          // carried across the axles: its rolling forces are small)
+  p.load_fight = 0.0;    // the contacts below are G's alone: rigid drives,
+  p.creep_damping = 0.0;  // steering that does not yield
   const double dt = 1e-3;
   const Twist turn{0.3, 0.0, 0.6};  // R = 0.5 m, ICR at (0, 0.5)
   WheelArray beta{};
@@ -592,4 +600,33 @@ TEST(WrenchEstimator, SpeedNoiseIsNotAcceleration) {
   }
   // Differencing: 0.05 rad/s * r * sqrt(2 / 4) / dt = 2.8 m/s^2 rms.
   EXPECT_LT(worst, 0.05);
+}
+
+// The compliance steer (not in the thesis), by hand: wheels along x rolling at v, each DEA
+// holding a torque tau_i. The tyre of wheel i is pushed across its axle l_i = (0, 1, x_i) by
+// b v tau_i / K, so the wrench of those pushes is (0, (b/K) v sum tau_i, (b/K) v sum x_i tau_i):
+// what the estimator reports, and removes, once its filters have settled. Nothing at rest.
+TEST(WrenchEstimator, ComplianceSteerWrenchByHand) {
+  const Geometry g = forceguide::azimut3_geometry();
+  WrenchEstimatorParams p;
+  const double v = 0.4, dt = 1e-3;
+  const WheelArray tau{0.3, -0.1, 0.2, 0.05};
+  WheelArray speed;
+  speed.fill(v / g.wheel_radius);
+  for (const double moving : {1.0, 0.0}) {
+    WheelArray s = speed;
+    for (double& x : s) x *= moving;
+    WrenchEstimator est(g, p);
+    WrenchEstimate e;
+    for (int n = 0; n < 1500; ++n) e = est.step(frame_of(tau, kParallelX, s), dt);
+    const double scale = p.creep_damping / p.steer_stiffness * v * moving;
+    double sum = 0.0, moment = 0.0;
+    for (std::size_t i = 0; i < kNumWheels; ++i) {
+      sum += tau[i];
+      moment += g.wheels[i].axis.x * tau[i];  // the contact is A_i shifted along y
+    }
+    EXPECT_NEAR(e.creep_wrench.fx, 0.0, 1e-9);
+    EXPECT_NEAR(e.creep_wrench.fy, scale * sum, 1e-6 * std::abs(scale * sum) + 1e-12);
+    EXPECT_NEAR(e.creep_wrench.tz, scale * moment, 1e-6 * std::abs(scale * moment) + 1e-12);
+  }
 }

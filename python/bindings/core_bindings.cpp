@@ -347,6 +347,10 @@ void bind_params(nb::module_& m) {
       .def_rw("model_tolerance", &fg::WrenchEstimatorParams::model_tolerance)
       .def_rw("model_settle_time", &fg::WrenchEstimatorParams::model_settle_time)
       .def_rw("rho", &fg::WrenchEstimatorParams::rho)
+      .def_rw("load_fight", &fg::WrenchEstimatorParams::load_fight)
+      .def_rw("push_height", &fg::WrenchEstimatorParams::push_height)
+      .def_rw("creep_damping", &fg::WrenchEstimatorParams::creep_damping)
+      .def_rw("steer_stiffness", &fg::WrenchEstimatorParams::steer_stiffness)
       .def_rw("force_noise", &fg::WrenchEstimatorParams::force_noise)
       .def_rw("prior_force", &fg::WrenchEstimatorParams::prior_force)
       .def_rw("prior_torque", &fg::WrenchEstimatorParams::prior_torque)
@@ -567,6 +571,8 @@ void bind_components(nb::module_& m) {
       .def_prop_ro("torque_filtered", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_filtered, s); })
       .def_ro("slew_wrench", &fg::WrenchEstimate::slew_wrench,
               "The moving ICR's tyre fight as a wrench, rho k L^T (v beta_dot), filtered [N, N, N m].")
+      .def_ro("creep_wrench", &fg::WrenchEstimate::creep_wrench,
+              "The compliance steer's tyre fight as a wrench, L^T (-b s tau / K) [N, N, N m].")
       .def_ro("accel", &fg::WrenchEstimate::accel,
               "Filtered acceleration of the chassis at P, robot frame, centripetal terms included.")
       .def_prop_ro("inertial_force", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).inertial_force, s); })
@@ -596,6 +602,24 @@ void bind_components(nb::module_& m) {
         "geometry"_a, "steer_angle"_a, "rho"_a,
         "G (4 x 3): the rolling forces [N] of the wheels at steer_angle for a unit fx, fy, tz at P, "
         "with lateral/rolling contact stiffness ratio rho (docs/physics.md).");
+  m.def("push_statics_matrix",
+        [](const fg::Geometry& g, nb::handle angle, nb::handle speed, double rho, double load_fight,
+           double height) {
+          if (!(std::isfinite(rho) && rho >= 0.0)) throw nb::value_error("rho must be finite and >= 0");
+          if (!(std::isfinite(load_fight) && load_fight >= 0.0))
+            throw nb::value_error("load_fight must be finite and >= 0");
+          if (!(std::isfinite(height) && height > 0.0)) throw nb::value_error("height must be finite and > 0");
+          const fg::Statics st = fg::push_statics_matrix(g, to_wheel_array(angle, "steer_angle", true),
+                                                         to_wheel_array(speed, "rolling_speed", true), rho,
+                                                         load_fight, height);
+          Matrix out = new_array<Matrix>({fg::kNumWheels, 3});
+          for (size_t i = 0; i < fg::kNumWheels; ++i)
+            for (size_t c = 0; c < 3; ++c) out.data()[3 * i + c] = st.g[i][c];
+          return out;
+        },
+        "geometry"_a, "steer_angle"_a, "rolling_speed"_a, "rho"_a, "load_fight"_a, "height"_a,
+        "G' (4 x 3) of a push at `height` above the floor on wheels rolling at rolling_speed [m/s]: G "
+        "and the drives' fight under the push's load transfer (docs/physics.md).");
   nb::class_<fg::WrenchEstimator>(m, "WrenchEstimator", "Applied force and torque from the steering torques (section 4.5.1).")
       .def(nb::init<const fg::Geometry&, const fg::WrenchEstimatorParams&>(), "geometry"_a, "params"_a)
       .def("step",

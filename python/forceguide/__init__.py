@@ -80,6 +80,7 @@ from ._core import (  # noqa: F401  (re-exported API)
     WrenchEstimate,
     WrenchEstimator,
     statics_matrix,
+    push_statics_matrix,
     WrenchEstimatorParams,
     arc_point,
     azimut3_geometry,

@@ -234,13 +234,17 @@ def _flatten(tree: dict, prefix: str = ""):
 @click.option("--slew", is_flag=True,
               help="Also fit the tyre fight of a moving ICR (estimator.slew_mass, slew_relaxation) "
                    "from unloaded turns in simulation, at the fitted rho.")
+@click.option("--fight", "push_fights", is_flag=True,
+              help="Also fit the fights of a push at speed (estimator.load_fight, creep_damping) "
+                   "from known pushes on rolling wheels in simulation, at the fitted rho.")
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @CONFIG_OPTION
 @user_errors
-def calibrate_command(recording, out_path, seed, slew, as_json, config_path) -> None:
+def calibrate_command(recording, out_path, seed, slew, push_fights, as_json, config_path) -> None:
     """Fit rho, the contacts' lateral/rolling stiffness ratio of the estimator's statics G (and,
-    with --slew, the tyre fight of a moving ICR)."""
+    with --slew, the tyre fight of a moving ICR; with --fight, the fights of a push at speed)."""
     from forceguide import calibrate as cal
+    from forceguide import calibrate_fight as cf
     from forceguide import calibrate_slew as cs
 
     cfg = load_config(config_path)
@@ -251,23 +255,32 @@ def calibrate_command(recording, out_path, seed, slew, as_json, config_path) -> 
             samples, source = cal.samples_from_simulation(cfg, seed=seed), f"simulated known pushes (seed {seed})"
         params = cfg.to_params()
         result = cal.fit_rho(samples, params.geometry, params.estimator.rho, source)
-        fight = None
+        fight = pushed = None
+        document = cfg.to_dict()
+        document.setdefault("estimator", {})["rho"] = result.rho
+        at_rho = config_from_mapping(document)
         if slew:
-            document = cfg.to_dict()
-            document.setdefault("estimator", {})["rho"] = result.rho
-            at_rho = config_from_mapping(document)
             fight = cs.fit_slew(cs.slew_samples_from_simulation(at_rho, seed=seed), at_rho,
                                 f"simulated unloaded turns (seed {seed})")
+        if push_fights:
+            pushed = cf.fit_fight(cf.fight_samples_from_simulation(at_rho, seed=seed), at_rho,
+                                  f"simulated pushes on rolling wheels (seed {seed})")
     except cal.CalibrationError as exc:
         raise InputError(str(exc)) from exc
-    written = cal.write_toml(result, out_path, cs.slew_toml(fight) if fight is not None else "")
+    extra = (cs.slew_toml(fight) if fight is not None else "") + (cf.fight_toml(pushed) if pushed is not None else "")
+    written = cal.write_toml(result, out_path, extra)
     if as_json:
         out = {**result.as_dict(), "out": str(written)}
         if fight is not None:
             out["slew"] = fight.as_dict()
+        if pushed is not None:
+            out["fight"] = pushed.as_dict()
         click.echo(json.dumps(out, indent=2))
     else:
-        for line in cal.describe(result) + (list(cs.describe_slew(fight)) if fight is not None else []):
+        lines = list(cal.describe(result))
+        lines += list(cs.describe_slew(fight)) if fight is not None else []
+        lines += list(cf.describe_fight(pushed)) if pushed is not None else []
+        for line in lines:
             click.echo(line)
         click.echo(f"wrote {written} (use it with --config)")
 

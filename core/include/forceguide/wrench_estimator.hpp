@@ -84,6 +84,20 @@ struct WrenchEstimatorParams {
   /// rho of G: lateral (tyre) over rolling (drive) stiffness of the contacts (calibrated by
   /// `forceguide calibrate`; 0 is the thesis's rigid model) [-].
   double rho = 2.0;
+  /// The drives' fight under a push's load transfer [s/m] (not given; fitted on the simulated
+  /// AZIMUT-3 from the rolling forces' misfit, docs/physics.md): a push at push_height loads
+  /// the wheels unevenly, a loaded tyre rolls on a smaller radius, and at rolling speed s_i the
+  /// velocity-servoed drives fight by load_fight s_i dN_i along the rolling directions. 0 is
+  /// the thesis's model.
+  double load_fight = 0.073;
+  double push_height = 0.85;       ///< where the hands push, above the floor [m] (the handle's; not given).
+  /// Lateral creep of a rolling tyre [N s/m] (not given; fitted with load_fight): the force
+  /// across its axle per m/s of slip. A DEA yields to its torque, so each wheel heads off its
+  /// set point by -tau_i / K and, rolling at s_i, its tyre is pushed across its axle by
+  /// -creep_damping s_i tau_i / K: a fight among the contacts that no push makes (the Mode-2
+  /// lateral push read as a couple; docs/physics.md). 0 is the thesis's model.
+  double creep_damping = 7430.0;
+  double steer_stiffness = 800.0;  ///< K of the DEAs [N m/rad] (table 4.2; the config's [dea] k).
   double force_noise = 1.0;        ///< std of a wheel's rolling force misfit (noise + model) [N].
   double prior_force = 30.0;       ///< prior std of each applied force component [N].
   double prior_torque = 10.0;      ///< prior std of the applied torque [N m].
@@ -107,6 +121,7 @@ struct WrenchEstimate {
   WheelArray inertial_force{};    ///< rolling force the platform's own motion causes (its
                                    ///< acceleration, eq. 4.3, and the fight of a moving ICR) [N].
   Wrench slew_wrench{};           ///< the fight's share, rho k L^T (v beta_dot), filtered [N, N, N m].
+  Wrench creep_wrench{};          ///< the compliance steer's, L^T (-b s tau / K) [N, N, N m].
   WheelArray steer_inertial{};    ///< torque spent accelerating each wheel's steering [N m].
   WheelArray torque_net{};        ///< T_{0->i} after eqs. 4.3-4.4 [N m].
   WheelArray rolling_force{};     ///< ground force on wheel i along its rolling direction [N].
@@ -120,6 +135,11 @@ struct Statics {
   double g[kNumWheels][3] = {};
 };
 Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, double rho);
+/// G' of a push at `height` above the floor on wheels rolling at `rolling_speed` [m/s]: G and
+/// the drives' fight under the push's load transfer, (I + G A^T) diag(-load_fight s) dN
+/// (WrenchEstimatorParams::load_fight; docs/physics.md). load_fight = 0 gives G.
+Statics push_statics_matrix(const Geometry& geometry, const WheelArray& steer_angle,
+                            const WheelArray& rolling_speed, double rho, double load_fight, double height);
 
 /// The thesis's statics alone (eqs. 4.5-4.17, rho = 0): the wrench balanced by per-wheel
 /// steering torques if only rolling-direction ground forces existed. Linear in torque.
@@ -167,6 +187,7 @@ class WrenchEstimator {
   void solve_statics();
   Twist odometry_of(const Frame& frame) const;
   Wrench slew_wrench(double dt);
+  Wrench creep_wrench(const WheelArray& torque) const;
 
   Geometry geometry_;
   WrenchEstimatorParams params_;
@@ -191,7 +212,9 @@ class WrenchEstimator {
   bool started_ = false;
   bool has_statics_ = false;        ///< the statics below are those of statics_steer_
   WheelArray statics_steer_{};
-  Statics statics_{};
+  WheelArray statics_speed_{};      ///< the rolling speeds the load fight of push_statics_ is for [m/s]
+  Statics statics_{};               ///< G: how the contacts share a wrench (the push's and eq. 4.3's)
+  Statics push_statics_{};          ///< G of a push at push_height: G and the drives' load fight
   double rolling_rows_[kNumWheels][3] = {};  ///< a_i at statics_steer_ (docs/physics.md)
   double axle_rows_[kNumWheels][3] = {};     ///< l_i at statics_steer_
   double gain_[3][kNumWheels] = {};  ///< E: the estimate is E f

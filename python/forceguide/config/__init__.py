@@ -34,6 +34,7 @@ __all__ = [
     "PARAMS",
     "Param",
     "config_from_mapping",
+    "core_field",
     "default_toml",
     "format_value",
     "load_config",
@@ -185,8 +186,9 @@ class Config:
                 continue
             struct = getattr(params, attribute)  # a copy: fill it, then assign it back
             for p in SCHEMA:
-                if p.section == section and p.core:
-                    setattr(struct, p.core, p.to_core(self._values[p.name]))
+                target = core_field(p)
+                if target is not None and target[0] == attribute:
+                    setattr(struct, target[1], p.to_core(self._values[p.name]))
             setattr(params, attribute, struct)
         try:
             params.validate()
@@ -241,6 +243,19 @@ def loads_config(text: str, path: Path | None = None) -> Config:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where}malformed TOML: {exc}") from exc
     return _build(document, path)
+
+
+def core_field(p: Param) -> tuple[str, str] | None:
+    """(ControllerParams attribute, field) that the key fills, or None: ``p.core`` is a field of
+    its own section's struct, or "attribute.field" of another's (the DEAs' K, which the
+    estimator's compliance steer needs, stays one key of [dea])."""
+    if not p.core:
+        return None
+    if "." in p.core:
+        attribute, _, field = p.core.rpartition(".")
+        return attribute, field
+    attribute = SECTIONS[p.section]
+    return (attribute, p.core) if attribute else None
 
 
 def config_from_mapping(document: Mapping[str, Any], source: str | None = None) -> Config:

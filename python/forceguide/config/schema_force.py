@@ -34,8 +34,9 @@ FORCE_SCHEMA: tuple[Param, ...] = (
     _p("dea", "d", 1.0, "N m s/rad", _T42,
        "DEA damping of the steering axis (the table prints kg.s^-2 for D and K)",
        check=non_negative, core=None),
-    _p("dea", "k", 800.0, "N m/rad", _T42, "DEA stiffness of the steering axis",
-       check=positive, core=None),
+    _p("dea", "k", 800.0, "N m/rad", _T42, "DEA stiffness of the steering axis (the estimator's "
+       "compliance steer uses it too)",
+       check=positive, core="estimator.steer_stiffness"),
     # estimator
     _p("estimator", "sample_rate_hz", 1000.0, "Hz", "chosen",
        "torque sampling rate behind the normalised cutoff: 1 kHz gives a 6 ms filter delay; "
@@ -102,6 +103,20 @@ FORCE_SCHEMA: tuple[Param, ...] = (
        "lateral (tyre) over rolling (drive) contact stiffness of the statics G(beta, rho); "
        "0 is the thesis's rigid model; `forceguide calibrate` fits it (the simulated AZIMUT-3: 1.96)",
        check=between(0.0, 1000.0)),
+    _p("estimator", "load_fight", 0.073, "s/m", "chosen",
+       "the drives' fight under a push's load transfer: a push at push_height loads the wheels "
+       "unevenly, a loaded tyre rolls on a smaller radius, and at rolling speed s_i the velocity "
+       "servos fight by load_fight s_i dN_i, which G' of the push models (fitted on the simulated "
+       "AZIMUT-3 from the rolling forces' misfit; 0: the thesis's model)",
+       check=_check("in [0, 10]", lambda v: 0 <= v <= 10)),
+    _p("estimator", "push_height", 0.85, "m", "chosen",
+       "where the hands push, above the floor (the handle's): the lever of the load transfer",
+       check=_check("in (0, 10]", lambda v: 0 < v <= 10)),
+    _p("estimator", "creep_damping", 7430.0, "N s/m", "chosen",
+       "lateral creep of a rolling tyre, the force across its axle per m/s of slip: each DEA yields "
+       "to its torque (the wheel heads off by -tau/K) and the rolling tyre is pushed across its axle "
+       "by -creep_damping s tau / K, a fight that is removed (fitted with load_fight; 0: the "
+       "thesis's model)", check=_check("in [0, 1e6]", lambda v: 0 <= v <= 1e6)),
     _p("estimator", "force_noise", 1.0, "N", "chosen",
        "std of one wheel's rolling-force misfit (noise and model) in the Bayesian inversion of G",
        check=positive),
