@@ -33,8 +33,12 @@ with this controller in charge:
    default_rng, seeded: the file is reproducible bit for bit). While the wheels steer as they
    roll, each contact is also pushed across its axle by RHO k_s v_i b_dot_i (k_s = 40 kg, built
    up over 20 ms; v_i its rolling speed): the tyres' fight of a moving ICR, balanced by the
-   contacts like a push. Both are the simulated AZIMUT-3's, as measured in MuJoCo
-   (docs/physics.md).
+   contacts like a push. And once the wheels roll, the push's two fights: the person pushes at
+   the handle (0.85 m above the floor), which loads the wheels unevenly (a rigid chassis on
+   four equal springs), and a loaded tyre rolling at s_i on a smaller radius makes the drives
+   fight by LOAD_FIGHT s_i dN_i, which the drives and the tyres' creep share; each DEA yields to
+   its torque, so each rolling tyre is pushed across its axle by CREEP s_i tau_i / K (the last
+   tick's torque). All are the simulated AZIMUT-3's, as measured in MuJoCo (docs/physics.md).
 4. Quantisation: the values are rounded to the resolution written in the file (t 1 ms, torques
    1e-4 N m, angles 1e-5 rad, speeds 1e-4 rad/s) before the controller sees them, so that
    replaying the file reproduces the commands that drove the simulation exactly.
@@ -67,6 +71,9 @@ TORQUE_NOISE = 0.01    # [N m], standard deviation
 STEER_INERTIA = 0.0131  # [kg m^2] what each DEA turns itself (rotor, fork, wheel about its diameter)
 SLEW_MASS = 40.0        # [kg] the tyres' push across the axle per unit v_i b_dot_i (over RHO)
 SLEW_RELAXATION = 0.02  # [s] over which that push builds up
+LOAD_FIGHT = 0.073     # [s/m] the drives' fight per m/s of rolling speed and N of load change
+PUSH_HEIGHT = 0.85     # [m] the handle, above the floor: the lever of the load transfer
+CREEP = 7430.0         # [N s/m] the floor's push across a rolling tyre per m/s of slip
 PUSH_FORCE = 12.0      # [N], forward
 TURN_TORQUE = 3.0      # [N m], to the left
 PUSH_AT, TURN_AT, RELEASE_AT, RAMP = 1.0, 4.0, 7.0, 0.3  # [s]
@@ -109,6 +116,24 @@ def rolling_forces(config: Config, steer: np.ndarray, wrench) -> np.ndarray:
     return -along @ np.linalg.solve(stiffness, np.asarray(wrench))
 
 
+def load_fight(config: Config, steer: np.ndarray, rolling_speed: np.ndarray, wrench) -> np.ndarray:
+    """Rolling forces [N] of the drives' fight under the push's load transfer: the normal loads
+    change by dN = n0 + n1 x + n2 y over the contacts (sum 0, moments H fx and H fy), each wheel
+    lags by LOAD_FIGHT s dN, and the chassis (displaced by d) and the tyres' creep take that
+    mismatch: f = delta - A d with (A^T A + RHO L^T L) d = A^T delta."""
+    along, across = contact_rows(config, steer)
+    g = config.geometry
+    offset = np.asarray(g.arm_side) * np.asarray(g.l_arm)
+    axle = np.column_stack((-np.sin(steer), np.cos(steer)))
+    contact = np.asarray(config.wheel_axes()) + offset[:, None] * axle
+    m = np.column_stack((np.ones(4), contact))
+    fx, fy, _ = wrench
+    transfer = m @ np.linalg.solve(m.T @ m, [0.0, PUSH_HEIGHT * fx, PUSH_HEIGHT * fy])
+    delta = -LOAD_FIGHT * rolling_speed * transfer
+    stiffness = along.T @ along + RHO * across.T @ across
+    return delta - along @ np.linalg.solve(stiffness, along.T @ delta)
+
+
 def quantise(value: float, kind: str) -> float:
     """The value as the file stores it (so a replay sees exactly what the loop saw)."""
     return float(FORMATS[kind].format(value))
@@ -133,6 +158,7 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
     steer_rate = np.zeros(4)  # [rad/s] over the last tick
     steer_accel = np.zeros(4)
     pushed_across = np.zeros(4)  # [N] the tyres' push across each axle
+    torque = np.zeros(4)         # [N m] the last tick's steering torques
     out = {name: np.zeros((n, 4)) for name in ("steer_torque", "steer_angle", "wheel_speed")}
     out["t"], out["applied"] = t, np.zeros((n, 3))
     for k in range(n):
@@ -141,8 +167,10 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
         accel = (rolling - previous_rolling) / dt
         pushed_across += (RHO * SLEW_MASS * rolling * g.wheel_radius * steer_rate - pushed_across) * (
             1.0 - math.exp(-dt / SLEW_RELAXATION))
-        load = np.asarray(wrench) - contact_rows(config, steer)[1].T @ pushed_across
-        torque = side * arm * rolling_forces(config, steer, load) + side * c_acc * accel
+        creep = CREEP * rolling * g.wheel_radius * torque / config.dea.k  # the last tick's torque
+        load = np.asarray(wrench) - contact_rows(config, steer)[1].T @ (pushed_across + creep)
+        fight = load_fight(config, steer, rolling * g.wheel_radius, wrench)
+        torque = side * arm * (rolling_forces(config, steer, load) + fight) + side * c_acc * accel
         torque += STEER_INERTIA * steer_accel
         torque += rng.normal(0.0, TORQUE_NOISE, 4)
         measured = {

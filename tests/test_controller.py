@@ -43,13 +43,16 @@ def shrink_fx_parallel(params) -> float:
 
 
 def ideal_params(params=None):
-    """ControllerParams for ideal wheels (default ones unless given): they steer without inertia
-    and their tyres never fight while the ICR moves, so the estimator is told to remove neither
-    (estimator.steer_inertia and slew_mass 0; docs/physics.md, "Applied wrench")."""
+    """ControllerParams for ideal wheels (default ones unless given): they steer without inertia,
+    their tyres never fight while the ICR moves nor their drives under a push's load, and their
+    steering does not yield, so the estimator is told to remove none of it (estimator.
+    steer_inertia, slew_mass, load_fight and creep_damping 0; docs/physics.md, "Applied wrench")."""
     params = fg.ControllerParams() if params is None else params
     estimator = params.estimator
     estimator.steer_inertia = 0.0
     estimator.slew_mass = 0.0
+    estimator.load_fight = 0.0
+    estimator.creep_damping = 0.0
     params.estimator = estimator
     return params
 
@@ -105,7 +108,7 @@ def drive(controller, fx, seconds, tz=0.0, external=None):
 
 
 def test_forward_push_from_rest_goes_to_mode_1_and_approaches_f_over_d():
-    ctl = fg.Controller()
+    ctl = fg.Controller(ideal_params())
     h = drive(ctl, 3.0, 8.0)
     p = ctl.params.motion_assistance
     assert h[0, 0] == 3 and h[-1, 0] == 1
@@ -133,7 +136,7 @@ def test_bad_frame_stops_safely_and_does_not_poison_the_state():
     # Ideal wheels that follow the commands, and a platform moving when the bad frames come: a
     # platform whose wheels never follow their set points is now itself a (latched) fault, and
     # at rest a safe stop would show nothing (issue 11).
-    reference, faulty = fg.Controller(), fg.Controller()
+    reference, faulty = fg.Controller(ideal_params()), fg.Controller(ideal_params())
     platform = IdealPlatform(reference, 5.0)
     for _ in range(2000):  # the same frames for both, from the reference's closed loop
         frame = platform.frame()
@@ -261,7 +264,7 @@ def test_run_rejects_wrong_shapes():
 
 def test_external_wrench_drives_the_tick_while_the_estimate_is_kept():
     """Like the thesis's trials driven by the handle's six-axis sensor (F_APP, T_APP)."""
-    ctl = fg.Controller()
+    ctl = fg.Controller(ideal_params())
     # 3 s, not 0.5 s: from Mode 3 the mode now waits c_dwell and the wheels reconfigure at rest
     # (about 0.8 s) before any motion, and the wheels must follow their commands (issue 11)
     h = drive(ctl, 4.0, 3.0, external=fg.Wrench(fx=9.0))

@@ -135,6 +135,7 @@ def test_inertial_compensation_cancels_self_acceleration(geometry):
     def final(c_acc):
         p = fg.WrenchEstimatorParams()
         p.c_acc = c_acc
+        p.load_fight = p.creep_damping = 0.0  # the torques above are rigid drives' and steering's
         est = fg.WrenchEstimator(geometry, p)
         for k in range(n):
             e = est.step(torque[k], np.zeros(4), speed[k], dt)
