@@ -178,17 +178,17 @@ Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, 
 namespace {
 // How a horizontal push (fx, fy) at `height` above the floor changes the contacts' normal
 // loads: the chassis is rigid on four equal vertical springs, so dN_i = n0 + n1 x_i + n2 y_i
-// (B_i = (x_i, y_i)) with sum dN_i = 0, sum dN_i x_i = height fx, sum dN_i y_i = height fy.
-// Returns false for contacts on one line (no valid geometry has them).
-bool load_transfer(const Geometry& geometry, const WheelArray& steer_angle, double height,
+// (B_i = (x_i, y_i), from the contact rows) with sum dN_i = 0, sum dN_i x_i = height fx,
+// sum dN_i y_i = height fy. Returns false for contacts on one line (no valid geometry has them).
+bool load_transfer(const double a[kNumWheels][3], const double l[kNumWheels][3], double height,
                    double out[kNumWheels][2]) {
   double m[kNumWheels][3];
   Sym3 mtm;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const Vec2 b = contact_point(geometry.wheels[i], steer_angle[i]);
+    // B_i from its rows (a = (c, s, x s - y c), l = (-s, c, x c + y s)): no trigonometry
     m[i][0] = 1.0;
-    m[i][1] = b.x;
-    m[i][2] = b.y;
+    m[i][1] = a[i][2] * a[i][1] + l[i][2] * a[i][0];
+    m[i][2] = l[i][2] * a[i][1] - a[i][2] * a[i][0];
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) mtm.m[r][c] += m[i][r] * m[i][c];
   }
@@ -207,23 +207,28 @@ namespace {
 // mismatch delta_i along u_i that the velocity servos (stiffness k) and the contacts' creep
 // share as they share a push. With the chassis displaced by d: f = k (delta - A d) and
 // S d = A^T delta, so the rolling forces of the fight are k (I - A S^-1 A^T) delta =
-// (I + G A^T) k delta (docs/physics.md). Linear in the push through dN: G' = G + F.
-void add_load_fight(const Geometry& geometry, const WheelArray& steer_angle, const double a[kNumWheels][3],
-                    const WheelArray& rolling_speed, double load_fight, double height, Statics& g) {
-  double transfer[kNumWheels][2];
-  if (!(load_fight > 0.0) || !load_transfer(geometry, steer_angle, height, transfer)) return;
+// (I + G A^T) k delta (docs/physics.md). Linear in the push through dN: G' = G + F. The parts
+// that depend on the angles alone (the projection I + G A^T and dN per unit push) are kept.
+LoadFightBasis load_fight_basis(const double a[kNumWheels][3], const double l[kNumWheels][3], const Statics& g,
+                                double height) {
+  LoadFightBasis basis;
+  basis.valid = load_transfer(a, l, height, basis.transfer);
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (std::size_t j = 0; j < kNumWheels; ++j)
+      basis.project[i][j] = (i == j ? 1.0 : 0.0) + g.g[i][0] * a[j][0] + g.g[i][1] * a[j][1] + g.g[i][2] * a[j][2];
+  return basis;
+}
+
+void add_load_fight(const LoadFightBasis& basis, const WheelArray& rolling_speed, double load_fight, Statics& g) {
+  if (!(load_fight > 0.0) || !basis.valid) return;
   double source[kNumWheels][2];  // k delta per unit of fx and fy: the loaded wheel lags
   for (std::size_t j = 0; j < kNumWheels; ++j) {
     const double s = std::isfinite(rolling_speed[j]) ? rolling_speed[j] : 0.0;
-    for (int k = 0; k < 2; ++k) source[j][k] = -load_fight * s * transfer[j][k];
+    for (int k = 0; k < 2; ++k) source[j][k] = -load_fight * s * basis.transfer[j][k];
   }
-  const Statics plain = g;
   for (std::size_t i = 0; i < kNumWheels; ++i)
-    for (std::size_t j = 0; j < kNumWheels; ++j) {
-      const double project = (i == j ? 1.0 : 0.0) + plain.g[i][0] * a[j][0] + plain.g[i][1] * a[j][1] +
-                             plain.g[i][2] * a[j][2];
-      for (int k = 0; k < 2; ++k) g.g[i][k] += project * source[j][k];
-    }
+    for (std::size_t j = 0; j < kNumWheels; ++j)
+      for (int k = 0; k < 2; ++k) g.g[i][k] += basis.project[i][j] * source[j][k];
 }
 }  // namespace
 
@@ -231,7 +236,7 @@ Statics push_statics_matrix(const Geometry& geometry, const WheelArray& steer_an
                             const WheelArray& rolling_speed, double rho, double load_fight, double height) {
   const ContactRows rows = rows_of(geometry, steer_angle);
   Statics out = statics_of(rows, rho, WheelArray{1.0, 1.0, 1.0, 1.0});
-  add_load_fight(geometry, steer_angle, rows.a, rolling_speed, load_fight, height, out);
+  add_load_fight(load_fight_basis(rows.a, rows.l, out, height), rolling_speed, load_fight, out);
   return out;
 }
 
@@ -374,22 +379,33 @@ void WrenchEstimator::update_statics(const WheelArray& steer_angle) {
         rolling_rows_[i][r] = rows.a[i][r];
         axle_rows_[i][r] = rows.l[i][r];
       }
+    fight_basis_.valid = false;  // recomputed when the wheels roll
+  }
+  // The contacts' rolling speeds of the model's twist (noise-free, as for eq. 4.3): the load
+  // fight's, the slew's and the compliance steer's.
+  const Twist& v = twist_model_;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double* a = rolling_rows_[i];
+    rolling_speed_[i] = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
   }
   WheelArray speed{};
   double sped = 0.0;
+  bool rolling = false;
   if (p.load_fight > 0.0) {
-    const Twist& v = twist_model_;
+    speed = rolling_speed_;
     for (std::size_t i = 0; i < kNumWheels; ++i) {
-      const double* a = rolling_rows_[i];
-      speed[i] = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
       sped = std::max(sped, std::abs(speed[i] - statics_speed_[i]));
+      rolling = rolling || speed[i] != 0.0;
     }
   }
   if (has_statics_ && !new_angles && !(sped > kSpeedTolerance)) return;
   has_statics_ = true;
   statics_speed_ = speed;
   push_statics_ = statics_;
-  add_load_fight(geometry_, statics_steer_, rolling_rows_, speed, p.load_fight, p.push_height, push_statics_);
+  if (rolling) {
+    if (!fight_basis_.valid) fight_basis_ = load_fight_basis(rolling_rows_, axle_rows_, statics_, p.push_height);
+    add_load_fight(fight_basis_, speed, p.load_fight, push_statics_);
+  }
   const Statics& st = push_statics_;
   // Bayesian least squares of f = G w + noise (noise std force_noise per wheel) with the prior
   // w ~ N(0, diag(prior_force^2, prior_force^2, prior_torque^2)): posterior covariance
@@ -465,11 +481,8 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
   double source[3] = {0.0, 0.0, 0.0};
   const double scale = params_.rho * params_.slew_mass;
   if (scale > 0.0) {
-    const Twist& v = twist_model_;
     for (std::size_t i = 0; i < kNumWheels; ++i) {
-      const double* a = rolling_rows_[i];  // at the measured angles, to kStaticsTolerance
-      const double rolling_speed = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
-      const double push = scale * rolling_speed * steer_model_rate_[i];
+      const double push = scale * rolling_speed_[i] * steer_model_rate_[i];
       for (int r = 0; r < 3; ++r) source[r] += axle_rows_[i][r] * push;
     }
     // A model that jumped (a first frame's absurd angle) is no fight: nothing enters the filters.
@@ -495,12 +508,9 @@ Wrench WrenchEstimator::creep_wrench(const WheelArray& torque) const {
   // subtracted like the slew's (docs/physics.md: a lateral push in Mode 2 read as a couple).
   const double scale = params_.creep_damping / params_.steer_stiffness;
   if (!(scale > 0.0)) return {};
-  const Twist& v = twist_model_;
   double source[3] = {0.0, 0.0, 0.0};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double* a = rolling_rows_[i];
-    const double rolling_speed = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
-    const double push = scale * rolling_speed * torque[i];
+    const double push = scale * rolling_speed_[i] * torque[i];
     for (int r = 0; r < 3; ++r) source[r] += axle_rows_[i][r] * push;
   }
   const Wrench out{source[0], source[1], source[2]};

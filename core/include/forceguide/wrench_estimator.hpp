@@ -135,6 +135,15 @@ struct Statics {
   double g[kNumWheels][3] = {};
 };
 Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, double rho);
+/// What G' = G + F of a push needs from the angles alone: the projection I + G A^T of a
+/// prescribed rolling mismatch onto the contacts' forces, and each contact's normal-load change
+/// per unit fx and fy of a push at the push height (docs/physics.md).
+struct LoadFightBasis {
+  double project[kNumWheels][kNumWheels] = {};
+  double transfer[kNumWheels][2] = {};
+  bool valid = false;  ///< false for contacts on one line (no valid geometry has them)
+};
+
 /// G' of a push at `height` above the floor on wheels rolling at `rolling_speed` [m/s]: G and
 /// the drives' fight under the push's load transfer, (I + G A^T) diag(-load_fight s) dN
 /// (WrenchEstimatorParams::load_fight; docs/physics.md). load_fight = 0 gives G.
@@ -215,8 +224,10 @@ class WrenchEstimator {
   WheelArray statics_speed_{};      ///< the rolling speeds the load fight of push_statics_ is for [m/s]
   Statics statics_{};               ///< G: how the contacts share a wrench (the push's and eq. 4.3's)
   Statics push_statics_{};          ///< G of a push at push_height: G and the drives' load fight
+  LoadFightBasis fight_basis_{};    ///< its parts at statics_steer_
   double rolling_rows_[kNumWheels][3] = {};  ///< a_i at statics_steer_ (docs/physics.md)
   double axle_rows_[kNumWheels][3] = {};     ///< l_i at statics_steer_
+  WheelArray rolling_speed_{};      ///< the contacts' rolling speeds of twist_model_ this tick [m/s]
   double gain_[3][kNumWheels] = {};  ///< E: the estimate is E f
   double std_[3] = {}, resolution_[3] = {};
   WrenchEstimate estimate_{};
