@@ -568,21 +568,11 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
     // Eq. 4.3: accelerating the chassis by a takes the wrench M a from the ground, which the
     // contacts share as they share a push: G (-M a) of it along the rolling directions.
     const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]);
+    const double net = dead_zone(filtered[i] - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
     estimate_.torque_filtered[i] = filtered[i];
     estimate_.inertial_force[i] = inertial;
-    estimate_.torque_net[i] = filtered[i] - steering - wheel.arm_side * wheel.arm * inertial;
-  }
-  // Eq. 4.4, on the four torques together (changed from the text's per wheel): inside the dead
-  // zone on every wheel nobody pushes; once one wheel leaves it, all four are the push. A dead
-  // zone per wheel zeroes the lightly loaded wheels of a push and reshapes it (a forward push
-  // in Mode 2 read as 0.2 N m of couple, the rear wheels' 0.15 N zeroed; at a push's onset the
-  // wheels crossing one by one read a forward push as lateral).
-  double largest = 0.0;
-  for (double t : estimate_.torque_net) largest = std::max(largest, std::abs(t));
-  const bool pushed = dead_zone(largest, params_.t_dz) != 0.0;
-  for (std::size_t i = 0; i < kNumWheels; ++i) {
-    if (!pushed) estimate_.torque_net[i] = 0.0;
-    estimate_.rolling_force[i] = rolling_force_from_torque(geometry_.wheels[i], estimate_.torque_net[i]);
+    estimate_.torque_net[i] = net;
+    estimate_.rolling_force[i] = rolling_force_from_torque(wheel, net);
   }
   solve_statics();
   return estimate_;
