@@ -59,6 +59,7 @@ void MotionControl::reset(const WheelArray& steer, const Icr& rest) {
   out_ = {};
   out_.wheels.steer_angle = steer_;
   out_.icr = icr_;
+  has_direction_ = false;
 }
 
 WheelArray MotionControl::steer_for(const Icr& h, const WheelArray& current) const {
@@ -85,9 +86,25 @@ bool MotionControl::follow(const Icr& h, WheelArray& steer, double dt) const {
 }
 
 bool MotionControl::concurrent_with(const Icr& h) const {
-  const WheelArray ideal = steer_for(h, steer_);
-  for (std::size_t i = 0; i < kNumWheels; ++i)
-    if (std::abs(ideal[i] - steer_[i]) > 1e-6) return false;
+  // Each axle passes through h when the wheel's rolling direction u is parallel or opposed to
+  // the velocity a of its steering axis, to 1e-6 rad: |u x a| <= 1e-6 |a| (limit_steer keeps
+  // the one of the two nearer the set point). No atan2, as steer_for would need. Near a
+  // steering limit the parallel angle may lie out of range: steer_for decides there.
+  const Twist unit = twist_from_icr(Icr{h.x, h.y, h.z, 1.0}, kinematics_.icr_length_scale);
+  const bool cached = has_direction_ && direction_steer_ == steer_;
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const WheelGeometry& wheel = geometry_.wheels[i];
+    const double ax = unit.vx - unit.wz * wheel.axis.y, ay = unit.vy + unit.wz * wheel.axis.x;
+    const double a2 = ax * ax + ay * ay;
+    if (a2 < 1e-18) continue;  // the ICR is on A_i: any angle
+    const Vec2 u = cached ? direction_[i] : rolling_direction(steer_[i]);
+    const double cross = u.x * ay - u.y * ax;
+    if (cross * cross > 1e-12 * a2) return false;
+    if (steer_[i] - wheel.steer_min < 1e-6 || wheel.steer_max - steer_[i] < 1e-6) {
+      bool flipped = false;
+      if (std::abs(limit_steer(wheel, std::atan2(ay, ax), steer_[i], flipped) - steer_[i]) > 1e-6) return false;
+    }
+  }
   return true;
 }
 
@@ -296,9 +313,11 @@ void MotionControl::output() {
   out_.icr.eta = std::abs(eta_);
   out_.reconfiguring = reconfiguring_;
   out_.wheels.steer_angle = steer_;
+  direction_steer_ = steer_;
+  has_direction_ = true;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     // The contact B_i lies on the axle through the ICR: its velocity is along u(beta).
-    const Vec2 u = rolling_direction(steer_[i]);
+    const Vec2 u = direction_[i] = rolling_direction(steer_[i]);
     const Vec2 b = contact_point(geometry_.wheels[i], u.x, u.y);
     const double bx = out_.twist.vx - out_.twist.wz * b.y, by = out_.twist.vy + out_.twist.wz * b.x;
     out_.wheels.wheel_speed[i] = (bx * u.x + by * u.y) / geometry_.wheel_radius;

@@ -108,6 +108,11 @@ class MotionControl {
   bool configured_ = false;  ///< a reconfiguration has just ended: start by slewing
   Icr reconfigure_to_{};
   MotionControlOutput out_{};
+  /// The set points' rolling directions as output() last computed them, for the set points
+  /// direction_steer_: concurrent_with needs no trigonometry on the next tick.
+  std::array<Vec2, kNumWheels> direction_{};
+  WheelArray direction_steer_{};
+  bool has_direction_ = false;
 };
 
 /// Angle between two unit vectors of the sphere [rad].
