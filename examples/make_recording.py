@@ -38,7 +38,9 @@ with this controller in charge:
    four equal springs), and a loaded tyre rolling at s_i on a smaller radius makes the drives
    fight by LOAD_FIGHT s_i dN_i, which the drives and the tyres' creep share; each DEA yields to
    its torque, so each rolling tyre is pushed across its axle by CREEP s_i tau_i / K (the last
-   tick's torque). All are the simulated AZIMUT-3's, as measured in MuJoCo (docs/physics.md).
+   tick's torque); the platform's own acceleration loads the wheels like a push -m a at its
+   centre's height (INERTIA_HEIGHT). All are the simulated AZIMUT-3's, as measured in MuJoCo
+   (docs/physics.md).
 4. Quantisation: the values are rounded to the resolution written in the file (t 1 ms, torques
    1e-4 N m, angles 1e-5 rad, speeds 1e-4 rad/s) before the controller sees them, so that
    replaying the file reproduces the commands that drove the simulation exactly.
@@ -74,6 +76,7 @@ SLEW_RELAXATION = 0.02  # [s] over which that push builds up
 LOAD_FIGHT = 0.073     # [s/m] the drives' fight per m/s of rolling speed and N of load change
 PUSH_HEIGHT = 0.85     # [m] the handle, above the floor: the lever of the load transfer
 CREEP = 7430.0         # [N s/m] the floor's push across a rolling tyre per m/s of slip
+INERTIA_HEIGHT = 0.25  # [m] the sensed mass's centre above the floor
 PUSH_FORCE = 12.0      # [N], forward
 TURN_TORQUE = 3.0      # [N m], to the left
 PUSH_AT, TURN_AT, RELEASE_AT, RAMP = 1.0, 4.0, 7.0, 0.3  # [s]
@@ -148,6 +151,7 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
     rng = np.random.default_rng(seed)
     g = config.geometry
     side, arm, c_acc = np.asarray(g.arm_side), np.asarray(g.l_arm), config.estimator.c_acc
+    mass = 4.0 * c_acc / (g.wheel_radius * float(np.mean(arm)))  # the sensed mass (eq. 4.3)
     n = int(round(DURATION * RATE_HZ)) + 1
     t = np.array([quantise(k / RATE_HZ, "t") for k in range(n)])
     supervisor = _core.Supervisor(params.geometry, params.supervisor)
@@ -170,6 +174,10 @@ def simulate(config: Config | None = None, seed: int = SEED) -> dict[str, np.nda
         creep = CREEP * rolling * g.wheel_radius * torque / config.dea.k  # the last tick's torque
         load = np.asarray(wrench) - contact_rows(config, steer)[1].T @ (pushed_across + creep)
         fight = load_fight(config, steer, rolling * g.wheel_radius, wrench)
+        # the sensed mass accelerated at INERTIA_HEIGHT loads the wheels like a push -m a there
+        a_xy = np.mean(accel * g.wheel_radius * np.column_stack((np.cos(steer), np.sin(steer))).T, axis=1)
+        fight += INERTIA_HEIGHT / PUSH_HEIGHT * load_fight(config, steer, rolling * g.wheel_radius,
+                                                           (-mass * a_xy[0], -mass * a_xy[1], 0.0))
         torque = side * arm * (rolling_forces(config, steer, load) + fight) + side * c_acc * accel
         torque += STEER_INERTIA * steer_accel
         torque += rng.normal(0.0, TORQUE_NOISE, 4)

@@ -197,6 +197,7 @@ INVALID = [
     ("estimator", "load_fight", "11", "in [0, 10]"),
     ("estimator", "push_height", "0", "in (0, 10]"),
     ("estimator", "creep_damping", "-1", "in [0, 1e6]"),
+    ("estimator", "inertia_height", "-0.1", "in [0, 10]"),
     ("estimator", "force_noise", "0", "must be > 0"),
     ("estimator", "prior_force", "0", "must be > 0"),
     ("estimator", "prior_torque", "-1", "must be > 0"),

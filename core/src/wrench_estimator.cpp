@@ -31,6 +31,9 @@ void WrenchEstimatorParams::validate() const {
   if (load_fight > 10.0) detail::fail("WrenchEstimatorParams.load_fight", "at most 10 s/m", load_fight);
   detail::require_positive(push_height, "WrenchEstimatorParams.push_height");
   if (push_height > 10.0) detail::fail("WrenchEstimatorParams.push_height", "at most 10 m", push_height);
+  detail::require_non_negative(inertia_height, "WrenchEstimatorParams.inertia_height");
+  if (inertia_height > 10.0)
+    detail::fail("WrenchEstimatorParams.inertia_height", "at most 10 m", inertia_height);
   detail::require_non_negative(creep_damping, "WrenchEstimatorParams.creep_damping");
   if (creep_damping > 1e6)
     detail::fail("WrenchEstimatorParams.creep_damping", "at most 1e6 N s/m", creep_damping);
@@ -559,6 +562,10 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
   const double inertia[3] = {mass_ * estimate_.accel.vx + slew.fx + creep.fx,
                              mass_ * estimate_.accel.vy + slew.fy + creep.fy,
                              params_.j_acc * estimate_.accel.wz + slew.tz + creep.tz};
+  // The sensed mass accelerated at inertia_height loads the wheels as a push there would: the
+  // drives' load fight of G' (linear in the height) for its M a, on top of G's share.
+  const double lever = params_.inertia_height / params_.push_height;
+  const double pushed[2] = {lever * mass_ * estimate_.accel.vx, lever * mass_ * estimate_.accel.vy};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
     // Not in the thesis: the DEA also turns the wheel itself, and I beta_ddot of its torque is
@@ -567,7 +574,9 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
     estimate_.steer_inertial[i] = steering;
     // Eq. 4.3: accelerating the chassis by a takes the wrench M a from the ground, which the
     // contacts share as they share a push: G (-M a) of it along the rolling directions.
-    const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]);
+    const double* fight = push_statics_.g[i];
+    const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]) -
+                            ((fight[0] - st.g[i][0]) * pushed[0] + (fight[1] - st.g[i][1]) * pushed[1]);
     const double net = dead_zone(filtered[i] - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
     estimate_.torque_filtered[i] = filtered[i];
     estimate_.inertial_force[i] = inertial;

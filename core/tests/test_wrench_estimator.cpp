@@ -630,3 +630,40 @@ TEST(WrenchEstimator, ComplianceSteerWrenchByHand) {
     EXPECT_NEAR(e.creep_wrench.tz, scale * moment, 1e-6 * std::abs(scale * moment) + 1e-12);
   }
 }
+
+// The load fight of the platform's own acceleration (not in the thesis), by hand: wheels along
+// x, the platform sped up at a. Its sensed mass m at inertia_height h loads the front wheels
+// as a push -m a there would: dN_i = -h m a x_i / sum x^2, and the drives, rolling at s, fight
+// by -c s dN_i, carried whole (the (+, -, -, +) pattern; PushStaticsAddTheDrivesLoadFight). The
+// sensors read eq. 4.3's share of -m a plus that fight; the estimator reads no push. Told the
+// mass acts at the floor (inertia_height 0), it reads the fight as one.
+TEST(WrenchEstimator, OwnAccelerationLoadFightIsNoPush) {
+  const Geometry g = forceguide::azimut3_geometry();
+  WrenchEstimatorParams p;
+  p.creep_damping = 0.0;  // the torques below are those of steering that does not yield
+  const double alpha = 10.0, dt = 1e-3;  // rad/s^2 on every wheel
+  const double a = alpha * g.wheel_radius, m = sensed_mass(g, p);
+  double sum_x2 = 0.0;
+  for (const auto& w : g.wheels) sum_x2 += w.axis.x * w.axis.x;
+  auto read = [&](double inertia_height) {
+    WrenchEstimatorParams q = p;
+    q.inertia_height = inertia_height;
+    WrenchEstimator est(g, q);
+    WrenchEstimate e;
+    for (int n = 0; n < 1500; ++n) {
+      WheelArray speed, tau;
+      speed.fill(alpha * dt * n);
+      const double s = speed[0] * g.wheel_radius;
+      for (std::size_t i = 0; i < kNumWheels; ++i) {
+        const double fight = p.load_fight * s * p.inertia_height * m * a * g.wheels[i].axis.x / sum_x2;
+        tau[i] = kSide[i] * p.c_acc * alpha + kSide[i] * kArm * fight;
+      }
+      e = est.step(frame_of(tau, kParallelX, speed), dt);
+    }
+    return e.wrench;
+  };
+  const Wrench told = read(p.inertia_height), floor = read(0.0);
+  EXPECT_LT(std::abs(told.fx), 0.05);
+  EXPECT_LT(std::abs(told.tz), 0.01);
+  EXPECT_GT(std::abs(floor.fx), 10.0 * std::max(std::abs(told.fx), 0.02));
+}

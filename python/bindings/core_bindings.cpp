@@ -349,6 +349,7 @@ void bind_params(nb::module_& m) {
       .def_rw("rho", &fg::WrenchEstimatorParams::rho)
       .def_rw("load_fight", &fg::WrenchEstimatorParams::load_fight)
       .def_rw("push_height", &fg::WrenchEstimatorParams::push_height)
+      .def_rw("inertia_height", &fg::WrenchEstimatorParams::inertia_height)
       .def_rw("creep_damping", &fg::WrenchEstimatorParams::creep_damping)
       .def_rw("steer_stiffness", &fg::WrenchEstimatorParams::steer_stiffness)
       .def_rw("force_noise", &fg::WrenchEstimatorParams::force_noise)

@@ -91,6 +91,10 @@ struct WrenchEstimatorParams {
   /// the thesis's model.
   double load_fight = 0.073;
   double push_height = 0.85;       ///< where the hands push, above the floor [m] (the handle's; not given).
+  /// Where the sensed mass's inertia acts, above the floor [m] (not given; the simulated
+  /// AZIMUT-3's chassis and payload): accelerating it loads the wheels as a push there would, and
+  /// the drives fight the same way (eq. 4.3's wrench spread with G' at this height).
+  double inertia_height = 0.25;
   /// Lateral creep of a rolling tyre [N s/m] (not given; fitted with load_fight): the force
   /// across its axle per m/s of slip. A DEA yields to its torque, so each wheel heads off its
   /// set point by -tau_i / K and, rolling at s_i, its tyre is pushed across its axle by

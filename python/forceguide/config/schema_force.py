@@ -112,6 +112,10 @@ FORCE_SCHEMA: tuple[Param, ...] = (
     _p("estimator", "push_height", 0.85, "m", "chosen",
        "where the hands push, above the floor (the handle's): the lever of the load transfer",
        check=_check("in (0, 10]", lambda v: 0 < v <= 10)),
+    _p("estimator", "inertia_height", 0.25, "m", "chosen",
+       "where the sensed mass's inertia acts, above the floor (the simulated AZIMUT-3's chassis "
+       "and payload): its acceleration loads the wheels like a push there, and the drives' load "
+       "fight of that is removed with eq. 4.3's", check=_check("in [0, 10]", lambda v: 0 <= v <= 10)),
     _p("estimator", "creep_damping", 7430.0, "N s/m", "chosen",
        "lateral creep of a rolling tyre, the force across its axle per m/s of slip: each DEA yields "
        "to its torque (the wheel heads off by -tau/K) and the rolling tyre is pushed across its axle "
