@@ -573,7 +573,7 @@ void bind_components(nb::module_& m) {
       .def_ro("slew_wrench", &fg::WrenchEstimate::slew_wrench,
               "The moving ICR's tyre fight as a wrench, rho k L^T (v beta_dot), filtered [N, N, N m].")
       .def_ro("creep_wrench", &fg::WrenchEstimate::creep_wrench,
-              "The compliance steer's tyre fight as a wrench, L^T (-b s tau / K) [N, N, N m].")
+              "The compliance steer's tyre fight as a wrench, L^T (b s tau / K) [N, N, N m].")
       .def_ro("accel", &fg::WrenchEstimate::accel,
               "Filtered acceleration of the chassis at P, robot frame, centripetal terms included.")
       .def_prop_ro("inertial_force", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).inertial_force, s); })

@@ -97,10 +97,11 @@ struct WrenchEstimatorParams {
   double inertia_height = 0.25;
   /// Lateral creep of a rolling tyre [N s/m] (not given; fitted with load_fight): the force
   /// across its axle per m/s of slip. A DEA yields to its torque, so each wheel heads off its
-  /// set point by -tau_i / K and, rolling at s_i, its tyre is pushed across its axle by
-  /// -creep_damping s_i tau_i / K: a fight among the contacts that no push makes (the Mode-2
-  /// lateral push read as a couple; docs/physics.md). 0 is the thesis's model.
-  double creep_damping = 7430.0;
+  /// set point by -tau_i / K and, rolling at s_i, its tyre is pushed across its axle (along
+  /// +n_i) by creep_damping s_i tau_i / K (the sign measured in simulation): a fight among the
+  /// contacts that no push makes (the Mode-2 lateral push read as a couple; docs/physics.md).
+  /// 0 is the thesis's model.
+  double creep_damping = 7275.0;
   double steer_stiffness = 800.0;  ///< K of the DEAs [N m/rad] (table 4.2; the config's [dea] k).
   double force_noise = 1.0;        ///< std of a wheel's rolling force misfit (noise + model) [N].
   double prior_force = 30.0;       ///< prior std of each applied force component [N].
@@ -125,7 +126,7 @@ struct WrenchEstimate {
   WheelArray inertial_force{};    ///< rolling force the platform's own motion causes (its
                                    ///< acceleration, eq. 4.3, and the fight of a moving ICR) [N].
   Wrench slew_wrench{};           ///< the fight's share, rho k L^T (v beta_dot), filtered [N, N, N m].
-  Wrench creep_wrench{};          ///< the compliance steer's, L^T (-b s tau / K) [N, N, N m].
+  Wrench creep_wrench{};          ///< the compliance steer's, L^T (b s tau / K) [N, N, N m].
   WheelArray steer_inertial{};    ///< torque spent accelerating each wheel's steering [N m].
   WheelArray torque_net{};        ///< T_{0->i} after eqs. 4.3-4.4 [N m].
   WheelArray rolling_force{};     ///< ground force on wheel i along its rolling direction [N].

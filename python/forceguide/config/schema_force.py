@@ -116,11 +116,11 @@ FORCE_SCHEMA: tuple[Param, ...] = (
        "where the sensed mass's inertia acts, above the floor (the simulated AZIMUT-3's chassis "
        "and payload): its acceleration loads the wheels like a push there, and the drives' load "
        "fight of that is removed with eq. 4.3's", check=_check("in [0, 10]", lambda v: 0 <= v <= 10)),
-    _p("estimator", "creep_damping", 7430.0, "N s/m", "chosen",
+    _p("estimator", "creep_damping", 7275.0, "N s/m", "chosen",
        "lateral creep of a rolling tyre, the force across its axle per m/s of slip: each DEA yields "
        "to its torque (the wheel heads off by -tau/K) and the rolling tyre is pushed across its axle "
-       "by -creep_damping s tau / K, a fight that is removed (fitted with load_fight; 0: the "
-       "thesis's model)", check=_check("in [0, 1e6]", lambda v: 0 <= v <= 1e6)),
+       "by creep_damping s tau / K (the sign measured), a fight that is removed (fitted with "
+       "load_fight; 0: the thesis's model)", check=_check("in [0, 1e6]", lambda v: 0 <= v <= 1e6)),
     _p("estimator", "force_noise", 1.0, "N", "chosen",
        "std of one wheel's rolling-force misfit (noise and model) in the Bayesian inversion of G",
        check=positive),
