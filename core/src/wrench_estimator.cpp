@@ -53,8 +53,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kStaticsTolerance = 2e-3;  // [rad] G is recomputed when a wheel turned more
-// [m/s] ... and the load fight when a wheel's rolling speed changed more (0.1 N of fight per
-// wheel under a 30 N push)
+// [m/s] ... and the load fight when a wheel's rolling speed changed more (under 0.1 N of fight
+// per wheel for a 30 N push)
 constexpr double kSpeedTolerance = 2e-2;
 
 // A symmetric 3x3 matrix, inverted by its adjugate (positive definite here: no pivoting needed).
@@ -202,9 +202,7 @@ bool load_transfer(const double a[kNumWheels][3], const double l[kNumWheels][3],
       out[i][k] = height * (m[i][0] * inv.m[0][k + 1] + m[i][1] * inv.m[1][k + 1] + m[i][2] * inv.m[2][k + 1]);
   return true;
 }
-}  // namespace
 
-namespace {
 // Not in the thesis. A loaded tyre rolls on a smaller radius, so at rolling speed s_i wheel i
 // would go slower by load_fight s_i dN_i / k than its drive's set point: a prescribed
 // mismatch delta_i along u_i that the velocity servos (stiffness k) and the contacts' creep
@@ -293,6 +291,8 @@ void WrenchEstimator::reset() {
   expect_mismatch_ = false;
   started_ = false;
   has_statics_ = false;
+  statics_speed_ = {};
+  rolling_speed_ = {};
   estimate_ = {};
 }
 
