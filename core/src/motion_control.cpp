@@ -313,11 +313,14 @@ void MotionControl::output() {
   out_.icr.eta = std::abs(eta_);
   out_.reconfiguring = reconfiguring_;
   out_.wheels.steer_angle = steer_;
-  direction_steer_ = steer_;
-  has_direction_ = true;
+  if (!(has_direction_ && direction_steer_ == steer_)) {  // the wheels steered since: new directions
+    for (std::size_t i = 0; i < kNumWheels; ++i) direction_[i] = rolling_direction(steer_[i]);
+    direction_steer_ = steer_;
+    has_direction_ = true;
+  }
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     // The contact B_i lies on the axle through the ICR: its velocity is along u(beta).
-    const Vec2 u = direction_[i] = rolling_direction(steer_[i]);
+    const Vec2& u = direction_[i];
     const Vec2 b = contact_point(geometry_.wheels[i], u.x, u.y);
     const double bx = out_.twist.vx - out_.twist.wz * b.y, by = out_.twist.vy + out_.twist.wz * b.x;
     out_.wheels.wheel_speed[i] = (bx * u.x + by * u.y) / geometry_.wheel_radius;
