@@ -42,6 +42,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..sim.people import PathFollower, PathFollowerParams, ReferencePath, s_path
+from .path_figures import path_figures, path_video
 from .push_test import _config, _number, component_metrics
 from .runs import (ScenarioResult, bag_target, check_options, check_seed, run_dir, write_bag,
                    write_json, write_log)
@@ -309,7 +310,7 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
             "source": sources[0], "time_limit": time_limit, "stop_speed": stop_speed,
             "laser": laser, "path": path_description})
     if options.get("figures", True):
-        files["figures"] = _figures(out, logs, path, seed)
+        files["figures"] = path_figures(out, logs, path, seed)
     comparison = _compare(runs)
     summary: dict[str, Any] = {
         "scenario": NAME,
@@ -339,7 +340,7 @@ def run(out_dir: Path, *, config=None, seed: int = 0, video: Path | None = None,
         "files": files,
     }
     if video is not None:
-        files["video"] = _video(logs[sources[0]], out, video, path, summary, timing)
+        files["video"] = path_video(logs[sources[0]], out, video, path, summary, timing)
     timing["total_wall_time_s"] = time.perf_counter() - w0
     timing["simulation_wall_time_s"] = w1 - w0
     summary["timing"] = timing  # the only block that differs between two runs of the same seed
@@ -359,39 +360,6 @@ def _compare(runs: dict[str, dict[str, Any]]) -> dict[str, Any]:
     if "person" in e and "person" in t and t["person"]["rms_torque"] > 0:
         out["torque_effort_ratio_estimate_over_truth"] = e["person"]["rms_torque"] / t["person"]["rms_torque"]
     return out
-
-
-def _figures(out: Path, logs: dict[str, Any], path: ReferencePath, seed: int) -> list[str]:
-    from .figures import (Series, plot_trajectories, plot_velocity_comparison, plot_wrench_tracking,
-                          plot_wrench_velocity)
-
-    colors = {"estimate": "tab:blue", "truth": "tab:red"}
-    label = {"estimate": "driven by F'_APP, T'_APP (estimate)",
-             "truth": "driven by F_APP, T_APP (six-axis sensor)"}
-    series = [Series.from_log(log, label[src], colors[src]) for src, log in logs.items()]
-    styles = ["-" if src == "estimate" else ":" for src in logs]
-    plot_trajectories(out / "path_trajectories.png", series, reference=path, styles=styles,
-                      title=f"path following, seed {seed}: reference (green) and P")
-    plot_wrench_tracking(out / "path_wrench.png", series, components=("fx", "tz"),
-                         title="F'_APP, T'_APP (solid) and F_APP, T_APP (dotted)", shade_modes=False)
-    plot_wrench_velocity(out / "path_wrench_velocity.png", series,
-                         title="F'_APP with V_x, T'_APP with V_theta")
-    plot_velocity_comparison(out / "path_velocity.png", series, styles=styles,
-                             title="V_x and V_theta: estimate-driven (solid), sensor-driven (dotted)")
-    return ["path_trajectories.png", "path_wrench.png", "path_wrench_velocity.png", "path_velocity.png"]
-
-
-def _video(log, out: Path, video: Path, path: ReferencePath, summary: dict[str, Any],
-           timing: dict[str, Any]) -> str | None:
-    try:
-        from .video import render_for_run
-    except ImportError as exc:
-        summary["notes"].append(f"video not written: {exc}")
-        return None
-    video, timing["video_render_s"] = render_for_run(
-        log, out, video, obstacles=(), reference_path=path,
-        title=f"path following ({log.meta['wrench_source']}), seed {summary['seed']}")
-    return str(video)
 
 
 def _lines(summary: dict[str, Any], out: Path) -> list[str]:
