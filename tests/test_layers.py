@@ -81,7 +81,6 @@ def test_no_import_cycle_among_the_packages_modules():
 #: and no other module may pass 400. (sim/loop.py and sim/platform.py are the Python loop that
 #: the native simulation loop of issue 14 replaces.)
 LONG_MODULES = {
-    "experiments/corridor.py": 431,
     "sim/loop.py": 536,
     "sim/platform.py": 741,
 }

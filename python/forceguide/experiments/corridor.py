@@ -116,6 +116,7 @@ from .corridor_layouts import (  # noqa: F401  (re-exported: the corridor's publ
     SPARE_MARGINS, random_layouts, sighted_path, way_spare, way_table, way_through)
 from .corridor_monitor import Monitor
 from .corridor_people import PERSONS, describe_person, make_person, person_params  # noqa: F401
+from .corridor_text import run_line, run_title
 from .runs import ScenarioResult, bag_target, run_dir, write_bag, write_json, write_log
 
 __all__ = [
@@ -330,29 +331,6 @@ def simulate(*, config=None, seed: int = 0, layout: "int | CorridorLayout | None
     return Simulation(summary, log, corridor, spec)
 
 
-def _line(summary: dict[str, Any]) -> str:
-    s = summary
-    text = f"{_name(s)} seed {s['seed']}: {s['outcome']}"
-    if s["outcome"] == "collided" and s["collision"]["contacts"]:
-        c = s["collision"]["contacts"][0]
-        text += f" ({c['robot_geom']} -> {c['obstacle_geom']})"
-    elif s["stop_reason"]:
-        text += f" ({s['stop_reason']})"
-    text += f" at {s['time']:.2f} s, min clearance {s['min_clearance']:.3f} m"
-    if s.get("way_exists") is not None:
-        text += "; a way exists" if s["way_exists"] else f"; no way ({s['way']['reason']})"
-    return text
-
-
-def _name(s: dict[str, Any]) -> str:
-    if s.get("source") == "random":
-        return (f"random corridor {s['layout']} ({len(s['obstacles'])} obstacles, "
-                f"{s['corridor']['width']:.2f} m wide)")
-    if s.get("source") == "figure":
-        return f"corridor with obstacles at positions {tuple(s['positions'])}"
-    return f"corridor layout {s['layout']:2d} {tuple(s['positions'])}"
-
-
 def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
         shared_control: bool = True, video: Path | None = None, progress: bool = False,
         **options) -> ScenarioResult:
@@ -390,14 +368,14 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
         from .corridor_figures import _person_path
 
         plot_corridor_run(result.log, out / "corridor.png", layout=result.layout, spec=result.spec,
-                          title=_title(summary), collision=summary["collision"],
+                          title=run_title(summary), collision=summary["collision"],
                           path=_person_path(summary))
         files["figure"] = "corridor.png"
     if video is not None:
         from .video import render_for_run
 
         video, seconds = render_for_run(result.log, out, video, obstacles=result.layout.obstacles(),
-                                        title=_title(summary), spec=result.spec)
+                                        title=run_title(summary), spec=result.spec)
         files["video"] = str(video.relative_to(out)) if video.is_relative_to(out) else str(video)
         summary["sim"]["video_render_time"] = seconds
     if bag is not None:
@@ -407,25 +385,7 @@ def run(out_dir: Path, *, config=None, seed: int = 0, layout: int | None = None,
             "wrench_source": opts["wrench_source"]})
     summary["files"] = files
     write_json(out / "summary.json", summary)
-    lines = [_line(summary),
+    lines = [run_line(summary),
              f"shared control: {summary['shared_control']}; real-time factor "
              f"{summary['sim']['real_time_factor']:.1f}x"]
     return ScenarioResult(NAME, summary, lines, out)
-
-
-def _title(summary: dict[str, Any]) -> str:
-    s = summary
-    extra = ""
-    if s["outcome"] == "collided" and s["collision"]["contacts"]:
-        extra = f" ({s['collision']['contacts'][0]['obstacle_geom']})"
-    elif s["stop_reason"]:
-        extra = f" ({s['stop_reason'].replace('_', ' ')})"
-    clear = s["min_clearance"]
-    clear_text = "0 m (contact)" if clear <= 0.0 else f"{clear:.2f} m"
-    way = ""
-    if s.get("way_exists") is not None:
-        way = ", a way exists" if s["way_exists"] else f", no way ({s['way']['reason']})"
-    return (f"{_name(s).replace('  ', ' ')}, seed {s['seed']}: "
-            f"{s['outcome'].replace('_', ' ')}{extra} at {s['time']:.1f} s\n"
-            f"{s.get('person', 'blindfolded')} person, shared control {s['shared_control']}, "
-            f"min clearance {clear_text}{way}")

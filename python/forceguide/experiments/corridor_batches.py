@@ -12,15 +12,15 @@ from typing import Any
 
 import numpy as np
 
-from .corridor import _line, _options, _title, simulate
+from .corridor import _options, simulate
 from .corridor_layouts import (LAYOUTS, N_LAYOUTS, N_POSITIONS, NAME, OUTCOMES, RANDOM_CORRIDORS,
                                SPARE_MARGINS, CorridorLayout, position, random_layouts, way_spare)
+from .corridor_text import run_line, run_title
 from .runs import ScenarioResult, atomic_path, run_dir, write_json, worker_init
 
 __all__ = ["run_all", "run_random", "thesis_figures", "THESIS_FIGURES"]
 
 # ---------------------------------------------------------------------------------- all runs
-
 
 _ROW_KEYS = ("layout", "seed", "positions", "passable", "way_exists", "way_spare", "way_reason", "person",
              "outcome", "stop_reason", "time", "min_clearance", "min_clearance_walls",
@@ -139,13 +139,13 @@ def run_all(out_dir: Path, *, config=None, seeds: int = 1, shared_control: bool 
             for i, res in enumerate(pool.imap(_one, jobs)):
                 results.append(res)
                 if progress:
-                    print(_line(res[0]), file=sys.stderr, flush=True)
+                    print(run_line(res[0]), file=sys.stderr, flush=True)
     else:
         for job in jobs:
             res = _one(job)
             results.append(res)
             if progress:
-                print(_line(res[0]), file=sys.stderr, flush=True)
+                print(run_line(res[0]), file=sys.stderr, flush=True)
     wall = time.perf_counter() - wall0
     rows = [_row(s) for s, _ in results]
     counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
@@ -223,14 +223,14 @@ def run_random(out_dir: Path, n: int, *, config=None, seed: int = 0, shared_cont
             from .corridor_figures import _person_path, plot_corridor_run
 
             plot_corridor_run(log, folder / "corridor.png", layout=draws[i][0],
-                              title=_title(summary), collision=summary["collision"],
+                              title=run_title(summary), collision=summary["collision"],
                               path=_person_path(summary), dpi=80)
             files["figure"] = "corridor.png"
         summary["files"] = files
         write_json(folder / "summary.json", summary)
         results.append((summary, trail, None))
         if progress:
-            print(_line(summary), file=sys.stderr, flush=True)
+            print(run_line(summary), file=sys.stderr, flush=True)
 
     keep_log = figures
     if workers > 1:
@@ -384,13 +384,13 @@ def thesis_figures(out_dir: Path, *, config=None, seed: int = 0, shared_control:
         s = result.summary
         s["figure"] = fig
         name = f"fig_{fig.replace('.', '_')}.png"
-        title = f"{caption}\n{_title(s)}"
+        title = f"{caption}\n{run_title(s)}"
         plot_corridor_run(result.log, out / name, layout=result.layout, spec=result.spec,
                           title=title, collision=s["collision"], path=_person_path(s))
         s["files"] = {"figure": name}
-        runs.append((result.log, result.layout, s, f"{caption}\n{_line(s)}"))
+        runs.append((result.log, result.layout, s, f"{caption}\n{run_line(s)}"))
         summaries.append(s)
-        lines.append(f"fig. {fig}: {_line(s)} -> {name}")
+        lines.append(f"fig. {fig}: {run_line(s)} -> {name}")
     plot_thesis_figures(runs, out / "thesis_figures.png")
     summary = {"scenario": f"{NAME}_thesis", "seed": int(seed), "runs": summaries,
                "files": {"summary": "summary.json", "figures": [s["files"]["figure"] for s in summaries],
