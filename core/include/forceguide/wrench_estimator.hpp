@@ -146,7 +146,7 @@ Statics statics_matrix(const Geometry& geometry, const WheelArray& steer_angle, 
 struct LoadFightBasis {
   double project[kNumWheels][kNumWheels] = {};
   double transfer[kNumWheels][2] = {};
-  bool valid = false;  ///< false for contacts on one line (no valid geometry has them)
+  bool valid = false;  ///< false until built for the current angles, or for contacts on one line
 };
 
 /// G' of a push at `height` above the floor on wheels rolling at `rolling_speed` [m/s]: G and
