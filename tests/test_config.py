@@ -235,6 +235,7 @@ INVALID = [
     ("monitor", "statics_residual_time", "0", "must be > 0"),
     ("monitor", "statics_residual_jolt_max", "0", "must be > 0"),
     ("monitor", "statics_residual_jolt_max", "2", "must be >= monitor.statics_residual_max"),
+    ("monitor", "statics_ring_time", "-0.01", "must be >= 0"),
     ("controller", "steer_tolerance_deg", "[20, 20, 20, 20]", "expected a number"),
     ("occupancy_map", "resolution", "0", "must be > 0"),
     ("occupancy_map", "size", "-1", "must be > 0"),

@@ -70,6 +70,24 @@ def test_a_fault_in_the_closed_loop_is_named_and_stops_the_platform_without_a_co
     assert report["fault_to_stop_s"] is not None and report["fault_to_stop_s"] <= detect_within, report
 
 
+def test_a_biased_sensor_whose_fake_push_keeps_the_platform_jolting_is_still_named_and_stopped():
+    """Random corridor 36521 (seed 1, walker, encoder noise), 1 N m on wheel 1 during a turn: the
+    fake push swings the command so the Controller's jerk test says "the chassis rings" tick
+    after tick, and the statics misfit (4-5 N) stayed under the jolt's 12 N bound for 1.31 s.
+    A jolt's misfit is over within monitor.statics_ring_time; this one outlasts it."""
+    from forceguide.experiments.sweep_trials import _random_corridor
+    from forceguide.sim import SimParams
+
+    s = corridor.simulate(layout=_random_corridor(36521), seed=1, person="walker", faults=["torque_bias@3=1.0/1"],
+                          sim=SimParams().with_sensor_noise(), time_limit=5.0, way_check=False).summary
+    report = s["fault"]
+    assert report["moving_at_onset"] and s["outcome"] != "collided"
+    assert "steer_torque_residual" in report["flags"], report
+    p = fg.load_config().to_params().monitor
+    bound = p.statics_ring_time + p.statics_residual_time + 0.01  # the ringing's, then the usual timer
+    assert report["fault_to_stop_s"] is not None and report["fault_to_stop_s"] <= bound, report
+
+
 def test_the_adversarial_pusher_shoves_toward_the_boxes_and_jerks_yet_nothing_is_hit():
     s = corridor.simulate(layout=14, seed=1, person="adversarial", time_limit=12.0, way_check=False).summary
     assert s["person"] == "adversarial"

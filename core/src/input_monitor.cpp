@@ -23,6 +23,7 @@ void InputMonitorParams::validate() const {
   detail::require_non_negative(torque_stuck_time, "InputMonitorParams.torque_stuck_time");
   detail::require_positive(statics_residual_max, "InputMonitorParams.statics_residual_max");
   detail::require_positive(statics_residual_time, "InputMonitorParams.statics_residual_time");
+  detail::require_non_negative(statics_ring_time, "InputMonitorParams.statics_ring_time");
   if (!(statics_residual_jolt_max >= statics_residual_max))
     detail::fail("InputMonitorParams.statics_residual_jolt_max", "at least statics_residual_max", statics_residual_jolt_max);
 }
@@ -46,6 +47,7 @@ void InputMonitor::reset() {
   bad_time_ = off_track_time_ = good_time_ = 0.0;
   stuck_time_ = {};
   residual_time_ = bad_time_before_ = 0.0;
+  ring_time_ = 0.0;
   latched_ = false;
   latched_faults_ = kInputNone;
   out_ = {};
@@ -145,10 +147,15 @@ void InputMonitor::stuck_torques(const Frame& frame, double dt) {
 
 const InputCheck& InputMonitor::check_statics(double residual, bool jolted, double dt) {
   const InputMonitorParams& p = params_;
-  // A jolt's misfit stays below statics_residual_jolt_max; once a misfit beyond it has started
-  // the count (a stalled wheel's, 60 N and ringing), what follows is judged by the usual bound.
-  const double bound = jolted && residual_time_ == 0.0 ? p.statics_residual_jolt_max : p.statics_residual_max;
-  const bool misfit = residual > bound;
+  const bool over = residual > p.statics_residual_max;
+  ring_time_ = over ? ring_time_ + dt : std::max(0.0, ring_time_ - dt);
+  // A jolt's misfit stays below statics_residual_jolt_max and is over within statics_ring_time;
+  // once a misfit beyond either has started the count (a stalled wheel's, 60 N and ringing; a
+  // biased sensor's under a platform that keeps jolting), what follows is judged by the usual
+  // bound.
+  const bool misfit = jolted && residual_time_ == 0.0
+                          ? residual > p.statics_residual_jolt_max || ring_time_ > p.statics_ring_time
+                          : over;
   residual_time_ = misfit ? residual_time_ + dt : std::max(0.0, residual_time_ - dt);
   // One sensor's failure seen both ways -- frames rejected, and the accepted ones between them
   // misfitting the statics (a stalled wheel alternates the two) -- is one failure: a misfitting

@@ -450,6 +450,7 @@ void WrenchEstimator::solve_statics() {
   double misfit = 0.0;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const double e = estimate_.rolling_force[i] - (st.g[i][0] * w[0] + st.g[i][1] * w[1] + st.g[i][2] * w[2]);
+    estimate_.misfit[i] = e;
     misfit += e * e;
   }
   estimate_.residual = std::sqrt(misfit / kNumWheels);

@@ -398,10 +398,11 @@ TEST(InputMonitor, StaticsResidualLatchesUnlessAJoltExplainsIt) {
   const Frame f = cruising(g, {0.3, 0.0, 0.0});
   const int sustained = static_cast<int>(std::lround(p.statics_residual_time / kDt));
   const double jerked = 0.5 * (p.statics_residual_max + p.statics_residual_jolt_max);
+  const int ring = static_cast<int>(std::lround(p.statics_ring_time / kDt));
   for (const bool jolted : {false, true}) {
     InputMonitor m(g, forceguide::KinematicsParams{}, p);
     for (int n = 0; n < 20; ++n) check(m, f, f.steer_angle);
-    for (int n = 0; n < 4 * sustained; ++n) {
+    for (int n = 0; n < (jolted ? ring : 4 * sustained); ++n) {  // a jolt's rings this long at most
       check(m, f, f.steer_angle);
       const InputCheck& c = m.check_statics(jerked, jolted, kDt);
       if (!jolted && n < sustained - 2) {
@@ -416,6 +417,36 @@ TEST(InputMonitor, StaticsResidualLatchesUnlessAJoltExplainsIt) {
     check(m, f, f.steer_angle);
     m.check_statics(2.0 * p.statics_residual_jolt_max, true, kDt);
   }
+  EXPECT_NE(m.last().faults & forceguide::kInputTorqueResidual, 0u);
+}
+
+// While the chassis rings, a misfit between the two bounds is a jolt's for statics_ring_time at
+// most (a jerked handle: 80 ms) and latches nothing; held longer -- a biased sensor under a
+// platform that keeps jolting -- it latches once statics_residual_time more has passed.
+TEST(InputMonitor, AMisfitOutlastingTheRingingLatchesWhileJolted) {
+  const Geometry g = forceguide::azimut3_geometry();
+  const InputMonitorParams p;
+  const Frame f = cruising(g, {0.3, 0.0, 0.0});
+  const double between = 0.5 * (p.statics_residual_max + p.statics_residual_jolt_max);
+  const int ring = static_cast<int>(std::lround(p.statics_ring_time / kDt));
+  const int sustained = static_cast<int>(std::lround(p.statics_residual_time / kDt));
+  {  // a burst as long as the ringing, then the statics agree again: no fault
+    InputMonitor m(g, forceguide::KinematicsParams{}, p);
+    for (int n = 0; n < ring + 4 * sustained; ++n) {
+      check(m, f, f.steer_angle);
+      m.check_statics(n < ring ? between : 0.2, true, kDt);
+      ASSERT_FALSE(m.last().latched) << n;
+    }
+  }
+  InputMonitor m(g, forceguide::KinematicsParams{}, p);
+  int n = 0;
+  for (; n < 10 * (ring + sustained) && !m.last().latched; ++n) {
+    check(m, f, f.steer_angle);
+    m.check_statics(between, true, kDt);
+  }
+  EXPECT_TRUE(m.last().latched);
+  EXPECT_GT(n, ring);
+  EXPECT_LE(n, ring + sustained + 2);
   EXPECT_NE(m.last().faults & forceguide::kInputTorqueResidual, 0u);
 }
 
@@ -468,6 +499,7 @@ TEST(InputMonitor, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](InputMonitorParams& p) { p.odometry_residual_max = 0.0; }), "odometry_residual_max");
   expect_invalid(with([](InputMonitorParams& p) { p.steer_track_max = 0.0; }), "steer_track_max");
   expect_invalid(with([](InputMonitorParams& p) { p.latch_time = 0.0; }), "latch_time");
+  expect_invalid(with([](InputMonitorParams& p) { p.statics_ring_time = -0.01; }), "statics_ring_time");
   expect_invalid(with([](InputMonitorParams& p) { p.recovery_time = -0.2; }), "recovery_time");
   expect_invalid(with([](InputMonitorParams& p) { p.statics_residual_jolt_max = 1.0; }), "statics_residual_jolt_max");
   EXPECT_NO_THROW(InputMonitorParams{}.validate());

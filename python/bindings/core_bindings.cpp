@@ -425,6 +425,7 @@ void bind_params(nb::module_& m) {
       .def_rw("statics_residual_max", &fg::InputMonitorParams::statics_residual_max)
       .def_rw("statics_residual_time", &fg::InputMonitorParams::statics_residual_time)
       .def_rw("statics_residual_jolt_max", &fg::InputMonitorParams::statics_residual_jolt_max)
+      .def_rw("statics_ring_time", &fg::InputMonitorParams::statics_ring_time)
       .def("validate", &fg::InputMonitorParams::validate);
   nb::class_<fg::SupervisorParams>(m, "SupervisorParams")
       .def(nb::init<>())
@@ -569,6 +570,8 @@ void bind_components(nb::module_& m) {
               "1 - posterior/prior variance of fx, fy, tz: 1 resolved by the wheels, 0 not seen.")
       .def_ro("observable", &fg::WrenchEstimate::observable, "AXIS_FX | AXIS_FY | AXIS_TZ bits reported.")
       .def_ro("residual", &fg::WrenchEstimate::residual, "rms of the rolling forces no wrench explains [N].")
+      .def_prop_ro("misfit", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).misfit, s); },
+                   "Per wheel: the rolling force no wrench explains [N].")
       .def_prop_ro("torque_filtered", [](nb::handle s) { return wheel_view(nb::cast<fg::WrenchEstimate&>(s).torque_filtered, s); })
       .def_ro("slew_wrench", &fg::WrenchEstimate::slew_wrench,
               "The moving ICR's tyre fight as a wrench, rho k L^T (v beta_dot), filtered [N, N, N m].")

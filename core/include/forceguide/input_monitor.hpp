@@ -61,6 +61,10 @@ struct InputMonitorParams {
   /// a handle jerked sideways misfits the statics by up to 7 N for 0.1 s; a stalled wheel by
   /// 60 N [N].
   double statics_residual_jolt_max = 12.0;
+  /// A jolt's ringing misfits the statics beyond statics_residual_max for this long at most
+  /// (a jerked handle: 80 ms measured); a misfit that lasts longer while the chassis rings is a
+  /// sensor's (a bias under a platform that keeps jolting) and is judged by the usual bound [s].
+  double statics_ring_time = 0.12;
 
   void validate() const;
 };
@@ -102,8 +106,9 @@ class InputMonitor {
   /// A frame with non-finite values or a bad dt (found by the caller): counts as rejected.
   const InputCheck& reject_non_finite(std::uint32_t faults, double dt);
   /// After the estimate of an accepted frame: its statics residual [N] (WrenchEstimate::residual).
-  /// Sustained beyond statics_residual_max (statics_residual_jolt_max while `jolted`), it
-  /// latches kInputTorqueResidual (updates last()).
+  /// Sustained beyond statics_residual_max (while `jolted`: beyond statics_residual_jolt_max,
+  /// or beyond statics_residual_max for longer than statics_ring_time), it latches
+  /// kInputTorqueResidual (updates last()).
   const InputCheck& check_statics(double residual, bool jolted, double dt);
   void reset();
 
@@ -131,6 +136,7 @@ class InputMonitor {
   double good_time_ = 0.0;        ///< consecutive time healthy since the latch [s]
   WheelArray stuck_time_{};       ///< per wheel: time its torque repeated while another's changed [s]
   double residual_time_ = 0.0;    ///< leaky time above statics_residual_max [s]
+  double ring_time_ = 0.0;        ///< leaky time above statics_residual_max, jolted or not [s]
   double bad_time_before_ = 0.0;  ///< bad_time_ before the last frame counted it down [s]
   bool latched_ = false;
   std::uint32_t latched_faults_ = kInputNone;

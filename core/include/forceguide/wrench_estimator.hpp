@@ -120,6 +120,7 @@ struct WrenchEstimate {
   Wrench resolution{};            ///< 1 - posterior / prior variance: 1 resolved, 0 not seen.
   std::uint32_t observable = kAxisNone;  ///< WrenchAxis bits of the components reported.
   double residual = 0.0;          ///< rms of the rolling forces no wrench explains [N].
+  WheelArray misfit{};            ///< per wheel: the rolling force no wrench explains [N].
   WheelArray torque_filtered{};   ///< T_{0->i-chebychev}, eq. 4.2 [N m].
   Twist accel{};                  ///< filtered acceleration of the chassis at P, robot frame, with
                                    ///< the centripetal terms [m/s^2, m/s^2, rad/s^2].

@@ -266,4 +266,8 @@ FORCE_SCHEMA: tuple[Param, ...] = (
        "the residual's bound while the chassis rings after a jolt (a jerked handle misfits the "
        "statics by up to 7 N for 0.1 s, a stalled wheel by 60 N); >= statics_residual_max",
        check=positive),
+    _p("monitor", "statics_ring_time", 0.12, "s", "chosen",
+       "a jolt's ringing misfits the statics beyond statics_residual_max this long at most (a "
+       "jerked handle: 80 ms); longer while the chassis rings is a sensor's, judged by the usual "
+       "bound", check=non_negative),
 )
