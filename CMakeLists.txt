@@ -10,5 +10,11 @@ find_package(nanobind CONFIG REQUIRED)
 
 nanobind_add_module(_core NB_STATIC python/bindings/core_bindings.cpp)
 target_link_libraries(_core PRIVATE forceguide_core)
-target_include_directories(_core PRIVATE core/bench)
 install(TARGETS _core LIBRARY DESTINATION forceguide)
+
+# The benchmark workload (core/bench), for `forceguide bench` only: a module of its own, so that
+# forceguide._core, which every controller imports, carries no benchmark code.
+nanobind_add_module(_bench NB_STATIC python/bindings/bench_bindings.cpp)
+target_link_libraries(_bench PRIVATE forceguide_core)
+target_include_directories(_bench PRIVATE core/bench)
+install(TARGETS _bench LIBRARY DESTINATION forceguide)

@@ -96,3 +96,19 @@ def test_no_module_grows_past_400_lines():
 
 def test_the_cycle_finder_finds_a_cycle():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_controller_module_carries_no_benchmark_and_the_bench_module_times_the_core():
+    """Issue 15: the benchmark workload lives in forceguide._bench, not in the _core a controller
+    imports; the bench module takes the core's own parameter type and times real work."""
+    from forceguide import _bench, _core
+    from forceguide.config import load_config
+
+    assert not [name for name in dir(_core) if "bench" in name or "workload" in name]
+    params = load_config().to_params()
+    frames = _bench.frames(params, 300, 1e-3)
+    assert frames.shape == (300, 12)
+    assert abs(frames[-1, 0:4]).max() > 0.1  # the workload pushes: torques on the wheels
+    assert _bench.controller_ns(params, 200, 3) > 0.0
+    ns, candidates = _bench.plan_ns(3)
+    assert ns > 0.0 and candidates > 0

@@ -17,7 +17,6 @@
 #include "forceguide/controller.hpp"
 #include "forceguide/event_driver.hpp"
 #include "forceguide/filters.hpp"
-#include "workload.hpp"  // core/bench: the workload the C++ benchmark times
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -1014,26 +1013,4 @@ NB_MODULE(_core, m) {
   bind_components(m);
   bind_shared_control(m);
   bind_controller(m);
-  m.def("bench_controller_ns", &fg::bench::median_step_ns, "params"_a, "ticks"_a = 5000, "repeats"_a = 41,
-        "Median time of one Controller.step in C++ [ns] over `repeats` passes of `ticks` ticks.");
-  m.def("bench_map_update_ns", &fg::bench::median_map_update_ns, "beams"_a = 1081, "repeats"_a = 201,
-        "Median time of one OccupancyMap.update from a corridor scan [ns].");
-  m.def("bench_plan_ns", [](size_t repeats) {
-          int evaluated = 0;
-          const double ns = fg::bench::median_plan_ns(repeats, &evaluated);
-          return nb::make_tuple(ns, evaluated);
-        }, "repeats"_a = 101, "Median time of one LocalPlanner.plan [ns] and the arcs it evaluates.");
-  m.def("bench_frames",
-        [](const fg::ControllerParams& p, size_t count, double dt) {
-          Matrix out = new_array<Matrix>({count, 12});
-          const auto frames = fg::bench::push_frames(p, count, dt);
-          for (size_t k = 0; k < count; ++k)
-            for (size_t i = 0; i < fg::kNumWheels; ++i) {
-              out.data()[12 * k + i] = frames[k].steer_torque[i];
-              out.data()[12 * k + 4 + i] = frames[k].steer_angle[i];
-              out.data()[12 * k + 8 + i] = frames[k].wheel_speed[i];
-            }
-          return out;
-        },
-        "params"_a, "count"_a, "dt"_a, "The benchmark workload as (count, 12) rows: torques, angles, speeds.");
 }

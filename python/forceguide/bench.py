@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from . import _core
+from . import _bench, _core
 from .config import load_config
 
 TICKS = 5000
@@ -39,11 +39,11 @@ def controller_figures(config=None) -> dict:
     """Median ns per Controller tick: C++ loop, Python loop (with and without frame updates),
     and the batch ``Controller.run`` per row."""
     params = (config or load_config()).to_params()
-    frames = np.asarray(_core.bench_frames(params, TICKS, 1e-3))
+    frames = np.asarray(_bench.frames(params, TICKS, 1e-3))
     controller = _core.Controller(params)
     frame = _core.Frame(frames[-1, 0:4], frames[-1, 4:8], frames[-1, 8:12])
     figures = {
-        "controller_tick_ns_cpp": _core.bench_controller_ns(params, TICKS, 41),
+        "controller_tick_ns_cpp": _bench.controller_ns(params, TICKS, 41),
         "controller_tick_ns_python": _median_python_ns(controller.step, frames, frame, update=False),
         "controller_tick_ns_python_with_frame_update": _median_python_ns(
             controller.step, frames, frame, update=True),
@@ -63,8 +63,8 @@ def controller_figures(config=None) -> dict:
 def shared_control_figures() -> dict:
     """Map update from a 1081-beam scan, and one full plan in C++: the free-space wavefronts of a
     new scan plus every candidate shape (issue 12: plan <= 1 ms median, with its candidates)."""
-    plan_ns, candidates = _core.bench_plan_ns(101)
-    return {"map_update_1081_beams_ns_cpp": _core.bench_map_update_ns(1081, 201),
+    plan_ns, candidates = _bench.plan_ns(101)
+    return {"map_update_1081_beams_ns_cpp": _bench.map_update_ns(1081, 201),
             "plan_ns_cpp": plan_ns, "plan_candidates": candidates,
             "plan_includes": "free-space wavefronts from the goal and the path + every candidate",
             "targets_ns": {"map_update": 50_000, "plan": 1_000_000}}
