@@ -1,6 +1,7 @@
 // The benchmark workload shared by the C++ benchmark executable and the Python module
-// forceguide._bench (python/bindings/bench_bindings.cpp): a person pushes forward, turns, releases, while the wheels follow the
-// commands, so every branch of a realistic tick runs (filters, FSM, kinematics, odometry).
+// forceguide._bench (python/bindings/bench_bindings.cpp): a person pushes forward, turns,
+// releases, while the wheels follow the commands, so every branch of a realistic tick runs
+// (filters, FSM, kinematics, odometry).
 #pragma once
 
 #include <algorithm>
