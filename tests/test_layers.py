@@ -82,7 +82,6 @@ def test_no_import_cycle_among_the_packages_modules():
 #: the native simulation loop of issue 14 replaces.)
 LONG_MODULES = {
     "sim/loop.py": 536,
-    "sim/platform.py": 741,
 }
 
 
