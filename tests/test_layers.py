@@ -80,9 +80,7 @@ def test_no_import_cycle_among_the_packages_modules():
 #: Modules still over the ~400 lines of issue 15, at their size now: they may shrink, not grow,
 #: and no other module may pass 400. (sim/loop.py and sim/platform.py are the Python loop that
 #: the native simulation loop of issue 14 replaces.)
-LONG_MODULES = {
-    "sim/loop.py": 536,
-}
+LONG_MODULES: dict[str, int] = {}
 
 
 def test_no_module_grows_past_400_lines():

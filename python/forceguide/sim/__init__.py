@@ -12,11 +12,12 @@ Requires the ``mujoco`` package (imported when a model is built, not at this imp
 from __future__ import annotations
 
 from .lidar import Laser
-from .loop import ConstantPush, SimLog, SimLoop, measure_speed
+from .loop import ConstantPush, SimLog, SimLoop
 from .mjcf import build_mjcf, build_model, corridor_walls
 from .model import (BoxObstacle, CylinderObstacle, LaserParams, PlatformSpec, SimParams, expected_c_acc,
                     platform_spec)
 from .platform import Contact, Platform, Push
+from .speed import measure_speed
 
 __all__ = [
     "BoxObstacle", "Contact", "ConstantPush", "CylinderObstacle", "Laser", "LaserParams",
