@@ -475,3 +475,25 @@ def test_the_core_rejects_what_the_schema_rejects(p, value):
     # one validation (issue 13): C++ and Python once disagreed (c_rho_g > 0 in Python, only
     # finite in C++); every numeric value the schema rejects, the core rejects too
     assert _core_rejects(p, value), f"{p.name} = {value!r}: the schema rejects it, the core accepts it"
+
+
+def test_each_parameter_range_is_exactly_what_its_check_accepts():
+    """The interval a ROS parameter's descriptor shows (ros/params.py) is the schema check's own:
+    both ends accepted, the next double outside each finite end refused; every default inside."""
+    from forceguide.config import SCHEMA
+    from forceguide.config.checks import _Invalid
+
+    ranged = [p for p in SCHEMA if getattr(p.check, "bounds", None) is not None and p.kind in ("number", "integer")]
+    assert len(ranged) > 100
+    for p in ranged:
+        low, high = p.check.bounds
+        assert low <= p.default <= high, p.name
+        for inside in (low, high):
+            if math.isfinite(inside) and (p.kind == "number" or float(inside).is_integer()):
+                if p.kind == "integer" and "odd" in (p.check.__doc__ or ""):
+                    continue
+                p.check(int(inside) if p.kind == "integer" else inside)
+        for outside in (math.nextafter(low, -math.inf), math.nextafter(high, math.inf)):
+            if math.isfinite(outside):
+                with pytest.raises(_Invalid):
+                    p.check(outside)

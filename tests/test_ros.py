@@ -279,6 +279,8 @@ def test_a_parameter_set_on_the_live_graph_is_refused_with_the_reason(robot):
     assert value() == before
     described = _answer(clients["describe_parameters"], DescribeParameters.Request(names=[name])).descriptors[0]
     assert described.read_only and "restart" in described.additional_constraints
+    (shown,) = described.floating_point_range  # the schema's "in (0, 100]"
+    assert 0.0 < shown.from_value < 1e-300 and shown.to_value == 100.0
 
 
 def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any, Callable, Mapping
@@ -105,24 +106,44 @@ def _require(value: Any, ok: Callable[[float], bool], requirement: str) -> None:
     raise _Invalid(f"must be {requirement}, got {got}")
 
 
-def _check(requirement: str, ok: Callable[[float], bool]) -> Callable[[Any], None]:
+def _check(requirement: str, ok: Callable[[float], bool],
+           bounds: tuple[float, float] | None = None) -> Callable[[Any], None]:
+    """A check; ``bounds``: the closed interval [low, high] of the values it accepts (an open
+    end as the nearest double inside), what a ROS parameter's range shows (ros/params.py); by
+    default read from a requirement that ends "in [a, b]", "in (a, b]", ... (None otherwise)."""
     def check(value: Any) -> None:
         _require(value, ok, requirement)
     check.__doc__ = requirement
+    check.bounds = bounds if bounds is not None else _interval(requirement)  # type: ignore[attr-defined]
     return check
 
 
-positive = _check("> 0", lambda v: v > 0)
-non_negative = _check(">= 0", lambda v: v >= 0)
-inside_unit_interval = _check("inside (0, 1)", lambda v: 0 < v < 1)
+_INTERVAL = re.compile(r"in ([\[(])\s*([-+0-9.e]+)\s*,\s*([-+0-9.e]+)\s*([\])])$")
+
+
+def _interval(requirement: str) -> tuple[float, float] | None:
+    m = _INTERVAL.search(requirement)
+    if m is None:
+        return None
+    low, high = float(m.group(2)), float(m.group(3))
+    return (low if m.group(1) == "[" else _above(low), high if m.group(4) == "]" else math.nextafter(high, -math.inf))
+
+
+def _above(x: float) -> float:
+    return math.nextafter(x, math.inf)
+
+
+positive = _check("> 0", lambda v: v > 0, (_above(0.0), math.inf))
+non_negative = _check(">= 0", lambda v: v >= 0, (0.0, math.inf))
+inside_unit_interval = _check("inside (0, 1)", lambda v: 0 < v < 1, (_above(0.0), math.nextafter(1.0, 0.0)))
 
 
 def half_open(low: float, high: float) -> Callable[[Any], None]:
-    return _check(f"inside ({low:g}, {high:g}]", lambda v: low < v <= high)
+    return _check(f"inside ({low:g}, {high:g}]", lambda v: low < v <= high, (_above(low), high))
 
 
 def between(low: float, high: float) -> Callable[[Any], None]:
-    return _check(f"inside [{low:g}, {high:g}]", lambda v: low <= v <= high)
+    return _check(f"inside [{low:g}, {high:g}]", lambda v: low <= v <= high, (low, high))
 
 
 def signs(value: Any) -> None:

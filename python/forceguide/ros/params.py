@@ -17,6 +17,8 @@ usual ROS YAML, for every node at once::
 """
 from __future__ import annotations
 
+import math
+
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -164,7 +166,25 @@ def declare_sections(node, sections: Iterable[str], config: Config) -> None:
             descriptor = ParameterDescriptor(description=f"[{p.unit}] {p.reason}",
                                              additional_constraints=READ_ONLY,
                                              dynamic_typing=True, read_only=True)
+            _add_range(descriptor, p)
             node.declare_parameter(p.name, _ros_value(values[section][p.key]), descriptor)
+
+
+def _add_range(descriptor, p) -> None:
+    """The schema check's interval as the descriptor's range (``ros2 param describe`` shows it),
+    for the scalar numbers and whole numbers that have one."""
+    bounds = getattr(p.check, "bounds", None)
+    if bounds is None or p.kind not in ("number", "integer"):
+        return
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange
+
+    low, high = bounds
+    if p.kind == "number":
+        descriptor.floating_point_range = [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    else:  # the whole numbers inside the interval, within int64
+        top = 2**63 - 1
+        descriptor.integer_range = [IntegerRange(from_value=max(-top - 1, math.ceil(low)),
+                                                 to_value=top if math.isinf(high) else math.floor(high), step=1)]
 
 
 def gather_config(nodes: Iterable[Any], source: str = "ROS parameters") -> Config:
