@@ -24,7 +24,7 @@ CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 # The C++ test builds treat warnings as errors (FORCEGUIDE_WERROR); a user's pip install does not.
 CPP_TEST_FLAGS := -DFORCEGUIDE_BUILD_TESTS=ON -DFORCEGUIDE_WERROR=ON
 
-.PHONY: demo test test-cpp test-cpp-sanitize test-python fuzz bench install toolchain system-deps lock clean
+.PHONY: demo test test-cpp test-cpp-sanitize test-python fuzz bench bench-peer install toolchain system-deps lock clean
 
 # The main job: the thesis's obstacle course in closed-loop simulation, with shared control and
 # without (the ablation), figures and an animation in runs/demo/.
@@ -35,6 +35,13 @@ demo: install
 test: test-cpp test-cpp-sanitize test-python
 
 bench: install
+	$(VENV)/bin/forceguide bench --json
+
+# The same, with the planner's C peer (dynamic-window-approach, built from its sdist: it needs
+# Cython and does not declare it) timed in the same run.
+bench-peer: install
+	$(PY) -m pip install -q cython==3.3.2
+	$(PY) -m pip install -q --no-build-isolation dynamic-window-approach==1.1.1
 	$(VENV)/bin/forceguide bench --json
 
 toolchain:

@@ -10,6 +10,7 @@ import time
 import numpy as np
 
 from . import _bench, _core
+from .bench_peer import peer_figures
 from .config import load_config
 
 TICKS = 5000
@@ -70,18 +71,6 @@ def shared_control_figures() -> dict:
             "targets_ns": {"map_update": 50_000, "plan": 1_000_000}}
 
 
-def _corridor_scan(angles: np.ndarray, max_range: float) -> np.ndarray:
-    """The C++ benchmark's scan (core/bench/workload.hpp): side walls at 1.32 m, a box face at
-    x = 1.5 m for |y - 0.3| < 0.2."""
-    c, s = np.cos(angles), np.sin(angles)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(np.abs(s) > 1e-9, 1.32 / np.abs(s), np.inf)
-        t = np.where(c > 1e-9, 1.5 / c, np.inf)
-    box = np.abs(t * s - 0.3) < 0.2
-    r = np.where(box & (t < r), t, r)
-    return np.where(r < max_range, r, 2.0 * max_range)  # no return: a reading beyond the range
-
-
 def ros_figures() -> dict:
     """Latency of the composed ROS 2 graph, /joint_states -> /cmd_vel (needs forceguide[ros])."""
     try:
@@ -127,6 +116,7 @@ def run(json_output: bool = False, ros: bool = True, sweep: bool = False, sim: b
     """All benchmark figures as a dict (the CLI prints it)."""
     figures = {"controller": controller_figures(), "shared_control": shared_control_figures(),
                "ticks": TICKS, "repeats": REPEATS}
+    figures["planner_peer"] = peer_figures(figures["shared_control"]["plan_ns_cpp"])
     if ros:
         figures["ros"] = ros_figures()
     if sim:
