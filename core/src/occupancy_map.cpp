@@ -15,8 +15,11 @@ constexpr double kPi = 3.14159265358979323846;
 // Median of m values (m <= 31): a sorting network for the usual 5, nth_element otherwise.
 double median(double* w, int m) {
   if (m == 5) {
-    auto order = [w](int a, int b) {
-      if (w[b] < w[a]) std::swap(w[a], w[b]);
+    auto order = [w](int a, int b) {  // a swap if w[b] < w[a], without a branch to mispredict
+      const double lo = w[a], hi = w[b];
+      const bool swap = hi < lo;
+      w[a] = swap ? hi : lo;
+      w[b] = swap ? lo : hi;
     };
     order(0, 1); order(3, 4); order(0, 3); order(1, 4); order(1, 2); order(2, 3); order(1, 2);
     return w[2];
@@ -35,6 +38,11 @@ constexpr double kShadowCells = 3.0;
 constexpr double kEdgeCells = 3.0;
 
 bool is_no_return(double range, double max_range) { return range >= max_range; }  // clean_ ranges: NaN is not
+
+inline std::int32_t floor_to_int(double v) {  // |v| well inside int32 (odometry in cells)
+  const auto i = static_cast<std::int32_t>(v);
+  return i - (v < static_cast<double>(i) ? 1 : 0);
+}
 }  // namespace
 
 void OccupancyMapParams::validate() const {
@@ -71,6 +79,9 @@ void OccupancyMapParams::validate() const {
 OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   params_.validate();
   n_ = static_cast<int>(std::ceil(params_.size / params_.resolution - 1e-9));
+  origin_ = origin();
+  inverse_resolution_ = 1.0 / params_.resolution;
+  near_returns2_ = 0.49 * 0.49 * params_.resolution * params_.resolution;
   cap_cells_ = static_cast<int>(std::ceil(params_.clearance_cap / params_.resolution));
   row_buffer_.assign(static_cast<std::size_t>(n_ + 2 * cap_cells_), 0.0f);  // the pads stay 0: blocking
   best_buffer_.assign(static_cast<std::size_t>(n_), 0.0f);
@@ -81,9 +92,9 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   filtered_.assign(params_.max_beams, 0.0);
   clean_.assign(params_.max_beams, 0.0);
   valid_run_.assign(params_.max_beams, 0);
-  free_below_.assign(params_.max_beams, -1.0f);
-  occupied_below_.assign(params_.max_beams, -1.0f);
-  shadow_below_.assign(params_.max_beams, -1.0f);
+  beam_first_.assign(params_.max_beams + 1, 0);
+  beam_cells_.assign(cells, 0);
+  beam_cell_ranges_.assign(cells, 0.0f);
   shadowed_.assign(cells, 0);
   grid_.assign(cells, CellState::kUnknown);
   returned_.assign(cells, 0);
@@ -210,12 +221,34 @@ void OccupancyMap::rebuild_polar_table(const ScanView& scan) {
       cell_range_[k] = static_cast<float>(std::hypot(lx, ly));
     }
   }
+  sort_cells_by_beam(scan.count);
   for (std::size_t b = 0; b < scan.count; ++b) {  // beam directions in the robot frame
     const double bearing = params_.laser_yaw + scan.angle_min + static_cast<double>(b) * scan.angle_increment;
     beam_cos_[b] = std::cos(bearing);
     beam_sin_[b] = std::sin(bearing);
   }
   table_geometry_ = scan;
+}
+
+void OccupancyMap::sort_cells_by_beam(std::size_t beams) {
+  // A counting sort of the cells in view by beam, then each beam's cells by range.
+  std::fill(beam_first_.begin(), beam_first_.begin() + static_cast<std::ptrdiff_t>(beams + 1), 0);
+  for (const int beam : cell_beam_)
+    if (beam >= 0) ++beam_first_[static_cast<std::size_t>(beam) + 1];
+  for (std::size_t b = 0; b < beams; ++b) beam_first_[b + 1] += beam_first_[b];
+  for (std::size_t k = 0; k < cell_beam_.size(); ++k)  // beam_first_[b] moves on to where b + 1 starts
+    if (cell_beam_[k] >= 0) beam_cells_[static_cast<std::size_t>(beam_first_[static_cast<std::size_t>(cell_beam_[k])]++)] = static_cast<std::int32_t>(k);
+  for (std::size_t b = beams; b > 0; --b) beam_first_[b] = beam_first_[b - 1];
+  beam_first_[0] = 0;
+  for (std::size_t b = 0; b < beams; ++b) {
+    std::int32_t* first = beam_cells_.data() + beam_first_[b];
+    std::int32_t* last = beam_cells_.data() + beam_first_[b + 1];
+    std::sort(first, last, [this](std::int32_t i, std::int32_t j) {
+      return cell_range_[static_cast<std::size_t>(i)] < cell_range_[static_cast<std::size_t>(j)];
+    });
+    for (std::int32_t* c = first; c != last; ++c)
+      beam_cell_ranges_[static_cast<std::size_t>(c - beam_cells_.data())] = cell_range_[static_cast<std::size_t>(*c)];
+  }
 }
 
 const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
@@ -267,28 +300,7 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
       scan.angle_increment != table_geometry_.angle_increment)
     rebuild_polar_table(scan);
 
-  // Per beam, the ranges that bound its free and occupied cells (NaN: nothing known).
-  const float half_cell = static_cast<float>(0.5 * params_.resolution);
-  for (std::size_t b = 0; b < scan.count; ++b) {
-    const double r = filtered_[b];
-    free_below_[b] = std::isnan(r) ? -1.0f : static_cast<float>(r) - half_cell;
-    occupied_below_[b] = (std::isnan(r) || is_no_return(r, params_.max_range)) ? -1.0f : static_cast<float>(r) + half_cell;
-    shadow_below_[b] = occupied_below_[b] < 0.0f ? -1.0f : static_cast<float>(r + kShadowCells * params_.resolution);
-  }
-  for (std::size_t k = 0; k < grid_.size(); ++k) {
-    const int beam = cell_beam_[k];
-    CellState state = CellState::kUnknown;
-    if (beam >= 0) {
-      const float range = cell_range_[k];
-      const auto b = static_cast<std::size_t>(beam);
-      state = range < free_below_[b] ? CellState::kFree
-              : range <= occupied_below_[b] ? CellState::kOccupied : CellState::kUnknown;
-      shadowed_[k] = state == CellState::kUnknown && range <= shadow_below_[b] ? 1 : 0;
-    } else {
-      shadowed_[k] = 0;
-    }
-    grid_[k] = state;
-  }
+  classify_cells(scan.count);
   if (initial_disc_pending_) remember_disc_free(params_.initial_free_radius, time);
   initial_disc_pending_ = false;
   std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
@@ -301,6 +313,30 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
   mark_footprint_free();
   compute_distance_field();
   return stats_;
+}
+
+void OccupancyMap::classify_cells(std::size_t beams) {
+  // Each cell against the beam that covers its bearing: nearer than the return -> free, at the
+  // return -> occupied, beyond it -> unknown, and shadowed just behind a return. A beam's cells
+  // are walked outwards (the polar table sorts them by range), so that the walk stops past the
+  // shadow: the cells beyond, and those outside the field of view, keep the fill (unknown).
+  std::fill(grid_.begin(), grid_.end(), CellState::kUnknown);
+  std::fill(shadowed_.begin(), shadowed_.end(), std::uint8_t{0});
+  const float half_cell = static_cast<float>(0.5 * params_.resolution);
+  const std::int32_t* cell = beam_cells_.data();
+  const float* range = beam_cell_ranges_.data();
+  for (std::size_t b = 0; b < beams; ++b) {
+    // The ranges that bound the beam's free, occupied and shadowed cells (-1: none).
+    const double r = filtered_[b];
+    const float free_below = std::isnan(r) ? -1.0f : static_cast<float>(r) - half_cell;
+    const float occupied_below = (std::isnan(r) || is_no_return(r, params_.max_range)) ? -1.0f : static_cast<float>(r) + half_cell;
+    const float shadow_below = occupied_below < 0.0f ? -1.0f : static_cast<float>(r + kShadowCells * params_.resolution);
+    auto i = static_cast<std::size_t>(beam_first_[b]);
+    const auto end = static_cast<std::size_t>(beam_first_[b + 1]);
+    for (; i < end && range[i] < free_below; ++i) grid_[static_cast<std::size_t>(cell[i])] = CellState::kFree;
+    for (; i < end && range[i] <= occupied_below; ++i) grid_[static_cast<std::size_t>(cell[i])] = CellState::kOccupied;
+    for (; i < end && range[i] <= shadow_below; ++i) shadowed_[static_cast<std::size_t>(cell[i])] = 1;
+  }
 }
 
 void OccupancyMap::remember(const ScanView& scan, double time) {
@@ -330,7 +366,7 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
     const bool next = b + 1 < count && hit(clean_[b + 1]);
     if (next && std::abs(clean_[b + 1] - r) < jump) {  // the surface between the two returns
       const Vec2 q = point(b + 1, clean_[b + 1]);
-      const int pieces = static_cast<int>(std::ceil(std::hypot(q.x - p.x, q.y - p.y) / (0.5 * res)));
+      const int pieces = surface_pieces(p, q);
       for (int j = 1; j < pieces; ++j) {
         const double w = static_cast<double>(j) / pieces;
         surface({p.x + w * (q.x - p.x), p.y + w * (q.y - p.y)});
@@ -343,9 +379,17 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
   }
 }
 
+int OccupancyMap::surface_pieces(Vec2 p, Vec2 q) const {
+  // Neighbouring returns are usually much nearer than half a cell, so hypot (slow) only where
+  // they may not be: below 0.49 of a cell the quotient's ceiling is at most 1, no piece between.
+  const double dx = q.x - p.x, dy = q.y - p.y;
+  if (dx * dx + dy * dy < near_returns2_) return 1;
+  return static_cast<int>(std::ceil(std::hypot(dx, dy) / (0.5 * params_.resolution)));
+}
+
 int OccupancyMap::cell_at(Vec2 q) const {
-  const double inv = 1.0 / params_.resolution, o = origin();
-  const double gx = std::floor((q.x - o) * inv), gy = std::floor((q.y - o) * inv);
+  // floor(g) lies in [0, n) exactly where g does, and is then g truncated: no floor needed.
+  const double gx = (q.x - origin_) * inverse_resolution_, gy = (q.y - origin_) * inverse_resolution_;
   if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return -1;  // also NaN
   return static_cast<int>(index(static_cast<int>(gx), static_cast<int>(gy)));
 }
@@ -367,10 +411,9 @@ void OccupancyMap::add_box_point(Vec2 q) {
 }
 
 void OccupancyMap::add_surface_point(double x, double y, double wx, double wy, double time) {
-  const double inv = 1.0 / params_.resolution;
+  const double inv = inverse_resolution_;
   add_box_point({x, y});  // geometry only: the cell's state is the filtered scan's
-  const auto cx = static_cast<std::int32_t>(std::floor(wx * inv));
-  const auto cy = static_cast<std::int32_t>(std::floor(wy * inv));
+  const std::int32_t cx = floor_to_int(wx * inv), cy = floor_to_int(wy * inv);
   const std::size_t slot = slot_of(cx, cy);
   const bool same_scan = memory_listed_[slot] && memory_cx_[slot] == cx && memory_cy_[slot] == cy &&
                          memory_seen_[slot] == time;
@@ -460,10 +503,6 @@ std::size_t OccupancyMap::slot_of(std::int32_t cx, std::int32_t cy) const {
 
 // The odometry-frame cell of every grid cell, row by row (the grid is in the robot frame now):
 // visit(k, cx, cy) for the cells where want(k) holds.
-inline std::int32_t floor_to_int(double v) {  // |v| well inside int32 (odometry in cells)
-  const auto i = static_cast<std::int32_t>(v);
-  return i - (v < static_cast<double>(i) ? 1 : 0);
-}
 
 template <typename Want, typename Visit>
 void for_cells_in_odometry(int n, double origin, double res, double pose_x, double pose_y, double yaw,

@@ -183,6 +183,8 @@ class OccupancyMap {
   /// Cell k (of the grid) lies on a beam of this scan that found no return.
   bool seen_by_no_return(std::size_t k) const;
   void rebuild_polar_table(const ScanView& scan);
+  void sort_cells_by_beam(std::size_t beams);
+  void classify_cells(std::size_t beams);  ///< from filtered_: free, occupied, unknown, shadowed
   void remember(const ScanView& scan, double time);
   void project_memory(double time);
   void remember_free(double time);
@@ -193,6 +195,7 @@ class OccupancyMap {
   void mark_footprint_free();
   void add_surface_point(double x, double y, double wx, double wy, double time);
   int cell_at(Vec2 q) const;  ///< the grid cell of a robot-frame point, -1 outside the grid
+  int surface_pieces(Vec2 p, Vec2 q) const;  ///< ceil(|q - p| / half a cell): the surface's pieces
   void add_box_point(Vec2 q);  ///< into its cell's box (robot frame)
   void mark_return(Vec2 q);    ///< a filtered return: its cell is occupied (robot frame)
   void compute_distance_field();
@@ -201,11 +204,17 @@ class OccupancyMap {
 
   OccupancyMapParams params_;
   int n_ = 0;
+  double origin_ = 0.0, inverse_resolution_ = 1.0;  // origin() and 1 / resolution, computed once
+  double near_returns2_ = 0.0;  // [m^2] returns nearer than this need no surface piece between
   // Polar table of the grid for the current scan geometry: beam index (-1 outside the field of
   // view) and range from the laser of each cell.
   std::vector<int> cell_beam_;
   std::vector<float> cell_range_;
   std::vector<std::uint8_t> in_view_;  // 1 where a beam covers the cell
+  // The same table by beam: beam b's cells are beam_cells_[beam_first_[b] .. beam_first_[b + 1]),
+  // nearest first, with their ranges beside them (a beam is classified outwards).
+  std::vector<std::int32_t> beam_first_, beam_cells_;
+  std::vector<float> beam_cell_ranges_;
   std::vector<std::uint8_t> returned_;  // 1 where this scan has a return
   ScanView table_geometry_{};
   std::vector<double> beam_cos_, beam_sin_;   // beam directions in the robot frame
@@ -214,8 +223,6 @@ class OccupancyMap {
   std::vector<double> clean_;     // valid beams clamped to max_range, NaN if invalid
   std::vector<int> valid_run_;    // number of consecutive valid beams ending at each beam
   std::vector<double> filtered_;  // clean_ after the median filter
-  std::vector<float> free_below_, occupied_below_;  // per beam: cell range limits of free / occupied
-  std::vector<float> shadow_below_;  // per beam: the shadow bounded by the returns ends here
   std::vector<std::uint8_t> shadowed_;  // 1 where a cell lies in that shadow (unknown, no cell geometry)
   std::vector<CellState> grid_;
   std::vector<float> distance_;  // [cells] to the nearest unknown cell
