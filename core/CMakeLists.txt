@@ -32,6 +32,11 @@ if(FORCEGUIDE_WERROR)
   list(APPEND FORCEGUIDE_WARNINGS -Werror)
 endif()
 target_compile_options(forceguide_core PRIVATE ${FORCEGUIDE_WARNINGS})
+# The occupancy map's square roots (of squared distances, never negative) vectorise only when
+# they need not set errno; the values are the same, correctly rounded either way.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/occupancy_map.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+endif()
 
 if(FORCEGUIDE_BUILD_TESTS)
   enable_testing()

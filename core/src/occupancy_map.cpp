@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "validation.hpp"
@@ -38,6 +39,45 @@ constexpr double kShadowCells = 3.0;
 constexpr double kEdgeCells = 3.0;
 
 bool is_no_return(double range, double max_range) { return range >= max_range; }  // clean_ ranges: NaN is not
+
+constexpr std::size_t kLanes = 16;    // cells per block of a loop over a row (bytes: one vector)
+constexpr std::size_t kBoxLanes = 4;  // cells per block of a box's disc row (floats: one vector)
+
+// best[i] = min(best[i], dx2 + min(left[i], right[i])) for i < stride, a multiple of kLanes: a
+// row of the distance field against its cells dx away on either side.
+template <typename T>
+void lower_by_neighbours(T* __restrict best, const T* __restrict left, const T* __restrict right, T dx2, std::size_t stride) {
+  for (std::size_t ix = 0; ix < stride; ix += kLanes)
+    for (std::size_t l = 0; l < kLanes; ++l) {
+      const std::size_t i = ix + l;
+      const auto via = static_cast<T>(dx2 + (left[i] < right[i] ? left[i] : right[i]));
+      best[i] = via < best[i] ? via : best[i];
+    }
+}
+
+// One row of box b's disc, `lanes` cells from row[0] (rounded up to whole blocks): where the
+// box is nearer (strictly) than the nearest so far, it becomes the nearest. The squared distance
+// is dx^2 (span) + dy^2, plus the mask: 0 within the disc (x + 0 is x), inf beyond it.
+void stamp_box_row(float* __restrict row, std::int32_t* __restrict owner, const float* __restrict span,
+                   const float* __restrict mask, float ey2, std::int32_t b, std::size_t lanes) {
+  for (std::size_t j0 = 0; j0 < lanes; j0 += kBoxLanes)
+    for (std::size_t l = 0; l < kBoxLanes; ++l) {
+      const std::size_t j = j0 + l;
+      const float e2 = (span[j] + ey2) + mask[j];
+      const std::int32_t nearer = -static_cast<std::int32_t>(e2 < row[j]);  // all ones where nearer
+      row[j] = e2 < row[j] ? e2 : row[j];
+      owner[j] = (b & nearer) | (owner[j] & ~nearer);
+    }
+}
+
+// out[i] = sqrt(in[i]) for i < n, in blocks of kLanes (vectorised: this file is compiled
+// without errno for the square roots, see core/CMakeLists.txt).
+void square_roots(const float* __restrict in, float* __restrict out, std::size_t n) {
+  std::size_t i = 0;
+  for (; i + kLanes <= n; i += kLanes)
+    for (std::size_t l = 0; l < kLanes; ++l) out[i + l] = std::sqrt(in[i + l]);
+  for (; i < n; ++i) out[i] = std::sqrt(in[i]);
+}
 
 inline std::int32_t floor_to_int(double v) {  // |v| well inside int32 (odometry in cells)
   const auto i = static_cast<std::int32_t>(v);
@@ -76,6 +116,24 @@ void OccupancyMapParams::validate() const {
     detail::fail("OccupancyMapParams.max_beams", "in [1, 100000]", static_cast<double>(max_beams));
 }
 
+void OccupancyMap::allocate_distance_scratch() {
+  const auto n = static_cast<std::size_t>(n_), cap = static_cast<std::size_t>(cap_cells_);
+  stride_ = (n + kLanes - 1) / kLanes * kLanes;
+  distances_fit_bytes_ = (cap + 1) * (cap + 1) + cap * cap <= 255;  // dx^2 + column^2 at most
+  const std::size_t scratch = column_cells() + stride_ + (stride_ + 2 * cap) + stride_;  // column, gap, padded, best
+  if (distances_fit_bytes_) byte_scratch_.assign(scratch, 0);
+  else float_scratch_.assign(scratch, 0.0f);
+  for (std::size_t i = 0; i <= (cap + 1) * (cap + 1); ++i) sqrt_of_.push_back(std::sqrt(static_cast<float>(i)));
+  // The boxes' scratch: the cap and a block of kBoxLanes each side of a row, "no box" throughout.
+  box_stride_ = n + 2 * cap + kBoxLanes;
+  box_far_ = static_cast<float>((cap_cells_ * params_.resolution) * (cap_cells_ * params_.resolution));
+  box_d2_.assign(n * box_stride_, box_far_);
+  box_owner_.assign(n * box_stride_, -1);
+  span_buffer_.assign(2 * cap + 1 + kBoxLanes, 0.0f);
+  disc_mask_.assign(2 * cap + 1 + kBoxLanes, std::numeric_limits<float>::infinity());
+  std::fill(disc_mask_.begin(), disc_mask_.begin() + static_cast<std::ptrdiff_t>(2 * cap + 1), 0.0f);
+}
+
 OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   params_.validate();
   n_ = static_cast<int>(std::ceil(params_.size / params_.resolution - 1e-9));
@@ -83,8 +141,7 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   inverse_resolution_ = 1.0 / params_.resolution;
   near_returns2_ = 0.49 * 0.49 * params_.resolution * params_.resolution;
   cap_cells_ = static_cast<int>(std::ceil(params_.clearance_cap / params_.resolution));
-  row_buffer_.assign(static_cast<std::size_t>(n_ + 2 * cap_cells_), 0.0f);  // the pads stay 0: blocking
-  best_buffer_.assign(static_cast<std::size_t>(n_), 0.0f);
+  allocate_distance_scratch();
   const auto cells = static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_);
   in_view_.assign(cells, 0);
   cell_beam_.assign(cells, -1);
@@ -104,26 +161,21 @@ OccupancyMap::OccupancyMap(const OccupancyMapParams& params) : params_(params) {
   for (int i = 0; i < n_; ++i) centre_buffer_[static_cast<std::size_t>(i)] = static_cast<float>(origin() + (i + 0.5) * params_.resolution);
   for (int dy = -cap_cells_; dy <= cap_cells_; ++dy)
     disc_half_.push_back(static_cast<int>(std::sqrt(static_cast<double>(cap_cells_ * cap_cells_ - dy * dy))));
-  span_buffer_.resize(static_cast<std::size_t>(2 * cap_cells_ + 1));
   boxed_.assign(cells, 0);
   boxed_list_.reserve(cells);
   obstacle_distance_.assign(cells, 0.0f);
   nearest_box_.assign(cells, -1);
+  world_cx_.assign(cells, 0);
+  world_cy_.assign(cells, 0);
+  world_slot_.assign(cells, 0);
   // The memories are rolling windows over world cells: a power of two per side (a mask, not a
   // modulo) wider than the grid's diagonal, so that the cells of one grid never share a slot.
   memory_n_ = 1;
   while (memory_n_ < static_cast<int>(std::ceil(1.5 * n_))) memory_n_ *= 2;
   const auto slots = static_cast<std::size_t>(memory_n_) * static_cast<std::size_t>(memory_n_);
-  memory_seen_.assign(slots, -std::numeric_limits<double>::infinity());
-  memory_cx_.assign(slots, 0);
-  memory_cy_.assign(slots, 0);
-  memory_lo_.assign(slots, Vec2{});
-  memory_hi_.assign(slots, Vec2{});
+  memory_.assign(slots, MemorySlot{});
   memory_list_.reserve(slots);
-  memory_listed_.assign(slots, 0);
-  free_seen_.assign(slots, -std::numeric_limits<double>::infinity());
-  free_cx_.assign(slots, 0);
-  free_cy_.assign(slots, 0);
+  free_memory_.assign(slots, FreeSlot{});
   beam_cos_.assign(params_.max_beams, 1.0);
   beam_sin_.assign(params_.max_beams, 0.0);
   const double res = params_.resolution, o = origin();
@@ -140,10 +192,12 @@ void OccupancyMap::reset() {
   std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
   std::fill(boxed_.begin(), boxed_.end(), std::uint8_t{0});
   std::fill(shadowed_.begin(), shadowed_.end(), std::uint8_t{0});
-  std::fill(memory_seen_.begin(), memory_seen_.end(), -std::numeric_limits<double>::infinity());
-  std::fill(memory_listed_.begin(), memory_listed_.end(), 0);
+  for (MemorySlot& m : memory_) {
+    m.seen = -std::numeric_limits<double>::infinity();
+    m.listed = 0;
+  }
   memory_list_.clear();
-  std::fill(free_seen_.begin(), free_seen_.end(), -std::numeric_limits<double>::infinity());
+  for (FreeSlot& f : free_memory_) f.seen = -std::numeric_limits<double>::infinity();
   table_geometry_ = {};
   initial_disc_pending_ = true;
   stats_ = {};
@@ -192,6 +246,12 @@ void OccupancyMap::median_filter(const ScanView& scan) {
   for (int b = 0; b < count; ++b) {
     if (std::isnan(clean_[static_cast<std::size_t>(b)])) {  // an invalid beam stays invalid
       filtered_[static_cast<std::size_t>(b)] = clean_[static_cast<std::size_t>(b)];
+      continue;
+    }
+    if (half == 2 && b >= 2 && b + 2 < count && valid_run_[static_cast<std::size_t>(b + 2)] >= 5) {
+      double five[5];  // the usual window: five valid beams, straight into the sorting network
+      std::copy(clean_.data() + b - 2, clean_.data() + b + 3, five);
+      filtered_[static_cast<std::size_t>(b)] = median(five, 5);
       continue;
     }
     int m = 0;
@@ -306,6 +366,7 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
   std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
   std::fill(boxed_.begin(), boxed_.end(), std::uint8_t{0});
   remember(scan, time);
+  locate_cells_in_odometry();
   remember_free(time);
   project_memory(time);
   stats_.contradicts_memory = stats_.contradicted >= static_cast<std::size_t>(params_.suspect_cells);
@@ -336,6 +397,66 @@ void OccupancyMap::classify_cells(std::size_t beams) {
     for (; i < end && range[i] < free_below; ++i) grid_[static_cast<std::size_t>(cell[i])] = CellState::kFree;
     for (; i < end && range[i] <= occupied_below; ++i) grid_[static_cast<std::size_t>(cell[i])] = CellState::kOccupied;
     for (; i < end && range[i] <= shadow_below; ++i) shadowed_[static_cast<std::size_t>(cell[i])] = 1;
+  }
+}
+
+// The helpers of remember(), inline: they run for every return.
+inline std::size_t OccupancyMap::slot_of(std::int32_t cx, std::int32_t cy) const {
+  const auto mask = static_cast<std::uint32_t>(memory_n_ - 1);  // two's complement: a floor modulo
+  return static_cast<std::size_t>(static_cast<std::uint32_t>(cy) & mask) * static_cast<std::size_t>(memory_n_) +
+         static_cast<std::size_t>(static_cast<std::uint32_t>(cx) & mask);
+}
+
+inline int OccupancyMap::surface_pieces(Vec2 p, Vec2 q) const {
+  // Neighbouring returns are usually much nearer than half a cell, so hypot (slow) only where
+  // they may not be: below 0.49 of a cell the quotient's ceiling is at most 1, no piece between.
+  const double dx = q.x - p.x, dy = q.y - p.y;
+  if (dx * dx + dy * dy < near_returns2_) return 1;
+  return static_cast<int>(std::ceil(std::hypot(dx, dy) / (0.5 * params_.resolution)));
+}
+
+inline int OccupancyMap::cell_at(Vec2 q) const {
+  // floor(g) lies in [0, n) exactly where g does, and is then g truncated: no floor needed.
+  const double gx = (q.x - origin_) * inverse_resolution_, gy = (q.y - origin_) * inverse_resolution_;
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return -1;  // also NaN
+  return static_cast<int>(index(static_cast<int>(gx), static_cast<int>(gy)));
+}
+
+inline void OccupancyMap::mark_return(Vec2 q) {
+  const int k = cell_at(q);
+  if (k < 0) return;
+  grid_[static_cast<std::size_t>(k)] = CellState::kOccupied;
+  returned_[static_cast<std::size_t>(k)] = 1;
+}
+
+inline void OccupancyMap::add_box_point(Vec2 q) {
+  const int cell = cell_at(q);
+  if (cell < 0) return;
+  const auto k = static_cast<std::size_t>(cell);
+  if (!boxed_[k]) box_[k] = Box{};
+  box_[k].add(static_cast<float>(q.x), static_cast<float>(q.y));
+  boxed_[k] = 1;
+}
+
+inline void OccupancyMap::add_surface_point(double x, double y, double wx, double wy, double time) {
+  const double inv = inverse_resolution_;
+  add_box_point({x, y});  // geometry only: the cell's state is the filtered scan's
+  const std::int32_t cx = floor_to_int(wx * inv), cy = floor_to_int(wy * inv);
+  const std::size_t slot = slot_of(cx, cy);
+  MemorySlot& m = memory_[slot];
+  const bool same_scan = m.listed && m.cx == cx && m.cy == cy && m.seen == time;
+  if (same_scan) {  // the box of this scan's returns in the world cell
+    m.lo = {std::min(m.lo.x, wx), std::min(m.lo.y, wy)};
+    m.hi = {std::max(m.hi.x, wx), std::max(m.hi.y, wy)};
+    return;
+  }
+  m.cx = cx;
+  m.cy = cy;
+  m.lo = m.hi = {wx, wy};  // the returns themselves: quantised once, not twice
+  m.seen = time;
+  if (!m.listed) {
+    m.listed = 1;
+    memory_list_.push_back(slot);  // capacity reserved: the list never exceeds the slots
   }
 }
 
@@ -379,59 +500,6 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
   }
 }
 
-int OccupancyMap::surface_pieces(Vec2 p, Vec2 q) const {
-  // Neighbouring returns are usually much nearer than half a cell, so hypot (slow) only where
-  // they may not be: below 0.49 of a cell the quotient's ceiling is at most 1, no piece between.
-  const double dx = q.x - p.x, dy = q.y - p.y;
-  if (dx * dx + dy * dy < near_returns2_) return 1;
-  return static_cast<int>(std::ceil(std::hypot(dx, dy) / (0.5 * params_.resolution)));
-}
-
-int OccupancyMap::cell_at(Vec2 q) const {
-  // floor(g) lies in [0, n) exactly where g does, and is then g truncated: no floor needed.
-  const double gx = (q.x - origin_) * inverse_resolution_, gy = (q.y - origin_) * inverse_resolution_;
-  if (!(gx >= 0.0 && gy >= 0.0 && gx < n_ && gy < n_)) return -1;  // also NaN
-  return static_cast<int>(index(static_cast<int>(gx), static_cast<int>(gy)));
-}
-
-void OccupancyMap::mark_return(Vec2 q) {
-  const int k = cell_at(q);
-  if (k < 0) return;
-  grid_[static_cast<std::size_t>(k)] = CellState::kOccupied;
-  returned_[static_cast<std::size_t>(k)] = 1;
-}
-
-void OccupancyMap::add_box_point(Vec2 q) {
-  const int cell = cell_at(q);
-  if (cell < 0) return;
-  const auto k = static_cast<std::size_t>(cell);
-  if (!boxed_[k]) box_[k] = Box{};
-  box_[k].add(static_cast<float>(q.x), static_cast<float>(q.y));
-  boxed_[k] = 1;
-}
-
-void OccupancyMap::add_surface_point(double x, double y, double wx, double wy, double time) {
-  const double inv = inverse_resolution_;
-  add_box_point({x, y});  // geometry only: the cell's state is the filtered scan's
-  const std::int32_t cx = floor_to_int(wx * inv), cy = floor_to_int(wy * inv);
-  const std::size_t slot = slot_of(cx, cy);
-  const bool same_scan = memory_listed_[slot] && memory_cx_[slot] == cx && memory_cy_[slot] == cy &&
-                         memory_seen_[slot] == time;
-  if (same_scan) {  // the box of this scan's returns in the world cell
-    memory_lo_[slot] = {std::min(memory_lo_[slot].x, wx), std::min(memory_lo_[slot].y, wy)};
-    memory_hi_[slot] = {std::max(memory_hi_[slot].x, wx), std::max(memory_hi_[slot].y, wy)};
-    return;
-  }
-  memory_cx_[slot] = cx;
-  memory_cy_[slot] = cy;
-  memory_lo_[slot] = memory_hi_[slot] = {wx, wy};  // the returns themselves: quantised once, not twice
-  memory_seen_[slot] = time;
-  if (!memory_listed_[slot]) {
-    memory_listed_[slot] = 1;
-    memory_list_.push_back(slot);  // capacity reserved: the list never exceeds the slots
-  }
-}
-
 void OccupancyMap::project_memory(double time) {
   // Remembered obstacles go where the scan says nothing (unknown cells): the scan's own evidence
   // wins, and a remembered obstacle the scan now sees through is forgotten (it has moved).
@@ -439,13 +507,14 @@ void OccupancyMap::project_memory(double time) {
   const double cp = std::cos(pose_yaw_), sp = std::sin(pose_yaw_);
   for (std::size_t j = 0; j < memory_list_.size();) {
     const std::size_t slot = memory_list_[j];
-    bool keep = time - memory_seen_[slot] <= params_.memory_time;
+    const MemorySlot& m = memory_[slot];
+    bool keep = time - m.seen <= params_.memory_time;
     if (keep) {
       // The box's corners in the robot frame, and the box that bounds them there.
       Box box;
       for (int corner = 0; corner < 4; ++corner) {
-        const double wx = ((corner & 1) ? memory_hi_[slot].x : memory_lo_[slot].x) - pose_x_;
-        const double wy = ((corner & 2) ? memory_hi_[slot].y : memory_lo_[slot].y) - pose_y_;
+        const double wx = ((corner & 1) ? m.hi.x : m.lo.x) - pose_x_;
+        const double wy = ((corner & 2) ? m.hi.y : m.lo.y) - pose_y_;
         box.add(static_cast<float>(cp * wx + sp * wy), static_cast<float>(-sp * wx + cp * wy));
       }
       const double x = 0.5 * (box.x0 + box.x1), y = 0.5 * (box.y0 + box.y1);
@@ -453,7 +522,7 @@ void OccupancyMap::project_memory(double time) {
       if (ix >= 0 && iy >= 0 && ix < n_ && iy < n_) {
         const std::size_t k = index(ix, iy);
         CellState& cell = grid_[k];
-        if (cell == CellState::kFree && time - memory_seen_[slot] <= params_.suspect_time && seen_by_no_return(k)) {
+        if (cell == CellState::kFree && time - m.seen <= params_.suspect_time && seen_by_no_return(k)) {
           ++stats_.contradicted;  // gone only if a return beyond it says so: kept
           cell = CellState::kOccupied;
         } else if (cell == CellState::kFree) {
@@ -472,8 +541,8 @@ void OccupancyMap::project_memory(double time) {
     if (keep) {
       ++j;
     } else {
-      memory_listed_[slot] = 0;
-      memory_seen_[slot] = -std::numeric_limits<double>::infinity();
+      memory_[slot].listed = 0;
+      memory_[slot].seen = -std::numeric_limits<double>::infinity();
       memory_list_[j] = memory_list_.back();
       memory_list_.pop_back();
     }
@@ -495,11 +564,6 @@ bool OccupancyMap::seen_by_no_return(std::size_t k) const {
   return true;
 }
 
-std::size_t OccupancyMap::slot_of(std::int32_t cx, std::int32_t cy) const {
-  const auto mask = static_cast<std::uint32_t>(memory_n_ - 1);  // two's complement: a floor modulo
-  return static_cast<std::size_t>(static_cast<std::uint32_t>(cy) & mask) * static_cast<std::size_t>(memory_n_) +
-         static_cast<std::size_t>(static_cast<std::uint32_t>(cx) & mask);
-}
 
 // The odometry-frame cell of every grid cell, row by row (the grid is in the robot frame now):
 // visit(k, cx, cy) for the cells where want(k) holds.
@@ -523,31 +587,35 @@ void for_cells_in_odometry(int n, double origin, double res, double pose_x, doub
 
 void OccupancyMap::seen_free(std::int32_t cx, std::int32_t cy, double time) {
   const std::size_t slot = slot_of(cx, cy);
-  free_cx_[slot] = cx;
-  free_cy_[slot] = cy;
-  free_seen_[slot] = time;
+  free_memory_[slot] = {cx, cy, time};
+}
+
+void OccupancyMap::locate_cells_in_odometry() {
+  // Once per scan, for remember_free() and project_free(): the pose does not change in between.
+  for_cells_in_odometry(
+      n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_, [](std::size_t) { return true; },
+      [this](std::size_t k, std::int32_t cx, std::int32_t cy) {
+        world_cx_[k] = cx;
+        world_cy_[k] = cy;
+        world_slot_[k] = static_cast<std::uint32_t>(slot_of(cx, cy));
+      });
 }
 
 void OccupancyMap::remember_free(double time) {
   // Before any memory is projected: what this scan itself saw free.
-  for_cells_in_odometry(
-      n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_,
-      [this](std::size_t k) { return grid_[k] == CellState::kFree; },
-      [&](std::size_t, std::int32_t cx, std::int32_t cy) { seen_free(cx, cy, time); });
+  for (std::size_t k = 0; k < grid_.size(); ++k)
+    if (grid_[k] == CellState::kFree) free_memory_[world_slot_[k]] = {world_cx_[k], world_cy_[k], time};
 }
 
 void OccupancyMap::project_free(double time) {
   // An unknown cell seen free recently is free (unless an obstacle was remembered there): out
   // of view for free_memory_time, in a shadow for shadow_memory_time.
-  for_cells_in_odometry(
-      n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_,
-      [this](std::size_t k) { return grid_[k] == CellState::kUnknown; },
-      [&](std::size_t k, std::int32_t cx, std::int32_t cy) {
-        const std::size_t slot = slot_of(cx, cy);
-        const double trusted = in_view_[k] ? params_.shadow_memory_time : params_.free_memory_time;
-        if (free_cx_[slot] == cx && free_cy_[slot] == cy && time - free_seen_[slot] <= trusted)
-          grid_[k] = CellState::kFree;
-      });
+  for (std::size_t k = 0; k < grid_.size(); ++k) {
+    if (grid_[k] != CellState::kUnknown) continue;
+    const double trusted = in_view_[k] ? params_.shadow_memory_time : params_.free_memory_time;
+    const FreeSlot& f = free_memory_[world_slot_[k]];
+    if (f.cx == world_cx_[k] && f.cy == world_cy_[k] && time - f.seen <= trusted) grid_[k] = CellState::kFree;
+  }
 }
 
 void OccupancyMap::remember_disc_free(double radius, double time) {
@@ -576,67 +644,109 @@ void OccupancyMap::mark_footprint_free() {
 
 void OccupancyMap::compute_distance_field() {
   // Distance in cells to the nearest blocking cell, exact up to the cap (a footprint check needs
-  // no more): columns by two sweeps, then rows by the separable minimum over |dx| <= cap of
-  // dx^2 + column^2. Outside the grid counts as blocking, by starting every sweep at 0. Each
-  // loop runs along a row so that the compiler vectorises it.
-  const auto n = static_cast<std::size_t>(n_);
-  const int cap = cap_cells_;
-  const float beyond = static_cast<float>((cap + 1) * (cap + 1));
-  float* __restrict gap = best_buffer_.data();
-  float* __restrict dist = distance_.data();
-  const CellState* __restrict grid = grid_.data();
-  std::fill(gap, gap + n, 0.0f);
-  for (std::size_t iy = 0; iy < n; ++iy) {
-    for (std::size_t ix = 0; ix < n; ++ix) {
-      const std::size_t k = iy * n + ix;
-      // obstacles are their boxes; so is the shadow just behind a return, with its edge rays
-      const bool blocking = grid[k] == CellState::kUnknown && !shadowed_[k];
-      gap[ix] = blocking ? 0.0f : gap[ix] + 1.0f;
-      dist[k] = gap[ix];
-    }
-  }
-  std::fill(gap, gap + n, 0.0f);
-  for (std::size_t iy = n; iy-- > 0;) {
-    for (std::size_t ix = 0; ix < n; ++ix) {
-      const std::size_t k = iy * n + ix;
-      gap[ix] = dist[k] == 0.0f ? 0.0f : gap[ix] + 1.0f;
-      const float d = std::min(std::min(dist[k], gap[ix]), static_cast<float>(cap + 1));
-      dist[k] = d * d;
-    }
-  }
-  float* __restrict padded = row_buffer_.data();  // cap blocking cells on each side of the row
-  float* __restrict best = best_buffer_.data();
-  for (std::size_t iy = 0; iy < n; ++iy) {
-    float* __restrict row = dist + iy * n;
-    for (std::size_t ix = 0; ix < n; ++ix) best[ix] = padded[cap + ix] = row[ix];
-    for (int dx = 1; dx <= cap; ++dx) {
-      const auto dx2 = static_cast<float>(dx * dx);
-      const float* __restrict left = padded + cap - dx;
-      const float* __restrict right = padded + cap + dx;
-      for (std::size_t ix = 0; ix < n; ++ix) best[ix] = std::min(best[ix], dx2 + std::min(left[ix], right[ix]));
-    }
-    for (std::size_t ix = 0; ix < n; ++ix) row[ix] = std::sqrt(std::min(best[ix], beyond));
+  // no more). The squared distances are small integers, exact in bytes as in floats: bytes, 16
+  // to a vector, when they fit (the default cap), floats otherwise; the square roots from a table.
+  if (distances_fit_bytes_) {
+    std::uint8_t* scratch = byte_scratch_.data();
+    squared_distance_field(scratch, scratch + column_cells(), scratch + column_cells() + stride_);
+  } else {
+    float* scratch = float_scratch_.data();
+    squared_distance_field(scratch, scratch + column_cells(), scratch + column_cells() + stride_);
   }
   compute_obstacle_distances();
 }
 
+template <typename T>
+void OccupancyMap::squared_distance_field(T* __restrict column, T* __restrict gap, T* __restrict padded) {
+  // Columns by two sweeps, then rows by the separable minimum over |dx| <= cap of dx^2 +
+  // column^2. Outside the grid counts as blocking, by starting every sweep at 0 and by the cap
+  // blocking cells each side of a row (`padded` around its copy, `best`). Each loop runs along a
+  // row, in blocks of kLanes: a fixed trip count, which the compiler vectorises even at -O2. A
+  // gap counts up to cap + 1 only (the original counted on, then capped: the same minimum).
+  const auto n = static_cast<std::size_t>(n_), stride = stride_;
+  const int cap = cap_cells_;
+  const auto most = static_cast<T>(cap + 1);
+  const std::size_t beyond = static_cast<std::size_t>((cap + 1) * (cap + 1));
+  const CellState* __restrict grid = grid_.data();
+  const std::uint8_t* __restrict shadowed = shadowed_.data();
+  T* __restrict best = padded + stride + 2 * static_cast<std::size_t>(cap);
+  std::fill(gap, gap + stride, T{0});
+  for (std::size_t iy = 0; iy < n; ++iy) {
+    const CellState* __restrict cells = grid + iy * n;
+    const std::uint8_t* __restrict shadow = shadowed + iy * n;
+    T* __restrict down = column + iy * stride;
+    auto sweep = [&](std::size_t ix) {  // obstacles are their boxes; so is the shadow just behind a return
+      const bool blocking = (cells[ix] == CellState::kUnknown) & (shadow[ix] == 0);
+      const auto on = static_cast<T>(gap[ix] + 1);
+      gap[ix] = blocking ? T{0} : (on < most ? on : most);
+      down[ix] = gap[ix];
+    };
+    std::size_t ix = 0;
+    for (; ix + kLanes <= n; ix += kLanes)
+      for (std::size_t l = 0; l < kLanes; ++l) sweep(ix + l);
+    for (; ix < n; ++ix) sweep(ix);
+  }
+  std::fill(gap, gap + stride, T{0});
+  for (std::size_t iy = n; iy-- > 0;) {
+    T* __restrict up = column + iy * stride;
+    for (std::size_t ix = 0; ix < stride; ix += kLanes)
+      for (std::size_t l = 0; l < kLanes; ++l) {
+        const std::size_t i = ix + l;
+        const auto on = static_cast<T>(gap[i] + 1);
+        gap[i] = up[i] == T{0} ? T{0} : (on < most ? on : most);
+        const T d = up[i] < gap[i] ? up[i] : gap[i];
+        up[i] = static_cast<T>(d * d);
+      }
+  }
+  const auto pad = static_cast<std::size_t>(cap);
+  for (std::size_t iy = 0; iy < n; ++iy) {
+    const T* __restrict row = column + iy * stride;
+    std::copy(row, row + n, padded + pad);  // the pads stay 0: blocking
+    std::copy(row, row + stride, best);
+    for (int dx = 1; dx <= cap; ++dx)
+      lower_by_neighbours(best, padded + pad - static_cast<std::size_t>(dx), padded + pad + static_cast<std::size_t>(dx),
+                          static_cast<T>(dx * dx), stride);
+    float* __restrict out = distance_.data() + iy * n;
+    for (std::size_t ix = 0; ix < n; ++ix)
+      out[ix] = sqrt_of_[std::min(static_cast<std::size_t>(best[ix]), beyond)];
+  }
+}
+
+void OccupancyMap::list_boxed_cells() {
+  // In the order of the cells (the first of equally near boxes wins), eight flags at a time:
+  // boxes are few.
+  boxed_list_.clear();
+  const std::size_t cells = boxed_.size();
+  std::size_t k = 0;
+  for (; k + 8 <= cells; k += 8) {
+    std::uint64_t eight = 0;
+    std::memcpy(&eight, boxed_.data() + k, sizeof eight);
+    if (eight == 0) continue;
+    for (std::size_t i = k; i < k + 8; ++i)
+      if (boxed_[i]) boxed_list_.push_back(static_cast<std::int32_t>(i));
+  }
+  for (; k < cells; ++k)
+    if (boxed_[k]) boxed_list_.push_back(static_cast<std::int32_t>(k));
+}
+
 void OccupancyMap::compute_obstacle_distances() {
   // Each box stamps the cell centres within the cap (and a cell) with its distance: a few
-  // hundred boxes, a disc of ~150 cells each at the defaults -- exact, and cheaper than a
-  // transform of the whole grid, as boxes are few and sparse. Squared until the end.
-  const double res = params_.resolution;
+  // hundred boxes, a disc of ~110 cells each at the defaults -- exact, and cheaper than a
+  // transform of the whole grid, as boxes are few and sparse. Squared until the end, in a
+  // scratch grid padded by the cap (and a block) each side of a row, so that every row of a disc
+  // is whole blocks of kBoxLanes (vectorised): lanes outside the grid have an infinite dx^2,
+  // lanes beyond the disc an infinite mask (x + 0 is x, x + inf is inf). The boxes go in order
+  // of their cells and a nearer one wins (strictly): the nearest box, the first of equals.
   const int reach = cap_cells_;
-  const auto far = static_cast<float>((reach * res) * (reach * res));
-  float* __restrict d2 = obstacle_distance_.data();
-  std::int32_t* __restrict owner = nearest_box_.data();
-  const std::size_t cells = obstacle_distance_.size();
-  std::fill(d2, d2 + cells, far);
-  std::fill(owner, owner + cells, -1);
-  boxed_list_.clear();
-  for (std::size_t k = 0; k < cells; ++k)
-    if (boxed_[k]) boxed_list_.push_back(static_cast<std::int32_t>(k));
+  const auto pad = static_cast<std::size_t>(reach);
+  const auto n = static_cast<std::size_t>(n_);
+  const std::size_t stride = box_stride_;
+  float* __restrict d2 = box_d2_.data();
+  std::int32_t* __restrict owner = box_owner_.data();
+  list_boxed_cells();
   const float* __restrict centre = centre_buffer_.data();  // cell centres along an axis [m]
   float* __restrict ex2 = span_buffer_.data();             // per column of a box's disc: dx^2
+  const float inf = std::numeric_limits<float>::infinity();
   auto outside = [](float v, float lo, float hi) {  // how far v lies outside [lo, hi]
     const float below = lo - v, above = v - hi;
     const float out = below > above ? below : above;
@@ -645,30 +755,33 @@ void OccupancyMap::compute_obstacle_distances() {
   for (const std::int32_t b : boxed_list_) {
     const Box box = box_[static_cast<std::size_t>(b)];
     const int bx = b % n_, by = b / n_;
-    const int c0 = std::max(0, bx - reach), c1 = std::min(n_ - 1, bx + reach);
-    for (int ix = c0; ix <= c1; ++ix) {  // the box's distance is separable: dx^2 + dy^2
-      const float ex = outside(centre[ix], box.x0, box.x1);
-      ex2[ix - c0] = ex * ex;
+    for (int j = 0; j < 2 * reach + 1 + static_cast<int>(kBoxLanes); ++j) {  // the box's distance is separable: dx^2 + dy^2
+      const int ix = bx - reach + j;
+      const float ex = ix >= 0 && ix < n_ ? outside(centre[ix], box.x0, box.x1) : inf;
+      ex2[j] = ex * ex;
     }
     for (int dy = -reach; dy <= reach; ++dy) {
       const int iy = by + dy;
       if (iy < 0 || iy >= n_) continue;
       const int half = disc_half_[static_cast<std::size_t>(dy + reach)];
-      const int x0 = std::max(0, bx - half), x1 = std::min(n_ - 1, bx + half);
       const float ey = outside(centre[iy], box.y0, box.y1);
       const float ey2 = ey * ey;
-      float* __restrict row = d2 + static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_);
-      std::int32_t* __restrict row_owner = owner + static_cast<std::size_t>(iy) * static_cast<std::size_t>(n_);
-      for (int ix = x0; ix <= x1; ++ix) {
-        const float e2 = ex2[ix - c0] + ey2;
-        if (e2 < row[ix]) {
-          row[ix] = e2;
-          row_owner[ix] = b;
-        }
-      }
+      const std::size_t first = static_cast<std::size_t>(iy) * stride + pad + static_cast<std::size_t>(bx - half);
+      stamp_box_row(d2 + first, owner + first, ex2 + (reach - half), disc_mask_.data() + 2 * (reach - half), ey2, b,
+                    static_cast<std::size_t>(2 * half + 1));
     }
   }
-  for (std::size_t k = 0; k < cells; ++k) d2[k] = std::sqrt(d2[k]);
+  // Out: distances and owners; the scratch back to "no box within the cap" for the next scan.
+  const float far = box_far_;
+  for (std::size_t iy = 0; iy < n; ++iy) {
+    float* __restrict row = d2 + iy * stride + pad;
+    std::int32_t* __restrict row_owner = owner + iy * stride + pad;
+    square_roots(row, obstacle_distance_.data() + iy * n, n);
+    std::int32_t* __restrict out_owner = nearest_box_.data() + iy * n;
+    std::copy(row_owner, row_owner + n, out_owner);
+    std::fill(row, row + n, far);
+    std::fill(row_owner, row_owner + n, -1);
+  }
 }
 
 double OccupancyMap::clearance(double x_now, double y_now) const {

@@ -31,6 +31,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "forceguide/types.hpp"
@@ -187,6 +188,7 @@ class OccupancyMap {
   void classify_cells(std::size_t beams);  ///< from filtered_: free, occupied, unknown, shadowed
   void remember(const ScanView& scan, double time);
   void project_memory(double time);
+  void locate_cells_in_odometry();  ///< world_cx_, world_cy_, world_slot_ at the current pose
   void remember_free(double time);
   void project_free(double time);
   void remember_disc_free(double radius, double time);
@@ -198,7 +200,11 @@ class OccupancyMap {
   int surface_pieces(Vec2 p, Vec2 q) const;  ///< ceil(|q - p| / half a cell): the surface's pieces
   void add_box_point(Vec2 q);  ///< into its cell's box (robot frame)
   void mark_return(Vec2 q);    ///< a filtered return: its cell is occupied (robot frame)
+  void allocate_distance_scratch();
   void compute_distance_field();
+  template <typename T>
+  void squared_distance_field(T* __restrict column, T* __restrict gap, T* __restrict padded);
+  void list_boxed_cells();  ///< boxed_list_: the cells with a box, in order
   void compute_obstacle_distances();
   void reset_scan_frame();
 
@@ -233,20 +239,42 @@ class OccupancyMap {
   std::vector<std::int32_t> nearest_box_;  // that box's cell, -1 if none within the cap
   std::vector<float> centre_buffer_;      // cell centres along an axis [m]
   std::vector<int> disc_half_;            // half widths of the disc of the cap, per row
-  std::vector<float> span_buffer_;        // one row of a box's disc: squared distances
+  std::vector<float> span_buffer_;        // one row of a box's disc (and a block): squared distances
+  std::vector<float> disc_mask_;          // 0 for 2 cap + 1 lanes, then a block of inf
+  std::size_t box_stride_ = 0;            // a row of the boxes' scratch: the grid's, the cap and a block each side
+  float box_far_ = 0.0f;                  // [m^2] the cap squared: no box within it
+  std::vector<float> box_d2_;             // padded scratch: squared distance to the nearest box
+  std::vector<std::int32_t> box_owner_;   // padded scratch: that box's cell
   bool initial_disc_pending_ = true;  // no scan accepted since reset()
   int cap_cells_ = 0;            // distances are exact up to this many cells
-  std::vector<float> row_buffer_, best_buffer_;
-  // World memory of obstacles: a rolling window of last-seen times in the odometry frame.
+  // The distance field's scratch, rows of stride_ (n rounded up to a block): squared distances
+  // along the columns, a sweep's gaps, a row padded by the cap, its minimum; bytes or floats.
+  std::size_t stride_ = 0;
+  bool distances_fit_bytes_ = false;
+  std::vector<std::uint8_t> byte_scratch_;
+  std::vector<float> float_scratch_;
+  std::vector<float> sqrt_of_;  // square roots of 0 .. (cap + 1)^2
+  std::size_t column_cells() const { return static_cast<std::size_t>(n_) * stride_; }
+  // World memory of obstacles: a rolling window of last-seen times in the odometry frame, one
+  // slot (its fields together: one cache line per look-up) per world cell.
+  struct MemorySlot {
+    double seen = -std::numeric_limits<double>::infinity();
+    Vec2 lo{}, hi{};            // the box of its returns (odometry frame)
+    std::int32_t cx = 0, cy = 0;  // world cell of the slot
+    std::uint8_t listed = 0;    // in memory_list_
+  };
   int memory_n_ = 0;
-  std::vector<double> memory_seen_;
-  std::vector<std::int32_t> memory_cx_, memory_cy_;  // world cell of each memory slot
-  std::vector<Vec2> memory_lo_, memory_hi_;          // and the box of its returns (odometry frame)
+  std::vector<MemorySlot> memory_;
   std::vector<std::size_t> memory_list_;             // slots holding an obstacle
-  std::vector<std::uint8_t> memory_listed_;
   // World memory of free cells: last time each was seen free (same slots as the obstacles').
-  std::vector<double> free_seen_;
-  std::vector<std::int32_t> free_cx_, free_cy_;
+  struct FreeSlot {
+    std::int32_t cx = 0, cy = 0;
+    double seen = -std::numeric_limits<double>::infinity();
+  };
+  std::vector<FreeSlot> free_memory_;
+  // The odometry-frame cell of each grid cell at this scan, and its memory slot.
+  std::vector<std::int32_t> world_cx_, world_cy_;
+  std::vector<std::uint32_t> world_slot_;
   double pose_x_ = 0.0, pose_y_ = 0.0, pose_yaw_ = 0.0;
   // From the robot frame now to the robot frame of the last scan (rotation c, s; translation).
   double to_scan_c_ = 1.0, to_scan_s_ = 0.0, to_scan_x_ = 0.0, to_scan_y_ = 0.0;
