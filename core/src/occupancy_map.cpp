@@ -55,6 +55,23 @@ void lower_by_neighbours(T* __restrict best, const T* __restrict left, const T* 
     }
 }
 
+inline float distance_outside(float v, float lo, float hi) {  // how far v lies outside [lo, hi]
+  const float below = lo - v, above = v - hi;
+  const float out = below > above ? below : above;
+  return out > 0.0f ? out : 0.0f;
+}
+
+// dx2[j] = the squared distance from centre[j] to [lo, hi] for j < lanes, a multiple of
+// kBoxLanes: one for each column of a box's disc. The centres beyond the grid are infinite
+// (-inf to the left, +inf to the right), and so is their distance.
+void box_dx2(const float* __restrict centre, float lo, float hi, float* __restrict dx2, std::size_t lanes) {
+  for (std::size_t j0 = 0; j0 < lanes; j0 += kBoxLanes)
+    for (std::size_t l = 0; l < kBoxLanes; ++l) {
+      const float ex = distance_outside(centre[j0 + l], lo, hi);
+      dx2[j0 + l] = ex * ex;
+    }
+}
+
 // One row of box b's disc, `lanes` cells from row[0] (rounded up to whole blocks): where the
 // box is nearer (strictly) than the nearest so far, it becomes the nearest. The squared distance
 // is dx^2 (span) + dy^2, plus the mask: 0 within the disc (x + 0 is x), inf beyond it.
@@ -129,7 +146,13 @@ void OccupancyMap::allocate_distance_scratch() {
   box_far_ = static_cast<float>((cap_cells_ * params_.resolution) * (cap_cells_ * params_.resolution));
   box_d2_.assign(n * box_stride_, box_far_);
   box_owner_.assign(n * box_stride_, -1);
-  span_buffer_.assign(2 * cap + 1 + kBoxLanes, 0.0f);
+  span_buffer_.assign((2 * cap + 1 + kBoxLanes + kBoxLanes - 1) / kBoxLanes * kBoxLanes, 0.0f);
+  // Cell centres along an axis [m], from cap cells before the grid to a disc's row beyond it:
+  // padded_centres_[cap + i] is the centre of column i; infinite beyond the grid.
+  const float inf = std::numeric_limits<float>::infinity();
+  padded_centres_.assign(n + span_buffer_.size(), inf);
+  for (std::size_t i = 0; i < cap; ++i) padded_centres_[i] = -inf;
+  for (std::size_t i = 0; i < n; ++i) padded_centres_[cap + i] = static_cast<float>(origin() + (static_cast<double>(i) + 0.5) * params_.resolution);
   disc_mask_.assign(2 * cap + 1 + kBoxLanes, std::numeric_limits<float>::infinity());
   std::fill(disc_mask_.begin(), disc_mask_.begin() + static_cast<std::ptrdiff_t>(2 * cap + 1), 0.0f);
 }
@@ -366,7 +389,6 @@ const ScanStats& OccupancyMap::update(const ScanView& scan, double time) {
   std::fill(returned_.begin(), returned_.end(), std::uint8_t{0});
   std::fill(boxed_.begin(), boxed_.end(), std::uint8_t{0});
   remember(scan, time);
-  locate_cells_in_odometry();
   remember_free(time);
   project_memory(time);
   stats_.contradicts_memory = stats_.contradicted >= static_cast<std::size_t>(params_.suspect_cells);
@@ -590,21 +612,18 @@ void OccupancyMap::seen_free(std::int32_t cx, std::int32_t cy, double time) {
   free_memory_[slot] = {cx, cy, time};
 }
 
-void OccupancyMap::locate_cells_in_odometry() {
-  // Once per scan, for remember_free() and project_free(): the pose does not change in between.
+void OccupancyMap::remember_free(double time) {
+  // Before any memory is projected: what this scan itself saw free. On the way, the world cell
+  // of every grid cell, for project_free(): the pose does not change in between.
   for_cells_in_odometry(
       n_, origin(), params_.resolution, pose_x_, pose_y_, pose_yaw_, [](std::size_t) { return true; },
-      [this](std::size_t k, std::int32_t cx, std::int32_t cy) {
+      [this, time](std::size_t k, std::int32_t cx, std::int32_t cy) {
+        const auto slot = static_cast<std::uint32_t>(slot_of(cx, cy));
         world_cx_[k] = cx;
         world_cy_[k] = cy;
-        world_slot_[k] = static_cast<std::uint32_t>(slot_of(cx, cy));
+        world_slot_[k] = slot;
+        if (grid_[k] == CellState::kFree) free_memory_[slot] = {cx, cy, time};
       });
-}
-
-void OccupancyMap::remember_free(double time) {
-  // Before any memory is projected: what this scan itself saw free.
-  for (std::size_t k = 0; k < grid_.size(); ++k)
-    if (grid_[k] == CellState::kFree) free_memory_[world_slot_[k]] = {world_cx_[k], world_cy_[k], time};
 }
 
 void OccupancyMap::project_free(double time) {
@@ -746,25 +765,15 @@ void OccupancyMap::compute_obstacle_distances() {
   list_boxed_cells();
   const float* __restrict centre = centre_buffer_.data();  // cell centres along an axis [m]
   float* __restrict ex2 = span_buffer_.data();             // per column of a box's disc: dx^2
-  const float inf = std::numeric_limits<float>::infinity();
-  auto outside = [](float v, float lo, float hi) {  // how far v lies outside [lo, hi]
-    const float below = lo - v, above = v - hi;
-    const float out = below > above ? below : above;
-    return out > 0.0f ? out : 0.0f;
-  };
   for (const std::int32_t b : boxed_list_) {
     const Box box = box_[static_cast<std::size_t>(b)];
     const int bx = b % n_, by = b / n_;
-    for (int j = 0; j < 2 * reach + 1 + static_cast<int>(kBoxLanes); ++j) {  // the box's distance is separable: dx^2 + dy^2
-      const int ix = bx - reach + j;
-      const float ex = ix >= 0 && ix < n_ ? outside(centre[ix], box.x0, box.x1) : inf;
-      ex2[j] = ex * ex;
-    }
+    box_dx2(padded_centres_.data() + bx, box.x0, box.x1, ex2, span_buffer_.size());  // the box's distance is separable: dx^2 + dy^2
     for (int dy = -reach; dy <= reach; ++dy) {
       const int iy = by + dy;
       if (iy < 0 || iy >= n_) continue;
       const int half = disc_half_[static_cast<std::size_t>(dy + reach)];
-      const float ey = outside(centre[iy], box.y0, box.y1);
+      const float ey = distance_outside(centre[iy], box.y0, box.y1);
       const float ey2 = ey * ey;
       const std::size_t first = static_cast<std::size_t>(iy) * stride + pad + static_cast<std::size_t>(bx - half);
       stamp_box_row(d2 + first, owner + first, ex2 + (reach - half), disc_mask_.data() + 2 * (reach - half), ey2, b,

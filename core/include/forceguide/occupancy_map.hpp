@@ -188,7 +188,6 @@ class OccupancyMap {
   void classify_cells(std::size_t beams);  ///< from filtered_: free, occupied, unknown, shadowed
   void remember(const ScanView& scan, double time);
   void project_memory(double time);
-  void locate_cells_in_odometry();  ///< world_cx_, world_cy_, world_slot_ at the current pose
   void remember_free(double time);
   void project_free(double time);
   void remember_disc_free(double radius, double time);
@@ -240,6 +239,7 @@ class OccupancyMap {
   std::vector<float> centre_buffer_;      // cell centres along an axis [m]
   std::vector<int> disc_half_;            // half widths of the disc of the cap, per row
   std::vector<float> span_buffer_;        // one row of a box's disc (and a block): squared distances
+  std::vector<float> padded_centres_;     // cell centres, the cap before the grid and a row of a disc after (infinite)
   std::vector<float> disc_mask_;          // 0 for 2 cap + 1 lanes, then a block of inf
   std::size_t box_stride_ = 0;            // a row of the boxes' scratch: the grid's, the cap and a block each side
   float box_far_ = 0.0f;                  // [m^2] the cap squared: no box within it
