@@ -13,18 +13,22 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 
-// Median of m values (m <= 31): a sorting network for the usual 5, nth_element otherwise.
+// Median of five values by a sorting network, without branches to mispredict: each step
+// swaps w[a] and w[b] if w[b] < w[a].
+inline double median_of_five(double* w) {
+  auto order = [w](int a, int b) {
+    const double lo = w[a], hi = w[b];
+    const bool swap = hi < lo;
+    w[a] = swap ? hi : lo;
+    w[b] = swap ? lo : hi;
+  };
+  order(0, 1); order(3, 4); order(0, 3); order(1, 4); order(1, 2); order(2, 3); order(1, 2);
+  return w[2];
+}
+
+// Median of m values (m <= 31): the sorting network for the usual 5, nth_element otherwise.
 double median(double* w, int m) {
-  if (m == 5) {
-    auto order = [w](int a, int b) {  // a swap if w[b] < w[a], without a branch to mispredict
-      const double lo = w[a], hi = w[b];
-      const bool swap = hi < lo;
-      w[a] = swap ? hi : lo;
-      w[b] = swap ? lo : hi;
-    };
-    order(0, 1); order(3, 4); order(0, 3); order(1, 4); order(1, 2); order(2, 3); order(1, 2);
-    return w[2];
-  }
+  if (m == 5) return median_of_five(w);
   std::nth_element(w, w + m / 2, w + m);
   return w[m / 2];
 }
@@ -274,7 +278,7 @@ void OccupancyMap::median_filter(const ScanView& scan) {
     if (half == 2 && b >= 2 && b + 2 < count && valid_run_[static_cast<std::size_t>(b + 2)] >= 5) {
       double five[5];  // the usual window: five valid beams, straight into the sorting network
       std::copy(clean_.data() + b - 2, clean_.data() + b + 3, five);
-      filtered_[static_cast<std::size_t>(b)] = median(five, 5);
+      filtered_[static_cast<std::size_t>(b)] = median_of_five(five);
       continue;
     }
     int m = 0;
@@ -769,9 +773,8 @@ void OccupancyMap::compute_obstacle_distances() {
     const Box box = box_[static_cast<std::size_t>(b)];
     const int bx = b % n_, by = b / n_;
     box_dx2(padded_centres_.data() + bx, box.x0, box.x1, ex2, span_buffer_.size());  // the box's distance is separable: dx^2 + dy^2
-    for (int dy = -reach; dy <= reach; ++dy) {
+    for (int dy = std::max(-reach, -by); dy <= std::min(reach, n_ - 1 - by); ++dy) {  // the rows within the grid
       const int iy = by + dy;
-      if (iy < 0 || iy >= n_) continue;
       const int half = disc_half_[static_cast<std::size_t>(dy + reach)];
       const float ey = distance_outside(centre[iy], box.y0, box.y1);
       const float ey2 = ey * ey;
