@@ -448,15 +448,17 @@ inline int OccupancyMap::cell_at(Vec2 q) const {
   return static_cast<int>(index(static_cast<int>(gx), static_cast<int>(gy)));
 }
 
-inline void OccupancyMap::mark_return(Vec2 q) {
-  const int k = cell_at(q);
+inline void OccupancyMap::mark_return(Vec2 q) { mark_return_in(cell_at(q)); }
+
+inline void OccupancyMap::mark_return_in(int k) {
   if (k < 0) return;
   grid_[static_cast<std::size_t>(k)] = CellState::kOccupied;
   returned_[static_cast<std::size_t>(k)] = 1;
 }
 
-inline void OccupancyMap::add_box_point(Vec2 q) {
-  const int cell = cell_at(q);
+inline void OccupancyMap::add_box_point(Vec2 q) { add_box_point_in(cell_at(q), q); }
+
+inline void OccupancyMap::add_box_point_in(int cell, Vec2 q) {
   if (cell < 0) return;
   const auto k = static_cast<std::size_t>(cell);
   if (!boxed_[k]) box_[k] = Box{};
@@ -465,8 +467,12 @@ inline void OccupancyMap::add_box_point(Vec2 q) {
 }
 
 inline void OccupancyMap::add_surface_point(double x, double y, double wx, double wy, double time) {
+  add_surface_point_in(cell_at({x, y}), {x, y}, wx, wy, time);
+}
+
+inline void OccupancyMap::add_surface_point_in(int cell, Vec2 q, double wx, double wy, double time) {
   const double inv = inverse_resolution_;
-  add_box_point({x, y});  // geometry only: the cell's state is the filtered scan's
+  add_box_point_in(cell, q);  // geometry only: the cell's state is the filtered scan's
   const std::int32_t cx = floor_to_int(wx * inv), cy = floor_to_int(wy * inv);
   const std::size_t slot = slot_of(cx, cy);
   MemorySlot& m = memory_[slot];
@@ -503,13 +509,19 @@ void OccupancyMap::remember(const ScanView& scan, double time) {
     add_surface_point(q.x, q.y, pose_x_ + cp * q.x - sp * q.y, pose_y_ + sp * q.x + cp * q.y, time);
   };
   const std::size_t count = scan.count;
-  for (std::size_t b = 0; b < count; ++b)
-    if (hit(filtered_[b])) mark_return(point(b, filtered_[b]));
   for (std::size_t b = 0; b < count; ++b) {
-    const double r = clean_[b];
-    if (!hit(r)) continue;
+    // The filtered return's cell is occupied (grid_ and returned_ only: independent of the
+    // geometry below). Usually the raw return is the same, and so is its cell.
+    const double r = clean_[b], f = filtered_[b];
+    if (!hit(r)) {
+      if (hit(f)) mark_return(point(b, f));
+      continue;
+    }
     const Vec2 p = point(b, r);
-    surface(p);
+    const int cell = cell_at(p);
+    if (f == r) mark_return_in(cell);
+    else if (hit(f)) mark_return(point(b, f));
+    add_surface_point_in(cell, p, pose_x_ + cp * p.x - sp * p.y, pose_y_ + sp * p.x + cp * p.y, time);
     const bool next = b + 1 < count && hit(clean_[b + 1]);
     if (next && std::abs(clean_[b + 1] - r) < jump) {  // the surface between the two returns
       const Vec2 q = point(b + 1, clean_[b + 1]);

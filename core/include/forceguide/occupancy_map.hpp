@@ -195,10 +195,13 @@ class OccupancyMap {
   void seen_free(std::int32_t cx, std::int32_t cy, double time);  ///< world cell (cx, cy) seen free at time
   void mark_footprint_free();
   void add_surface_point(double x, double y, double wx, double wy, double time);
+  void add_surface_point_in(int cell, Vec2 q, double wx, double wy, double time);  ///< q's cell known (cell_at)
   int cell_at(Vec2 q) const;  ///< the grid cell of a robot-frame point, -1 outside the grid
   int surface_pieces(Vec2 p, Vec2 q) const;  ///< ceil(|q - p| / half a cell): the surface's pieces
   void add_box_point(Vec2 q);  ///< into its cell's box (robot frame)
+  void add_box_point_in(int cell, Vec2 q);  ///< q's cell known (cell_at)
   void mark_return(Vec2 q);    ///< a filtered return: its cell is occupied (robot frame)
+  void mark_return_in(int cell);  ///< that cell known (cell_at; -1: outside the grid)
   void allocate_distance_scratch();
   void compute_distance_field();
   template <typename T>
