@@ -9,9 +9,7 @@
 namespace forceguide {
 
 namespace {
-constexpr float kUnreached = 1e3f;  // [m] a wavefront value where no free way leads
 constexpr double kSeedRadius = 0.5;  // [m] cells this close to the goal seed its wavefront (by distance)
-constexpr std::int32_t kNoCost = std::numeric_limits<std::int32_t>::max();
 // [m] inside the margin, what a motion "along" an obstacle may lose of its clearance (the
 // shapes' poses are 0.1 m apart, a wall beside them is not exactly parallel)
 constexpr double kAlongTolerance = 1e-3;
@@ -118,23 +116,15 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
   footprint_ = robot_footprint(geometry, params_);
   margin_floor_ = params_.safety_margin;
   const auto n = static_cast<std::size_t>(std::ceil(map.size / map.resolution - 1e-9));
-  goal_field_.assign(n * n, kUnreached);
-  path_field_.assign(n * n, kUnreached);
-  // The wavefronts run on the grid with a border of cells that no step enters (weight 0), so
-  // that a cell's eight neighbours are fixed offsets, never checked against the edges.
-  const std::size_t padded = (n + 2) * (n + 2);
-  cost_.assign(padded, kNoCost);
-  settled_.assign(padded, 0);
-  traversable_.assign(padded, 0);
-  // Each queued cell is an entry; a cell is queued at most once per neighbour that lowers its
-  // cost, plus once as a seed.
-  entry_cell_.assign(9 * padded, 0);
-  entry_next_.assign(9 * padded, -1);
   // Dial's circular buckets: every queued cost lies within the largest step (or the seeds'
   // spread, at the start) of the cost being settled.
   const auto heaviest = static_cast<std::size_t>(std::max({1, params_.unknown_cost, params_.blocked_cost}));
   const auto seeds = static_cast<std::size_t>(std::ceil(10.0 * kSeedRadius / map.resolution)) + 1;
-  bucket_head_.assign(std::max<std::size_t>(14 * heaviest, seeds) + 1, -1);
+  const std::size_t buckets = std::max<std::size_t>(14 * heaviest, seeds) + 1;
+  const std::size_t padded = (n + 2) * (n + 2);
+  traversable_.assign(padded, 0);
+  goal_wave_.allocate(padded, static_cast<std::int32_t>(n + 2), buckets);
+  path_wave_.allocate(padded, static_cast<std::int32_t>(n + 2), buckets);
 }
 
 bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double yaw) const {
@@ -219,41 +209,16 @@ double LocalPlanner::time_free(const OccupancyMap& map, const Twist& twist) {
 
 // ------------------------------------------------------------------------------ wavefronts
 
-void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path,
-                             const PushGoal& goal) {
-  // Dijkstra over the grid, 8-connected, from the goal's neighbourhood (or from the path's free
-  // cells), each step weighted by the cell it enters (free 1, unknown unknown_cost, within
-  // `traversable` of an obstacle blocked_cost). Steps cost 10 and 14 (sqrt 2, to 1 %): integer
-  // costs let a bucket queue (Dial's algorithm) replace the heap. Its buckets are circular, as
-  // wide as the largest step, so every cost is exact however large; a cell queued again at a
-  // lower cost leaves its old entry behind, skipped once the cell is settled. Buffers are
-  // allocated in the constructor.
+void LocalPlanner::seed_wavefront(const OccupancyMap& map, Wavefront& wave, bool from_path, const PushGoal& goal) {
+  // From the goal's neighbourhood (by distance), or from the path's free cells (all of them
+  // where it lies wholly in obstacles); settled on demand (Wavefront::distance).
   const int n = map.cells_per_side(), m = n + 2;  // m: the padded grid's side
   const double res = map.params().resolution, o = map.origin();
   const auto to_scan = map.to_scan();  // cos, sin, x, y: robot frame now -> frame of the scan
   auto scan_point = [&](const Vec2& v) {
     return Vec2{to_scan[0] * v.x - to_scan[1] * v.y + to_scan[2], to_scan[1] * v.x + to_scan[0] * v.y + to_scan[3]};
   };
-  std::fill(cost_.begin(), cost_.end(), kNoCost);
-  std::fill(settled_.begin(), settled_.end(), std::uint8_t{0});
-  std::fill(bucket_head_.begin(), bucket_head_.end(), -1);
-  const auto buckets = static_cast<std::int32_t>(bucket_head_.size());
-  std::int32_t entries = 0, queued = 0, lowest = std::numeric_limits<std::int32_t>::max();
-  auto push_to = [&](int k, std::int32_t value, std::int32_t bucket_of_value) {
-    const auto kk = static_cast<std::size_t>(k);
-    if (value >= cost_[kk] || settled_[kk]) return;
-    cost_[kk] = value;
-    const auto e = static_cast<std::size_t>(entries++);
-    const auto bucket = static_cast<std::size_t>(bucket_of_value);
-    entry_cell_[e] = k;
-    entry_next_[e] = bucket_head_[bucket];
-    bucket_head_[bucket] = static_cast<std::int32_t>(e);
-    ++queued;
-  };
-  auto push = [&](int k, std::int32_t value) {  // a seed: the settling starts at the lowest
-    lowest = std::min(lowest, value);
-    push_to(k, value, value % buckets);
-  };
+  wave.restart(static_cast<float>(res / 10.0));
   auto seed_near = [&](const Vec2& p, double radius, bool by_distance, bool free_only = false) {
     const int r = static_cast<int>(std::ceil(radius / res));
     const double fx = std::floor((p.x - o) / res), fy = std::floor((p.y - o) / res);
@@ -264,47 +229,17 @@ void LocalPlanner::wavefront(const OccupancyMap& map, std::vector<float>& field,
         const double d = std::hypot(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y);
         const int k = (iy + 1) * m + ix + 1;
         if (d > radius || (free_only && traversable_[static_cast<std::size_t>(k)] != 1)) continue;
-        push(k, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
+        wave.seed(k, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
       }
   };
-  if (from_path) {  // the path's free cells (all of them where it lies wholly in obstacles)
+  if (from_path) {
     const std::size_t points = std::min<std::size_t>(goal.path_size, kMaxPathPoints);  // a caller's goal may lie
     for (std::size_t j = 0; j < points; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, true);
-    if (queued == 0)
+    if (!wave.seeded())
       for (std::size_t j = 0; j < points; ++j) seed_near(scan_point(goal.path[j]), 0.75 * res, false, false);
   } else {
     seed_near(scan_point(goal.point), kSeedRadius, true);
   }
-  // Settle the cells bucket by bucket, in order of cost.
-  const int offset[8] = {-m - 1, -m, -m + 1, -1, 1, m - 1, m, m + 1};
-  const std::int32_t step[8] = {14, 10, 14, 10, 10, 14, 10, 14};
-  std::int32_t bucket = queued > 0 ? lowest % buckets : 0;  // cost % buckets, without a division a cost
-  for (std::int32_t cost = lowest; queued > 0; ++cost, bucket = bucket + 1 == buckets ? 0 : bucket + 1) {
-    std::int32_t& head = bucket_head_[static_cast<std::size_t>(bucket)];
-    while (head >= 0) {
-      const auto e = static_cast<std::size_t>(head);
-      head = entry_next_[e];
-      --queued;
-      const int k = entry_cell_[e];
-      const auto kk = static_cast<std::size_t>(k);
-      if (settled_[kk]) continue;  // queued again at a lower cost, and settled then
-      settled_[kk] = 1;
-      for (int d = 0; d < 8; ++d) {
-        const int to = k + offset[d];
-        const std::uint8_t weight = traversable_[static_cast<std::size_t>(to)];
-        if (weight == 0) continue;  // the border, off the grid
-        const std::int32_t delta = step[d] * weight;  // < buckets: lands ahead, never wraps twice
-        const std::int32_t to_bucket = bucket + delta;
-        push_to(to, cost + delta, to_bucket >= buckets ? to_bucket - buckets : to_bucket);
-      }
-    }
-  }
-  const float per_unit = static_cast<float>(res / 10.0);
-  for (int iy = 0; iy < n; ++iy)
-    for (int ix = 0; ix < n; ++ix) {
-      const std::int32_t c = cost_[static_cast<std::size_t>((iy + 1) * m + ix + 1)];
-      field[static_cast<std::size_t>(iy * n + ix)] = c == kNoCost ? kUnreached : static_cast<float>(c) * per_unit;
-    }
 }
 
 void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) {
@@ -335,36 +270,36 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
       traversable_[(iy + 1) * (n + 2) + ix + 1] =
           obstacle[k] < near ? blocked : cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
     }
-  wavefront(map, goal_field_, false, goal);
-  wavefront(map, path_field_, true, goal);
+  seed_wavefront(map, goal_wave_, false, goal);
+  seed_wavefront(map, path_wave_, true, goal);
   fields_valid_ = true;
   // No free way from P to the goal that the push can mean (off the grid, or a detour around a
   // wall across): the distances fall back to straight lines, and stopping in front is the
   // right answer.
-  const double through = sample(map, goal_field_, 0.0, 0.0);
-  goal_reached_ = through < 0.5 * kUnreached &&
+  const double through = sample(map, goal_wave_, 0.0, 0.0);
+  goal_reached_ = through < 0.5 * Wavefront::kUnreached &&
                   through - std::hypot(goal.point.x, goal.point.y) <= params_.max_detour;
-  path_reached_ = sample(map, path_field_, 0.0, 0.0) < 0.5 * kUnreached;
+  path_reached_ = sample(map, path_wave_, 0.0, 0.0) < 0.5 * Wavefront::kUnreached;
 }
 
-double LocalPlanner::sample(const OccupancyMap& map, const std::vector<float>& field, double x_now,
-                            double y_now) const {
+double LocalPlanner::sample(const OccupancyMap& map, Wavefront& wave, double x_now, double y_now) const {
   const auto t = map.to_scan();
   const double x = t[0] * x_now - t[1] * y_now + t[2], y = t[1] * x_now + t[0] * y_now + t[3];
   const int n = map.cells_per_side();
   const double res = map.params().resolution, o = map.origin();
   const double gx = (x - o) / res - 0.5, gy = (y - o) / res - 0.5;
-  if (!(gx >= 0.0 && gy >= 0.0 && gx < n - 1.0 && gy < n - 1.0)) return kUnreached;
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n - 1.0 && gy < n - 1.0)) return Wavefront::kUnreached;
   const int ix = static_cast<int>(gx), iy = static_cast<int>(gy);
   const double ux = gx - ix, uy = gy - iy;
-  const std::size_t k = static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix);
-  const std::size_t up = static_cast<std::size_t>(n);
-  return (1.0 - uy) * ((1.0 - ux) * field[k] + ux * field[k + 1]) + uy * ((1.0 - ux) * field[k + up] + ux * field[k + up + 1]);
+  const std::int32_t k = (iy + 1) * (n + 2) + ix + 1, up = n + 2;  // on the padded grid
+  const double f00 = wave.distance(k, traversable_), f10 = wave.distance(k + 1, traversable_);
+  const double f01 = wave.distance(k + up, traversable_), f11 = wave.distance(k + up + 1, traversable_);
+  return (1.0 - uy) * ((1.0 - ux) * f00 + ux * f10) + uy * ((1.0 - ux) * f01 + ux * f11);
 }
 
 double LocalPlanner::goal_distance(const OccupancyMap& map, double x, double y) const {
   if (!goal_reached_) return std::hypot(x - goal_point_.x, y - goal_point_.y);
-  return sample(map, goal_field_, x, y);
+  return sample(map, goal_wave_, x, y);
 }
 
 double LocalPlanner::path_distance(const OccupancyMap& map, double x, double y) const {
@@ -373,7 +308,7 @@ double LocalPlanner::path_distance(const OccupancyMap& map, double x, double y) 
     for (std::size_t j = 0; j < path_size_; ++j) best = std::min(best, std::hypot(x - path_[j].x, y - path_[j].y));
     return path_size_ > 0 ? best : 0.0;
   }
-  return sample(map, path_field_, x, y);
+  return sample(map, path_wave_, x, y);
 }
 
 // ------------------------------------------------------------------------------ the plan

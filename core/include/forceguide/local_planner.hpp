@@ -32,6 +32,7 @@
 #include "forceguide/occupancy_map.hpp"
 #include "forceguide/push_intent.hpp"
 #include "forceguide/types.hpp"
+#include "forceguide/wavefront.hpp"
 
 namespace forceguide {
 
@@ -145,20 +146,18 @@ class LocalPlanner {
   /// the least clearance read since (the platform moves along or away, never closer).
   double update_margin(const OccupancyMap& map);
   void update_fields(const OccupancyMap& map, const PushGoal& goal);
-  void wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path, const PushGoal& goal);
-  double sample(const OccupancyMap& map, const std::vector<float>& field, double x, double y) const;
+  void seed_wavefront(const OccupancyMap& map, Wavefront& wave, bool from_path, const PushGoal& goal);
+  double sample(const OccupancyMap& map, Wavefront& wave, double x, double y) const;
 
   LocalPlannerParams params_;
   Footprint footprint_{};
   double margin_floor_ = 0.0;  ///< the margin inside the margin (safety_margin: not inside) [m]
-  // Wavefront fields over the map's grid (the frame of its last scan), buffers allocated once.
-  std::vector<float> goal_field_, path_field_;
-  // The wavefronts' work buffers are on the grid padded by one cell each side (see wavefront).
-  std::vector<std::int32_t> cost_;         ///< wavefront costs, 10 per cell step
-  std::vector<std::uint8_t> settled_;
+  // The wavefronts to the goal and to the path over the map's grid (the frame of its last
+  // scan), padded by one cell each side, buffers allocated once. Mutable: they are settled as
+  // far as the distances read so far need (Wavefront::distance), a read settles more of the
+  // same fixed values.
+  mutable Wavefront goal_wave_, path_wave_;
   std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: the border)
-  std::vector<std::int32_t> entry_cell_, entry_next_;  ///< the queue's entries: a cell, the next in its bucket
-  std::vector<std::int32_t> bucket_head_;  ///< the first entry of each circular bucket of cost
   std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
   Vec2 fields_goal_{};                             ///< and the goal (scan frame)
   bool fields_valid_ = false;

@@ -1,0 +1,56 @@
+// Wavefront (the distances through free cells of the LocalPlanner's eq. 4.22, computed as ROS
+// base_local_planner's map_grid does): Dijkstra over the planner's grid, 8-connected, from seed
+// cells, each step weighted by the cell it enters. Steps cost 10 and 14 (sqrt 2, to 1 %): integer
+// costs let a bucket queue (Dial's algorithm) replace the heap. Its buckets are circular, as wide
+// as the largest step, so every cost is exact however large; a cell queued again at a lower
+// cost leaves its old entry behind, skipped when its bucket comes.
+//
+// Settled on demand: distance() settles buckets, in order of cost, only until the cell asked
+// for is final. A plan reads the cells about its shapes, not the whole grid; what it reads is
+// the exact shortest way all the same (Dijkstra settles in order of cost, so a cell's cost
+// below the next bucket's is final whether or not the rest is settled).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace forceguide {
+
+class Wavefront {
+ public:
+  static constexpr float kUnreached = 1e3f;  ///< [m] the distance where no way leads
+  static constexpr std::int32_t kNoCost = std::numeric_limits<std::int32_t>::max();
+
+  /// Buffers for a grid of `cells` cells (padded: a border of weight 0 that no step enters, so
+  /// that a cell's eight neighbours are fixed offsets, `side` its width) and `buckets` buckets,
+  /// which must exceed the largest step (14 x the heaviest weight) and the seeds' spread.
+  void allocate(std::size_t cells, std::int32_t side, std::size_t buckets);
+  /// Forgets the wavefront: nothing reached, nothing queued. `metres_per_unit`: a cost unit.
+  void restart(float metres_per_unit);
+  /// Queues cell k at `cost` (its own cost if lower).
+  void seed(std::int32_t k, std::int32_t cost);
+  bool seeded() const { return queued_ > 0; }
+  /// The distance [m] to cell k (padded index), kUnreached where no way leads; settles what the
+  /// exact value takes. `weights`: the step weight of each cell (0: never entered).
+  float distance(std::int32_t k, const std::vector<std::uint8_t>& weights) {
+    while (queued_ > 0 && cost_[static_cast<std::size_t>(k)] >= next_cost_) settle_next_bucket(weights);
+    const std::int32_t c = cost_[static_cast<std::size_t>(k)];
+    return c == kNoCost ? kUnreached : static_cast<float>(c) * metres_per_unit_;
+  }
+
+ private:
+  void push(std::int32_t k, std::int32_t cost, std::int32_t bucket);
+  void settle_next_bucket(const std::vector<std::uint8_t>& weights);
+
+  std::int32_t side_ = 0;
+  std::vector<std::int32_t> cost_;         ///< per cell, 10 per cell step; final below next_cost_
+  std::vector<std::int32_t> entry_cell_, entry_next_;  ///< the queue's entries: a cell, the next in its bucket
+  std::vector<std::int32_t> bucket_head_;  ///< the first entry of each circular bucket of cost
+  std::int32_t entries_ = 0, queued_ = 0;  ///< entries made, entries not yet taken
+  std::int32_t next_cost_ = 0, next_bucket_ = 0;  ///< the bucket to settle next, and its cost
+  float metres_per_unit_ = 0.0f;
+};
+
+}  // namespace forceguide
