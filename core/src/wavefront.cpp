@@ -8,14 +8,19 @@ void Wavefront::allocate(std::size_t cells, std::int32_t side, std::size_t bucke
   side_ = side;
   cost_.assign(cells, kNoCost);
   // Each queued cell is an entry; a cell is queued at most once per neighbour that lowers its
-  // cost, plus once as a seed.
-  entry_cell_.assign(9 * cells, 0);
-  entry_next_.assign(9 * cells, -1);
+  // cost, plus once as a seed; and one more is written, not kept (settle_next_bucket).
+  entry_cell_.assign(9 * cells + 1, 0);
+  entry_next_.assign(9 * cells + 1, -1);
   bucket_head_.assign(buckets, -1);
 }
 
 void Wavefront::restart(float metres_per_unit) {
   std::fill(cost_.begin(), cost_.end(), kNoCost);
+  // The border: a cost below any step's, which no step lowers.
+  const auto m = static_cast<std::size_t>(side_), rows = cost_.size() / m;
+  std::fill(cost_.begin(), cost_.begin() + static_cast<std::ptrdiff_t>(m), -1);
+  std::fill(cost_.end() - static_cast<std::ptrdiff_t>(m), cost_.end(), -1);
+  for (std::size_t r = 1; r + 1 < rows; ++r) cost_[r * m] = cost_[r * m + m - 1] = -1;
   std::fill(bucket_head_.begin(), bucket_head_.end(), -1);
   entries_ = queued_ = 0;
   next_cost_ = kNoCost;
@@ -46,25 +51,46 @@ void Wavefront::settle_next_bucket(const std::vector<std::uint8_t>& weights) {
   // it); an entry whose cell has a lower cost since is left behind.
   const auto buckets = static_cast<std::int32_t>(bucket_head_.size());
   const std::int32_t m = side_;
-  const std::int32_t offset[8] = {-m - 1, -m, -m + 1, -1, 1, m - 1, m, m + 1};
-  const std::int32_t step[8] = {14, 10, 14, 10, 10, 14, 10, 14};
   const std::int32_t cost = next_cost_, bucket = next_bucket_;
-  std::int32_t& head = bucket_head_[static_cast<std::size_t>(bucket)];
-  while (head >= 0) {
-    const auto e = static_cast<std::size_t>(head);
-    head = entry_next_[e];
-    --queued_;
-    const std::int32_t k = entry_cell_[e];
-    if (cost_[static_cast<std::size_t>(k)] != cost) continue;  // queued again at a lower cost, settled then
-    for (int d = 0; d < 8; ++d) {
-      const std::int32_t to = k + offset[d];
-      const std::uint8_t weight = weights[static_cast<std::size_t>(to)];
-      if (weight == 0) continue;  // the border, off the grid
-      const std::int32_t delta = step[d] * weight;  // < buckets: lands ahead, never wraps twice
-      const std::int32_t to_bucket = bucket + delta;
-      push(to, cost + delta, to_bucket >= buckets ? to_bucket - buckets : to_bucket);
-    }
+  std::int32_t* const cost_of = cost_.data();
+  std::int32_t* const cell = entry_cell_.data();
+  std::int32_t* const next = entry_next_.data();
+  std::int32_t* const heads = bucket_head_.data();
+  const std::uint8_t* const weight_of = weights.data();
+  std::int32_t entries = entries_, queued = queued_;
+  // A step to cell `to` of length 10 or 14 (a diagonal) times the weight of the cell it enters.
+  // Without a branch on whether it lowers the neighbour's cost (about one time in five,
+  // unpredictably): the entry is always written, and kept only if it does. The border's weight
+  // 0 never lowers a cost: its cells hold cost -1 (restart).
+  auto relax = [&](std::int32_t to, std::int32_t length) {
+    const std::int32_t delta = length * weight_of[to];  // < buckets: lands ahead, never wraps twice
+    const std::int32_t value = cost + delta;
+    const std::int32_t b = bucket + delta >= buckets ? bucket + delta - buckets : bucket + delta;
+    const bool lower = value < cost_of[to];
+    cost_of[to] = lower ? value : cost_of[to];
+    cell[entries] = to;
+    next[entries] = heads[b];
+    heads[b] = lower ? entries : heads[b];
+    entries += lower;
+    queued += lower;
+  };
+  while (heads[bucket] >= 0) {
+    const std::int32_t e = heads[bucket];
+    heads[bucket] = next[e];
+    --queued;
+    const std::int32_t k = cell[e];
+    if (cost_of[k] != cost) continue;  // queued again at a lower cost, settled then
+    relax(k - m - 1, 14);
+    relax(k - m, 10);
+    relax(k - m + 1, 14);
+    relax(k - 1, 10);
+    relax(k + 1, 10);
+    relax(k + m - 1, 14);
+    relax(k + m, 10);
+    relax(k + m + 1, 14);
   }
+  entries_ = entries;
+  queued_ = queued;
   ++next_cost_;
   next_bucket_ = bucket + 1 == buckets ? 0 : bucket + 1;
 }
