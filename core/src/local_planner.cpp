@@ -14,27 +14,6 @@ constexpr double kSeedRadius = 0.5;  // [m] cells this close to the goal seed it
 // shapes' poses are 0.1 m apart, a wall beside them is not exactly parallel)
 constexpr double kAlongTolerance = 1e-3;
 
-// Pose advanced by ds along a path of curvature k: the exact arc, by its series (|k ds| <= 0.25
-// here, so the terms kept are exact to ~1e-7), rotating (c, s) without a sine or cosine.
-struct PathWalker {
-  double x = 0.0, y = 0.0, c = 1.0, s = 0.0, travelled = 0.0;
-  void advance(double k, double ds) {
-    const double d = k * ds, d2 = d * d;
-    const double along = ds * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);   // sin(d) / k
-    const double across = ds * d * (0.5 - d2 / 24.0 + d2 * d2 / 720.0);  // (1 - cos d) / k
-    x += c * along - s * across;
-    y += s * along + c * across;
-    const double cd = 1.0 - d2 / 2.0 + d2 * d2 / 24.0, sd = d * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);
-    const double nc = c * cd - s * sd;
-    s = s * cd + c * sd;
-    c = nc;
-    const double norm = 1.5 - 0.5 * (c * c + s * s);  // keeps (c, s) on the unit circle
-    c *= norm;
-    s *= norm;
-    travelled += ds;
-  }
-};
-
 double clamp_curvature(double k, double limit) { return std::clamp(k, -limit, limit); }
 }  // namespace
 
@@ -125,6 +104,8 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
   traversable_.assign(padded, 0);
   goal_wave_.allocate(padded, static_cast<std::int32_t>(n + 2), buckets);
   path_wave_.allocate(padded, static_cast<std::int32_t>(n + 2), buckets);
+  first_arcs_.assign(static_cast<std::size_t>(params_.curvature_samples), Rollout{});
+  bounds_.assign(static_cast<std::size_t>(params_.curvature_samples * params_.return_samples), ShapeBound{});
 }
 
 bool LocalPlanner::collides(const OccupancyMap& map, double x, double y, double yaw) const {
@@ -313,14 +294,29 @@ double LocalPlanner::path_distance(const OccupancyMap& map, double x, double y) 
 
 // ------------------------------------------------------------------------------ the plan
 
+// A shape's cost from below, from its geometry alone, before it is rolled out against the
+// map: best first, the shapes whose bound cannot beat the best found so far are never rolled
+// out. The choice is the one of rolling out all (the first shape of the least cost, in the
+// order i n2 + j), as each bound is below its shape's cost by the same floating-point sums:
+//  - d_goal: the goal wavefront costs at least 10 per cell step (14 per diagonal): over a
+//    distance D from its seeds' centre it is at least 0.98995 D less half a cost unit (the
+//    seeds' rounding), and bilinear sampling keeps that (the distance is convex); the shape
+//    ends at one of its poses within goal_along, or where its first arc ends;
+//  - d_path: the mean over its poses of non-negative distances, at least the first arc's sum
+//    over all the steps;
+//  - the speed at most v_cap; the least clearance at most the first arc's;
+//  - admissible: the speed and free distance only grow with the first collision's distance,
+//    so a shape admissible should it collide at its first return step is admissible (and one
+//    whose v_cap is below min_speed is not).
 Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twist& user, const PushGoal& goal) {
   const LocalPlannerParams& p = params_;
   Plan best;
   best.cost = std::numeric_limits<double>::infinity();
   const double v_user = std::isfinite(user.vx) ? std::max(0.0, user.vx) : 0.0;
   const double v_now = std::isfinite(current.vx) ? std::max(0.0, current.vx) : 0.0;
-  const double v_cap = std::min(v_user, v_now + p.accel * p.window_time);
-  if (!(v_cap > 0.0)) {
+  Window w;
+  w.v_cap = std::min(v_user, v_now + p.accel * p.window_time);
+  if (!(w.v_cap > 0.0)) {
     best.twist = {};
     return best;
   }
@@ -331,77 +327,63 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
   // Already closer than the margin to something: the platform may move along or away but never
   // closer (update_margin) -- rather than every shape failing at its first step, a stop beside
   // a free way.
-  const double margin = update_margin(map);
-  const double k_max = 1.0 / p.min_turn_radius;
-  const double k_now = (v_now > 1e-3 && std::isfinite(current.wz)) ? clamp_curvature(current.wz / v_now, k_max) : 0.0;
+  w.margin = update_margin(map);
+  w.k_max = 1.0 / p.min_turn_radius;
+  w.k_now = (v_now > 1e-3 && std::isfinite(current.wz)) ? clamp_curvature(current.wz / v_now, w.k_max) : 0.0;
   // How fast the curvature can change per metre: MotionControl slews the ICR in time.
-  const double ramp = p.curvature_rate / std::max(v_now, 0.2) * p.step;
-  const int steps = static_cast<int>(std::ceil(p.reach / p.step - 1e-9));
+  w.ramp = p.curvature_rate / std::max(v_now, 0.2) * p.step;
+  w.steps = static_cast<int>(std::ceil(p.reach / p.step - 1e-9));
   // A goal nearer than the reach is scored where a shape has come as far as the goal: at the
   // shape's end a swerve that curls back onto the goal would beat the one that follows the push.
-  const double goal_along = std::max(p.step, std::hypot(goal.point.x, goal.point.y));
-  const int switch_step = static_cast<int>(std::ceil(p.switch_distance / p.step - 1e-9));
+  w.goal_along = std::max(p.step, std::hypot(goal.point.x, goal.point.y));
+  w.switch_step = static_cast<int>(std::ceil(p.switch_distance / p.step - 1e-9));
   const int n1 = p.curvature_samples, n2 = p.return_samples;
-  // A shape's first arc (to switch_distance) is shared by its n2 returns: rolled out once.
-  struct Rollout {
-    PathWalker walk;
-    double k = 0.0, path_sum = 0.0, least = 0.0, free = 0.0;
-    int poses = 0;
-    bool collided = false;
-    Vec2 end{};
-  };
-  auto advance = [&](Rollout& r, double target, int steps_to) {
-    for (int step = r.poses + 1; step <= steps_to && !r.collided; ++step) {
-      r.k += std::clamp(target - r.k, -ramp, ramp);
-      r.walk.advance(r.k, p.step);
-      double slack = 0.0;
-      if (!clear_with_margin(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, margin, slack)) {
-        r.collided = true;
-        r.free = r.walk.travelled - p.step;
-        break;
-      }
-      r.least = std::min(r.least, slack);
-      if (r.walk.travelled <= goal_along + 1e-9) r.end = {r.walk.x, r.walk.y};
-      r.path_sum += path_distance(map, r.walk.x, r.walk.y);
-      r.poses = step;
-    }
-  };
-  for (int i = 0; i < n1; ++i) {
-    const double k1 = n1 == 1 ? 0.0 : -k_max + 2.0 * k_max * i / (n1 - 1);
-    Rollout first;
-    first.k = k_now;
+  auto k1_of = [&](int i) { return n1 == 1 ? 0.0 : -w.k_max + 2.0 * w.k_max * i / (n1 - 1); };
+  auto k2_of = [&](int i, int j) { return n2 == 1 ? k1_of(i) : -w.k_max + 2.0 * w.k_max * j / (n2 - 1); };
+  best.evaluated = n1 * n2;  // every shape: those not rolled out cannot be chosen
+  Choice chosen{best.cost, std::numeric_limits<std::int32_t>::max()};
+  // The goal the distances are to: the goal wavefront's seeds' centre (in the scan's frame,
+  // brought to the robot frame now), or the goal itself where the distances are straight lines.
+  w.goal = goal_point_;
+  w.goal_slack = 1e-6;  // [m] for the roundings
+  if (goal_reached_) {
+    const auto t = map.to_scan();
+    const Vec2 d{fields_goal_.x - t[2], fields_goal_.y - t[3]};
+    w.goal = {t[0] * d.x + t[1] * d.y, -t[1] * d.x + t[0] * d.y};
+    w.goal_slack += 0.05 * map.params().resolution;  // half a cost unit: the seeds' rounding
+  }
+  // A speed below min_speed is all the shapes could have: none is admissible.
+  const int rolled = w.v_cap >= p.min_speed ? n1 : 0;
+  std::size_t bounded = 0;
+  for (int i = 0; i < rolled; ++i) {
+    // A shape's first arc (to switch_distance) is shared by its n2 returns: rolled out once.
+    Rollout& first = first_arcs_[static_cast<std::size_t>(i)];
+    first = Rollout{};
+    first.k = w.k_now;
     first.least = p.comfort;
-    advance(first, k1, switch_step);
-    for (int j = 0; j < n2; ++j) {
-      const double k2 = n2 == 1 ? k1 : -k_max + 2.0 * k_max * j / (n2 - 1);
-      ++best.evaluated;
-      Rollout r = first;
-      advance(r, k2, steps);
-      const double free = r.collided ? r.free : p.reach;
-      // The fastest speed that keeps the time to collision and the braking distance.
-      const double v = std::min({v_cap, free / std::max(p.time_to_collision, 1e-9), std::sqrt(2.0 * p.accel * free)});
-      if (!(v >= p.min_speed) || !(free >= p.stop_distance)) continue;
-      ++best.admissible;
-      const double d_goal = goal_distance(map, r.end.x, r.end.y);
-      const double d_path = r.poses > 0 ? r.path_sum / r.poses : path_distance(map, 0.0, 0.0);
-      // Eq. 4.22 with distances through free space, plus two tie-breaks: toward the curvature
-      // executed now (the wheels are not swung between shapes that score alike) and away from
-      // obstacles closer than `comfort` (in a gap, the middle).
-      const double cost = p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (v + 1.0) +
-                          p.c_steer * std::abs(k1 - k_now) + p.c_clearance * (p.comfort - r.least);
-      if (cost < best.cost) {
-        best.cost = cost;
-        best.twist = {v, 0.0, v * k1};
-        best.free_distance = free;
-        best.curvature = k1;
-        best.return_curvature = k2;
-        best.found = true;
-      }
-      if (first.collided) {  // every return of a first arc that collides is the same shape
-        best.evaluated += n2 - 1 - j;
-        break;
-      }
+    roll(map, w, first, k1_of(i), w.switch_step);
+    if (first.collided) {  // every return of a first arc that collides is the same shape
+      if (admissible(w, first.free)) ++best.admissible;
+      consider(map, w, first, k1_of(i), k2_of(i, 0), i * n2, best, chosen);
+      continue;
     }
+    for (int j = 0; j < n2; ++j) {
+      const ShapeBound b = bound_shape(w, first, k1_of(i), k2_of(i, j), i * n2 + j);
+      if (b.admissible_known) ++best.admissible;
+      bounds_[bounded++] = b;
+    }
+  }
+  std::sort(bounds_.begin(), bounds_.begin() + static_cast<std::ptrdiff_t>(bounded),
+            [](const ShapeBound& a, const ShapeBound& b) { return a.cost < b.cost || (a.cost == b.cost && a.shape < b.shape); });
+  for (std::size_t q = 0; q < bounded; ++q) {
+    const ShapeBound& b = bounds_[q];
+    if (b.cost > chosen.cost) break;  // and so is every bound after it
+    if (b.admissible_known && b.cost == chosen.cost && b.shape > chosen.shape) continue;
+    const int i = b.shape / n2, j = b.shape % n2;
+    Rollout r = first_arcs_[static_cast<std::size_t>(i)];
+    roll(map, w, r, k2_of(i, j), w.steps);
+    if (!b.admissible_known && admissible(w, r.collided ? r.free : p.reach)) ++best.admissible;
+    consider(map, w, r, k1_of(i), k2_of(i, j), b.shape, best, chosen);
   }
   best.limited = !best.found ? v_user > 0.0 : best.twist.vx < v_user - 1e-9;  // a forced stop holds it too
   if (!best.found) {
@@ -409,6 +391,92 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
     return best;
   }
   return best;
+}
+
+void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const {
+  const LocalPlannerParams& p = params_;
+  for (int step = r.poses + 1; step <= steps_to && !r.collided; ++step) {
+    r.k += std::clamp(target - r.k, -w.ramp, w.ramp);
+    r.walk.advance(r.k, p.step);
+    double slack = 0.0;
+    if (!clear_with_margin(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, w.margin, slack)) {
+      r.collided = true;
+      r.free = r.walk.travelled - p.step;
+      break;
+    }
+    r.least = std::min(r.least, slack);
+    if (r.walk.travelled <= w.goal_along + 1e-9) r.end = {r.walk.x, r.walk.y};
+    r.path_sum += path_distance(map, r.walk.x, r.walk.y);
+    r.poses = step;
+  }
+}
+
+double LocalPlanner::speed(const Window& w, double free) const {
+  // The fastest speed that keeps the time to collision and the braking distance.
+  const LocalPlannerParams& p = params_;
+  return std::min({w.v_cap, free / std::max(p.time_to_collision, 1e-9), std::sqrt(2.0 * p.accel * free)});
+}
+
+bool LocalPlanner::admissible(const Window& w, double free) const {
+  return speed(w, free) >= params_.min_speed && free >= params_.stop_distance;
+}
+
+double LocalPlanner::shape_cost(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double v) const {
+  // Eq. 4.22 with distances through free space, plus two tie-breaks: toward the curvature
+  // executed now (the wheels are not swung between shapes that score alike) and away from
+  // obstacles closer than `comfort` (in a gap, the middle).
+  const LocalPlannerParams& p = params_;
+  const double d_goal = goal_distance(map, r.end.x, r.end.y);
+  const double d_path = r.poses > 0 ? r.path_sum / r.poses : path_distance(map, 0.0, 0.0);
+  return p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (v + 1.0) + p.c_steer * std::abs(k1 - w.k_now) +
+         p.c_clearance * (p.comfort - r.least);
+}
+
+LocalPlanner::ShapeBound LocalPlanner::bound_shape(const Window& w, const Rollout& first, double k1, double k2,
+                                                   std::int32_t shape) const {
+  const LocalPlannerParams& p = params_;
+  ShapeBound b;
+  b.shape = shape;
+  b.admissible_known = admissible(w, p.reach) && (w.steps <= w.switch_step ||
+                                                  admissible(w, (first.walk.travelled + p.step) - p.step));
+  if (!b.admissible_known) {  // rolled out whatever its cost: it may count
+    b.cost = -std::numeric_limits<double>::infinity();
+    return b;
+  }
+  auto d2 = [&](double x, double y) { return (x - w.goal.x) * (x - w.goal.x) + (y - w.goal.y) * (y - w.goal.y); };
+  double nearest = d2(first.end.x, first.end.y);
+  PathWalker walk = first.walk;
+  double k = first.k;
+  for (int step = first.poses + 1; step <= w.steps; ++step) {
+    k += std::clamp(k2 - k, -w.ramp, w.ramp);
+    walk.advance(k, p.step);
+    if (walk.travelled > w.goal_along + 1e-9) break;
+    nearest = std::min(nearest, d2(walk.x, walk.y));
+  }
+  const double d_goal = std::max(0.0, 0.9899 * std::sqrt(nearest) - w.goal_slack);  // 0.9899 < 14 / (10 sqrt 2)
+  const double d_path = first.path_sum / w.steps;
+  b.cost = p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (w.v_cap + 1.0) + p.c_steer * std::abs(k1 - w.k_now) +
+           p.c_clearance * (p.comfort - first.least);
+  if (std::isnan(b.cost)) b.cost = -std::numeric_limits<double>::infinity();  // rolled out, as all were
+  return b;
+}
+
+void LocalPlanner::consider(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double k2,
+                            std::int32_t shape, Plan& best, Choice& chosen) const {
+  const double free = r.collided ? r.free : params_.reach;
+  const double v = speed(w, free);
+  if (!(v >= params_.min_speed) || !(free >= params_.stop_distance)) return;
+  const double cost = shape_cost(map, w, r, k1, v);
+  // The least cost, and of equal ones the first shape (the order they were once rolled out in).
+  if (!(cost < chosen.cost || (cost == chosen.cost && cost < std::numeric_limits<double>::infinity() && shape < chosen.shape)))
+    return;
+  chosen = {cost, shape};
+  best.cost = cost;
+  best.twist = {v, 0.0, v * k1};
+  best.free_distance = free;
+  best.curvature = k1;
+  best.return_curvature = k2;
+  best.found = true;
 }
 
 }  // namespace forceguide

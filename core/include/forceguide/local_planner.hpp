@@ -26,6 +26,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "forceguide/geometry.hpp"
@@ -110,6 +111,38 @@ struct Footprint {
 };
 Footprint robot_footprint(const Geometry& geometry, const LocalPlannerParams& params);
 
+// Pose advanced by ds along a path of curvature k: the exact arc, by its series (|k ds| <= 0.25
+// here, so the terms kept are exact to ~1e-7), rotating (c, s) without a sine or cosine. The
+// series of the last (k, ds) is kept: a shape holds its curvature over most of its steps.
+struct PathWalker {
+  double x = 0.0, y = 0.0, c = 1.0, s = 0.0, travelled = 0.0;
+  void advance(double k, double ds) {
+    if (!(k == series_k_ && ds == series_ds_)) series(k, ds);
+    x += c * along_ - s * across_;
+    y += s * along_ + c * across_;
+    const double nc = c * cd_ - s * sd_;
+    s = s * cd_ + c * sd_;
+    c = nc;
+    const double norm = 1.5 - 0.5 * (c * c + s * s);  // keeps (c, s) on the unit circle
+    c *= norm;
+    s *= norm;
+    travelled += ds;
+  }
+
+ private:
+  void series(double k, double ds) {
+    const double d = k * ds, d2 = d * d;
+    along_ = ds * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);        // sin(d) / k
+    across_ = ds * d * (0.5 - d2 / 24.0 + d2 * d2 / 720.0);  // (1 - cos d) / k
+    cd_ = 1.0 - d2 / 2.0 + d2 * d2 / 24.0;
+    sd_ = d * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);
+    series_k_ = k;
+    series_ds_ = ds;
+  }
+  double series_k_ = std::numeric_limits<double>::quiet_NaN(), series_ds_ = 0.0;
+  double along_ = 0.0, across_ = 0.0, cd_ = 1.0, sd_ = 0.0;
+};
+
 class LocalPlanner {
  public:
   LocalPlanner(const Geometry& geometry, const OccupancyMapParams& map, const LocalPlannerParams& params);
@@ -139,7 +172,40 @@ class LocalPlanner {
   const Footprint& footprint() const { return footprint_; }
 
  private:
+  /// A shape being rolled out: where it is, and what its cost needs so far.
+  struct Rollout {
+    PathWalker walk;
+    double k = 0.0, path_sum = 0.0, least = 0.0, free = 0.0;
+    int poses = 0;
+    bool collided = false;
+    Vec2 end{};  ///< the last free pose within goal_along
+  };
+  /// What every shape of one plan shares.
+  struct Window {
+    double margin = 0.0, k_now = 0.0, k_max = 0.0, ramp = 0.0, goal_along = 0.0, v_cap = 0.0;
+    int steps = 0, switch_step = 0;
+    Vec2 goal{};              ///< where the goal distances are from (robot frame now), for the bounds
+    double goal_slack = 0.0;  ///< what the goal distances may lose to roundings there [m]
+  };
+  /// A shape's cost from below, before its roll-out against the map (see plan).
+  struct ShapeBound {
+    double cost = 0.0;
+    std::int32_t shape = 0;        ///< i n2 + j
+    bool admissible_known = true;  ///< counted in Plan::admissible already
+  };
+  struct Choice {
+    double cost = 0.0;
+    std::int32_t shape = 0;
+  };
+
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
+  void roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const;
+  double speed(const Window& w, double free) const;
+  bool admissible(const Window& w, double free) const;
+  double shape_cost(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double v) const;
+  ShapeBound bound_shape(const Window& w, const Rollout& first, double k1, double k2, std::int32_t shape) const;
+  void consider(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double k2,
+                std::int32_t shape, Plan& best, Choice& chosen) const;
   bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,
                          double look, double margin, double& slack) const;
   /// The margin for the motions planned now: safety_margin, or, closer than that to something,
@@ -158,6 +224,8 @@ class LocalPlanner {
   // same fixed values.
   mutable Wavefront goal_wave_, path_wave_;
   std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: the border)
+  std::vector<Rollout> first_arcs_;        ///< each k1's first arc, this plan (allocated once)
+  std::vector<ShapeBound> bounds_;         ///< the shapes still to roll out, this plan
   std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
   Vec2 fields_goal_{};                             ///< and the goal (scan frame)
   bool fields_valid_ = false;
