@@ -15,6 +15,56 @@ constexpr double kSeedRadius = 0.5;  // [m] cells this close to the goal seed it
 constexpr double kAlongTolerance = 1e-3;
 
 double clamp_curvature(double k, double limit) { return std::clamp(k, -limit, limit); }
+
+// PathWalker's arc without its divisions (by the reciprocals instead): for the bounds, which
+// need its poses only to within kQuickWalkError -- the two differ by roundings, a few 1e-16 m a
+// step, and a shape has at most 2000 steps. Its series is kept while the curvature holds.
+struct QuickWalker {
+  double x = 0.0, y = 0.0, c = 1.0, s = 0.0;
+  void advance(double k, double ds) {
+    if (k != series_k_) series(k, ds);
+    x += c * along_ - s * across_;
+    y += s * along_ + c * across_;
+    const double nc = c * cd_ - s * sd_;
+    s = s * cd_ + c * sd_;
+    c = nc;
+    const double norm = 1.5 - 0.5 * (c * c + s * s);
+    c *= norm;
+    s *= norm;
+  }
+
+ private:
+  void series(double k, double ds) {  // ds is the same for every step of a walk
+    const double d = k * ds, d2 = d * d;
+    const double sin_series = 1.0 - d2 * (1.0 / 6.0) + d2 * d2 * (1.0 / 120.0);
+    along_ = ds * sin_series;
+    across_ = ds * d * (0.5 - d2 * (1.0 / 24.0) + d2 * d2 * (1.0 / 720.0));
+    cd_ = 1.0 - 0.5 * d2 + d2 * d2 * (1.0 / 24.0);
+    sd_ = d * sin_series;
+    series_k_ = k;
+  }
+  double series_k_ = std::numeric_limits<double>::quiet_NaN();
+  double along_ = 0.0, across_ = 0.0, cd_ = 1.0, sd_ = 0.0;
+};
+constexpr double kQuickWalkError = 1e-9;  // [m]
+
+// A cell centre (dx, dy) from a seed point: within `radius`, and its seed cost lround(10 d / res),
+// as d = std::hypot(dx, dy) gives them. hypot is slow, and sqrt(dx^2 + dy^2) agrees with it to
+// ~1e-15 relative: it decides wherever neither the radius nor a half cost unit lies within 1e-9
+// (1e-6 of a unit) of it, hypot decides the rest.
+struct SeedDistance {
+  bool within = false;
+  std::int32_t cost = 0;
+};
+SeedDistance seed_distance(double dx, double dy, double radius, double res) {
+  const double q = dx * dx + dy * dy, r2 = radius * radius;
+  const double approx = std::sqrt(q), units = 10.0 * approx / res;
+  if (std::abs(q - r2) <= 1e-9 * r2 || std::abs(units - std::floor(units) - 0.5) <= 1e-6) {
+    const double d = std::hypot(dx, dy);
+    return {!(d > radius), static_cast<std::int32_t>(std::lround(10.0 * d / res))};
+  }
+  return {!(approx > radius), static_cast<std::int32_t>(std::lround(units))};
+}
 }  // namespace
 
 void LocalPlannerParams::validate() const {
@@ -207,10 +257,10 @@ void LocalPlanner::seed_wavefront(const OccupancyMap& map, Wavefront& wave, bool
     const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
     for (int iy = std::max(0, cy - r); iy <= std::min(n - 1, cy + r); ++iy)
       for (int ix = std::max(0, cx - r); ix <= std::min(n - 1, cx + r); ++ix) {
-        const double d = std::hypot(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y);
+        const SeedDistance d = seed_distance(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y, radius, res);
         const int k = (iy + 1) * m + ix + 1;
-        if (d > radius || (free_only && traversable_[static_cast<std::size_t>(k)] != 1)) continue;
-        wave.seed(k, by_distance ? static_cast<std::int32_t>(std::lround(10.0 * d / res)) : 0);
+        if (!d.within || (free_only && traversable_[static_cast<std::size_t>(k)] != 1)) continue;
+        wave.seed(k, by_distance ? d.cost : 0);
       }
   };
   if (from_path) {
@@ -245,12 +295,15 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
   const auto blocked = static_cast<std::uint8_t>(params_.blocked_cost);
   const auto near = static_cast<float>(params_.traversable);
   const auto n = static_cast<std::size_t>(map.cells_per_side());
-  for (std::size_t iy = 0; iy < n; ++iy)
+  for (std::size_t iy = 0; iy < n; ++iy) {  // a row at a time, without branches: vectorised
+    std::uint8_t* const row = traversable_.data() + (iy + 1) * (n + 2) + 1;
+    const float* const near_row = obstacle.data() + iy * n;
+    const CellState* const state_row = cells.data() + iy * n;
     for (std::size_t ix = 0; ix < n; ++ix) {
-      const std::size_t k = iy * n + ix;
-      traversable_[(iy + 1) * (n + 2) + ix + 1] =
-          obstacle[k] < near ? blocked : cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
+      const std::uint8_t seen = state_row[ix] == CellState::kUnknown ? unknown : std::uint8_t{1};
+      row[ix] = near_row[ix] < near ? blocked : seen;
     }
+  }
   seed_wavefront(map, goal_wave_, false, goal);
   seed_wavefront(map, path_wave_, true, goal);
   fields_valid_ = true;
@@ -338,8 +391,8 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
   w.goal_along = std::max(p.step, std::hypot(goal.point.x, goal.point.y));
   w.switch_step = static_cast<int>(std::ceil(p.switch_distance / p.step - 1e-9));
   const int n1 = p.curvature_samples, n2 = p.return_samples;
-  auto k1_of = [&](int i) { return n1 == 1 ? 0.0 : -w.k_max + 2.0 * w.k_max * i / (n1 - 1); };
-  auto k2_of = [&](int i, int j) { return n2 == 1 ? k1_of(i) : -w.k_max + 2.0 * w.k_max * j / (n2 - 1); };
+  auto k1_of = [&](int i) { return this->k1_of(w, i); };
+  auto k2_of = [&](int i, int j) { return this->k2_of(w, i, j); };
   best.evaluated = n1 * n2;  // every shape: those not rolled out cannot be chosen
   Choice chosen{best.cost, std::numeric_limits<std::int32_t>::max()};
   // The goal the distances are to: the goal wavefront's seeds' centre (in the scan's frame,
@@ -367,16 +420,16 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
       consider(map, w, first, k1_of(i), k2_of(i, 0), i * n2, best, chosen);
       continue;
     }
-    for (int j = 0; j < n2; ++j) {
-      const ShapeBound b = bound_shape(w, first, k1_of(i), k2_of(i, j), i * n2 + j);
-      if (b.admissible_known) ++best.admissible;
-      bounds_[bounded++] = b;
-    }
+    bounded = bound_returns(w, first, i, bounded, best.admissible);
   }
-  std::sort(bounds_.begin(), bounds_.begin() + static_cast<std::ptrdiff_t>(bounded),
-            [](const ShapeBound& a, const ShapeBound& b) { return a.cost < b.cost || (a.cost == b.cost && a.shape < b.shape); });
-  for (std::size_t q = 0; q < bounded; ++q) {
-    const ShapeBound& b = bounds_[q];
+  // Best first: a heap of the bounds, the least on top (of equal ones the first shape).
+  auto later = [](const ShapeBound& a, const ShapeBound& b) { return a.cost > b.cost || (a.cost == b.cost && a.shape > b.shape); };
+  const auto heap_begin = bounds_.begin();
+  auto heap_end = bounds_.begin() + static_cast<std::ptrdiff_t>(bounded);
+  std::make_heap(heap_begin, heap_end, later);
+  while (heap_begin != heap_end) {
+    std::pop_heap(heap_begin, heap_end, later);
+    const ShapeBound& b = *--heap_end;
     if (b.cost > chosen.cost) break;  // and so is every bound after it
     if (b.admissible_known && b.cost == chosen.cost && b.shape > chosen.shape) continue;
     const int i = b.shape / n2, j = b.shape % n2;
@@ -391,6 +444,16 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
     return best;
   }
   return best;
+}
+
+double LocalPlanner::k1_of(const Window& w, int i) const {
+  const int n1 = params_.curvature_samples;
+  return n1 == 1 ? 0.0 : -w.k_max + 2.0 * w.k_max * i / (n1 - 1);
+}
+
+double LocalPlanner::k2_of(const Window& w, int i, int j) const {
+  const int n2 = params_.return_samples;
+  return n2 == 1 ? k1_of(w, i) : -w.k_max + 2.0 * w.k_max * j / (n2 - 1);
 }
 
 void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const {
@@ -432,33 +495,54 @@ double LocalPlanner::shape_cost(const OccupancyMap& map, const Window& w, const 
          p.c_clearance * (p.comfort - r.least);
 }
 
-LocalPlanner::ShapeBound LocalPlanner::bound_shape(const Window& w, const Rollout& first, double k1, double k2,
-                                                   std::int32_t shape) const {
+std::size_t LocalPlanner::bound_returns(const Window& w, const Rollout& first, int i, std::size_t bounded,
+                                       int& admissible_count) {
+  // The n2 returns of first arc i, walked side by side: their poses are independent, and the
+  // processor overlaps them. They all travel the same distance each step.
   const LocalPlannerParams& p = params_;
-  ShapeBound b;
-  b.shape = shape;
-  b.admissible_known = admissible(w, p.reach) && (w.steps <= w.switch_step ||
-                                                  admissible(w, (first.walk.travelled + p.step) - p.step));
-  if (!b.admissible_known) {  // rolled out whatever its cost: it may count
-    b.cost = -std::numeric_limits<double>::infinity();
-    return b;
+  const int n2 = p.return_samples;
+  const double k1 = k1_of(w, i);
+  const bool admissible_known =
+      admissible(w, p.reach) && (w.steps <= w.switch_step || admissible(w, (first.walk.travelled + p.step) - p.step));
+  if (!admissible_known) {  // rolled out whatever their cost: they may count
+    for (int j = 0; j < n2; ++j) bounds_[bounded++] = {-std::numeric_limits<double>::infinity(), i * n2 + j, false};
+    return bounded;
   }
+  admissible_count += n2;
   auto d2 = [&](double x, double y) { return (x - w.goal.x) * (x - w.goal.x) + (y - w.goal.y) * (y - w.goal.y); };
-  double nearest = d2(first.end.x, first.end.y);
-  PathWalker walk = first.walk;
-  double k = first.k;
-  for (int step = first.poses + 1; step <= w.steps; ++step) {
-    k += std::clamp(k2 - k, -w.ramp, w.ramp);
-    walk.advance(k, p.step);
-    if (walk.travelled > w.goal_along + 1e-9) break;
-    nearest = std::min(nearest, d2(walk.x, walk.y));
+  std::array<QuickWalker, kMaxReturnSamples> walk;
+  std::array<double, kMaxReturnSamples> k, k2, nearest;
+  for (int j = 0; j < n2; ++j) {
+    QuickWalker& at = walk[static_cast<std::size_t>(j)];
+    at = QuickWalker{};
+    at.x = first.walk.x;
+    at.y = first.walk.y;
+    at.c = first.walk.c;
+    at.s = first.walk.s;
+    k[static_cast<std::size_t>(j)] = first.k;
+    k2[static_cast<std::size_t>(j)] = k2_of(w, i, j);
+    nearest[static_cast<std::size_t>(j)] = d2(first.end.x, first.end.y);  // the end, if the return collides at once
   }
-  const double d_goal = std::max(0.0, 0.9899 * std::sqrt(nearest) - w.goal_slack);  // 0.9899 < 14 / (10 sqrt 2)
+  double travelled = first.walk.travelled;  // as each walker's
+  for (int step = first.poses + 1; step <= w.steps; ++step) {
+    travelled += p.step;
+    if (travelled > w.goal_along + 1e-9) break;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(n2); ++j) {
+      k[j] += std::clamp(k2[j] - k[j], -w.ramp, w.ramp);
+      walk[j].advance(k[j], p.step);
+      nearest[j] = std::min(nearest[j], d2(walk[j].x, walk[j].y));
+    }
+  }
   const double d_path = first.path_sum / w.steps;
-  b.cost = p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (w.v_cap + 1.0) + p.c_steer * std::abs(k1 - w.k_now) +
-           p.c_clearance * (p.comfort - first.least);
-  if (std::isnan(b.cost)) b.cost = -std::numeric_limits<double>::infinity();  // rolled out, as all were
-  return b;
+  for (int j = 0; j < n2; ++j) {
+    const double nearest_pose = std::sqrt(nearest[static_cast<std::size_t>(j)]) - kQuickWalkError;
+    const double d_goal = std::max(0.0, 0.9899 * nearest_pose - w.goal_slack);
+    double cost = p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (w.v_cap + 1.0) +
+                  p.c_steer * std::abs(k1 - w.k_now) + p.c_clearance * (p.comfort - first.least);
+    if (std::isnan(cost)) cost = -std::numeric_limits<double>::infinity();  // rolled out, as all were
+    bounds_[bounded++] = {cost, i * n2 + j, true};
+  }
+  return bounded;
 }
 
 void LocalPlanner::consider(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double k2,

@@ -145,6 +145,8 @@ struct PathWalker {
 
 class LocalPlanner {
  public:
+  static constexpr std::size_t kMaxReturnSamples = 51;  ///< LocalPlannerParams::return_samples at most
+
   LocalPlanner(const Geometry& geometry, const OccupancyMapParams& map, const LocalPlannerParams& params);
 
   /// `current`: the twist being executed; `user`: MotionAssistance's (after the Supervisor),
@@ -203,7 +205,11 @@ class LocalPlanner {
   double speed(const Window& w, double free) const;
   bool admissible(const Window& w, double free) const;
   double shape_cost(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double v) const;
-  ShapeBound bound_shape(const Window& w, const Rollout& first, double k1, double k2, std::int32_t shape) const;
+  double k1_of(const Window& w, int i) const;  ///< the i-th of curvature_samples
+  double k2_of(const Window& w, int i, int j) const;  ///< the j-th of return_samples
+  /// Appends the bounds of the returns of first arc i to bounds_ (from `bounded`); counts those
+  /// known to be admissible. Returns the new count.
+  std::size_t bound_returns(const Window& w, const Rollout& first, int i, std::size_t bounded, int& admissible_count);
   void consider(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double k2,
                 std::int32_t shape, Plan& best, Choice& chosen) const;
   bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,

@@ -7,8 +7,9 @@
 //
 // Settled on demand: distance() settles buckets, in order of cost, only until the cell asked
 // for is final. A plan reads the cells about its shapes, not the whole grid; what it reads is
-// the exact shortest way all the same (Dijkstra settles in order of cost, so a cell's cost
-// below the next bucket's is final whether or not the rest is settled).
+// the exact shortest way all the same: Dijkstra settles in order of cost, so every cell not yet
+// settled costs at least the next bucket's cost, and a cell whose cost (through the settled
+// cells) is no more than that plus the least step into it can be lowered by none of them.
 #pragma once
 
 #include <cstddef>
@@ -35,7 +36,11 @@ class Wavefront {
   /// The distance [m] to cell k (padded index), kUnreached where no way leads; settles what the
   /// exact value takes. `weights`: the step weight of each cell (0: never entered).
   float distance(std::int32_t k, const std::vector<std::uint8_t>& weights) {
-    while (queued_ > 0 && cost_[static_cast<std::size_t>(k)] >= next_cost_) settle_next_bucket(weights);
+    // Final once no cell still to settle can lower it: those cost next_cost_ or more, and a step
+    // from one into k at least 10 times k's weight (so a cell of an obstacle's band, weight 50,
+    // is final long before its own bucket comes).
+    const std::int32_t entering = 10 * weights[static_cast<std::size_t>(k)];
+    while (queued_ > 0 && cost_[static_cast<std::size_t>(k)] - entering > next_cost_) settle_next_bucket(weights);
     const std::int32_t c = cost_[static_cast<std::size_t>(k)];
     return c == kNoCost ? kUnreached : static_cast<float>(c) * metres_per_unit_;
   }
@@ -45,7 +50,7 @@ class Wavefront {
   void settle_next_bucket(const std::vector<std::uint8_t>& weights);
 
   std::int32_t side_ = 0;
-  std::vector<std::int32_t> cost_;         ///< per cell, 10 per cell step; final below next_cost_
+  std::vector<std::int32_t> cost_;         ///< per cell, 10 per cell step, through the settled cells
   std::vector<std::int32_t> entry_cell_, entry_next_;  ///< the queue's entries: a cell, the next in its bucket
   std::vector<std::int32_t> bucket_head_;  ///< the first entry of each circular bucket of cost
   std::int32_t entries_ = 0, queued_ = 0;  ///< entries made, entries not yet taken
