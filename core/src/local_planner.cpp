@@ -48,16 +48,17 @@ struct QuickWalker {
 };
 constexpr double kQuickWalkError = 1e-9;  // [m]
 
-// A cell centre (dx, dy) from a seed point: within `radius`, and its seed cost lround(10 d / res),
-// as d = std::hypot(dx, dy) gives them. hypot is slow, and sqrt(dx^2 + dy^2) agrees with it to
-// ~1e-15 relative: it decides wherever neither the radius nor a half cost unit lies within 1e-9
-// (1e-6 of a unit) of it, hypot decides the rest.
+// A cell centre (dx, dy) from a seed point: within `radius`, and (by_distance) its seed cost
+// lround(10 d / res), as d = std::hypot(dx, dy) gives them. hypot is slow, and
+// sqrt(dx^2 + dy^2) agrees with it to ~1e-15 relative: it decides wherever neither the radius
+// nor a half cost unit lies within 1e-9 (1e-6 of a unit) of it, hypot decides the rest.
 struct SeedDistance {
   bool within = false;
   std::int32_t cost = 0;
 };
-SeedDistance seed_distance(double dx, double dy, double radius, double res) {
+SeedDistance seed_distance(double dx, double dy, double radius, double res, bool by_distance) {
   const double q = dx * dx + dy * dy, r2 = radius * radius;
+  if (!by_distance && std::abs(q - r2) > 1e-9 * r2) return {q < r2, 0};
   const double approx = std::sqrt(q), units = 10.0 * approx / res;
   if (std::abs(q - r2) <= 1e-9 * r2 || std::abs(units - std::floor(units) - 0.5) <= 1e-6) {
     const double d = std::hypot(dx, dy);
@@ -257,7 +258,7 @@ void LocalPlanner::seed_wavefront(const OccupancyMap& map, Wavefront& wave, bool
     const int cx = static_cast<int>(fx), cy = static_cast<int>(fy);
     for (int iy = std::max(0, cy - r); iy <= std::min(n - 1, cy + r); ++iy)
       for (int ix = std::max(0, cx - r); ix <= std::min(n - 1, cx + r); ++ix) {
-        const SeedDistance d = seed_distance(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y, radius, res);
+        const SeedDistance d = seed_distance(o + (ix + 0.5) * res - p.x, o + (iy + 0.5) * res - p.y, radius, res, by_distance);
         const int k = (iy + 1) * m + ix + 1;
         if (!d.within || (free_only && traversable_[static_cast<std::size_t>(k)] != 1)) continue;
         wave.seed(k, by_distance ? d.cost : 0);
@@ -431,11 +432,16 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
     std::pop_heap(heap_begin, heap_end, later);
     const ShapeBound& b = *--heap_end;
     if (b.cost > chosen.cost) break;  // and so is every bound after it
-    if (b.admissible_known && b.cost == chosen.cost && b.shape > chosen.shape) continue;
+    if (b.admissible_known && !chosen.beaten_by(b.cost, b.shape)) continue;
     const int i = b.shape / n2, j = b.shape % n2;
     Rollout r = first_arcs_[static_cast<std::size_t>(i)];
-    roll(map, w, r, k2_of(i, j), w.steps);
-    if (!b.admissible_known && admissible(w, r.collided ? r.free : p.reach)) ++best.admissible;
+    if (b.admissible_known) {
+      roll(map, w, r, k2_of(i, j), w.steps, &b, &chosen);
+      if (r.abandoned) continue;
+    } else {  // to the end: it may count
+      roll(map, w, r, k2_of(i, j), w.steps);
+      if (admissible(w, r.collided ? r.free : p.reach)) ++best.admissible;
+    }
     consider(map, w, r, k1_of(i), k2_of(i, j), b.shape, best, chosen);
   }
   best.limited = !best.found ? v_user > 0.0 : best.twist.vx < v_user - 1e-9;  // a forced stop holds it too
@@ -456,7 +462,8 @@ double LocalPlanner::k2_of(const Window& w, int i, int j) const {
   return n2 == 1 ? k1_of(w, i) : -w.k_max + 2.0 * w.k_max * j / (n2 - 1);
 }
 
-void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const {
+void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to,
+                        const ShapeBound* bound, const Choice* chosen) const {
   const LocalPlannerParams& p = params_;
   for (int step = r.poses + 1; step <= steps_to && !r.collided; ++step) {
     r.k += std::clamp(target - r.k, -w.ramp, w.ramp);
@@ -466,6 +473,11 @@ void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, do
       r.collided = true;
       r.free = r.walk.travelled - p.step;
       break;
+    }
+    if (slack < r.least && bound != nullptr &&
+        !chosen->beaten_by(bound->but_clearance + p.c_clearance * (p.comfort - slack), bound->shape)) {
+      r.abandoned = true;  // its least clearance is at most slack from here on
+      return;
     }
     r.least = std::min(r.least, slack);
     if (r.walk.travelled <= w.goal_along + 1e-9) r.end = {r.walk.x, r.walk.y};
@@ -537,10 +549,11 @@ std::size_t LocalPlanner::bound_returns(const Window& w, const Rollout& first, i
   for (int j = 0; j < n2; ++j) {
     const double nearest_pose = std::sqrt(nearest[static_cast<std::size_t>(j)]) - kQuickWalkError;
     const double d_goal = std::max(0.0, 0.9899 * nearest_pose - w.goal_slack);
-    double cost = p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (w.v_cap + 1.0) +
-                  p.c_steer * std::abs(k1 - w.k_now) + p.c_clearance * (p.comfort - first.least);
+    const double but_clearance =
+        p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (w.v_cap + 1.0) + p.c_steer * std::abs(k1 - w.k_now);
+    double cost = but_clearance + p.c_clearance * (p.comfort - first.least);
     if (std::isnan(cost)) cost = -std::numeric_limits<double>::infinity();  // rolled out, as all were
-    bounds_[bounded++] = {cost, i * n2 + j, true};
+    bounds_[bounded++] = {cost, i * n2 + j, true, but_clearance};
   }
   return bounded;
 }
@@ -552,8 +565,7 @@ void LocalPlanner::consider(const OccupancyMap& map, const Window& w, const Roll
   if (!(v >= params_.min_speed) || !(free >= params_.stop_distance)) return;
   const double cost = shape_cost(map, w, r, k1, v);
   // The least cost, and of equal ones the first shape (the order they were once rolled out in).
-  if (!(cost < chosen.cost || (cost == chosen.cost && cost < std::numeric_limits<double>::infinity() && shape < chosen.shape)))
-    return;
+  if (!(cost < std::numeric_limits<double>::infinity() && chosen.beaten_by(cost, shape))) return;
   chosen = {cost, shape};
   best.cost = cost;
   best.twist = {v, 0.0, v * k1};

@@ -29,9 +29,13 @@ void Wavefront::restart(float metres_per_unit) {
 }
 
 void Wavefront::seed(std::int32_t k, std::int32_t cost) {
-  next_cost_ = std::min(next_cost_, cost);  // the settling starts at the lowest seed
-  next_bucket_ = next_cost_ % static_cast<std::int32_t>(bucket_head_.size());
-  push(k, cost, cost % static_cast<std::int32_t>(bucket_head_.size()));
+  const auto buckets = static_cast<std::int32_t>(bucket_head_.size());
+  const std::int32_t bucket = cost < buckets ? cost : cost % buckets;  // a seed's cost is below buckets
+  if (cost < next_cost_) {  // the settling starts at the lowest seed
+    next_cost_ = cost;
+    next_bucket_ = bucket;
+  }
+  push(k, cost, bucket);
 }
 
 void Wavefront::push(std::int32_t k, std::int32_t cost, std::int32_t bucket) {

@@ -180,6 +180,7 @@ class LocalPlanner {
     double k = 0.0, path_sum = 0.0, least = 0.0, free = 0.0;
     int poses = 0;
     bool collided = false;
+    bool abandoned = false;  ///< its cost bound rose above the best cost: not rolled out further
     Vec2 end{};  ///< the last free pose within goal_along
   };
   /// What every shape of one plan shares.
@@ -194,14 +195,22 @@ class LocalPlanner {
     double cost = 0.0;
     std::int32_t shape = 0;        ///< i n2 + j
     bool admissible_known = true;  ///< counted in Plan::admissible already
+    double but_clearance = 0.0;    ///< the bound's terms but the clearance's (the same sums)
   };
   struct Choice {
     double cost = 0.0;
     std::int32_t shape = 0;
+    /// A shape of cost bound `cost` can still be chosen: below, or equal and first.
+    bool beaten_by(double cost_bound, std::int32_t by) const {
+      return cost_bound < cost || (cost_bound == cost && by < shape);
+    }
   };
 
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
-  void roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const;
+  /// Rolls r out toward curvature `target` up to step steps_to; with `bound`, abandons it once
+  /// its cost bound with the least clearance so far cannot beat `chosen`.
+  void roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to,
+            const ShapeBound* bound = nullptr, const Choice* chosen = nullptr) const;
   double speed(const Window& w, double free) const;
   bool admissible(const Window& w, double free) const;
   double shape_cost(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double v) const;

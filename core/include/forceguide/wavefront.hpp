@@ -40,7 +40,14 @@ class Wavefront {
     // from one into k at least 10 times k's weight (so a cell of an obstacle's band, weight 50,
     // is final long before its own bucket comes).
     const std::int32_t entering = 10 * weights[static_cast<std::size_t>(k)];
-    while (queued_ > 0 && cost_[static_cast<std::size_t>(k)] - entering > next_cost_) settle_next_bucket(weights);
+    while (queued_ > 0 && cost_[static_cast<std::size_t>(k)] - entering > next_cost_) {
+      if (bucket_head_[static_cast<std::size_t>(next_bucket_)] >= 0) {
+        settle_next_bucket(weights);
+      } else {  // an empty bucket (most are: costs step by 10 and 14)
+        ++next_cost_;
+        next_bucket_ = next_bucket_ + 1 == static_cast<std::int32_t>(bucket_head_.size()) ? 0 : next_bucket_ + 1;
+      }
+    }
     const std::int32_t c = cost_[static_cast<std::size_t>(k)];
     return c == kNoCost ? kUnreached : static_cast<float>(c) * metres_per_unit_;
   }
