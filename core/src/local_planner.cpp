@@ -392,8 +392,6 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
   w.goal_along = std::max(p.step, std::hypot(goal.point.x, goal.point.y));
   w.switch_step = static_cast<int>(std::ceil(p.switch_distance / p.step - 1e-9));
   const int n1 = p.curvature_samples, n2 = p.return_samples;
-  auto k1_of = [&](int i) { return this->k1_of(w, i); };
-  auto k2_of = [&](int i, int j) { return this->k2_of(w, i, j); };
   best.evaluated = n1 * n2;  // every shape: those not rolled out cannot be chosen
   Choice chosen{best.cost, std::numeric_limits<std::int32_t>::max()};
   // The goal the distances are to: the goal wavefront's seeds' centre (in the scan's frame,
@@ -415,15 +413,28 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
     first = Rollout{};
     first.k = w.k_now;
     first.least = p.comfort;
-    roll(map, w, first, k1_of(i), w.switch_step);
+    roll(map, w, first, k1_of(w, i), w.switch_step);
     if (first.collided) {  // every return of a first arc that collides is the same shape
       if (admissible(w, first.free)) ++best.admissible;
-      consider(map, w, first, k1_of(i), k2_of(i, 0), i * n2, best, chosen);
+      consider(map, w, first, k1_of(w, i), k2_of(w, i, 0), i * n2, best, chosen);
       continue;
     }
     bounded = bound_returns(w, first, i, bounded, best.admissible);
   }
-  // Best first: a heap of the bounds, the least on top (of equal ones the first shape).
+  roll_out_best_first(map, w, bounded, best, chosen);
+  best.limited = !best.found ? v_user > 0.0 : best.twist.vx < v_user - 1e-9;  // a forced stop holds it too
+  if (!best.found) {
+    best.twist = {};
+    return best;
+  }
+  return best;
+}
+
+void LocalPlanner::roll_out_best_first(const OccupancyMap& map, const Window& w, std::size_t bounded, Plan& best,
+                                       Choice& chosen) {
+  // A heap of the bounds, the least on top (of equal ones the first shape), popped until the
+  // least bound left cannot beat the best cost.
+  const int n2 = params_.return_samples;
   auto later = [](const ShapeBound& a, const ShapeBound& b) { return a.cost > b.cost || (a.cost == b.cost && a.shape > b.shape); };
   const auto heap_begin = bounds_.begin();
   auto heap_end = bounds_.begin() + static_cast<std::ptrdiff_t>(bounded);
@@ -436,20 +447,14 @@ Plan LocalPlanner::plan(const OccupancyMap& map, const Twist& current, const Twi
     const int i = b.shape / n2, j = b.shape % n2;
     Rollout r = first_arcs_[static_cast<std::size_t>(i)];
     if (b.admissible_known) {
-      roll(map, w, r, k2_of(i, j), w.steps, &b, &chosen);
+      roll(map, w, r, k2_of(w, i, j), w.steps, &b, &chosen);
       if (r.abandoned) continue;
     } else {  // to the end: it may count
-      roll(map, w, r, k2_of(i, j), w.steps);
-      if (admissible(w, r.collided ? r.free : p.reach)) ++best.admissible;
+      roll(map, w, r, k2_of(w, i, j), w.steps);
+      if (admissible(w, r.collided ? r.free : params_.reach)) ++best.admissible;
     }
-    consider(map, w, r, k1_of(i), k2_of(i, j), b.shape, best, chosen);
+    consider(map, w, r, k1_of(w, i), k2_of(w, i, j), b.shape, best, chosen);
   }
-  best.limited = !best.found ? v_user > 0.0 : best.twist.vx < v_user - 1e-9;  // a forced stop holds it too
-  if (!best.found) {
-    best.twist = {};
-    return best;
-  }
-  return best;
 }
 
 double LocalPlanner::k1_of(const Window& w, int i) const {

@@ -62,12 +62,13 @@ def controller_figures(config=None) -> dict:
 
 def shared_control_figures() -> dict:
     """Map update from a 1081-beam scan, and one full plan in C++: the free-space wavefronts of a
-    new scan plus every candidate shape (issue 12: plan <= 1 ms median, with its candidates)."""
+    new scan plus every candidate shape (issue 12: plan <= 1 ms median, with its candidates;
+    issue 14: <= 0.1 ms, with as many)."""
     plan_ns, candidates = _core.bench_plan_ns(101)
     return {"map_update_1081_beams_ns_cpp": _core.bench_map_update_ns(1081, 201),
             "plan_ns_cpp": plan_ns, "plan_candidates": candidates,
             "plan_includes": "free-space wavefronts from the goal and the path + every candidate",
-            "targets_ns": {"map_update": 50_000, "plan": 1_000_000}}
+            "targets_ns": {"map_update": 50_000, "plan": 100_000}}
 
 
 def _corridor_scan(angles: np.ndarray, max_range: float) -> np.ndarray:

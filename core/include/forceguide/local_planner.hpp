@@ -21,6 +21,11 @@
 //  - The footprint is the robot: the chassis rectangle and each wheel's swept circle (the
 //    contact offset L_arm from the steering axis, the tyre's half width and radius), from the
 //    geometry, plus safety_margin.
+//  - The shapes are rolled out best first (plan, in local_planner.cpp): a bound of each one's
+//    cost from its geometry and its first arc, and only those whose bound can beat the best
+//    found are rolled out against the map; the wavefronts are settled only as far as the
+//    distances read need (Wavefront). The plan is the one of rolling out every shape over
+//    wavefronts of the whole grid, to the bit.
 #pragma once
 
 #include <array>
@@ -221,6 +226,9 @@ class LocalPlanner {
   std::size_t bound_returns(const Window& w, const Rollout& first, int i, std::size_t bounded, int& admissible_count);
   void consider(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double k2,
                 std::int32_t shape, Plan& best, Choice& chosen) const;
+  /// Rolls out the returns bounded in bounds_[0, bounded), least bound first, while one can
+  /// still beat the best; counts the admissible ones not counted yet.
+  void roll_out_best_first(const OccupancyMap& map, const Window& w, std::size_t bounded, Plan& best, Choice& chosen);
   bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,
                          double look, double margin, double& slack) const;
   /// The margin for the motions planned now: safety_margin, or, closer than that to something,
