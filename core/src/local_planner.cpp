@@ -156,6 +156,7 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
   goal_wave_.allocate(padded, static_cast<std::int32_t>(n + 2), buckets);
   path_wave_.allocate(padded, static_cast<std::int32_t>(n + 2), buckets);
   first_arcs_.assign(static_cast<std::size_t>(params_.curvature_samples), Rollout{});
+  poses_.assign(static_cast<std::size_t>(std::ceil(params_.reach / params_.step - 1e-9)) + 1, Vec2{});
   bounds_.assign(static_cast<std::size_t>(params_.curvature_samples * params_.return_samples), ShapeBound{});
 }
 
@@ -447,13 +448,55 @@ void LocalPlanner::roll_out_best_first(const OccupancyMap& map, const Window& w,
     const int i = b.shape / n2, j = b.shape % n2;
     Rollout r = first_arcs_[static_cast<std::size_t>(i)];
     if (b.admissible_known) {
-      roll(map, w, r, k2_of(w, i, j), w.steps, &b, &chosen);
+      roll_return(map, w, r, k1_of(w, i), k2_of(w, i, j), b, chosen);
       if (r.abandoned) continue;
     } else {  // to the end: it may count
       roll(map, w, r, k2_of(w, i, j), w.steps);
       if (admissible(w, r.collided ? r.free : params_.reach)) ++best.admissible;
     }
     consider(map, w, r, k1_of(w, i), k2_of(w, i, j), b.shape, best, chosen);
+  }
+}
+
+void LocalPlanner::roll_return(const OccupancyMap& map, const Window& w, Rollout& r, double k1, double k2,
+                               const ShapeBound& bound, const Choice& chosen) {
+  // As roll, in two passes: the poses against the map first, then, if the cost with all but
+  // its path term exact can still beat the best, the path distances of the poses (in the same
+  // order, to the same sum). Abandoned where it cannot.
+  const LocalPlannerParams& p = params_;
+  const int from = r.poses + 1;
+  const double first_path_sum = r.path_sum;
+  for (int step = from; step <= w.steps; ++step) {
+    r.k += std::clamp(k2 - r.k, -w.ramp, w.ramp);
+    r.walk.advance(r.k, p.step);
+    double slack = 0.0;
+    if (!clear_with_margin(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, w.margin, slack)) {
+      r.collided = true;
+      r.free = r.walk.travelled - p.step;
+      break;
+    }
+    if (slack < r.least && !chosen.beaten_by(bound.but_clearance + p.c_clearance * (p.comfort - slack), bound.shape)) {
+      r.abandoned = true;  // its least clearance is at most slack from here on
+      return;
+    }
+    r.least = std::min(r.least, slack);
+    if (r.walk.travelled <= w.goal_along + 1e-9) r.end = {r.walk.x, r.walk.y};
+    poses_[static_cast<std::size_t>(step)] = {r.walk.x, r.walk.y};
+    r.poses = step;
+  }
+  const double free = r.collided ? r.free : p.reach;
+  const double v = speed(w, free);
+  const double d_goal = goal_distance(map, r.end.x, r.end.y);
+  const double d_path = first_path_sum / r.poses;  // at most: the path distances are not negative
+  const double cost = p.c_d_goal * d_goal + p.c_d_path * d_path + p.c_speed / (v + 1.0) + p.c_steer * std::abs(k1 - w.k_now) +
+                      p.c_clearance * (p.comfort - r.least);
+  if (!chosen.beaten_by(cost, bound.shape)) {
+    r.abandoned = true;
+    return;
+  }
+  for (int step = from; step <= r.poses; ++step) {
+    const Vec2& at = poses_[static_cast<std::size_t>(step)];
+    r.path_sum += path_distance(map, at.x, at.y);
   }
 }
 
@@ -467,8 +510,7 @@ double LocalPlanner::k2_of(const Window& w, int i, int j) const {
   return n2 == 1 ? k1_of(w, i) : -w.k_max + 2.0 * w.k_max * j / (n2 - 1);
 }
 
-void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to,
-                        const ShapeBound* bound, const Choice* chosen) const {
+void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const {
   const LocalPlannerParams& p = params_;
   for (int step = r.poses + 1; step <= steps_to && !r.collided; ++step) {
     r.k += std::clamp(target - r.k, -w.ramp, w.ramp);
@@ -478,11 +520,6 @@ void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, do
       r.collided = true;
       r.free = r.walk.travelled - p.step;
       break;
-    }
-    if (slack < r.least && bound != nullptr &&
-        !chosen->beaten_by(bound->but_clearance + p.c_clearance * (p.comfort - slack), bound->shape)) {
-      r.abandoned = true;  // its least clearance is at most slack from here on
-      return;
     }
     r.least = std::min(r.least, slack);
     if (r.walk.travelled <= w.goal_along + 1e-9) r.end = {r.walk.x, r.walk.y};

@@ -212,10 +212,12 @@ class LocalPlanner {
   };
 
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
-  /// Rolls r out toward curvature `target` up to step steps_to; with `bound`, abandons it once
-  /// its cost bound with the least clearance so far cannot beat `chosen`.
-  void roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to,
-            const ShapeBound* bound = nullptr, const Choice* chosen = nullptr) const;
+  /// Rolls r out toward curvature `target` up to step steps_to.
+  void roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const;
+  /// Rolls out the return of first arc r toward k2 to the reach; abandons it (r.abandoned) as
+  /// soon as its cost bound cannot beat `chosen`.
+  void roll_return(const OccupancyMap& map, const Window& w, Rollout& r, double k1, double k2,
+                   const ShapeBound& bound, const Choice& chosen);
   double speed(const Window& w, double free) const;
   bool admissible(const Window& w, double free) const;
   double shape_cost(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double v) const;
@@ -249,6 +251,7 @@ class LocalPlanner {
   std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: the border)
   std::vector<Rollout> first_arcs_;        ///< each k1's first arc, this plan (allocated once)
   std::vector<ShapeBound> bounds_;         ///< the shapes still to roll out, this plan
+  std::vector<Vec2> poses_;                ///< a return's poses, by step (roll_return)
   std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
   Vec2 fields_goal_{};                             ///< and the goal (scan frame)
   bool fields_valid_ = false;
