@@ -202,10 +202,11 @@ class LocalPlanner {
     bool admissible_known = true;  ///< counted in Plan::admissible already
     double but_clearance = 0.0;    ///< the bound's terms but the clearance's (the same sums)
   };
+  /// The best shape so far: of the least cost, and of equal ones the first (i n2 + j).
   struct Choice {
     double cost = 0.0;
     std::int32_t shape = 0;
-    /// A shape of cost bound `cost` can still be chosen: below, or equal and first.
+    /// Shape `by`, of cost (or cost bound) cost_bound, would be chosen over this one.
     bool beaten_by(double cost_bound, std::int32_t by) const {
       return cost_bound < cost || (cost_bound == cost && by < shape);
     }
