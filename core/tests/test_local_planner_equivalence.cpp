@@ -7,7 +7,8 @@
 // and free distance, the counts and flags; so do the wavefront distances sampled anywhere,
 // time_free and free_distance. A simulation campaign runs on these plans.
 //
-// FORCEGUIDE_EQUIVALENCE_SCENARIOS=<n> runs n scenarios instead of the default.
+// FORCEGUIDE_EQUIVALENCE_SCENARIOS=<n> runs n scenarios instead of the default 500, from the
+// seed FORCEGUIDE_EQUIVALENCE_FIRST_SEED (default 1000).
 #include <gtest/gtest.h>
 
 #include "reference_local_planner.hpp"
@@ -112,7 +113,8 @@ Scene random_obstacles(std::mt19937& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const int circles = static_cast<int>(unit(rng) * 9.0), segments = static_cast<int>(unit(rng) * 5.0);
   const double keep_out = 0.3 + 0.9 * unit(rng);
-  Scene s = random_scene(rng, circles, segments, keep_out, 0.8 + 2.6 * unit(rng));
+  // (the spread well beyond keep_out: random_scene draws until its obstacles fit)
+  Scene s = random_scene(rng, circles, segments, keep_out, keep_out + 0.8 + 2.2 * unit(rng));
   const double shape = unit(rng);
   if (shape < 0.15) {  // a wall beside or ahead, near enough to be inside the margin
     const double d = 0.3 + 0.4 * unit(rng), a = 2.0 * kPi * unit(rng);
@@ -240,12 +242,14 @@ void run_scenario(std::uint32_t seed, Tally& tally) {
 }
 
 TEST(LocalPlannerEquivalence, PlansAreThoseOfThePlannerBeforeTheSpeedUp) {
-  long scenarios = 500;  // 4000 plans
+  long scenarios = 500, first = 1000;  // 4000 plans
   if (const char* env = std::getenv("FORCEGUIDE_EQUIVALENCE_SCENARIOS")) scenarios = std::atol(env);
+  if (const char* env = std::getenv("FORCEGUIDE_EQUIVALENCE_FIRST_SEED")) first = std::atol(env);
   Tally tally;
   for (long s = 0; s < scenarios; ++s) {
-    run_scenario(static_cast<std::uint32_t>(1000 + s), tally);
+    run_scenario(static_cast<std::uint32_t>(first + s), tally);
     if (::testing::Test::HasFatalFailure()) return;
+    if (scenarios > 500 && (s + 1) % 100 == 0) std::printf("[ equivalence ] %ld scenarios\n", s + 1), std::fflush(stdout);
   }
   std::printf("[ equivalence ] %ld plans (%ld found, %ld stops, %zu distinct shapes chosen), %ld field samples\n",
               tally.plans, tally.found, tally.stops, tally.chosen.size(), tally.samples);
