@@ -21,17 +21,24 @@
 //  - The footprint is the robot: the chassis rectangle and each wheel's swept circle (the
 //    contact offset L_arm from the steering axis, the tyre's half width and radius), from the
 //    geometry, plus safety_margin.
+//  - The shapes are rolled out best first (plan, in local_planner.cpp): a bound of each one's
+//    cost from its geometry and its first arc, and only those whose bound can beat the best
+//    found are rolled out against the map; the wavefronts are settled only as far as the
+//    distances read need (Wavefront). The plan is the one of rolling out every shape over
+//    wavefronts of the whole grid, to the bit.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "forceguide/geometry.hpp"
 #include "forceguide/occupancy_map.hpp"
 #include "forceguide/push_intent.hpp"
 #include "forceguide/types.hpp"
+#include "forceguide/wavefront.hpp"
 
 namespace forceguide {
 
@@ -109,8 +116,42 @@ struct Footprint {
 };
 Footprint robot_footprint(const Geometry& geometry, const LocalPlannerParams& params);
 
+// Pose advanced by ds along a path of curvature k: the exact arc, by its series (|k ds| <= 0.25
+// here, so the terms kept are exact to ~1e-7), rotating (c, s) without a sine or cosine. The
+// series of the last (k, ds) is kept: a shape holds its curvature over most of its steps.
+struct PathWalker {
+  double x = 0.0, y = 0.0, c = 1.0, s = 0.0, travelled = 0.0;
+  void advance(double k, double ds) {
+    if (!(k == series_k_ && ds == series_ds_)) series(k, ds);
+    x += c * along_ - s * across_;
+    y += s * along_ + c * across_;
+    const double nc = c * cd_ - s * sd_;
+    s = s * cd_ + c * sd_;
+    c = nc;
+    const double norm = 1.5 - 0.5 * (c * c + s * s);  // keeps (c, s) on the unit circle
+    c *= norm;
+    s *= norm;
+    travelled += ds;
+  }
+
+ private:
+  void series(double k, double ds) {
+    const double d = k * ds, d2 = d * d;
+    along_ = ds * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);        // sin(d) / k
+    across_ = ds * d * (0.5 - d2 / 24.0 + d2 * d2 / 720.0);  // (1 - cos d) / k
+    cd_ = 1.0 - d2 / 2.0 + d2 * d2 / 24.0;
+    sd_ = d * (1.0 - d2 / 6.0 + d2 * d2 / 120.0);
+    series_k_ = k;
+    series_ds_ = ds;
+  }
+  double series_k_ = std::numeric_limits<double>::quiet_NaN(), series_ds_ = 0.0;
+  double along_ = 0.0, across_ = 0.0, cd_ = 1.0, sd_ = 0.0;
+};
+
 class LocalPlanner {
  public:
+  static constexpr std::size_t kMaxReturnSamples = 51;  ///< LocalPlannerParams::return_samples at most
+
   LocalPlanner(const Geometry& geometry, const OccupancyMapParams& map, const LocalPlannerParams& params);
 
   /// `current`: the twist being executed; `user`: MotionAssistance's (after the Supervisor),
@@ -138,27 +179,80 @@ class LocalPlanner {
   const Footprint& footprint() const { return footprint_; }
 
  private:
+  /// A shape being rolled out: where it is, and what its cost needs so far.
+  struct Rollout {
+    PathWalker walk;
+    double k = 0.0, path_sum = 0.0, least = 0.0, free = 0.0;
+    int poses = 0;
+    bool collided = false;
+    bool abandoned = false;  ///< its cost bound rose above the best cost: not rolled out further
+    Vec2 end{};  ///< the last free pose within goal_along
+  };
+  /// What every shape of one plan shares.
+  struct Window {
+    double margin = 0.0, k_now = 0.0, k_max = 0.0, ramp = 0.0, goal_along = 0.0, v_cap = 0.0;
+    int steps = 0, switch_step = 0;
+    Vec2 goal{};              ///< where the goal distances are from (robot frame now), for the bounds
+    double goal_slack = 0.0;  ///< what the goal distances may lose to roundings there [m]
+  };
+  /// A shape's cost from below, before its roll-out against the map (see plan).
+  struct ShapeBound {
+    double cost = 0.0;
+    std::int32_t shape = 0;        ///< i n2 + j
+    bool admissible_known = true;  ///< counted in Plan::admissible already
+    double but_clearance = 0.0;    ///< the bound's terms but the clearance's (the same sums)
+  };
+  /// The best shape so far: of the least cost, and of equal ones the first (i n2 + j).
+  struct Choice {
+    double cost = 0.0;
+    std::int32_t shape = 0;
+    /// Shape `by`, of cost (or cost bound) cost_bound, would be chosen over this one.
+    bool beaten_by(double cost_bound, std::int32_t by) const {
+      return cost_bound < cost || (cost_bound == cost && by < shape);
+    }
+  };
+
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
+  /// Rolls r out toward curvature `target` up to step steps_to.
+  void roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const;
+  /// Rolls out the return of first arc r toward k2 to the reach; abandons it (r.abandoned) as
+  /// soon as its cost bound cannot beat `chosen`.
+  void roll_return(const OccupancyMap& map, const Window& w, Rollout& r, double k1, double k2,
+                   const ShapeBound& bound, const Choice& chosen);
+  double speed(const Window& w, double free) const;
+  bool admissible(const Window& w, double free) const;
+  double shape_cost(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double v) const;
+  double k1_of(const Window& w, int i) const;  ///< the i-th of curvature_samples
+  double k2_of(const Window& w, int i, int j) const;  ///< the j-th of return_samples
+  /// Appends the bounds of the returns of first arc i to bounds_ (from `bounded`); counts those
+  /// known to be admissible. Returns the new count.
+  std::size_t bound_returns(const Window& w, const Rollout& first, int i, std::size_t bounded, int& admissible_count);
+  void consider(const OccupancyMap& map, const Window& w, const Rollout& r, double k1, double k2,
+                std::int32_t shape, Plan& best, Choice& chosen) const;
+  /// Rolls out the returns bounded in bounds_[0, bounded), least bound first, while one can
+  /// still beat the best; counts the admissible ones not counted yet.
+  void roll_out_best_first(const OccupancyMap& map, const Window& w, std::size_t bounded, Plan& best, Choice& chosen);
   bool clear_with_margin(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw,
                          double look, double margin, double& slack) const;
   /// The margin for the motions planned now: safety_margin, or, closer than that to something,
   /// the least clearance read since (the platform moves along or away, never closer).
   double update_margin(const OccupancyMap& map);
   void update_fields(const OccupancyMap& map, const PushGoal& goal);
-  void wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path, const PushGoal& goal);
-  double sample(const OccupancyMap& map, const std::vector<float>& field, double x, double y) const;
+  void seed_wavefront(const OccupancyMap& map, Wavefront& wave, bool from_path, const PushGoal& goal);
+  double sample(const OccupancyMap& map, Wavefront& wave, double x, double y) const;
 
   LocalPlannerParams params_;
   Footprint footprint_{};
   double margin_floor_ = 0.0;  ///< the margin inside the margin (safety_margin: not inside) [m]
-  // Wavefront fields over the map's grid (the frame of its last scan), buffers allocated once.
-  std::vector<float> goal_field_, path_field_;
-  // The wavefronts' work buffers are on the grid padded by one cell each side (see wavefront).
-  std::vector<std::int32_t> cost_;         ///< wavefront costs, 10 per cell step
-  std::vector<std::uint8_t> settled_;
+  // The wavefronts to the goal and to the path over the map's grid (the frame of its last
+  // scan), padded by one cell each side, buffers allocated once. Mutable: they are settled as
+  // far as the distances read so far need (Wavefront::distance), a read settles more of the
+  // same fixed values.
+  mutable Wavefront goal_wave_, path_wave_;
   std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: the border)
-  std::vector<std::int32_t> entry_cell_, entry_next_;  ///< the queue's entries: a cell, the next in its bucket
-  std::vector<std::int32_t> bucket_head_;  ///< the first entry of each circular bucket of cost
+  std::vector<Rollout> first_arcs_;        ///< each k1's first arc, this plan (allocated once)
+  std::vector<ShapeBound> bounds_;         ///< the shapes still to roll out, this plan
+  std::vector<Vec2> poses_;                ///< a return's poses, by step (roll_return)
   std::uint64_t fields_scan_ = ~std::uint64_t{0};  ///< the scan the fields were computed for
   Vec2 fields_goal_{};                             ///< and the goal (scan frame)
   bool fields_valid_ = false;
