@@ -827,10 +827,13 @@ double OccupancyMap::clearance(double x_now, double y_now) const {
                    uy * ((1.0 - ux) * distance_[k + up] + ux * distance_[k + up + 1]);
   double best = (d - 0.7071067811865476) * params_.resolution;
   const std::size_t around[4] = {k, k + 1, k + up, k + up + 1};
+  const float px = static_cast<float>(x), py = static_cast<float>(y);
+  float nearest_sq = std::numeric_limits<float>::infinity();
   for (const std::size_t c : around) {  // the boxes nearest to the four centres, from the point
     const std::int32_t b = nearest_box_[c];
-    if (b >= 0) best = std::min(best, static_cast<double>(box_[static_cast<std::size_t>(b)].distance(static_cast<float>(x), static_cast<float>(y))));
+    if (b >= 0) nearest_sq = std::min(nearest_sq, box_[static_cast<std::size_t>(b)].squared_distance(px, py));
   }
+  if (nearest_sq < std::numeric_limits<float>::infinity()) best = std::min(best, static_cast<double>(std::sqrt(nearest_sq)));
   return std::max(0.0, best);
 }
 

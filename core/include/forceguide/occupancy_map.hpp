@@ -55,10 +55,13 @@ struct Box {
     y1 = y > y1 ? y : y1;
   }
   /// Distance from (x, y) to the box, 0 inside.
-  float distance(float x, float y) const {
+  float distance(float x, float y) const { return std::sqrt(squared_distance(x, y)); }
+  /// Its square: the least of several distances takes one root (sqrt is correctly rounded and
+  /// monotonic, so the root of the least square is the least root, to the bit).
+  float squared_distance(float x, float y) const {
     const float dx = x < x0 ? x0 - x : (x > x1 ? x - x1 : 0.0f);
     const float dy = y < y0 ? y0 - y : (y > y1 ? y - y1 : 0.0f);
-    return std::sqrt(dx * dx + dy * dy);
+    return dx * dx + dy * dy;
   }
 };
 
