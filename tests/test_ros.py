@@ -159,6 +159,11 @@ def test_the_graph_offers_the_contracts_topics_with_their_types_and_qos(robot):
     assert {i.qos_profile.durability for i in costmap} == {DurabilityPolicy.TRANSIENT_LOCAL}
 
 
+def _sleep_robot(robot, seconds: float) -> None:
+    """``seconds`` of the robot's time (its stamps: the core's clock), however slow the host."""
+    robot.wait_until(lambda: False, seconds, robot_time=True)
+
+
 def test_a_wall_0_2_m_ahead_stops_forward_motion(robot):
     # 0.2 m from the laser is 0.15 m from the footprint's front: within the safety margin and
     # stop_distance of it, so no shape is admissible (the map measures to the wall's returns;
@@ -166,21 +171,22 @@ def test_a_wall_0_2_m_ahead_stops_forward_motion(robot):
     _push_until_moving(robot)
     robot.wall = 0.2
     t_wall = time.monotonic()
-    # the next scan (10 Hz), its delivery and the stop's tail; on a slow host 0.6 s was seen
-    # to leave 0.06 m/s of the tail (the platform still within the gap)
-    time.sleep(1.0)
+    # Timed in the graph's own time, the fake robot's 1 ms stamps: on a loaded host wall time runs
+    # ahead of it (445 joint states in a wall second were seen), and a wall-clock wait checked the
+    # stop's tail before the graph had lived it. The next scan (10 Hz), its delivery, the tail:
+    _sleep_robot(robot, 1.0)
     t_check = time.monotonic()
-    time.sleep(1.0)
+    _sleep_robot(robot, 0.6)
+    t_late = time.monotonic()
+    _sleep_robot(robot, 0.4)
     cmd = robot.cmd_since(t_check)
-    # still answering (1 kHz nominal; a loaded host's 1 kHz fake robot delivered 445 in the second)
     assert len(cmd) > 100, "the graph stopped answering"
     # Since issue 11 the stop goes through MotionControl's two 50 ms lags, whose tail
     # v0 (1 + s/tau) exp(-s/tau) is cut to zero below 1e-4 m/s (~12 tau): below 1e-3 m/s here,
     # exactly zero 0.6 s later (it was exactly zero here before).
     assert np.max(cmd[:, 0]) < 1e-3, f"forward speed {np.max(cmd[:, 0]):.4f} m/s with a wall 0.2 m ahead"
-    late = robot.cmd_since(t_check + 0.6)
+    late = robot.cmd_since(t_late)
     assert late.size and np.max(late[:, 0]) <= 0.0
-    assert t_check - t_wall < 1.5
     # stopped in front: from the wall's appearance the commanded motion covers less than the gap
     # between the footprint's front and the wall
     since = np.array([c[:2] for c in list(robot.cmd) if c[0] >= t_wall])  # (arrival, vx)
