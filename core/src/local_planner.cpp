@@ -467,14 +467,8 @@ void LocalPlanner::roll_return(const OccupancyMap& map, const Window& w, Rollout
   const int from = r.poses + 1;
   const double first_path_sum = r.path_sum;
   for (int step = from; step <= w.steps; ++step) {
-    r.k += std::clamp(k2 - r.k, -w.ramp, w.ramp);
-    r.walk.advance(r.k, p.step);
     double slack = 0.0;
-    if (!clear_with_margin(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, w.margin, slack)) {
-      r.collided = true;
-      r.free = r.walk.travelled - p.step;
-      break;
-    }
+    if (!advance_clear(map, w, r, k2, slack)) break;
     if (slack < r.least && !chosen.beaten_by(bound.but_clearance + p.c_clearance * (p.comfort - slack), bound.shape)) {
       r.abandoned = true;  // its least clearance is at most slack from here on
       return;
@@ -510,17 +504,23 @@ double LocalPlanner::k2_of(const Window& w, int i, int j) const {
   return n2 == 1 ? k1_of(w, i) : -w.k_max + 2.0 * w.k_max * j / (n2 - 1);
 }
 
-void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const {
+bool LocalPlanner::advance_clear(const OccupancyMap& map, const Window& w, Rollout& r, double target,
+                                 double& slack) const {
+  // One step of a roll-out: the curvature ramps toward target, the pose advances, the footprint
+  // is checked; where it hits, the roll-out ends one step short.
   const LocalPlannerParams& p = params_;
+  r.k += std::clamp(target - r.k, -w.ramp, w.ramp);
+  r.walk.advance(r.k, p.step);
+  if (clear_with_margin(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, w.margin, slack)) return true;
+  r.collided = true;
+  r.free = r.walk.travelled - p.step;
+  return false;
+}
+
+void LocalPlanner::roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const {
   for (int step = r.poses + 1; step <= steps_to && !r.collided; ++step) {
-    r.k += std::clamp(target - r.k, -w.ramp, w.ramp);
-    r.walk.advance(r.k, p.step);
     double slack = 0.0;
-    if (!clear_with_margin(map, r.walk.x, r.walk.y, r.walk.c, r.walk.s, p.comfort, w.margin, slack)) {
-      r.collided = true;
-      r.free = r.walk.travelled - p.step;
-      break;
-    }
+    if (!advance_clear(map, w, r, target, slack)) break;
     r.least = std::min(r.least, slack);
     if (r.walk.travelled <= w.goal_along + 1e-9) r.end = {r.walk.x, r.walk.y};
     r.path_sum += path_distance(map, r.walk.x, r.walk.y);

@@ -50,10 +50,10 @@ def peer_figures(plan_ns: float) -> dict:
         import dwa
     except ImportError:
         return {"skipped": f"the peer is not installed: {INSTALL}"}
-    config = dwa.Config(max_speed=0.5, min_speed=0.0, max_yawrate=1.0, max_accel=1.0,
-                        max_dyawrate=1.4, velocity_resolution=0.01, yawrate_resolution=0.01,
-                        dt=0.1, predict_time=2.0, heading=0.15, clearance=1.0, velocity=1.0,
-                        base=[-0.35, -0.29, 0.35, 0.29])
+    window = {"max_speed": 0.5, "min_speed": 0.0, "max_yawrate": 1.0, "max_accel": 1.0,
+              "max_dyawrate": 1.4, "velocity_resolution": 0.01, "yawrate_resolution": 0.01,
+              "dt": 0.1, "predict_time": 2.0}
+    config = dwa.Config(**window, heading=0.15, clearance=1.0, velocity=1.0, base=[-0.35, -0.29, 0.35, 0.29])
     points = _points()
     pose, velocity, goal = (0.0, 0.0, 0.0), (0.25, 0.0), (2.5, 0.0)
     times = []
@@ -62,7 +62,15 @@ def peer_figures(plan_ns: float) -> dict:
         dwa.planning(pose, velocity, goal, points, config)
         times.append(time.perf_counter_ns() - start)
     peer_ns = statistics.median(times)
-    n_v = int((min(0.5, 0.25 + 0.1) - max(0.0, 0.25 - 0.1)) / 0.01)
-    n_w = int((min(1.0, 0.14) - max(-1.0, -0.14)) / 0.01)
-    return {"peer": PEER, "plan_ns": peer_ns, "trajectories": n_v * n_w, "steps": 20,
+    return {"peer": PEER, "plan_ns": peer_ns, "trajectories": _trajectories(window, velocity),
+            "steps": round(window["predict_time"] / window["dt"]),
             "points": int(len(points)), "ours_faster_by": peer_ns / plan_ns if plan_ns > 0 else math.nan}
+
+
+def _trajectories(window: dict, velocity: tuple[float, float]) -> int:
+    """How many (v, w) pairs the peer's dynamic window holds (its createDynamicWindow, in float32)."""
+    f = np.float32
+    dv, dw = f(window["max_accel"]) * f(window["dt"]), f(window["max_dyawrate"]) * f(window["dt"])
+    v_lo, v_hi = max(f(window["min_speed"]), f(velocity[0]) - dv), min(f(window["max_speed"]), f(velocity[0]) + dv)
+    w_lo, w_hi = max(-f(window["max_yawrate"]), f(velocity[1]) - dw), min(f(window["max_yawrate"]), f(velocity[1]) + dw)
+    return int((v_hi - v_lo) / f(window["velocity_resolution"])) * int((w_hi - w_lo) / f(window["yawrate_resolution"]))

@@ -213,6 +213,8 @@ class LocalPlanner {
   };
 
   bool collides_at(const OccupancyMap& map, double x, double y, double cos_yaw, double sin_yaw) const;
+  /// One step of r toward curvature `target`; false where the footprint hits (r.collided, r.free).
+  bool advance_clear(const OccupancyMap& map, const Window& w, Rollout& r, double target, double& slack) const;
   /// Rolls r out toward curvature `target` up to step steps_to.
   void roll(const OccupancyMap& map, const Window& w, Rollout& r, double target, int steps_to) const;
   /// Rolls out the return of first arc r toward k2 to the reach; abandons it (r.abandoned) as
