@@ -41,8 +41,8 @@ void ControllerParams::validate() const {
 
 namespace {
 constexpr double kJerkArm = 0.25;  // [m] yaw jerks times this are commensurable with a jerk at P
-bool all_finite(const WheelArray& values) {
-  return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+bool all_finite(const WheelArray& v) {  // no early exit: four tests, one branch
+  return std::isfinite(v[0]) & std::isfinite(v[1]) & std::isfinite(v[2]) & std::isfinite(v[3]);
 }
 
 bool finite(const Wrench& w) { return std::isfinite(w.fx) && std::isfinite(w.fy) && std::isfinite(w.tz); }

@@ -124,10 +124,12 @@ void PushIntent::world_goal(const Pose& pose, double rho, double gamma, PushGoal
   const auto count = std::clamp<std::size_t>(
       static_cast<std::size_t>(std::ceil(length / p.path_spacing - 1e-9)) + 1, 1, kMaxPathPoints);
   const double fraction = count == 1 ? 0.0 : 1.0 / static_cast<double>(count - 1);
-  for (std::size_t j = 0; j < count; ++j) {
-    const double f = j + 1 == count ? 1.0 : static_cast<double>(j) * fraction;  // ends on the goal exactly
-    out.path[j] = {start.x + f * (out.point.x - start.x), start.y + f * (out.point.y - start.y)};
+  const double dx = out.point.x - start.x, dy = out.point.y - start.y;
+  for (std::size_t j = 0; j + 1 < count; ++j) {
+    const double f = static_cast<double>(j) * fraction;
+    out.path[j] = {start.x + f * dx, start.y + f * dy};
   }
+  out.path[count - 1] = {start.x + dx, start.y + dy};  // f = 1: ends on the goal exactly
   out.path_size = count;
 }
 
