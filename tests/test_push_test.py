@@ -34,6 +34,21 @@ def test_default_script_meets_the_bounds_in_mode_1(default_run):
     assert [c["to"] for c in s["events"]["mode_changes"]] == [1]
 
 
+def test_issue_11_targets_are_reported_against_the_windows(default_run):
+    s = default_run.summary
+    t, w = s["targets"], s["windows"]
+    assert {k: v["max"] for k, v in t.items()} == {"mode1_fx_nrmse": 0.05, "all_fx_nrmse": 0.15,
+                                                   "fx_delay_s": 0.010}
+    assert t["mode1_fx_nrmse"]["value"] == w["mode1"]["fx"]["nrmse"]
+    assert t["all_fx_nrmse"]["value"] == w["all"]["fx"]["nrmse"]
+    # every sample after the first push (Mode 3, the wheels turning to Mode 1, Mode 1) within
+    # 15 % of the applied force: the target the issue set against 16.4 % before it
+    assert t["all_fx_nrmse"]["met"] is True and w["all"]["fx"]["nrmse"] <= 0.15
+    assert t["fx_delay_s"]["met"] is True
+    for v in t.values():
+        assert v["met"] == (v["value"] <= v["max"] + 1e-9)
+
+
 def test_the_other_windows_show_what_the_wheels_can_sense(default_run):
     s = default_run.summary
     w = s["windows"]

@@ -44,15 +44,13 @@ Evaluation windows (all contiguous, from the log; see ``summary["windows"]``):
   force delay <= 10 ms (the thesis's measured delay) and NRMSE <= 15 %.
 
 The run ends ``tail`` (2 s) after the last push, while the platform still coasts. A longer tail
-lets it come to rest, and then (core behaviour at the time of writing, reproduced by
-``run(out, script="forward", tail=15)`` and by an xfail test) the platform does not stay at
-rest: at the standstill after C_in of inactivity the FSM returns to Mode 3, the wheels re-steer
-while the platform still rolls at 2 cm/s, the steering-coupled wheel acceleration enters eq.
-4.3's C_acc compensation as if the platform accelerated, the estimate exceeds C_tf and the FSM
-goes back to Mode 1 six ticks later; at rest in Mode 1 the twist of a residual estimate
-(Supervisor zero_speed = 1e-4) swings the steering set points by up to ~20 deg, each swing spins
-the wheels again, and the loop sustains itself (estimates of 50-200 N, a yaw of 0.1 rad/s, a
-switch to Mode 2). ``summary["no_push"]`` shows it: the largest estimate while nobody pushes.
+lets it come to rest, and it stays there (``tests/test_push_test.py``: after ``script="forward"``
+with a 12 s tail, under 5 mm and 0.02 m/s from the first standstill on, back to Mode 3 once).
+Before the core removed the offset wheels' steering-coupled spin from eq. 4.3's acceleration,
+the re-steering at that standstill read as a push and the platform set off again by itself.
+While the wheels stop and reconfigure, the raw estimate (``log.wrench_est``) still swings -- up
+to ~35 N for ~0.1 s as the platform stops -- flagged as steering and not used by the Controller;
+``summary["no_push"]`` shows it: the largest estimate while nobody pushes.
 
 The lateral force fy is reported for every window: in Mode 1 it is not observable (the axles
 are parallel to y: a lateral push passes through the steering axes and is carried by tyre
@@ -326,5 +324,10 @@ def _lines(summary: dict[str, Any], out: Path) -> list[str]:
     if b.get("met") is not None:
         lines.append(f"bounds (fx delay <= {1000 * b['fx_delay_s_max']:.0f} ms, nrmse <= "
                      f"{100 * b['fx_nrmse_max']:.0f} %): {'met' if b['met'] else 'NOT met'}")
+    targets = summary.get("targets", {})
+    parts = [f"{key} {t['value']:.3g} <= {t['max']:g}: {'met' if t['met'] else 'NOT met'}"
+             for key, t in targets.items() if t["met"] is not None]
+    if parts:
+        lines.append("issue 11 targets: " + "; ".join(parts))
     lines.append(f"wrote {out}")
     return lines

@@ -12,8 +12,12 @@ import numpy as np
 from ..sim.people import Segment
 from .metrics import correlation, estimation_metrics, nrmse
 
-#: the issue's bounds, on the forward force in the ``mode1`` window
+#: the thesis-level bounds, on the forward force in the ``mode1`` window (delay: the thesis's
+#: measured 10 ms)
 BOUNDS = {"fx_delay_s": 0.010, "fx_nrmse": 0.15}
+#: issue 11's targets for the estimate: Mode-1 fx NRMSE <= 5 % with the delay <= 10 ms, and
+#: <= 15 % over every sample after the first push (Mode 3, the reorientation and Mode 1)
+TARGETS = {"mode1_fx_nrmse": 0.05, "all_fx_nrmse": 0.15, "fx_delay_s": 0.010}
 ALIGN_TOL_DEG = 1.0     #: [deg] the wheels are "in Mode 1" once all are this close to their set point
 MAX_LAG = 0.2           #: [s] lags searched for the delay (metrics.delay_by_xcorr's default)
 
@@ -147,6 +151,7 @@ def analyse(log, labelled: Sequence[tuple[str, Segment]], *,
     else:
         bounds["met"] = None  # no Mode-1 stretch in this script
     return {
+        "targets": _targets(m1, windows["all"]),
         "windows": windows,
         "window_definitions": why,
         "events": {
@@ -171,3 +176,19 @@ def _segment_dict(seg: Segment) -> dict[str, Any]:
     d["force"] = list(seg.force)
     d["point"] = None if seg.point is None else list(seg.point)
     return d
+
+
+def _targets(mode1: dict | None, every: dict | None) -> dict[str, Any]:
+    """Issue 11's targets (:data:`TARGETS`) against this run's figures; a target whose window
+    this script does not have is None."""
+    def nrmse_of(window):
+        return None if window is None else window["fx"].get("nrmse")
+
+    figures = {"mode1_fx_nrmse": nrmse_of(mode1), "all_fx_nrmse": nrmse_of(every),
+               "fx_delay_s": None if mode1 is None else mode1["fx"].get("delay_s")}
+    out: dict[str, Any] = {}
+    for key, bound in TARGETS.items():
+        value = figures[key]
+        out[key] = {"value": value, "max": bound,
+                    "met": None if value is None else bool(value <= bound + 1e-9)}
+    return out
