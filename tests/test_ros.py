@@ -231,7 +231,10 @@ def test_a_blind_laser_is_a_named_fault_that_stops_then_recovers(robot):
     _push_until_moving(robot)
     robot.blind = True  # every beam +inf: by default no valid beam, the scan is rejected
     t_off = time.monotonic()
-    took = _error_naming(robot, "laser", t_off, timeout=2.0)
+    # the next scan (10 Hz) is rejected and the tick after it names the fault: within 0.1 s of
+    # the robot's time (the core's clock: its stamps; a loaded host's 1 kHz loop lives it late,
+    # 0.43 s of wall time were seen at a load of 4 on 2 cores) + 0.2 s for the graph
+    took = _error_naming(robot, "laser", t_off, timeout=2.0, robot_time=True)
     assert took is not None and took < 0.1 + 0.2, f"no laser fault (took {took})"
     assert robot.wait_until(lambda: any(c[0] > t_off and c[1:] == (0.0, 0.0, 0.0)
                                         for c in list(robot.cmd)), timeout=1.0) is not None
