@@ -154,6 +154,7 @@ INVALID = [
     ("estimator", "accel_filter", "1", "expected a string"),
     ("estimator", "c_acc", "-5.87e-2", "must be >= 0"),
     ("estimator", "t_dz", "1e300", "in [0, 10]"),
+    ("estimator", "t_dz_blend", "1.5", "in [0, 1]"),
     ("mode_selector", "c_tf", "0", "must be > 0"),
     ("mode_selector", "c_tt", "-0.4", "must be > 0"),
     ("mode_selector", "c_in", "0", "must be > 0"),

@@ -113,7 +113,7 @@ def test_whole_estimator_is_linear_without_dead_zone(pair, scale):
 def test_dead_zone_zeroes_small_torques(geometry):
     params = fg.WrenchEstimatorParams()
     est = fg.WrenchEstimator(geometry, params)
-    small = np.full(4, 0.5 * params.t_dz)
+    small = np.full(4, 0.9 * (1.0 - params.t_dz_blend) * params.t_dz)  # below the blended edge
     for _ in range(500):
         e = est.step(small, np.zeros(4), np.zeros(4), 1e-3)
     np.testing.assert_allclose(e.torque_filtered, small, rtol=1e-6)

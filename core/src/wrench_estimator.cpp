@@ -25,6 +25,8 @@ void WrenchEstimatorParams::validate() const {
     detail::fail("WrenchEstimatorParams.slew_relaxation", "at most 10 s", slew_relaxation);
   detail::require_non_negative(t_dz, "WrenchEstimatorParams.t_dz");
   if (t_dz > 10.0) detail::fail("WrenchEstimatorParams.t_dz", "at most 10 N m (wider than any push's torque)", t_dz);
+  if (!(t_dz_blend >= 0.0 && t_dz_blend <= 1.0))
+    detail::fail("WrenchEstimatorParams.t_dz_blend", "in [0, 1] (a fraction of T_dz)", t_dz_blend);
   detail::require_positive(drive_time_constant, "WrenchEstimatorParams.drive_time_constant");
   detail::require_non_negative(speed_correction_hz, "WrenchEstimatorParams.speed_correction_hz");
   detail::require_non_negative(load_fight, "WrenchEstimatorParams.load_fight");
@@ -104,9 +106,15 @@ double rolling_force_from_torque(const WheelGeometry& wheel, double torque) {
 
 double angle_step(double now, double before) { return wrap_angle(now - before); }
 
-// Eq. 4.4: a dead zone (not a shift) against the harmonic drive's residual torques.
-double dead_zone(double torque, double threshold) {
-  return std::abs(torque) > threshold ? torque : 0.0;
+// Eq. 4.4: a dead zone (not a shift) against the harmonic drive's residual torques, its edge
+// blended over (1 -+ blend) T_dz so that a torque near T_dz is not a step (blend 0: the thesis's).
+double dead_zone(double torque, double threshold, double blend) {
+  const double magnitude = std::abs(torque);
+  const double low = (1.0 - blend) * threshold, high = (1.0 + blend) * threshold;
+  if (!(magnitude > low)) return 0.0;  // NaN included
+  if (magnitude >= high) return torque;
+  const double x = (magnitude - low) / (high - low);
+  return torque * x * x * (3.0 - 2.0 * x);
 }
 
 
@@ -578,7 +586,7 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
     const double* fight = push_statics_.g[i];
     const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]) -
                             ((fight[0] - st.g[i][0]) * pushed[0] + (fight[1] - st.g[i][1]) * pushed[1]);
-    const double net = dead_zone(filtered[i] - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
+    const double net = dead_zone(filtered[i] - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz, params_.t_dz_blend);  // eq. 4.4
     estimate_.torque_filtered[i] = filtered[i];
     estimate_.inertial_force[i] = inertial;
     estimate_.torque_net[i] = net;

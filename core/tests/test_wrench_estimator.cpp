@@ -82,6 +82,7 @@ WrenchEstimatorParams thesis_params() {
   p.load_fight = 0.0;
   p.creep_damping = 0.0;
   p.force_noise = 1e-4;
+  p.t_dz_blend = 0.0;  // eq. 4.4's step
   return p;
 }
 
@@ -311,6 +312,38 @@ TEST(WrenchEstimator, DeadZone) {
     for (std::size_t i = 0; i < kNumWheels; ++i) EXPECT_NEAR(e.torque_net[i], t, 1e-9);
     // four equal torques on tangent wheels: the pure couple 4 (L + a) tau / a
     expect_wrench_near(e.wrench, {0.0, 0.0, 4.0 * (kL + kArm) * t / kArm}, 1e-7);
+  }
+}
+
+// Eq. 4.4 with its edge blended (t_dz_blend b): zero up to (1 - b) T_dz, whole from (1 + b) T_dz,
+// and in between the torque times the smoothstep x^2 (3 - 2x), x = (|tau| - (1 - b) T_dz) / (2 b T_dz):
+// continuous where the thesis's step jumps by T_dz.
+TEST(WrenchEstimator, DeadZoneEdgeIsBlended) {
+  const Geometry g = forceguide::azimut3_geometry();
+  WrenchEstimatorParams p = thesis_params();
+  p.t_dz_blend = 0.5;  // T_dz = 0.02: zero below 0.01 N m, whole above 0.03 N m
+  auto settled = [&](double t) {
+    WrenchEstimator est(g, p);
+    WrenchEstimate e;
+    for (int n = 0; n < 1500; ++n) e = est.step(frame_of({t, -t, t, -t}, kTangent), 1e-3);
+    return e.torque_net;
+  };
+  const WheelArray below = settled(0.0099), above = settled(0.0301), inside = settled(0.019);
+  const double x = (0.019 - 0.01) / 0.02;  // 0.45
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const double sign = i % 2 == 0 ? 1.0 : -1.0;
+    EXPECT_EQ(below[i], 0.0) << i;
+    EXPECT_NEAR(above[i], sign * 0.0301, 1e-9) << i;
+    EXPECT_NEAR(inside[i], sign * 0.019 * x * x * (3.0 - 2.0 * x), 1e-9) << i;  // 0.42525 of it
+  }
+  // No step anywhere: across the edge the net torque grows by less than the torque does.
+  double previous = 0.0;
+  for (double t = 0.008; t <= 0.032; t += 0.0005) {
+    const double net = settled(t)[0];
+    EXPECT_GE(net, previous - 1e-12) << t;
+    // slope s + |tau| s' / (2 b T_dz) <= 1 + 0.032 * 1.5 / 0.02 = 3.4 (the step: 40 over 0.5 mN m)
+    EXPECT_LE(net - previous, 3.4 * 0.0005 + 1e-9) << t;
+    previous = net;
   }
 }
 

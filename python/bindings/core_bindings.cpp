@@ -341,6 +341,7 @@ void bind_params(nb::module_& m) {
       .def_rw("slew_mass", &fg::WrenchEstimatorParams::slew_mass)
       .def_rw("slew_relaxation", &fg::WrenchEstimatorParams::slew_relaxation)
       .def_rw("t_dz", &fg::WrenchEstimatorParams::t_dz)
+      .def_rw("t_dz_blend", &fg::WrenchEstimatorParams::t_dz_blend)
       .def_rw("drive_time_constant", &fg::WrenchEstimatorParams::drive_time_constant)
       .def_rw("speed_correction_hz", &fg::WrenchEstimatorParams::speed_correction_hz)
       .def_rw("model_tolerance", &fg::WrenchEstimatorParams::model_tolerance)

@@ -67,6 +67,11 @@ struct WrenchEstimatorParams {
   /// held where the wheels are after a stop) is no acceleration the wheels can make.
   double max_steer_accel = 20.0;
   double t_dz = 2e-2;              ///< T_dz of eq. 4.4 [N m] (table 4.2).
+  /// Half-width of eq. 4.4's edge, as a fraction of T_dz (not in the thesis; 0: its step): a
+  /// torque below (1 - b) T_dz is zeroed, one above (1 + b) T_dz passes unchanged, and between
+  /// them it passes in part (a smoothstep). A step at T_dz makes a lightly loaded wheel's share
+  /// of a push jump between 0 and T_dz as its load wanders about it (docs/physics.md).
+  double t_dz_blend = 0.5;
   /// The drive follows its set points through this first-order lag [s]: the model whose
   /// acceleration eq. 4.3 compensates (the simulated velocity servo follows in about 1.3 ms;
   /// the smoothing of the set points themselves is MotionControl's).

@@ -85,6 +85,11 @@ FORCE_SCHEMA: tuple[Param, ...] = (
        "T_dz of eq. 4.4: dead zone on each compensated steering torque (a zone wider than "
        "any push's torque is a platform that never moves)",
        check=_check("in [0, 10]", lambda v: 0 <= v <= 10)),
+    _p("estimator", "t_dz_blend", 0.5, "-", "chosen",
+       "half-width of eq. 4.4's edge as a fraction of T_dz: zero below (1 - b) T_dz, unchanged "
+       "above (1 + b) T_dz, a smoothstep between (0: the thesis's step, which makes a lightly "
+       "loaded wheel's share of a push jump between 0 and T_dz)",
+       check=_check("in [0, 1]", lambda v: 0 <= v <= 1)),
     _p("estimator", "drive_time_constant", 0.005, "s", "chosen",
        "the drive follows its set points through this lag: the model whose acceleration eq. 4.3 "
        "compensates (the simulated velocity servo: about 1.3 ms)", check=positive),
