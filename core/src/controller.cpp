@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
+#include <utility>
 
 #include "validation.hpp"
 
@@ -70,24 +73,107 @@ void Controller::reset() {
   motion_assistance_.reset();
   push_intent_.reset();
   monitor_.reset();
-  pose_ = {};
   map_.reset();
   shared_.reset();
-  clock_ = 0.0;
-  last_scan_time_ = 0.0;
-  has_scan_ = false;
-  laser_rejected_ = false;
-  started_ = false;
-  was_latched_ = false;
-  consistent_ = {};
-  inconsistent_time_ = 0.0;
-  since_slew_ = 1e9;
-  since_jolt_ = 1e9;
-  previous_accel_ = {};
-  command_ = Command{};
-  command_.mode = mode_selector_.mode();
-  command_.wheels.steer_angle = supervisor_.default_steer(command_.mode);
-  motion_control_.reset(command_.wheels.steer_angle, supervisor_.rest_icr(command_.mode));
+  state_ = {};
+  state_.command.mode = mode_selector_.mode();
+  state_.command.wheels.steer_angle = supervisor_.default_steer(state_.command.mode);
+  motion_control_.reset(state_.command.wheels.steer_angle, supervisor_.rest_icr(state_.command.mode));
+}
+
+namespace {
+// Throws, naming `field`, unless a == b (validated parameters: no NaN).
+template <typename T>
+void require_same(const T& a, const T& b, const char* field, const char* action) {
+  if (a == b) return;
+  throw std::invalid_argument(std::string(action) + ": " + field +
+                              " differs, and it is structural (it sizes buffers or gives the state "
+                              "its meaning): build a new Controller for it");
+}
+}  // namespace
+
+void require_same_structure(const ControllerParams& now, const ControllerParams& other, const char* action) {
+  for (std::size_t i = 0; i < kNumWheels; ++i) {
+    const WheelGeometry& a = now.geometry.wheels[i];
+    const WheelGeometry& b = other.geometry.wheels[i];
+    require_same(a.axis.x, b.axis.x, "Geometry.wheels.axis", action);
+    require_same(a.axis.y, b.axis.y, "Geometry.wheels.axis", action);
+    require_same(a.arm, b.arm, "Geometry.wheels.arm", action);
+    require_same(a.arm_side, b.arm_side, "Geometry.wheels.arm_side", action);
+    require_same(a.steer_min, b.steer_min, "Geometry.wheels.steer_min", action);
+    require_same(a.steer_max, b.steer_max, "Geometry.wheels.steer_max", action);
+  }
+  require_same(now.geometry.wheel_radius, other.geometry.wheel_radius, "Geometry.wheel_radius", action);
+  require_same(now.kinematics.icr_length_scale, other.kinematics.icr_length_scale,
+               "KinematicsParams.icr_length_scale", action);
+  const WrenchEstimatorParams &e = now.estimator, &f = other.estimator;
+  require_same(e.torque_cutoff, f.torque_cutoff, "WrenchEstimatorParams.torque_cutoff", action);
+  require_same(e.torque_ripple_db, f.torque_ripple_db, "WrenchEstimatorParams.torque_ripple_db", action);
+  require_same(e.accel_filter, f.accel_filter, "WrenchEstimatorParams.accel_filter", action);
+  require_same(e.accel_cutoff, f.accel_cutoff, "WrenchEstimatorParams.accel_cutoff", action);
+  require_same(e.accel_ripple_db, f.accel_ripple_db, "WrenchEstimatorParams.accel_ripple_db", action);
+  const OccupancyMapParams &m = now.occupancy_map, &n = other.occupancy_map;
+  require_same(m.resolution, n.resolution, "OccupancyMapParams.resolution", action);
+  require_same(m.size, n.size, "OccupancyMapParams.size", action);
+  require_same(m.max_beams, n.max_beams, "OccupancyMapParams.max_beams", action);
+  require_same(m.clearance_cap, n.clearance_cap, "OccupancyMapParams.clearance_cap", action);
+  require_same(m.laser_position.x, n.laser_position.x, "OccupancyMapParams.laser_position", action);
+  require_same(m.laser_position.y, n.laser_position.y, "OccupancyMapParams.laser_position", action);
+  require_same(m.laser_yaw, n.laser_yaw, "OccupancyMapParams.laser_yaw", action);
+  require_same(m.footprint_half_x, n.footprint_half_x, "OccupancyMapParams.footprint_half_x", action);
+  require_same(m.footprint_half_y, n.footprint_half_y, "OccupancyMapParams.footprint_half_y", action);
+  const LocalPlannerParams &p = now.local_planner, &q = other.local_planner;
+  require_same(p.curvature_samples, q.curvature_samples, "LocalPlannerParams.curvature_samples", action);
+  require_same(p.return_samples, q.return_samples, "LocalPlannerParams.return_samples", action);
+  require_same(p.reach, q.reach, "LocalPlannerParams.reach", action);
+  require_same(p.step, q.step, "LocalPlannerParams.step", action);
+  require_same(p.unknown_cost, q.unknown_cost, "LocalPlannerParams.unknown_cost", action);
+  require_same(p.blocked_cost, q.blocked_cost, "LocalPlannerParams.blocked_cost", action);
+  require_same(p.chassis_half_x, q.chassis_half_x, "LocalPlannerParams.chassis_half_x", action);
+  require_same(p.chassis_half_y, q.chassis_half_y, "LocalPlannerParams.chassis_half_y", action);
+  require_same(p.wheel_width, q.wheel_width, "LocalPlannerParams.wheel_width", action);
+  require_same(p.safety_margin, q.safety_margin, "LocalPlannerParams.safety_margin", action);
+}
+
+ControllerState Controller::snapshot() const {
+  return ControllerState{params_,
+                         state_,
+                         estimator_.state(),
+                         mode_selector_.state(),
+                         motion_assistance_.state(),
+                         push_intent_.state(),
+                         motion_control_.state(),
+                         monitor_.state(),
+                         shared_.state(),
+                         map_,
+                         shared_.planner()};
+}
+
+void Controller::restore(const ControllerState& state) {
+  require_same_structure(params_, state.params, "Controller.restore");  // before anything changes
+  estimator_.restore(state.estimator);
+  mode_selector_.restore(state.mode_selector);
+  motion_assistance_.restore(state.motion_assistance);
+  push_intent_.restore(state.push_intent);
+  motion_control_.restore(state.motion_control);
+  monitor_.restore(state.monitor);
+  map_.restore(state.map);
+  shared_.restore(state.shared_control);
+  shared_.restore_planner(state.planner);
+  state_ = state.controller;
+}
+
+void Controller::set_params(const ControllerParams& params) {
+  params.validate();
+  require_same_structure(params_, params, "Controller.set_params");
+  // Components built from the new parameters (what they derive from them, derived again),
+  // carrying on from the state of the old ones.
+  Controller retuned(params);
+  retuned.restore(snapshot());
+  // The planner's fields of the last scan were computed with these two.
+  const LocalPlannerParams &was = params_.local_planner, &now = params.local_planner;
+  if (was.traversable != now.traversable || was.max_detour != now.max_detour) retuned.shared_.forget_planner_fields();
+  *this = std::move(retuned);
 }
 
 std::uint32_t Controller::check(const Frame& frame, double dt) const {
@@ -104,20 +190,20 @@ void Controller::safe_stop(std::uint32_t faults) {
   // that the platform restarts from rest, as it really is, on the next good frame.
   motion_assistance_.reset();
   motion_control_.halt();
-  consistent_ = {};  // a push held from before the stop must not restart the platform
-  const Twist& was = command_.twist;
+  state_.consistent = {};  // a push held from before the stop must not restart the platform
+  const Twist& was = state_.command.twist;
   if (was.vx != 0.0 || was.vy != 0.0 || was.wz != 0.0) {
     estimator_.expect_mismatch();  // it stops at its own rate, not the command's
   }
-  command_.faults = faults;
-  command_.status = kStatusNone;
-  command_.twist = {};
-  command_.user_twist = {};
-  command_.icr = icr_from_twist({}, params_.kinematics.icr_length_scale);
-  command_.wheels.wheel_speed = {};
-  command_.estimate = {};
-  command_.wrench = {};
-  command_.odometry = {};
+  state_.command.faults = faults;
+  state_.command.status = kStatusNone;
+  state_.command.twist = {};
+  state_.command.user_twist = {};
+  state_.command.icr = icr_from_twist({}, params_.kinematics.icr_length_scale);
+  state_.command.wheels.wheel_speed = {};
+  state_.command.estimate = {};
+  state_.command.wrench = {};
+  state_.command.odometry = {};
 }
 
 bool Controller::at_standstill(const Twist& measured) const {
@@ -125,7 +211,7 @@ bool Controller::at_standstill(const Twist& measured) const {
   auto still = [&o](const Twist& t) {
     return norm(t.vx, t.vy) < o.standstill_speed && std::abs(t.wz) < o.standstill_yaw_rate;
   };
-  return still(measured) && still(command_.twist);
+  return still(measured) && still(state_.command.twist);
 }
 
 const Command& Controller::step(const Frame& frame, double dt) {
@@ -141,11 +227,11 @@ const Command& Controller::drive(const Frame& frame, Mode mode, const Twist& twi
 }
 
 const ScanStats& Controller::update_scan(const ScanView& scan) {
-  const ScanStats& stats = map_.update(scan, clock_);
-  laser_rejected_ = !stats.accepted;
+  const ScanStats& stats = map_.update(scan, state_.clock);
+  state_.laser_rejected = !stats.accepted;
   if (!stats.suspect()) {  // only a trusted scan keeps shared control going
-    last_scan_time_ = clock_;
-    has_scan_ = true;
+    state_.last_scan_time = state_.clock;
+    state_.has_scan = true;
   }
   return stats;
 }
@@ -155,16 +241,16 @@ bool Controller::laser_blind() const {
   // being fresh (thin obstacles seen edge-on do that for a scan or two), so it stops the
   // platform once no trusted scan has come for scan_timeout.
   return params_.shared_control.enabled &&
-         (laser_rejected_ || !(scan_age() <= params_.shared_control.scan_timeout));
+         (state_.laser_rejected || !(scan_age() <= params_.shared_control.scan_timeout));
 }
 
 double Controller::scan_age() const {
-  return has_scan_ ? clock_ - last_scan_time_ : std::numeric_limits<double>::infinity();
+  return state_.has_scan ? state_.clock - state_.last_scan_time : std::numeric_limits<double>::infinity();
 }
 
 bool Controller::sense(const Frame& frame, double dt, const Wrench* external, const Twist* open_loop) {
   // Physics and the controller's own model check every reading before anything is estimated.
-  Command& c = command_;
+  Command& c = state_.command;
   std::uint32_t non_finite = check(frame, dt);
   if (external != nullptr && !finite(*external)) non_finite |= kFaultWrench;
   if (open_loop != nullptr && !(std::isfinite(open_loop->vx) && std::isfinite(open_loop->vy) && std::isfinite(open_loop->wz)))
@@ -172,16 +258,16 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external, co
   if (non_finite != kFaultNone) {
     monitor_.reject_non_finite(non_finite, (non_finite & kFaultDt) ? 0.0 : dt);  // a gap is no failing time
     if (!(non_finite & kFaultDt)) estimator_.skip(c.wheels, c.twist, dt);
-    if (!(non_finite & kFaultDt)) clock_ += dt;
-    else if (!(dt <= 0.0)) last_scan_time_ = -std::numeric_limits<double>::infinity();  // a gap of unknown length
+    if (!(non_finite & kFaultDt)) state_.clock += dt;
+    else if (!(dt <= 0.0)) state_.last_scan_time = -std::numeric_limits<double>::infinity();  // a gap of unknown length
     safe_stop(non_finite | (monitor_.last().latched ? kFaultLatched : 0u));
     return false;
   }
-  clock_ += dt;
-  if (!started_) {  // the wheels are where they are: MotionControl starts from there
+  state_.clock += dt;
+  if (!state_.started) {  // the wheels are where they are: MotionControl starts from there
     motion_control_.reset(frame.steer_angle, supervisor_.rest_icr(c.mode));
     c.wheels.steer_angle = motion_control_.last().wheels.steer_angle;
-    started_ = true;
+    state_.started = true;
   }
   const InputCheck& in = monitor_.check(frame, estimator_.steer_model(), estimator_.steer_model_rate(),
                                         estimator_.started(), dt);
@@ -193,12 +279,12 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external, co
     c.estimate = estimator_.step(frame, c.wheels, c.twist, in.odometry, dt);
     // Four torques must agree on one wrench; within settle_time of a jolt (the last tick's: a
     // handle jerked) the chassis rings and misfits them without any sensor at fault.
-    monitor_.check_statics(c.estimate.residual, since_jolt_ < params_.options.settle_time, dt);
+    monitor_.check_statics(c.estimate.residual, state_.since_jolt < params_.options.settle_time, dt);
   }
   if (in.latched) {
     safe_stop(in.faults);
     c.fault_wheels = in.wheels;
-    was_latched_ = true;
+    state_.was_latched = true;
     // Stopped: the steering holds where the wheels are, so that a wheel which did not follow
     // its set point is not fought, and the model of the commanded steering meets the
     // measurement again (the latch can then clear); motion restarts from there, from rest.
@@ -206,8 +292,8 @@ bool Controller::sense(const Frame& frame, double dt, const Wrench* external, co
     c.wheels.steer_angle = motion_control_.last().wheels.steer_angle;
     return false;
   }
-  if (was_latched_) {  // healthy again: restart from rest, as after a silence
-    was_latched_ = false;
+  if (state_.was_latched) {  // healthy again: restart from rest, as after a silence
+    state_.was_latched = false;
     motion_assistance_.reset();
   }
   if (in.reject) {  // one implausible frame: coast on the last command, flagged
@@ -225,47 +311,47 @@ void Controller::choose_wrench(const Wrench* external, double dt) {
   // for hold_time at most, then nothing is known. A moving ICR no longer breaks them: the
   // estimator removes the tyre fight it makes (estimator.slew_mass), and wheels reconfiguring
   // at rest roll only as their steering makes them, its own inertia removed.
-  Command& c = command_;
+  Command& c = state_.command;
   const ControllerOptions& o = params_.options;
-  since_slew_ = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : since_slew_ + dt;
+  state_.since_slew = motion_control_.icr_speed() > o.consistency_icr_rate ? 0.0 : state_.since_slew + dt;
   const Twist& a = c.estimate.accel;
-  const double jerk = norm(a.vx - previous_accel_.vx, a.vy - previous_accel_.vy,
-                                 (a.wz - previous_accel_.wz) * kJerkArm) / dt;
-  previous_accel_ = a;
-  since_jolt_ = jerk > o.consistency_jerk ? 0.0 : since_jolt_ + dt;
-  const bool jolted = since_jolt_ < o.settle_time;
-  const bool steady = c.odometry_residual <= o.consistency_residual && tracking_ok_ &&
+  const double jerk = norm(a.vx - state_.previous_accel.vx, a.vy - state_.previous_accel.vy,
+                                 (a.wz - state_.previous_accel.wz) * kJerkArm) / dt;
+  state_.previous_accel = a;
+  state_.since_jolt = jerk > o.consistency_jerk ? 0.0 : state_.since_jolt + dt;
+  const bool jolted = state_.since_jolt < o.settle_time;
+  const bool steady = c.odometry_residual <= o.consistency_residual && state_.tracking_ok &&
                       !estimator_.model_mismatch() && !jolted;
-  const bool slewing = since_slew_ < o.settle_time;
+  const bool slewing = state_.since_slew < o.settle_time;
   // While the wheels turn (the ICR slews, or they reconfigure at rest and leave up to 0.8 N m of
   // their steering in the torque) a torque is no fresh evidence of a deliberate turn for the
   // push intent: with a hand off the pole the push's own couple would swing its goal.
   if (slewing || motion_control_.last().reconfiguring) c.status |= kStatusSteering;
   if (steady) {
-    consistent_ = c.estimate;
-    inconsistent_time_ = 0.0;
+    state_.consistent = c.estimate;
+    state_.inconsistent_time = 0.0;
   } else {
     c.status |= kStatusSteering;
-    inconsistent_time_ += dt;
+    state_.inconsistent_time += dt;
     // Off the model of its own motion the platform is not doing what it is told: nothing it
     // senses is a push, and nothing from before is to be continued.
-    if (inconsistent_time_ > o.hold_time || estimator_.model_mismatch()) consistent_ = {};
+    if (state_.inconsistent_time > o.hold_time || estimator_.model_mismatch()) state_.consistent = {};
   }
-  c.wrench = external != nullptr ? *external : consistent_.wrench;
-  c.wrench_observable = external != nullptr ? static_cast<std::uint32_t>(kAxesAll) : consistent_.observable;
+  c.wrench = external != nullptr ? *external : state_.consistent.wrench;
+  c.wrench_observable = external != nullptr ? static_cast<std::uint32_t>(kAxesAll) : state_.consistent.observable;
 }
 
 void Controller::integrate_pose(const Twist& t, double dt) {
   // The odometry pose: the measured twist, constant over the tick, integrated exactly (an arc).
   const Pose motion = twist_motion(t, dt);
-  const double c = std::cos(pose_.yaw), s = std::sin(pose_.yaw);
-  pose_.x += c * motion.x - s * motion.y;
-  pose_.y += s * motion.x + c * motion.y;
-  pose_.yaw = wrap_angle(pose_.yaw + motion.yaw);
+  const double c = std::cos(state_.pose.yaw), s = std::sin(state_.pose.yaw);
+  state_.pose.x += c * motion.x - s * motion.y;
+  state_.pose.y += s * motion.x + c * motion.y;
+  state_.pose.yaw = wrap_angle(state_.pose.yaw + motion.yaw);
 }
 
 void Controller::actuate(const Twist& safe, bool standstill, const Frame& frame, double dt) {
-  Command& c = command_;
+  Command& c = state_.command;
   const bool zero = supervisor_.is_zero(safe);
   const MotionControlOutput& motion =
       motion_control_.step(zero ? Twist{} : safe, supervisor_.rest_icr(c.mode), zero, standstill,
@@ -295,24 +381,24 @@ void Controller::actuate(const Twist& safe, bool standstill, const Frame& frame,
 
 const Command& Controller::tick(const Frame& frame, double dt, const Wrench* external,
                                 const Twist* open_loop, Mode open_loop_mode) {
-  Command& c = command_;
+  Command& c = state_.command;
   c.status = kStatusNone;
   if (!sense(frame, dt, external, open_loop)) {
     if (open_loop == nullptr && laser_blind()) c.faults |= kFaultLaser;  // named on every tick
     return c;
   }
   // Kinematic consistency of this frame: every wheel close to the model of its commanded angle.
-  tracking_ok_ = true;
+  state_.tracking_ok = true;
   for (std::size_t i = 0; i < kNumWheels; ++i)
     if (std::abs(angle_difference(frame.steer_angle[i], estimator_.steer_model()[i])) >
         params_.options.consistency_angle)
-      tracking_ok_ = false;
+      state_.tracking_ok = false;
   choose_wrench(external, dt);
   const Wrench& wrench = c.wrench;
   c.odometry = monitor_.last().odometry;
-  if (has_scan_) map_.move(c.odometry, dt);  // the map follows the measured motion
+  if (state_.has_scan) map_.move(c.odometry, dt);  // the map follows the measured motion
   integrate_pose(c.odometry, dt);
-  c.pose = pose_;
+  c.pose = state_.pose;
   const bool standstill = at_standstill(c.odometry);
   if (standstill) c.status |= kStatusStandstill;
 
@@ -332,7 +418,7 @@ const Command& Controller::tick(const Frame& frame, double dt, const Wrench* ext
   // A held torque is no fresh evidence of a deliberate turn: the intent's torque is unknown then.
   const std::uint32_t fresh = (c.status & kStatusSteering) ? (c.wrench_observable & ~static_cast<std::uint32_t>(kAxisTz))
                                                           : c.wrench_observable;
-  push_intent_.step(wrench, fresh, pose_, c.mode == Mode::kForward && c.user_twist.vx > 0.0, dt, c.goal);
+  push_intent_.step(wrench, fresh, state_.pose, c.mode == Mode::kForward && c.user_twist.vx > 0.0, dt, c.goal);
 
   Twist safe = supervisor_.constrain(c.mode, c.user_twist);
   c.scan_age = scan_age();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "validation.hpp"
 
@@ -39,16 +40,28 @@ EventDriver::EventDriver(Controller& controller, const EventDriverParams& params
   params_.validate();
   delay_ns_ = static_cast<std::int64_t>(std::llround(params_.scan_delay * kNs));
   max_beams_ = controller.params().occupancy_map.max_beams;
-  pending_.assign(params_.scan_capacity, Pending{});
-  ranges_.assign(params_.scan_capacity * max_beams_, 0.0);
-  applied_.assign(params_.scan_capacity, AppliedScan{});
+  state_.pending.assign(params_.scan_capacity, PendingScan{});
+  state_.ranges.assign(params_.scan_capacity * max_beams_, 0.0);
+  state_.applied.assign(params_.scan_capacity, AppliedScan{});
 }
 
 void EventDriver::reset() {
-  head_ = count_ = applied_count_ = 0;
-  has_reference_ = has_stray_ = false;
-  last_dt_ = 0.0;
-  restarted_ = false;
+  state_.head = state_.count = state_.applied_count = 0;
+  state_.has_reference = state_.has_stray = false;
+  state_.last_dt = 0.0;
+  state_.restarted = false;
+}
+
+void EventDriver::restore(const EventDriverState& state) {
+  if (state.pending.size() != state_.pending.size() || state.ranges.size() != state_.ranges.size() ||
+      state.applied.size() != state_.applied.size())
+    throw std::invalid_argument("EventDriver.restore: the state is of a driver of another "
+                                "EventDriverParams.scan_capacity or OccupancyMapParams.max_beams");
+  state_ = state;  // the same sizes: copied into the buffers, no allocation
+  for (std::size_t slot = 0; slot < state_.pending.size(); ++slot) {  // into this driver's buffer
+    ScanView& view = state_.pending[slot].view;
+    if (view.ranges != nullptr) view.ranges = slot_ranges(slot);
+  }
 }
 
 bool EventDriver::push_scan(std::int64_t stamp, std::int64_t apply_at, const ScanView& scan) {
@@ -57,63 +70,63 @@ bool EventDriver::push_scan(std::int64_t stamp, std::int64_t apply_at, const Sca
   // before reading a range, as it would have rejected it directly.
   const std::size_t kept = scan.ranges == nullptr ? 0 : std::min(scan.count, max_beams_);
   bool kept_all = kept == scan.count;
-  if (count_ == pending_.size()) {  // full: the oldest goes, as a bounded queue drops it
-    head_ = (head_ + 1) % pending_.size();
-    --count_;
+  if (state_.count == state_.pending.size()) {  // full: the oldest goes, as a bounded queue drops it
+    state_.head = (state_.head + 1) % state_.pending.size();
+    --state_.count;
     kept_all = false;
   }
-  const std::size_t slot = (head_ + count_) % pending_.size();
-  double* ranges = ranges_.data() + slot * max_beams_;
+  const std::size_t slot = (state_.head + state_.count) % state_.pending.size();
+  double* ranges = slot_ranges(slot);
   if (kept > 0) std::copy(scan.ranges, scan.ranges + kept, ranges);
   const double* view = scan.ranges == nullptr ? nullptr : ranges;
-  pending_[slot] = {stamp, apply_at, {view, scan.count, scan.angle_min, scan.angle_max, scan.angle_increment}};
-  ++count_;
+  state_.pending[slot] = {stamp, apply_at, {view, scan.count, scan.angle_min, scan.angle_max, scan.angle_increment}};
+  ++state_.count;
   return kept_all;
 }
 
 void EventDriver::apply_scans(std::int64_t stamp) {
   // In arrival order (the live graph's queue): a scan waits for its slot, and those behind it
   // wait with it.
-  applied_count_ = 0;
-  while (count_ > 0 && pending_[head_].apply_at <= stamp) {
-    const Pending& p = pending_[head_];
-    applied_[applied_count_++] = {p.stamp, controller_.update_scan(p.view)};
-    head_ = (head_ + 1) % pending_.size();
-    --count_;
+  state_.applied_count = 0;
+  while (state_.count > 0 && state_.pending[state_.head].apply_at <= stamp) {
+    const PendingScan& p = state_.pending[state_.head];
+    state_.applied[state_.applied_count++] = {p.stamp, controller_.update_scan(p.view)};
+    state_.head = (state_.head + 1) % state_.pending.size();
+    --state_.count;
   }
 }
 
 double EventDriver::dt_of(std::int64_t stamp, double gap) {
-  restarted_ = false;
+  state_.restarted = false;
   const double max_dt = controller_.params().options.max_dt;
-  const bool silent = !has_reference_ || !(gap <= params_.silence);  // NaN gap: a silence
+  const bool silent = !state_.has_reference || !(gap <= params_.silence);  // NaN gap: a silence
   if (!silent) {
-    const double dt = seconds_between(stamp, reference_);
+    const double dt = seconds_between(stamp, state_.reference);
     if (dt > 0.0 && dt <= max_dt) {
-      reference_ = stamp;
-      has_stray_ = false;
+      state_.reference = stamp;
+      state_.has_stray = false;
       return dt;
     }
-    const bool follows_stray = has_stray_ && [&] {
-      const double from_stray = seconds_between(stamp, stray_);
+    const bool follows_stray = state_.has_stray && [&] {
+      const double from_stray = seconds_between(stamp, state_.stray);
       return from_stray > 0.0 && from_stray <= max_dt;
     }();
-    stray_ = stamp;
-    has_stray_ = true;
+    state_.stray = stamp;
+    state_.has_stray = true;
     if (!follows_stray) return dt;  // the Controller's kFaultDt; the reference stays
   }
   controller_.reset();  // the first message, back after a silence, or a new time base
-  restarted_ = true;
-  has_reference_ = true;
-  reference_ = stamp;
-  has_stray_ = false;
+  state_.restarted = true;
+  state_.has_reference = true;
+  state_.reference = stamp;
+  state_.has_stray = false;
   return params_.nominal_dt;
 }
 
 const Command& EventDriver::joint_state(std::int64_t stamp, const Frame& frame, double gap) {
-  last_dt_ = dt_of(stamp, gap);
+  state_.last_dt = dt_of(stamp, gap);
   apply_scans(stamp);
-  return controller_.step(frame, last_dt_);
+  return controller_.step(frame, state_.last_dt);
 }
 
 }  // namespace forceguide

@@ -61,10 +61,12 @@ BiquadCoefficients design_lowpass(FilterKind kind, double cutoff, double ripple_
                                           : design_cheby1_lowpass(cutoff, ripple_db, true);
 }
 
-void Biquad::reset_to(double x) {
-  const double y = c_.dc_gain() * x;
-  z2_ = c_.b2 * x - c_.a2 * y;
-  z1_ = y - c_.b0 * x;
+BiquadState biquad_steady_state(const BiquadCoefficients& c, double x) {
+  const double y = c.dc_gain() * x;
+  BiquadState s;
+  s.z2 = c.b2 * x - c.a2 * y;
+  s.z1 = y - c.b0 * x;
+  return s;
 }
 
 }  // namespace forceguide

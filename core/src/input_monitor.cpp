@@ -39,19 +39,7 @@ InputMonitor::InputMonitor(const Geometry& geometry, const KinematicsParams& kin
   reset();
 }
 
-void InputMonitor::reset() {
-  accepted_ = previous_ = {};
-  has_accepted_ = has_previous_ = false;
-  consistent_time_ = 0.0;
-  since_accepted_ = 0.0;
-  bad_time_ = off_track_time_ = good_time_ = 0.0;
-  stuck_time_ = {};
-  residual_time_ = bad_time_before_ = 0.0;
-  ring_time_ = 0.0;
-  latched_ = false;
-  latched_faults_ = kInputNone;
-  out_ = {};
-}
+void InputMonitor::reset() { state_ = {}; }
 
 double InputMonitor::odometry_residual(const Frame& frame, const WheelArray& steer_model_rate,
                                        Twist& twist) const {
@@ -81,31 +69,31 @@ void InputMonitor::update_latch(bool bad, double dt) {
   const InputMonitorParams& p = params_;
   // Leaky: a sensor bad most of the time latches even when good frames come in between (a
   // stalled wheel alternates implausible and accepted frames); a glitch decays away.
-  bad_time_before_ = bad_time_;
-  bad_time_ = bad ? bad_time_ + dt : std::max(0.0, bad_time_ - dt);
-  const bool stuck = (out_.faults & kInputTorqueStuck) != 0;
-  if (bad_time_ >= p.latch_time - 1e-12 || off_track_time_ >= p.latch_time - 1e-12 || stuck) {
-    if (!latched_) latched_faults_ = kInputNone;
-    latched_ = true;
-    latched_faults_ |= out_.faults;
+  state_.bad_time_before = state_.bad_time;
+  state_.bad_time = bad ? state_.bad_time + dt : std::max(0.0, state_.bad_time - dt);
+  const bool stuck = (state_.out.faults & kInputTorqueStuck) != 0;
+  if (state_.bad_time >= p.latch_time - 1e-12 || state_.off_track_time >= p.latch_time - 1e-12 || stuck) {
+    if (!state_.latched) state_.latched_faults = kInputNone;
+    state_.latched = true;
+    state_.latched_faults |= state_.out.faults;
   }
-  good_time_ = (bad || off_track_time_ > 0.0 || stuck || residual_time_ > 0.0) ? 0.0 : good_time_ + dt;
-  if (latched_ && good_time_ >= p.recovery_time - 1e-12) {
-    latched_ = false;
-    latched_faults_ = kInputNone;
+  state_.good_time = (bad || state_.off_track_time > 0.0 || stuck || state_.residual_time > 0.0) ? 0.0 : state_.good_time + dt;
+  if (state_.latched && state_.good_time >= p.recovery_time - 1e-12) {
+    state_.latched = false;
+    state_.latched_faults = kInputNone;
   }
-  out_.latched = latched_;
-  if (latched_) out_.faults |= kInputLatched | latched_faults_;
+  state_.out.latched = state_.latched;
+  if (state_.latched) state_.out.faults |= kInputLatched | state_.latched_faults;
 }
 
 const InputCheck& InputMonitor::reject_non_finite(std::uint32_t faults, double dt) {
-  out_ = {};
-  out_.faults = faults;
-  out_.reject = true;
+  state_.out = {};
+  state_.out.faults = faults;
+  state_.out.reject = true;
   const double step = (std::isfinite(dt) && dt > 0.0) ? dt : 0.0;
-  since_accepted_ += step;
+  state_.since_accepted += step;
   update_latch(true, step);
-  return out_;
+  return state_.out;
 }
 
 std::uint32_t InputMonitor::jumps(const Frame& frame, const Frame& reference, double gap,
@@ -128,19 +116,19 @@ std::uint32_t InputMonitor::jumps(const Frame& frame, const Frame& reference, do
 void InputMonitor::stuck_torques(const Frame& frame, double dt) {
   // A value repeated exactly while another wheel's changed: the sensor has stopped (its noise
   // has gone). All four unchanged (a noise-free source at rest) says nothing either way.
-  if (!(params_.torque_stuck_time > 0.0) || !has_previous_) return;
+  if (!(params_.torque_stuck_time > 0.0) || !state_.has_previous) return;
   bool changed[kNumWheels];
   bool any = false;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    changed[i] = frame.steer_torque[i] != previous_.steer_torque[i];
+    changed[i] = frame.steer_torque[i] != state_.previous.steer_torque[i];
     any = any || changed[i];
   }
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    if (changed[i]) stuck_time_[i] = 0.0;
-    else if (any) stuck_time_[i] += dt;
-    if (stuck_time_[i] >= params_.torque_stuck_time - 1e-12) {
-      out_.faults |= kInputTorqueStuck;
-      out_.wheels |= 1u << i;
+    if (changed[i]) state_.stuck_time[i] = 0.0;
+    else if (any) state_.stuck_time[i] += dt;
+    if (state_.stuck_time[i] >= params_.torque_stuck_time - 1e-12) {
+      state_.out.faults |= kInputTorqueStuck;
+      state_.out.wheels |= 1u << i;
     }
   }
 }
@@ -148,47 +136,47 @@ void InputMonitor::stuck_torques(const Frame& frame, double dt) {
 const InputCheck& InputMonitor::check_statics(double residual, bool jolted, double dt) {
   const InputMonitorParams& p = params_;
   const bool over = residual > p.statics_residual_max;
-  ring_time_ = over ? ring_time_ + dt : std::max(0.0, ring_time_ - dt);
+  state_.ring_time = over ? state_.ring_time + dt : std::max(0.0, state_.ring_time - dt);
   // A jolt's misfit stays below statics_residual_jolt_max and is over within statics_ring_time;
   // once a misfit beyond either has started the count (a stalled wheel's, 60 N and ringing; a
   // biased sensor's under a platform that keeps jolting), what follows is judged by the usual
   // bound.
-  const bool misfit = jolted && residual_time_ == 0.0
-                          ? residual > p.statics_residual_jolt_max || ring_time_ > p.statics_ring_time
+  const bool misfit = jolted && state_.residual_time == 0.0
+                          ? residual > p.statics_residual_jolt_max || state_.ring_time > p.statics_ring_time
                           : over;
-  residual_time_ = misfit ? residual_time_ + dt : std::max(0.0, residual_time_ - dt);
+  state_.residual_time = misfit ? state_.residual_time + dt : std::max(0.0, state_.residual_time - dt);
   // One sensor's failure seen both ways -- frames rejected, and the accepted ones between them
   // misfitting the statics (a stalled wheel alternates the two) -- is one failure: a misfitting
   // frame does not count the rejected time down, and the two times together latch.
-  if (misfit) bad_time_ = bad_time_before_;
-  if (residual_time_ + bad_time_ >= p.statics_residual_time - 1e-12) {
-    if (!latched_) latched_faults_ = kInputNone;
-    latched_ = true;
-    latched_faults_ |= kInputTorqueResidual;
-    good_time_ = 0.0;
+  if (misfit) state_.bad_time = state_.bad_time_before;
+  if (state_.residual_time + state_.bad_time >= p.statics_residual_time - 1e-12) {
+    if (!state_.latched) state_.latched_faults = kInputNone;
+    state_.latched = true;
+    state_.latched_faults |= kInputTorqueResidual;
+    state_.good_time = 0.0;
   }
-  if (residual_time_ > 0.0) good_time_ = 0.0;
-  out_.latched = latched_;
-  if (latched_) out_.faults |= kInputLatched | latched_faults_;
-  return out_;
+  if (state_.residual_time > 0.0) state_.good_time = 0.0;
+  state_.out.latched = state_.latched;
+  if (state_.latched) state_.out.faults |= kInputLatched | state_.latched_faults;
+  return state_.out;
 }
 
 const InputCheck& InputMonitor::check(const Frame& frame, const WheelArray& steer_model,
                                       const WheelArray& steer_model_rate, bool model_valid, double dt) {
   const InputMonitorParams& p = params_;
-  out_ = {};
+  state_.out = {};
   bool off_track = false;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const bool torque = !(std::abs(frame.steer_torque[i]) <= p.torque_max);
     const bool speed = !(std::abs(frame.wheel_speed[i]) <= p.wheel_speed_max);
     const bool angle = !(std::abs(frame.steer_angle[i]) <= 4.0 * kPi);
-    if (torque) out_.faults |= kInputTorqueImplausible;
-    if (speed) out_.faults |= kInputSpeedImplausible;
-    if (angle) out_.faults |= kInputAngleImplausible;
-    if (torque || speed || angle) out_.wheels |= 1u << i;
+    if (torque) state_.out.faults |= kInputTorqueImplausible;
+    if (speed) state_.out.faults |= kInputSpeedImplausible;
+    if (angle) state_.out.faults |= kInputAngleImplausible;
+    if (torque || speed || angle) state_.out.wheels |= 1u << i;
     if (model_valid && std::abs(wrap_angle(frame.steer_angle[i] - steer_model[i])) > p.steer_track_max) {
       off_track = true;
-      out_.wheels |= 1u << i;
+      state_.out.wheels |= 1u << i;
     }
   }
   stuck_torques(frame, dt);
@@ -196,34 +184,34 @@ const InputCheck& InputMonitor::check(const Frame& frame, const WheelArray& stee
   // consistently for latch_time is accepted as the sensor's (after a latched stop): a single
   // glitch is rejected, a real step is not rejected forever.
   std::uint32_t previous_wheels = 0;
-  const bool raw_jump = has_previous_ && jumps(frame, previous_, dt, previous_wheels) != kInputNone;
-  consistent_time_ = raw_jump ? 0.0 : consistent_time_ + dt;
-  if (has_accepted_) {
+  const bool raw_jump = state_.has_previous && jumps(frame, state_.previous, dt, previous_wheels) != kInputNone;
+  state_.consistent_time = raw_jump ? 0.0 : state_.consistent_time + dt;
+  if (state_.has_accepted) {
     std::uint32_t wheels = 0;
-    const std::uint32_t faults = jumps(frame, accepted_, since_accepted_ + dt, wheels);
-    if (faults != kInputNone && consistent_time_ < p.latch_time - 1e-12) {
-      out_.faults |= faults;
-      out_.wheels |= wheels;
+    const std::uint32_t faults = jumps(frame, state_.accepted, state_.since_accepted + dt, wheels);
+    if (faults != kInputNone && state_.consistent_time < p.latch_time - 1e-12) {
+      state_.out.faults |= faults;
+      state_.out.wheels |= wheels;
     }
   }
-  previous_ = frame;
-  has_previous_ = true;
-  if (out_.faults == kInputNone) {
-    out_.odometry_residual = odometry_residual(frame, steer_model_rate, out_.odometry);
-    if (!(out_.odometry_residual <= p.odometry_residual_max)) out_.faults |= kInputOdometry;
+  state_.previous = frame;
+  state_.has_previous = true;
+  if (state_.out.faults == kInputNone) {
+    state_.out.odometry_residual = odometry_residual(frame, steer_model_rate, state_.out.odometry);
+    if (!(state_.out.odometry_residual <= p.odometry_residual_max)) state_.out.faults |= kInputOdometry;
   }
-  off_track_time_ = off_track ? off_track_time_ + dt : 0.0;
-  if (off_track_time_ > 0.0 && off_track_time_ >= p.latch_time - 1e-12) out_.faults |= kInputSteerTracking;
-  out_.reject = out_.faults != kInputNone && out_.faults != kInputSteerTracking;
-  if (out_.reject) {
-    since_accepted_ += dt;
+  state_.off_track_time = off_track ? state_.off_track_time + dt : 0.0;
+  if (state_.off_track_time > 0.0 && state_.off_track_time >= p.latch_time - 1e-12) state_.out.faults |= kInputSteerTracking;
+  state_.out.reject = state_.out.faults != kInputNone && state_.out.faults != kInputSteerTracking;
+  if (state_.out.reject) {
+    state_.since_accepted += dt;
   } else {
-    accepted_ = frame;
-    has_accepted_ = true;
-    since_accepted_ = 0.0;
+    state_.accepted = frame;
+    state_.has_accepted = true;
+    state_.since_accepted = 0.0;
   }
-  update_latch(out_.reject, dt);
-  return out_;
+  update_latch(state_.out.reject, dt);
+  return state_.out;
 }
 
 }  // namespace forceguide

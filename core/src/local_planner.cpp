@@ -617,4 +617,12 @@ void LocalPlanner::consider(const OccupancyMap& map, const Window& w, const Roll
   best.found = true;
 }
 
+void LocalPlanner::restore(const LocalPlanner& snapshot) {
+  const LocalPlannerParams params = params_;
+  const Footprint footprint = footprint_;
+  *this = snapshot;  // the buffers keep their capacity: the next plan allocates nothing
+  params_ = params;
+  footprint_ = footprint;
+}
+
 }  // namespace forceguide

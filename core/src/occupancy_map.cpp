@@ -837,4 +837,10 @@ double OccupancyMap::clearance(double x_now, double y_now) const {
   return std::max(0.0, best);
 }
 
+void OccupancyMap::restore(const OccupancyMap& snapshot) {
+  const OccupancyMapParams params = params_;
+  *this = snapshot;  // the buffers keep their capacity: the next scan allocates nothing
+  params_ = params;
+}
+
 }  // namespace forceguide

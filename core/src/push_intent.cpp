@@ -43,12 +43,7 @@ void PushIntentParams::validate() const {
 
 PushIntent::PushIntent(const PushIntentParams& params) : params_(params) { params_.validate(); }
 
-void PushIntent::reset() {
-  active_ = false;
-  origin_ = {};
-  set_heading(0.0);
-  deliberate_ = idle_ = reach_ = 0.0;
-}
+void PushIntent::reset() { state_ = {}; }
 
 void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose& pose, bool forward,
                       double dt, PushGoal& out) {
@@ -58,57 +53,57 @@ void PushIntent::step(const Wrench& wrench, std::uint32_t observable, const Pose
                     (observable & 4u) ? wrench.tz : 0.0};
   thesis_goal(seen, out);  // eqs. 4.20-4.21; the thesis's arc only where it is the answer
   const bool pushed = out.rho > p.min_push_rho;
-  idle_ = pushed ? 0.0 : idle_ + dt;
-  deliberate_ = (std::abs(seen.tz) > p.turn_torque) ? deliberate_ + dt : 0.0;
-  const bool turning = deliberate_ >= p.deliberate_time;
-  if (!p.world_anchored || !forward || idle_ > p.reanchor_after) {
-    active_ = false;
+  state_.idle = pushed ? 0.0 : state_.idle + dt;
+  state_.deliberate = (std::abs(seen.tz) > p.turn_torque) ? state_.deliberate + dt : 0.0;
+  const bool turning = state_.deliberate >= p.deliberate_time;
+  if (!p.world_anchored || !forward || state_.idle > p.reanchor_after) {
+    state_.active = false;
     thesis_path(out);
     return;
   }
-  if (!pushed && !active_) {
+  if (!pushed && !state_.active) {
     thesis_path(out);
     return;
   }
   const double rho = std::max(0.0, out.rho);
-  if (!active_) {  // a new push: the intent is where the robot heads, from where it is
-    active_ = true;
-    origin_ = {pose.x, pose.y};
+  if (!state_.active) {  // a new push: the intent is where the robot heads, from where it is
+    state_.active = true;
+    state_.origin = {pose.x, pose.y};
     set_heading(pose.yaw);
-    reach_ = rho;
+    state_.reach = rho;
   } else {
     const double tau = p.reach_time_constant;
-    reach_ = tau > 0.0 ? lag_toward(reach_, rho, reach_gain_(tau, dt)) : rho;
+    state_.reach = tau > 0.0 ? lag_toward(state_.reach, rho, reach_gain_(tau, dt)) : rho;
   }
   if (turning && out.gamma != 0.0) {
     // A deliberate torque turns the line about the robot's projection on it.
-    const double c = heading_cos_, s = heading_sin_;
-    const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
-    origin_ = {origin_.x + along * c, origin_.y + along * s};
-    set_heading(wrap_angle(heading_ + out.gamma * dt / p.turn_time_constant));
+    const double c = state_.heading_cos, s = state_.heading_sin;
+    const double along = (pose.x - state_.origin.x) * c + (pose.y - state_.origin.y) * s;
+    state_.origin = {state_.origin.x + along * c, state_.origin.y + along * s};
+    set_heading(wrap_angle(state_.heading + out.gamma * dt / p.turn_time_constant));
   }
-  world_goal(pose, reach_, turning ? out.gamma : 0.0, out);
+  world_goal(pose, state_.reach, turning ? out.gamma : 0.0, out);
 }
 
 void PushIntent::set_heading(double heading) {
-  heading_ = heading;
-  heading_cos_ = std::cos(heading);
-  heading_sin_ = std::sin(heading);
+  state_.heading = heading;
+  state_.heading_cos = std::cos(heading);
+  state_.heading_sin = std::sin(heading);
 }
 
 void PushIntent::world_goal(const Pose& pose, double rho, double gamma, PushGoal& out) const {
   const PushIntentParams& p = params_;
-  const double c = heading_cos_, s = heading_sin_;
+  const double c = state_.heading_cos, s = state_.heading_sin;
   // The robot's projection on the intent line, then the goal rho_g ahead of it, turned by
   // gamma_g from the line's heading (eq. 4.21 relative to the intent, not to the robot).
-  const double along = (pose.x - origin_.x) * c + (pose.y - origin_.y) * s;
-  const Vec2 anchor{origin_.x + along * c, origin_.y + along * s};
-  const Vec2 bearing = gamma == 0.0 ? Vec2{c, s} : Vec2{std::cos(heading_ + gamma), std::sin(heading_ + gamma)};
+  const double along = (pose.x - state_.origin.x) * c + (pose.y - state_.origin.y) * s;
+  const Vec2 anchor{state_.origin.x + along * c, state_.origin.y + along * s};
+  const Vec2 bearing = gamma == 0.0 ? Vec2{c, s} : Vec2{std::cos(state_.heading + gamma), std::sin(state_.heading + gamma)};
   const Vec2 goal{anchor.x + rho * bearing.x, anchor.y + rho * bearing.y};
   out.active = true;
   out.anchor_world = anchor;
   out.goal_world = goal;
-  out.heading = heading_;
+  out.heading = state_.heading;
   // Into the robot frame, for the planner.
   const double cy = std::cos(pose.yaw), sy = std::sin(pose.yaw);
   auto to_robot = [&](const Vec2& w) {

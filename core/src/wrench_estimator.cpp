@@ -261,43 +261,26 @@ WrenchEstimator::WrenchEstimator(const Geometry& geometry, const WrenchEstimator
     : geometry_(geometry), params_(params), odometry_(geometry, KinematicsParams{}) {
   geometry_.validate();
   params_.validate();
-  const BiquadCoefficients torque =
-      design_cheby1_lowpass(params_.torque_cutoff, params_.torque_ripple_db, true);  // eq. 4.2
-  const BiquadCoefficients accel =
-      design_lowpass(params_.accel_filter, params_.accel_cutoff, params_.accel_ripple_db);
-  for (std::size_t i = 0; i < kNumWheels; ++i) torque_filter_[i] = Biquad(torque);
-  for (Biquad& f : accel_filter_) f = Biquad(accel);
-  for (Biquad& f : steer_accel_filter_) f = Biquad(accel);
-  for (Biquad& f : slew_filter_) f = Biquad(accel);
+  torque_coefficients_ = design_cheby1_lowpass(params_.torque_cutoff, params_.torque_ripple_db, true);  // eq. 4.2
+  accel_coefficients_ = design_lowpass(params_.accel_filter, params_.accel_cutoff, params_.accel_ripple_db);
   // The sensed mass: C_acc = L_arm r m / 4 per wheel (docs/physics.md), with the mean arm.
   double arm = 0.0;
   for (const WheelGeometry& w : geometry_.wheels) arm += w.arm / static_cast<double>(kNumWheels);
   mass_ = 4.0 * params_.c_acc / (geometry_.wheel_radius * arm);
 }
 
-void WrenchEstimator::reset() {
-  for (Biquad& f : torque_filter_) f.reset();
-  for (Biquad& f : accel_filter_) f.reset();
-  for (Biquad& f : steer_accel_filter_) f.reset();
-  for (Biquad& f : slew_filter_) f.reset();
-  for (double& s : slew_source_) s = 0.0;
-  steer_model_ = {};
-  steer_model_rate_ = {};
-  steer_model_accel_ = {};
-  twist_model_ = {};
-  accel_raw_ = {};
-  model_mismatch_ = false;
-  mismatch_left_ = 0.0;
-  expect_mismatch_ = false;
-  started_ = false;
-  has_statics_ = false;
-  statics_speed_ = {};
+void WrenchEstimator::reset() { restore(WrenchEstimatorState{}); }
+
+void WrenchEstimator::restore(const WrenchEstimatorState& state) {
+  state_ = state;
   rolling_speed_ = {};
-  estimate_ = {};
+  if (!state_.has_statics) return;
+  solve_angles();  // what update_statics solved for these angles and speeds, to the bit
+  solve_push();
 }
 
 void WrenchEstimator::skip(const WheelCommand& executing, const Twist& twist, double dt) {
-  if (started_ && std::isfinite(dt) && dt > 0.0) advance_models(nullptr, executing, twist, nullptr, dt);
+  if (state_.started && std::isfinite(dt) && dt > 0.0) advance_models(nullptr, executing, twist, nullptr, dt);
 }
 
 void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& executing, const Twist& twist,
@@ -306,10 +289,10 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
   // command alone). The models follow what the platform was told to do, through the drive's
   // lag: noise-free, and checked against the measurement rather than driven by it.
   const double tau = params_.drive_time_constant;
-  if (!started_) {
-    steer_model_ = frame->steer_angle;
-    steer_model_rate_ = {};
-    twist_model_ = *odometry;
+  if (!state_.started) {
+    state_.steer_model = frame->steer_angle;
+    state_.steer_model_rate = {};
+    state_.twist_model = *odometry;
   }
   const double steer_gain = steer_gain_(tau, dt);
   for (std::size_t i = 0; i < kNumWheels; ++i) {
@@ -317,27 +300,27 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
     // steering-coupled spin of the offset wheel (its contact moves by -arm_side L_arm beta_dot
     // along u), which the odometry removes. The measured angle is not differentiated: an
     // encoder differentiated turns its noise into speed.
-    const double before = steer_model_[i], rate_before = steer_model_rate_[i];
+    const double before = state_.steer_model[i], rate_before = state_.steer_model_rate[i];
     const double target = before + angle_step(executing.steer_angle[i], before);
-    steer_model_[i] = wrap_angle(lag_toward(before, target, steer_gain));
-    steer_model_rate_[i] = started_ ? angle_step(steer_model_[i], before) / dt : 0.0;
+    state_.steer_model[i] = wrap_angle(lag_toward(before, target, steer_gain));
+    state_.steer_model_rate[i] = state_.started ? angle_step(state_.steer_model[i], before) / dt : 0.0;
     // Bounded, and never a NaN (a first frame's absurd angle makes an infinite rate once): the
     // filters below must not hold one.
-    const double bound = params_.max_steer_accel, accel = (steer_model_rate_[i] - rate_before) / dt;
-    steer_model_accel_[i] = started_ && std::isfinite(accel) ? std::clamp(accel, -bound, bound) : 0.0;
+    const double bound = params_.max_steer_accel, accel = (state_.steer_model_rate[i] - rate_before) / dt;
+    state_.steer_model_accel[i] = state_.started && std::isfinite(accel) ? std::clamp(accel, -bound, bound) : 0.0;
   }
   // The chassis: the executed twist through the lag, corrected toward the odometry at
   // speed_correction_hz; its rate of change is the acceleration of eq. 4.3.
   const double k = odometry != nullptr ? 2.0 * kPi * params_.speed_correction_hz : 0.0;
   const double rate = 1.0 / tau + k;
-  const Twist before = twist_model_;
+  const Twist before = state_.twist_model;
   const double twist_gain = twist_gain_(1.0 / rate, dt);
   auto follow = [&](double model, double command, double measured) {
     const double goal = (command / tau + k * measured) / rate;
     return lag_toward(model, goal, twist_gain);
   };
   const Twist measured = odometry != nullptr ? *odometry : before;
-  twist_model_ = {follow(before.vx, twist.vx, measured.vx), follow(before.vy, twist.vy, measured.vy),
+  state_.twist_model = {follow(before.vx, twist.vx, measured.vx), follow(before.vy, twist.vy, measured.vy),
                   follow(before.wz, twist.wz, measured.wz)};
   // The model holds only while the platform does what it was told. When it does not (a safe
   // stop on wheels that brake at their own rate, a stalled or slipping wheel), the model would
@@ -345,22 +328,22 @@ void WrenchEstimator::advance_models(const Frame* frame, const WheelCommand& exe
   // no acceleration (a re-synchronisation is no motion), and the estimate is flagged (the
   // Controller does not act on it) until the platform does what it is told again.
   if (odometry != nullptr) {
-    const double off = std::max(norm(twist_model_.vx - measured.vx, twist_model_.vy - measured.vy),
-                                std::abs(twist_model_.wz - measured.wz) * kinematics_scale_);
-    const bool off_model = off > params_.model_tolerance || expect_mismatch_;
-    expect_mismatch_ = false;
+    const double off = std::max(norm(state_.twist_model.vx - measured.vx, state_.twist_model.vy - measured.vy),
+                                std::abs(state_.twist_model.wz - measured.wz) * kinematics_scale_);
+    const bool off_model = off > params_.model_tolerance || state_.expect_mismatch;
+    state_.expect_mismatch = false;
     if (off_model) {
-      mismatch_left_ = params_.model_settle_time + dt;
-      twist_model_ = measured;
+      state_.mismatch_left = params_.model_settle_time + dt;
+      state_.twist_model = measured;
     }
-    mismatch_left_ = std::max(0.0, mismatch_left_ - dt);
-    model_mismatch_ = off_model || mismatch_left_ > 0.0;
+    state_.mismatch_left = std::max(0.0, state_.mismatch_left - dt);
+    state_.model_mismatch = off_model || state_.mismatch_left > 0.0;
   }
-  accel_raw_ = started_ && !model_mismatch_
-                   ? Twist{(twist_model_.vx - before.vx) / dt, (twist_model_.vy - before.vy) / dt,
-                           (twist_model_.wz - before.wz) / dt}
+  state_.accel_raw = state_.started && !state_.model_mismatch
+                   ? Twist{(state_.twist_model.vx - before.vx) / dt, (state_.twist_model.vy - before.vy) / dt,
+                           (state_.twist_model.wz - before.wz) / dt}
                    : Twist{};
-  started_ = true;
+  state_.started = true;
 }
 
 void WrenchEstimator::update_statics(const WheelArray& steer_angle) {
@@ -369,41 +352,49 @@ void WrenchEstimator::update_statics(const WheelArray& steer_angle) {
   // rolling speeds (the load fight), recomputed when one changed by more than kSpeedTolerance.
   const WrenchEstimatorParams& p = params_;
   double turned = 0.0;
-  if (has_statics_)
+  if (state_.has_statics)
     for (std::size_t i = 0; i < kNumWheels; ++i)
-      turned = std::max(turned, std::abs(steer_angle[i] - statics_steer_[i]));
-  const bool new_angles = !has_statics_ || turned > kStaticsTolerance;
+      turned = std::max(turned, std::abs(steer_angle[i] - state_.statics_steer[i]));
+  const bool new_angles = !state_.has_statics || turned > kStaticsTolerance;
   if (new_angles) {
-    statics_steer_ = steer_angle;
-    const ContactRows rows = rows_of(geometry_, steer_angle);
-    statics_ = statics_of(rows, p.rho, WheelArray{1.0, 1.0, 1.0, 1.0});
-    for (std::size_t i = 0; i < kNumWheels; ++i)
-      for (int r = 0; r < 3; ++r) {
-        rolling_rows_[i][r] = rows.a[i][r];
-        axle_rows_[i][r] = rows.l[i][r];
-      }
-    fight_basis_.valid = false;  // recomputed when the wheels roll
+    state_.statics_steer = steer_angle;
+    solve_angles();
   }
   // The contacts' rolling speeds of the model's twist (noise-free, as for eq. 4.3): the load
   // fight's, the slew's and the compliance steer's.
-  const Twist& v = twist_model_;
+  const Twist& v = state_.twist_model;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const double* a = rolling_rows_[i];
     rolling_speed_[i] = a[0] * v.vx + a[1] * v.vy + a[2] * v.wz;
   }
   WheelArray speed{};
   double sped = 0.0;
-  bool rolling = false;
   if (p.load_fight > 0.0) {
     speed = rolling_speed_;
-    for (std::size_t i = 0; i < kNumWheels; ++i) {
-      sped = std::max(sped, std::abs(speed[i] - statics_speed_[i]));
-      rolling = rolling || speed[i] != 0.0;
-    }
+    for (std::size_t i = 0; i < kNumWheels; ++i) sped = std::max(sped, std::abs(speed[i] - state_.statics_speed[i]));
   }
-  if (has_statics_ && !new_angles && !(sped > kSpeedTolerance)) return;
-  has_statics_ = true;
-  statics_speed_ = speed;
+  if (state_.has_statics && !new_angles && !(sped > kSpeedTolerance)) return;
+  state_.has_statics = true;
+  state_.statics_speed = speed;
+  solve_push();
+}
+
+void WrenchEstimator::solve_angles() {
+  const ContactRows rows = rows_of(geometry_, state_.statics_steer);
+  statics_ = statics_of(rows, params_.rho, WheelArray{1.0, 1.0, 1.0, 1.0});
+  for (std::size_t i = 0; i < kNumWheels; ++i)
+    for (int r = 0; r < 3; ++r) {
+      rolling_rows_[i][r] = rows.a[i][r];
+      axle_rows_[i][r] = rows.l[i][r];
+    }
+  fight_basis_.valid = false;  // recomputed when the wheels roll
+}
+
+void WrenchEstimator::solve_push() {
+  const WrenchEstimatorParams& p = params_;
+  const WheelArray& speed = state_.statics_speed;  // all 0 without a load fight
+  bool rolling = false;
+  for (std::size_t i = 0; i < kNumWheels; ++i) rolling = rolling || speed[i] != 0.0;
   push_statics_ = statics_;
   if (rolling) {
     if (!fight_basis_.valid) fight_basis_ = load_fight_basis(rolling_rows_, axle_rows_, statics_, p.push_height);
@@ -445,15 +436,15 @@ void WrenchEstimator::solve_statics() {
   double w[3];
   for (int r = 0; r < 3; ++r) {
     w[r] = 0.0;
-    for (std::size_t i = 0; i < kNumWheels; ++i) w[r] += gain_[r][i] * estimate_.rolling_force[i];
+    for (std::size_t i = 0; i < kNumWheels; ++i) w[r] += gain_[r][i] * state_.estimate.rolling_force[i];
   }
   double misfit = 0.0;
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    const double e = estimate_.rolling_force[i] - (st.g[i][0] * w[0] + st.g[i][1] * w[1] + st.g[i][2] * w[2]);
-    estimate_.misfit[i] = e;
+    const double e = state_.estimate.rolling_force[i] - (st.g[i][0] * w[0] + st.g[i][1] * w[1] + st.g[i][2] * w[2]);
+    state_.estimate.misfit[i] = e;
     misfit += e * e;
   }
-  estimate_.residual = std::sqrt(misfit / kNumWheels);
+  state_.estimate.residual = std::sqrt(misfit / kNumWheels);
   std::uint32_t seen = kAxisNone;
   double reported[3];
   for (int r = 0; r < 3; ++r) {
@@ -461,10 +452,10 @@ void WrenchEstimator::solve_statics() {
     if (ok) seen |= 1u << r;
     reported[r] = ok ? w[r] : 0.0;  // unknown, never a guess
   }
-  estimate_.wrench = {reported[0], reported[1], reported[2]};
-  estimate_.std = {std_[0], std_[1], std_[2]};
-  estimate_.resolution = {resolution_[0], resolution_[1], resolution_[2]};
-  estimate_.observable = seen;
+  state_.estimate.wrench = {reported[0], reported[1], reported[2]};
+  state_.estimate.std = {std_[0], std_[1], std_[2]};
+  state_.estimate.resolution = {resolution_[0], resolution_[1], resolution_[2]};
+  state_.estimate.observable = seen;
 }
 
 const WrenchEstimate& WrenchEstimator::step(const Frame& frame, double dt) {
@@ -486,7 +477,7 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
   const double scale = params_.rho * params_.slew_mass;
   if (scale > 0.0) {
     for (std::size_t i = 0; i < kNumWheels; ++i) {
-      const double push = scale * rolling_speed_[i] * steer_model_rate_[i];
+      const double push = scale * rolling_speed_[i] * state_.steer_model_rate[i];
       for (int r = 0; r < 3; ++r) source[r] += axle_rows_[i][r] * push;
     }
     // A model that jumped (a first frame's absurd angle) is no fight: nothing enters the filters.
@@ -495,12 +486,15 @@ Wrench WrenchEstimator::slew_wrench(double dt) {
   }
   // The tyres' forces build up behind the heading (their relaxation), then reach the sensors.
   const double gain = slew_gain_(params_.slew_relaxation, dt);
-  for (int r = 0; r < 3; ++r) slew_source_[r] = lag_toward(slew_source_[r], source[r], gain);
-  const Wrench out{slew_filter_[0].step(slew_source_[0]), slew_filter_[1].step(slew_source_[1]),
-                   slew_filter_[2].step(slew_source_[2])};
+  for (int r = 0; r < 3; ++r) state_.slew_source[r] = lag_toward(state_.slew_source[r], source[r], gain);
+  const BiquadCoefficients& c = accel_coefficients_;
+  std::array<BiquadState, 3>& filter = state_.slew_filter;
+  const std::array<double, 3>& lagged = state_.slew_source;
+  const Wrench out{biquad_step(c, filter[0], lagged[0]), biquad_step(c, filter[1], lagged[1]),
+                   biquad_step(c, filter[2], lagged[2])};
   if (std::isfinite(out.fx) && std::isfinite(out.fy) && std::isfinite(out.tz)) return out;
-  for (Biquad& f : slew_filter_) f.reset();  // an overflow restarts the filters, never stays
-  for (double& s : slew_source_) s = 0.0;
+  state_.slew_filter = {};  // an overflow restarts the filters, never stays
+  state_.slew_source = {};
   return {};
 }
 
@@ -525,7 +519,7 @@ Twist WrenchEstimator::odometry_of(const Frame& frame) const {
   WheelArray rolling{};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& w = geometry_.wheels[i];
-    rolling[i] = frame.wheel_speed[i] + w.arm_side * w.arm * steer_model_rate_[i] / geometry_.wheel_radius;
+    rolling[i] = frame.wheel_speed[i] + w.arm_side * w.arm * state_.steer_model_rate[i] / geometry_.wheel_radius;
   }
   return odometry_.to_twist(frame.steer_angle, rolling);
 }
@@ -535,57 +529,60 @@ const WrenchEstimate& WrenchEstimator::step(const Frame& frame, const WheelComma
   advance_models(&frame, executing, twist, &odometry, dt);
   // The chassis's acceleration at P in the robot frame (a rotating frame: the centripetal
   // terms), filtered like the torques so that eq. 4.3 subtracts signals of equal delay.
-  Twist a{accel_filter_[0].step(accel_raw_.vx), accel_filter_[1].step(accel_raw_.vy),
-          accel_filter_[2].step(accel_raw_.wz)};
+  const BiquadCoefficients& c = accel_coefficients_;
+  std::array<BiquadState, 3>& filter = state_.accel_filter;
+  const Twist& raw = state_.accel_raw;
+  Twist a{biquad_step(c, filter[0], raw.vx), biquad_step(c, filter[1], raw.vy), biquad_step(c, filter[2], raw.wz)};
   if (!(std::isfinite(a.vx) && std::isfinite(a.vy) && std::isfinite(a.wz))) {
     // The caller checks the inputs' range; should a value still overflow a filter, it restarts
     // rather than hold an infinity (or a NaN) forever.
-    for (Biquad& f : accel_filter_) f.reset();
-    twist_model_ = odometry;
+    state_.accel_filter = {};
+    state_.twist_model = odometry;
     a = {};
   }
-  const Twist& v = twist_model_;
-  estimate_.accel = {a.vx - v.wz * v.vy, a.vy + v.wz * v.vx, a.wz};
+  const Twist& v = state_.twist_model;
+  state_.estimate.accel = {a.vx - v.wz * v.vy, a.vy + v.wz * v.vx, a.wz};
   update_statics(frame.steer_angle);
   const Statics& st = statics_;
-  estimate_.slew_wrench = slew_wrench(dt);
+  state_.estimate.slew_wrench = slew_wrench(dt);
   WheelArray filtered{};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
-    filtered[i] = torque_filter_[i].step(frame.steer_torque[i]);  // eq. 4.2
+    filtered[i] = biquad_step(torque_coefficients_, state_.torque_filter[i], frame.steer_torque[i]);  // eq. 4.2
     if (!std::isfinite(filtered[i])) {
-      torque_filter_[i].reset();
+      state_.torque_filter[i] = {};
       filtered[i] = 0.0;
     }
   }
-  estimate_.creep_wrench = creep_wrench(filtered);
-  const Wrench& slew = estimate_.slew_wrench;
-  const Wrench& creep = estimate_.creep_wrench;
-  const double inertia[3] = {mass_ * estimate_.accel.vx + slew.fx + creep.fx,
-                             mass_ * estimate_.accel.vy + slew.fy + creep.fy,
-                             params_.j_acc * estimate_.accel.wz + slew.tz + creep.tz};
+  state_.estimate.creep_wrench = creep_wrench(filtered);
+  const Wrench& slew = state_.estimate.slew_wrench;
+  const Wrench& creep = state_.estimate.creep_wrench;
+  const double inertia[3] = {mass_ * state_.estimate.accel.vx + slew.fx + creep.fx,
+                             mass_ * state_.estimate.accel.vy + slew.fy + creep.fy,
+                             params_.j_acc * state_.estimate.accel.wz + slew.tz + creep.tz};
   // The sensed mass accelerated at inertia_height loads the wheels as a push there would: the
   // drives' load fight of G' (linear in the height) for its M a, on top of G's share.
   const double lever = params_.inertia_height / params_.push_height;
-  const double pushed[2] = {lever * mass_ * estimate_.accel.vx, lever * mass_ * estimate_.accel.vy};
+  const double pushed[2] = {lever * mass_ * state_.estimate.accel.vx, lever * mass_ * state_.estimate.accel.vy};
   for (std::size_t i = 0; i < kNumWheels; ++i) {
     const WheelGeometry& wheel = geometry_.wheels[i];
     // Not in the thesis: the DEA also turns the wheel itself, and I beta_ddot of its torque is
     // no ground force (0.065 N m, a 0.7 N push per wheel, as a reconfiguration at rest starts).
-    const double steering = params_.steer_inertia * steer_accel_filter_[i].step(steer_model_accel_[i]);
-    estimate_.steer_inertial[i] = steering;
+    const double steering =
+        params_.steer_inertia * biquad_step(c, state_.steer_accel_filter[i], state_.steer_model_accel[i]);
+    state_.estimate.steer_inertial[i] = steering;
     // Eq. 4.3: accelerating the chassis by a takes the wrench M a from the ground, which the
     // contacts share as they share a push: G (-M a) of it along the rolling directions.
     const double* fight = push_statics_.g[i];
     const double inertial = -(st.g[i][0] * inertia[0] + st.g[i][1] * inertia[1] + st.g[i][2] * inertia[2]) -
                             ((fight[0] - st.g[i][0]) * pushed[0] + (fight[1] - st.g[i][1]) * pushed[1]);
     const double net = dead_zone(filtered[i] - steering - wheel.arm_side * wheel.arm * inertial, params_.t_dz);  // eq. 4.4
-    estimate_.torque_filtered[i] = filtered[i];
-    estimate_.inertial_force[i] = inertial;
-    estimate_.torque_net[i] = net;
-    estimate_.rolling_force[i] = rolling_force_from_torque(wheel, net);
+    state_.estimate.torque_filtered[i] = filtered[i];
+    state_.estimate.inertial_force[i] = inertial;
+    state_.estimate.torque_net[i] = net;
+    state_.estimate.rolling_force[i] = rolling_force_from_torque(wheel, net);
   }
   solve_statics();
-  return estimate_;
+  return state_.estimate;
 }
 
 }  // namespace forceguide

@@ -131,6 +131,62 @@ struct Command {
   double odometry_residual = 0.0;  ///< rms misfit of the wheel speeds to one ICR [m/s]
 };
 
+/// What the Controller itself carries from one tick to the next (its components' state apart):
+/// its clock, the odometry pose, the laser's freshness, the consistency of the estimate, and
+/// the last Command.
+struct ControllerOwnState {
+  double clock = 0.0;            ///< the sum of the dt stepped [s]
+  Pose pose{};                   ///< odometry pose, the measured twist integrated
+  double last_scan_time = 0.0;   ///< the clock at the last trusted scan [s]
+  bool has_scan = false;
+  bool laser_rejected = false;   ///< the map rejected the last scan
+  bool started = false;          ///< MotionControl starts from the first frame's wheels
+  bool was_latched = false;
+  bool tracking_ok = true;       ///< this frame's wheels are on the model of their set points
+  WrenchEstimate consistent{};   ///< the last kinematically consistent estimate
+  double inconsistent_time = 0.0;
+  double since_slew = 1e9;       ///< time since the ICR last slewed fast [s]
+  double since_jolt = 1e9;       ///< time since the model's acceleration last changed fast [s]
+  Twist previous_accel{};        ///< the estimator's model acceleration at the last estimate
+  Command command{};             ///< the last Command (last())
+};
+
+/// A snapshot of a whole Controller (Controller::snapshot): every component's state and the
+/// Controller's own, with the parameters it was taken under. The map and the planner are
+/// snapshotted by copy (their memories and fields are large): taking one allocates, restoring
+/// one does not. Plain data: copy it, keep several, restore any of them.
+struct ControllerState {
+  ControllerParams params;  ///< restore() refuses a controller of other structural parameters
+  ControllerOwnState controller;
+  WrenchEstimatorState estimator;
+  ModeSelectorState mode_selector;
+  MotionAssistanceState motion_assistance;
+  PushIntentState push_intent;
+  MotionControlState motion_control;
+  InputMonitorState monitor;
+  SharedControlState shared_control;
+  OccupancyMap map;       ///< a copy; restored but for its parameters
+  LocalPlanner planner;   ///< a copy; restored but for its parameters
+};
+
+/// Structural parameters: they size buffers, or give the state its meaning, so that a state
+/// taken under one value is meaningless under another. Controller::set_params and restore()
+/// refuse a change of any of them (std::invalid_argument naming the field); every other
+/// parameter may change between two ticks, the state kept (docs/parameters.md):
+///  - geometry (all of it), kinematics.icr_length_scale: the set points, the ICR on its sphere,
+///    the statics and the odometry are in its coordinates;
+///  - estimator.torque_cutoff, torque_ripple_db, accel_filter, accel_cutoff, accel_ripple_db:
+///    the filters' delays are in the coordinates of their coefficients;
+///  - occupancy_map.resolution, size, max_beams, clearance_cap (the grid and its buffers),
+///    laser_position, laser_yaw (the polar table of the scan's geometry), footprint_half_x,
+///    footprint_half_y (the cells under the robot);
+///  - local_planner.curvature_samples, return_samples, reach, step, unknown_cost, blocked_cost
+///    (the buffers of the roll-outs and the wavefronts), chassis_half_x, chassis_half_y,
+///    wheel_width, safety_margin (the footprint, and the margin floor carried over against it).
+/// Throws std::invalid_argument naming the first structural field that differs (`action`
+/// starts the message).
+void require_same_structure(const ControllerParams& now, const ControllerParams& other, const char* action);
+
 class Controller {
  public:
   explicit Controller(const ControllerParams& params = ControllerParams{});
@@ -153,7 +209,20 @@ class Controller {
   const ScanStats& update_scan(const ScanView& scan);
   void reset();
 
-  const Command& last() const { return command_; }
+  /// The whole state (ControllerState): restoring it, here or into a Controller built from the
+  /// same parameters, and stepping the same inputs gives the same Commands, to the bit.
+  /// Allocates (the map's and the planner's copies): never inside a control loop's tick.
+  ControllerState snapshot() const;
+  /// Restores a snapshot; the parameters stay this controller's. Throws std::invalid_argument
+  /// naming the field, and changes nothing, if the snapshot's structural parameters differ.
+  void restore(const ControllerState& state);
+  /// New parameters from the next tick on, the state kept (the virtual velocity, the filters,
+  /// the pose, the map). The whole set is validated first; an invalid one, or one whose
+  /// structural parameters differ (require_same_structure), throws std::invalid_argument
+  /// naming the field and changes nothing. Allocates: between ticks, not inside one.
+  void set_params(const ControllerParams& params);
+
+  const Command& last() const { return state_.command; }
   const ControllerParams& params() const { return params_; }
   const WrenchEstimator& estimator() const { return estimator_; }
   const ModeSelector& mode_selector() const { return mode_selector_; }
@@ -164,7 +233,7 @@ class Controller {
   const Supervisor& supervisor() const { return supervisor_; }
   const OccupancyMap& occupancy_map() const { return map_; }
   const SharedControl& shared_control() const { return shared_; }
-  double clock() const { return clock_; }
+  double clock() const { return state_.clock; }
 
  private:
   const Command& tick(const Frame& frame, double dt, const Wrench* external, const Twist* open_loop,
@@ -191,20 +260,7 @@ class Controller {
   Supervisor supervisor_;
   OccupancyMap map_;
   SharedControl shared_;
-  double clock_ = 0.0;
-  Pose pose_{};                 ///< odometry pose, the measured twist integrated
-  double last_scan_time_ = 0.0;
-  bool has_scan_ = false;
-  bool laser_rejected_ = false;  ///< the map rejected the last scan
-  bool started_ = false;         ///< MotionControl starts from the first frame's wheels
-  bool was_latched_ = false;
-  bool tracking_ok_ = true;     ///< this frame's wheels are on the model of their set points
-  WrenchEstimate consistent_{}; ///< the last kinematically consistent estimate
-  double inconsistent_time_ = 0.0;
-  double since_slew_ = 0.0;     ///< time since the ICR last slewed fast [s]
-  double since_jolt_ = 0.0;     ///< time since the model's acceleration last changed fast [s]
-  Twist previous_accel_{};      ///< the estimator's model acceleration at the last estimate
-  Command command_{};
+  ControllerOwnState state_{};
 };
 
 }  // namespace forceguide

@@ -38,6 +38,28 @@ struct AppliedScan {
   ScanStats stats{};
 };
 
+/// A scan waiting for its slot.
+struct PendingScan {
+  std::int64_t stamp = 0, apply_at = 0;
+  ScanView view{};  ///< angles; ranges null, or pointing into its slot of EventDriverState::ranges
+};
+
+/// What EventDriver carries from one event to the next (a snapshot; it allocates, the driver's
+/// events never do): the scans waiting in their ring, the time reference, what the last joint
+/// state did.
+struct EventDriverState {
+  std::vector<PendingScan> pending;   ///< a ring of scan_capacity
+  std::vector<double> ranges;         ///< scan_capacity x max_beams
+  std::vector<AppliedScan> applied;   ///< scan_capacity
+  std::size_t head = 0, count = 0, applied_count = 0;
+  bool has_reference = false;
+  std::int64_t reference = 0;  ///< the last stamp in line
+  bool has_stray = false;
+  std::int64_t stray = 0;      ///< the last stamp out of line, if the last message's
+  double last_dt = 0.0;
+  bool restarted = false;
+};
+
 class EventDriver {
  public:
   /// Drives `controller` (which must outlive the driver); scans of up to
@@ -54,40 +76,32 @@ class EventDriver {
   const Command& joint_state(std::int64_t stamp, const Frame& frame, double gap);
   /// Forgets the time reference and the waiting scans (the Controller is the caller's to reset).
   void reset();
+  const EventDriverState& state() const { return state_; }
+  /// Throws std::invalid_argument if `state` is of a driver of another scan_capacity or
+  /// max_beams (then nothing changes).
+  void restore(const EventDriverState& state);
 
   /// The live slot of a scan stamped `stamp`: stamp + scan_delay [ns] (at most the last stamp).
   std::int64_t slot(std::int64_t stamp) const;
   /// What the last joint_state() did: its dt [s], whether it restarted the Controller, and the
   /// scans it applied (in order).
-  double last_dt() const { return last_dt_; }
-  bool restarted() const { return restarted_; }
-  std::size_t applied_count() const { return applied_count_; }
-  const AppliedScan& applied(std::size_t i) const { return applied_[i]; }
-  std::size_t waiting() const { return count_; }
+  double last_dt() const { return state_.last_dt; }
+  bool restarted() const { return state_.restarted; }
+  std::size_t applied_count() const { return state_.applied_count; }
+  const AppliedScan& applied(std::size_t i) const { return state_.applied[i]; }
+  std::size_t waiting() const { return state_.count; }
   const EventDriverParams& params() const { return params_; }
 
  private:
-  struct Pending {
-    std::int64_t stamp = 0, apply_at = 0;
-    ScanView view{};  ///< angles; ranges point into ranges_ of this slot
-  };
   double dt_of(std::int64_t stamp, double gap);
   void apply_scans(std::int64_t stamp);
+  double* slot_ranges(std::size_t slot) { return state_.ranges.data() + slot * max_beams_; }
 
   Controller& controller_;
   EventDriverParams params_;
   std::int64_t delay_ns_ = 0;
   std::size_t max_beams_ = 0;
-  std::vector<Pending> pending_;      ///< a ring of scan_capacity
-  std::vector<double> ranges_;        ///< scan_capacity x max_beams
-  std::vector<AppliedScan> applied_;  ///< scan_capacity
-  std::size_t head_ = 0, count_ = 0, applied_count_ = 0;
-  bool has_reference_ = false;
-  std::int64_t reference_ = 0;  ///< the last stamp in line
-  bool has_stray_ = false;
-  std::int64_t stray_ = 0;      ///< the last stamp out of line, if the last message's
-  double last_dt_ = 0.0;
-  bool restarted_ = false;
+  EventDriverState state_{};
 };
 
 }  // namespace forceguide

@@ -28,26 +28,41 @@ BiquadCoefficients design_butter_lowpass(double cutoff);
 
 BiquadCoefficients design_lowpass(FilterKind kind, double cutoff, double ripple_db);
 
+/// What a biquad carries from one sample to the next: the two delays of transposed direct form II.
+struct BiquadState {
+  double z1 = 0.0, z2 = 0.0;
+};
+
+/// One sample through H(z) in transposed direct form II (scipy.signal.lfilter's), the state
+/// kept apart from the coefficients: a component's filters are its parameters' coefficients and
+/// its state's delays.
+inline double biquad_step(const BiquadCoefficients& c, BiquadState& s, double x) {
+  const double y = c.b0 * x + s.z1;
+  s.z1 = c.b1 * x - c.a1 * y + s.z2;
+  s.z2 = c.b2 * x - c.a2 * y;
+  return y;
+}
+
+/// The state of the steady state of a constant input x (no start-up transient).
+BiquadState biquad_steady_state(const BiquadCoefficients& c, double x);
+
 /// One channel of a biquad; the state is two doubles, so stepping never allocates.
 class Biquad {
  public:
   Biquad() = default;
   explicit Biquad(const BiquadCoefficients& c) : c_(c) {}
 
-  double step(double x) {
-    const double y = c_.b0 * x + z1_;
-    z1_ = c_.b1 * x - c_.a1 * y + z2_;
-    z2_ = c_.b2 * x - c_.a2 * y;
-    return y;
-  }
-  void reset() { z1_ = z2_ = 0.0; }
+  double step(double x) { return biquad_step(c_, state_, x); }
+  void reset() { state_ = {}; }
   /// Sets the state to the steady state of a constant input x (no start-up transient).
-  void reset_to(double x);
+  void reset_to(double x) { state_ = biquad_steady_state(c_, x); }
   const BiquadCoefficients& coefficients() const { return c_; }
+  const BiquadState& state() const { return state_; }
+  void restore(const BiquadState& state) { state_ = state; }
 
  private:
   BiquadCoefficients c_{};
-  double z1_ = 0.0, z2_ = 0.0;
+  BiquadState state_{};
 };
 
 /// One exact step of a first-order lag x' = (target - x) / tau, given its gain (a LagGain's).

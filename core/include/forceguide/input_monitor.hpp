@@ -94,6 +94,27 @@ struct InputCheck {
   Twist odometry{};                    ///< the least-squares twist of the wheel states
 };
 
+/// What InputMonitor carries from one frame to the next (a snapshot): the reference frames of
+/// the jump checks, the leaky and consecutive times of every check, the latch, the last check.
+struct InputMonitorState {
+  Frame accepted{};          ///< the last accepted frame
+  bool has_accepted = false;
+  Frame previous{};          ///< the last frame, accepted or not
+  bool has_previous = false;
+  double consistent_time = 0.0;  ///< consecutive time the raw frames agreed with each other [s]
+  double since_accepted = 0.0;   ///< [s]
+  double bad_time = 0.0;         ///< leaky time rejected: + while rejected, - while accepted [s]
+  double off_track_time = 0.0;   ///< consecutive time a wheel is off its set point [s]
+  double good_time = 0.0;        ///< consecutive time healthy since the latch [s]
+  WheelArray stuck_time{};       ///< per wheel: time its torque repeated while another's changed [s]
+  double residual_time = 0.0;    ///< leaky time above statics_residual_max [s]
+  double ring_time = 0.0;        ///< leaky time above statics_residual_max, jolted or not [s]
+  double bad_time_before = 0.0;  ///< bad_time before the last frame counted it down [s]
+  bool latched = false;
+  std::uint32_t latched_faults = kInputNone;
+  InputCheck out{};            ///< the last check (last())
+};
+
 class InputMonitor {
  public:
   InputMonitor(const Geometry& geometry, const KinematicsParams& kinematics,
@@ -110,9 +131,11 @@ class InputMonitor {
   /// or beyond statics_residual_max for longer than statics_ring_time), it latches
   /// kInputTorqueResidual (updates last()).
   const InputCheck& check_statics(double residual, bool jolted, double dt);
-  void reset();
+  void reset();  ///< restore({})
+  const InputMonitorState& state() const { return state_; }
+  void restore(const InputMonitorState& state) { state_ = state; }
 
-  const InputCheck& last() const { return out_; }
+  const InputCheck& last() const { return state_.out; }
   const InputMonitorParams& params() const { return params_; }
 
  private:
@@ -124,23 +147,7 @@ class InputMonitor {
   Geometry geometry_;
   Kinematics kinematics_;
   InputMonitorParams params_;
-  // State.
-  Frame accepted_{};          ///< the last accepted frame
-  bool has_accepted_ = false;
-  Frame previous_{};          ///< the last frame, accepted or not
-  bool has_previous_ = false;
-  double consistent_time_ = 0.0;  ///< consecutive time the raw frames agreed with each other [s]
-  double since_accepted_ = 0.0;   ///< [s]
-  double bad_time_ = 0.0;         ///< leaky time rejected: + while rejected, - while accepted [s]
-  double off_track_time_ = 0.0;   ///< consecutive time a wheel is off its set point [s]
-  double good_time_ = 0.0;        ///< consecutive time healthy since the latch [s]
-  WheelArray stuck_time_{};       ///< per wheel: time its torque repeated while another's changed [s]
-  double residual_time_ = 0.0;    ///< leaky time above statics_residual_max [s]
-  double ring_time_ = 0.0;        ///< leaky time above statics_residual_max, jolted or not [s]
-  double bad_time_before_ = 0.0;  ///< bad_time_ before the last frame counted it down [s]
-  bool latched_ = false;
-  std::uint32_t latched_faults_ = kInputNone;
-  InputCheck out_{};
+  InputMonitorState state_{};
 };
 
 }  // namespace forceguide

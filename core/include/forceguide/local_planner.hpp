@@ -262,6 +262,15 @@ class LocalPlanner {
   Vec2 goal_point_{};                                 ///< the plan's goal and path (robot frame)
   std::array<Vec2, kMaxPathPoints> path_{};
   std::size_t path_size_ = 0;
+
+ public:
+  // Snapshots (Controller::snapshot): a copy of the planner is its state -- the margin floor,
+  // the fields of the last plan with their scan and goal, its goal and path -- and may allocate.
+  /// Takes everything from `snapshot` but the parameters and what follows from them alone (the
+  /// footprint; the buffers' sizes are the same: Controller refuses other structural parameters).
+  void restore(const LocalPlanner& snapshot);
+  /// The fields were computed under other parameters: the next plan computes them again.
+  void forget_fields() { fields_valid_ = false; }
 };
 
 }  // namespace forceguide

@@ -19,6 +19,14 @@ struct ModeSelectorParams {
   void validate() const;
 };
 
+/// What ModeSelector carries from one tick to the next (a snapshot): the mode and its counters.
+struct ModeSelectorState {
+  Mode mode = Mode::kRotation;
+  double inactive_time = 0.0;  ///< the thesis's counter c_in [s]
+  double pushed_time = 0.0;    ///< how long the force has been above C_tf [s]
+  double pushed_fx = 0.0, pushed_fy = 0.0;  ///< the force integrated over that time [N s]
+};
+
 class ModeSelector {
  public:
   explicit ModeSelector(const ModeSelectorParams& params);
@@ -28,18 +36,17 @@ class ModeSelector {
   /// after C_in seconds without a perceived force or torque the machine returns to Mode 3.
   /// Every change waits for `standstill` (the wheels must stop to re-orient).
   Mode step(const Wrench& wrench, bool standstill, double dt);
-  void reset();
+  void reset();  ///< restore({}): Mode 3, no push
+  const ModeSelectorState& state() const { return state_; }
+  void restore(const ModeSelectorState& state) { state_ = state; }
 
-  Mode mode() const { return mode_; }
-  double inactive_time() const { return inactive_time_; }  ///< c_in of the thesis [s].
+  Mode mode() const { return state_.mode; }
+  double inactive_time() const { return state_.inactive_time; }  ///< c_in of the thesis [s].
   const ModeSelectorParams& params() const { return params_; }
 
  private:
   ModeSelectorParams params_;
-  Mode mode_ = Mode::kRotation;
-  double inactive_time_ = 0.0;
-  double pushed_time_ = 0.0;  ///< how long the force has been above C_tf [s]
-  double pushed_fx_ = 0.0, pushed_fy_ = 0.0;  ///< the force integrated over that time [N s]
+  ModeSelectorState state_{};
 };
 
 }  // namespace forceguide

@@ -55,6 +55,21 @@ struct MotionControlOutput {
   bool limited = false;         ///< the twist differs from the target (ICR still slewing, or held)
 };
 
+/// What MotionControl carries from one tick to the next (a snapshot): the ICR, its slew and
+/// speed along it, the set points and whether the wheels reconfigure, and the last output.
+struct MotionControlState {
+  Icr icr{};               ///< unit vector; eta signed (negative: the twist of -icr)
+  double eta = 0.0;
+  double eta_inner = 0.0;  ///< the first of the two smoothing lags
+  std::array<double, 3> icr_velocity{};  ///< the ICR's slew, tangent to the sphere at icr [rad/s]
+  WheelArray steer{};      ///< set points
+  WheelArray steer_rate{};  ///< their rates over the last tick [rad/s]
+  bool reconfiguring = false;
+  bool configured = false;  ///< a reconfiguration has just ended: start by slewing
+  Icr reconfigure_to{};
+  MotionControlOutput out{};  ///< the last output (last())
+};
+
 class MotionControl {
  public:
   MotionControl(const Geometry& geometry, const KinematicsParams& kinematics,
@@ -72,11 +87,14 @@ class MotionControl {
   const MotionControlOutput& step(const Twist& target, const Icr& rest, bool zero_target,
                                   bool standstill, const WheelArray& measured, double dt);
 
-  const MotionControlOutput& last() const { return out_; }
+  const MotionControlState& state() const { return state_; }
+  void restore(const MotionControlState& state);
+
+  const MotionControlOutput& last() const { return state_.out; }
   /// How fast the ICR moves on the sphere now [rad/s] (0: steady, or reconfiguring at rest).
   double icr_speed() const {
-    return std::sqrt(icr_velocity_[0] * icr_velocity_[0] + icr_velocity_[1] * icr_velocity_[1] +
-                     icr_velocity_[2] * icr_velocity_[2]);
+    const std::array<double, 3>& v = state_.icr_velocity;
+    return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
   }
   const MotionControlParams& params() const { return params_; }
   /// Steering angles that put every axle through the ICR `h` (unit vector), each the one of
@@ -96,23 +114,13 @@ class MotionControl {
   Geometry geometry_;
   KinematicsParams kinematics_;
   MotionControlParams params_;
-  // State.
-  Icr icr_{};              ///< unit vector; eta signed (negative: the twist of -icr)
-  double eta_ = 0.0;
-  double eta_inner_ = 0.0; ///< the first of the two smoothing lags
-  LagGain smooth_gain_;     ///< their exact step for the last tick length
-  std::array<double, 3> icr_velocity_{};  ///< the ICR's slew, tangent to the sphere at icr_ [rad/s]
-  WheelArray steer_{};     ///< set points
-  WheelArray steer_rate_{};  ///< their rates over the last tick [rad/s]
-  bool reconfiguring_ = false;
-  bool configured_ = false;  ///< a reconfiguration has just ended: start by slewing
-  Icr reconfigure_to_{};
-  MotionControlOutput out_{};
+  LagGain smooth_gain_;     ///< the smoothing lags' exact step for the last tick length
+  MotionControlState state_{};
   /// The set points' rolling directions as output() last computed them, for the set points
   /// direction_steer_: concurrent_with needs no trigonometry on the next tick.
   std::array<Vec2, kNumWheels> direction_{};
   WheelArray direction_steer_{};
-  bool has_direction_ = false;
+  bool has_direction_ = false;  ///< a cache: restore() clears it
 };
 
 /// Angle between two unit vectors of the sphere [rad].

@@ -286,6 +286,13 @@ class OccupancyMap {
   double to_scan_c_ = 1.0, to_scan_s_ = 0.0, to_scan_x_ = 0.0, to_scan_y_ = 0.0;
   ScanStats stats_{};
   std::uint64_t scan_count_ = 0;
+
+ public:
+  // Snapshots (Controller::snapshot): a copy of the map is its state -- the memories of
+  // obstacles and free cells, the grid and fields of the last scan, the pose -- and allocates.
+  /// Takes everything from `snapshot` but the parameters (what follows from them alone is the
+  /// same: Controller refuses other structural parameters).
+  void restore(const OccupancyMap& snapshot);
 };
 
 }  // namespace forceguide

@@ -72,6 +72,18 @@ struct PushGoal {
   double heading = 0.0;    ///< the intent line's heading [rad].
 };
 
+/// What PushIntent carries from one tick to the next (a snapshot): the world-anchored intent
+/// line and the times that make a torque deliberate or the intent forgotten.
+struct PushIntentState {
+  bool active = false;
+  Vec2 origin{};           ///< a point of the intent line (odometry frame)
+  double heading = 0.0;    ///< its heading
+  double heading_cos = 1.0, heading_sin = 0.0;  ///< of heading, kept with it (set_heading)
+  double deliberate = 0.0;  ///< how long the torque has been beyond the deadband [s]
+  double idle = 0.0;        ///< how long nobody has pushed [s]
+  double reach = 0.0;       ///< the lagged rho_g of the world goal [m]
+};
+
 class PushIntent {
  public:
   explicit PushIntent(const PushIntentParams& params);
@@ -83,10 +95,12 @@ class PushIntent {
   /// (anchoring applies then; otherwise the thesis's goal, and the intent is forgotten).
   void step(const Wrench& wrench, std::uint32_t observable, const Pose& pose, bool forward,
             double dt, PushGoal& out);
-  void reset();
+  void reset();  ///< restore({}): no intent
+  const PushIntentState& state() const { return state_; }
+  void restore(const PushIntentState& state) { state_ = state; }
 
   const PushIntentParams& params() const { return params_; }
-  bool active() const { return active_; }
+  bool active() const { return state_.active; }
 
  private:
   void set_heading(double heading);
@@ -95,15 +109,8 @@ class PushIntent {
   void thesis_path(PushGoal& out) const;                         ///< the arc through P to it
 
   PushIntentParams params_;
-  // State.
-  bool active_ = false;
-  Vec2 origin_{};          ///< a point of the intent line (odometry frame)
-  double heading_ = 0.0;   ///< its heading
-  double heading_cos_ = 1.0, heading_sin_ = 0.0;  ///< of heading_, kept with it (set_heading)
+  PushIntentState state_{};
   LagGain reach_gain_;     ///< the reach's lag, its exact step for the last tick length
-  double deliberate_ = 0.0;  ///< how long the torque has been beyond the deadband [s]
-  double idle_ = 0.0;        ///< how long nobody has pushed [s]
-  double reach_ = 0.0;       ///< the lagged rho_g of the world goal [m]
 };
 
 /// Point at arc length s along the circle through the origin tangent to +x with curvature k

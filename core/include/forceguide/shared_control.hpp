@@ -43,6 +43,17 @@ struct SharedControlOutput {
   Plan plan{};
 };
 
+/// What SharedControl carries from one tick to the next (a snapshot; its LocalPlanner's is the
+/// planner's own): the plan held between re-plans, when and on which scan it was made, and the
+/// twist the wheels execute.
+struct SharedControlState {
+  SharedControlOutput out{};        ///< the last output, with the plan held
+  Twist executing{};
+  double since_plan = 0.0;          ///< [s]
+  bool has_plan = false;
+  std::uint64_t planned_scan = 0;   ///< the map's scan the plan was made on
+};
+
 class SharedControl {
  public:
   SharedControl(const Geometry& geometry, const OccupancyMapParams& map, const LocalPlannerParams& planner,
@@ -52,11 +63,17 @@ class SharedControl {
   const SharedControlOutput& step(Mode mode, const Twist& user, const PushGoal& goal,
                                   const OccupancyMap& map, double scan_age, double dt);
   void reset();
+  const SharedControlState& state() const { return state_; }
+  void restore(const SharedControlState& state) { state_ = state; }
+  /// The planner's state: a copy of a planner with the same structural parameters.
+  void restore_planner(const LocalPlanner& snapshot) { planner_.restore(snapshot); }
+  /// The planner's parameters changed: its fields are computed again at the next plan.
+  void forget_planner_fields() { planner_.forget_fields(); }
 
   const SharedControlParams& params() const { return params_; }
   const LocalPlanner& planner() const { return planner_; }
   /// The twist the wheels actually execute (MotionControl's), for the next plan's window.
-  void executed(const Twist& twist) { executing_ = twist; }
+  void executed(const Twist& twist) { state_.executing = twist; }
 
  private:
   Twist forward(const Twist& user, const PushGoal& goal, const OccupancyMap& map, double dt);
@@ -64,11 +81,7 @@ class SharedControl {
 
   SharedControlParams params_;
   LocalPlanner planner_;
-  SharedControlOutput out_{};
-  Twist executing_{};
-  double since_plan_ = 0.0;
-  bool has_plan_ = false;
-  std::uint64_t planned_scan_ = 0;  ///< the map's scan the plan was made on
+  SharedControlState state_{};
 };
 
 }  // namespace forceguide

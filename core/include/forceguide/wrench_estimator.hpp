@@ -161,6 +161,31 @@ Statics push_statics_matrix(const Geometry& geometry, const WheelArray& steer_an
 Wrench wrench_from_steer_torques(const Geometry& geometry, const WheelArray& steer_torque,
                                  const WheelArray& steer_angle);
 
+/// What WrenchEstimator carries from one sample to the next (a snapshot, see Controller::snapshot):
+/// its filters' delays, the models of the motion the platform executes, the mismatch flag, the
+/// angles and rolling speeds its statics were last solved for (G itself follows from those and
+/// the parameters, and is solved again on restore()), and the last estimate.
+struct WrenchEstimatorState {
+  std::array<BiquadState, kNumWheels> torque_filter{};       ///< eq. 4.2
+  std::array<BiquadState, 3> accel_filter{};                 ///< the chassis acceleration's components
+  std::array<BiquadState, kNumWheels> steer_accel_filter{};  ///< the steering accelerations
+  std::array<BiquadState, 3> slew_filter{};  ///< the fight's wrench-like source, filtered as the torques
+  std::array<double, 3> slew_source{};       ///< that source through the tyres' relaxation
+  WheelArray steer_model{};        ///< the executed steering set points through the drive lag
+  WheelArray steer_model_rate{};
+  WheelArray steer_model_accel{};  ///< the model's steering acceleration, bounded [rad/s^2]
+  Twist twist_model{};             ///< the executed twist through the drive lag, corrected
+  Twist accel_raw{};               ///< its rate of change over the last step
+  bool model_mismatch = false;
+  double mismatch_left = 0.0;      ///< [s] of the flag still to run
+  bool expect_mismatch = false;
+  bool started = false;
+  bool has_statics = false;        ///< statics were solved, for statics_steer and statics_speed
+  WheelArray statics_steer{};
+  WheelArray statics_speed{};      ///< the rolling speeds the load fight was solved for [m/s]
+  WrenchEstimate estimate{};       ///< the last one (last())
+};
+
 class WrenchEstimator {
  public:
   /// Validates both arguments (std::invalid_argument) and designs the filters.
@@ -181,24 +206,30 @@ class WrenchEstimator {
   void skip(const WheelCommand& executing, const Twist& twist, double dt);
   /// The command jumped where the platform cannot follow (a safe stop): until the odometry
   /// meets the model again the model follows the odometry and the estimate is flagged.
-  void expect_mismatch() { expect_mismatch_ = true; }
+  void expect_mismatch() { state_.expect_mismatch = true; }
+  /// Everything that carries over (WrenchEstimatorState); restore() solves the statics again for
+  /// its angles and speeds with this estimator's parameters. reset() is restore({}).
+  const WrenchEstimatorState& state() const { return state_; }
+  void restore(const WrenchEstimatorState& state);
 
   const Geometry& geometry() const { return geometry_; }
   const WrenchEstimatorParams& params() const { return params_; }
-  const WrenchEstimate& last() const { return estimate_; }
+  const WrenchEstimate& last() const { return state_.estimate; }
   /// The model of the steering the platform executes: angle [rad] and rate [rad/s] per wheel.
-  const WheelArray& steer_model() const { return steer_model_; }
-  const WheelArray& steer_model_rate() const { return steer_model_rate_; }
+  const WheelArray& steer_model() const { return state_.steer_model; }
+  const WheelArray& steer_model_rate() const { return state_.steer_model_rate; }
   /// The model of the chassis's twist [m/s, m/s, rad/s].
-  const Twist& twist_model() const { return twist_model_; }
-  bool started() const { return started_; }
+  const Twist& twist_model() const { return state_.twist_model; }
+  bool started() const { return state_.started; }
   /// The last step found the platform off the model of its commanded motion.
-  bool model_mismatch() const { return model_mismatch_; }
+  bool model_mismatch() const { return state_.model_mismatch; }
 
  private:
   void advance_models(const Frame* frame, const WheelCommand& executing, const Twist& twist,
                       const Twist* odometry, double dt);
   void update_statics(const WheelArray& steer_angle);
+  void solve_angles();  ///< G and the contact rows at state_.statics_steer
+  void solve_push();    ///< G' and the estimate's gains at state_.statics_speed
   void solve_statics();
   Twist odometry_of(const Frame& frame) const;
   Wrench slew_wrench(double dt);
@@ -208,35 +239,20 @@ class WrenchEstimator {
   WrenchEstimatorParams params_;
   Kinematics odometry_;
   double mass_ = 0.0;  ///< the sensed mass, 4 C_acc / (r L_arm) [kg]
-  // State.
-  std::array<Biquad, kNumWheels> torque_filter_{};
-  std::array<Biquad, 3> accel_filter_{};  ///< the chassis acceleration's components
-  WheelArray steer_model_{};        ///< the executed steering set points through the drive lag
-  WheelArray steer_model_rate_{};
-  WheelArray steer_model_accel_{};  ///< the model's steering acceleration, bounded [rad/s^2]
-  std::array<Biquad, kNumWheels> steer_accel_filter_{};
-  std::array<Biquad, 3> slew_filter_{};  ///< the fight's wrench-like source, filtered as the torques
-  double slew_source_[3] = {};           ///< that source through the tyres' relaxation
+  BiquadCoefficients torque_coefficients_{};  ///< eq. 4.2's filter
+  BiquadCoefficients accel_coefficients_{};   ///< the acceleration's, the steering's and the slew's
   LagGain slew_gain_, steer_gain_, twist_gain_;  ///< the lags' exact steps for the last tick length
-  Twist twist_model_{};             ///< the executed twist through the drive lag, corrected
-  Twist accel_raw_{};               ///< its rate of change over the last step
-  bool model_mismatch_ = false;
-  double mismatch_left_ = 0.0;      ///< [s] of the flag still to run
-  bool expect_mismatch_ = false;
   double kinematics_scale_ = 0.25;  ///< [m] makes yaw rates commensurable with speeds
-  bool started_ = false;
-  bool has_statics_ = false;        ///< the statics below are those of statics_steer_
-  WheelArray statics_steer_{};
-  WheelArray statics_speed_{};      ///< the rolling speeds the load fight of push_statics_ is for [m/s]
+  WrenchEstimatorState state_{};
+  // The statics at state_.statics_steer and state_.statics_speed (solve_angles, solve_push).
   Statics statics_{};               ///< G: how the contacts share a wrench (the push's and eq. 4.3's)
   Statics push_statics_{};          ///< G of a push at push_height: G and the drives' load fight
-  LoadFightBasis fight_basis_{};    ///< its parts at statics_steer_
-  double rolling_rows_[kNumWheels][3] = {};  ///< a_i at statics_steer_ (docs/physics.md)
-  double axle_rows_[kNumWheels][3] = {};     ///< l_i at statics_steer_
-  WheelArray rolling_speed_{};      ///< the contacts' rolling speeds of twist_model_ this tick [m/s]
+  LoadFightBasis fight_basis_{};    ///< its parts at statics_steer
+  double rolling_rows_[kNumWheels][3] = {};  ///< a_i at statics_steer (docs/physics.md)
+  double axle_rows_[kNumWheels][3] = {};     ///< l_i at statics_steer
+  WheelArray rolling_speed_{};      ///< the contacts' rolling speeds of the twist model this tick [m/s]
   double gain_[3][kNumWheels] = {};  ///< E: the estimate is E f
   double std_[3] = {}, resolution_[3] = {};
-  WrenchEstimate estimate_{};
 };
 
 }  // namespace forceguide
