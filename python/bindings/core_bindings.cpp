@@ -921,6 +921,17 @@ void bind_controller(nb::module_& m) {
               "rms misfit of the wheel speeds to one ICR [m/s].")
       .def_ro("status", &fg::Command::status);
 
+  nb::class_<fg::ControllerState>(m, "ControllerState",
+                                  "A snapshot of a whole Controller (Controller.snapshot()): opaque, copyable "
+                                  "(copy.copy, copy.deepcopy), restorable any number of times.")
+      .def(nb::init<const fg::ControllerState&>(), "other"_a)
+      .def("__copy__", [](const fg::ControllerState& s) { return fg::ControllerState(s); })
+      .def("__deepcopy__", [](const fg::ControllerState& s, nb::handle) { return fg::ControllerState(s); }, "memo"_a)
+      .def_prop_ro("clock", [](const fg::ControllerState& s) { return s.controller.clock; },
+                   "The controller's clock when the snapshot was taken [s].")
+      .def_prop_ro("params", [](const fg::ControllerState& s) { return s.params; },
+                   "The parameters it was taken under (a copy).");
+
   nb::class_<fg::Controller>(m, "Controller", "The force-guidance pipeline: step(frame, dt) -> Command.")
       .def(nb::init<const fg::ControllerParams&>(), "params"_a = fg::ControllerParams{})
       .def("step", &fg::Controller::step, "frame"_a, "dt"_a, nb::rv_policy::reference_internal,
@@ -956,6 +967,15 @@ void bind_controller(nb::module_& m) {
       .def_prop_ro("occupancy_map", &fg::Controller::occupancy_map)
       .def_prop_ro("clock", &fg::Controller::clock)
       .def("reset", &fg::Controller::reset)
+      .def("snapshot", &fg::Controller::snapshot,
+           "The whole state -> ControllerState: restore() it here or into a Controller of the same "
+           "parameters and the same inputs give the same Commands, to the bit.")
+      .def("restore", &fg::Controller::restore, "state"_a,
+           "Restores a snapshot (the parameters stay this controller's). ValueError naming the field, "
+           "and nothing changed, if the snapshot's structural parameters differ.")
+      .def("set_params", &fg::Controller::set_params, "params"_a,
+           "New parameters from the next tick on, the state kept. ValueError naming the field, and "
+           "nothing changed, for an invalid set or a changed structural parameter (docs/parameters.md).")
       .def_prop_ro("last", &fg::Controller::last)
       .def_prop_ro("params", &fg::Controller::params);
 
@@ -969,6 +989,13 @@ void bind_controller(nb::module_& m) {
   nb::class_<fg::AppliedScan>(m, "AppliedScan", "A scan a joint state applied: its stamp [ns], the map's stats.")
       .def_ro("stamp", &fg::AppliedScan::stamp)
       .def_ro("stats", &fg::AppliedScan::stats);
+  nb::class_<fg::EventDriverState>(m, "EventDriverState",
+                                   "A snapshot of an EventDriver (EventDriver.snapshot()): its waiting scans and "
+                                   "time reference; opaque and copyable.")
+      .def(nb::init<const fg::EventDriverState&>(), "other"_a)
+      .def("__copy__", [](const fg::EventDriverState& s) { return fg::EventDriverState(s); })
+      .def("__deepcopy__", [](const fg::EventDriverState& s, nb::handle) { return fg::EventDriverState(s); }, "memo"_a);
+
   nb::class_<fg::EventDriver>(m, "EventDriver",
                               "The one policy by which stamped scans and joint states reach a Controller "
                               "(event_driver.hpp): the live ROS graph and a bag's replay drive it alike.")
@@ -989,6 +1016,10 @@ void bind_controller(nb::module_& m) {
            "scans, then Controller.step with the policy's dt. The Command is the controller's own.")
       .def("slot", &fg::EventDriver::slot, "stamp"_a)
       .def("reset", &fg::EventDriver::reset)
+      .def("snapshot", [](const fg::EventDriver& d) { return d.state(); },
+           "The driver's state -> EventDriverState (its Controller's is Controller.snapshot()).")
+      .def("restore", &fg::EventDriver::restore, "state"_a,
+           "ValueError, and nothing changed, if the state is of another scan_capacity or max_beams.")
       .def_prop_ro("last_dt", &fg::EventDriver::last_dt)
       .def_prop_ro("restarted", &fg::EventDriver::restarted)
       .def_prop_ro("waiting", &fg::EventDriver::waiting)
