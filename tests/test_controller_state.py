@@ -200,3 +200,62 @@ def test_set_params_acts_from_the_next_tick_along_the_closed_form_keeping_the_st
         assert 0.0 < c.pose.x - x < 0.6 * DT, n  # the pose goes on from where it was
         x = c.pose.x
     assert ctl.clock == pytest.approx(clock + 1.0, abs=1e-9)
+
+
+def _changes(p):
+    """Other values of key p, to try in turn until one is valid: the default moved up or down by
+    a few percent, an integer by 2 (an odd window stays odd), a flag flipped, another choice."""
+    v = p.default
+    if isinstance(v, bool):
+        return [not v]
+    if isinstance(v, int):
+        return [v + 2, v - 2]
+    if isinstance(v, float):
+        return [v * 1.05, v * 0.95] if v != 0.0 else [0.01]
+    if isinstance(v, str):
+        return ["butterworth" if v != "butterworth" else "chebyshev1"]
+    if p.kind == "4 signs":
+        return [[-s for s in v]]
+    return [[x * f if x != 0.0 else 0.01 for x in v] for f in (1.05, 0.95)]
+
+
+def _changed_params(p, loads_config, ConfigError):
+    for value in _changes(p):
+        try:
+            return loads_config(f"[{p.section}]\n{p.key} = {_toml(value)}\n").to_params()
+        except ConfigError:
+            continue
+    raise AssertionError(f"no valid other value of {p.name} to try")
+
+
+def _toml(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(x) for x in value) + "]"
+    return repr(value)
+
+
+def test_the_configurations_structural_keys_are_the_cores():
+    """config.STRUCTURAL (docs/parameters.md, the ROS parameters' read-only flags) and the core's
+    require_same_structure agree key by key: a running controller takes a change of every key
+    of the core but exactly those, which it refuses naming them structural."""
+    from forceguide.config import SCHEMA, STRUCTURAL, ConfigError, core_field, loads_config
+
+    base = fg.load_config().to_params()
+    checked = 0
+    for p in SCHEMA:
+        if core_field(p) is None and p.section != "geometry":
+            continue  # not the core's (the DEAs' damping, the ROS graph's, the sample rate)
+        params = _changed_params(p, loads_config, ConfigError)
+        ctl = fg.Controller(base)
+        if p.name in STRUCTURAL:
+            with pytest.raises(ValueError, match="structural"):
+                ctl.set_params(params)
+        else:
+            ctl.set_params(params)  # taken, from the next tick
+        checked += 1
+    assert checked > 140  # every key of the core (148 today)
+    assert all(name in {p.name for p in SCHEMA} for name in STRUCTURAL)
