@@ -259,3 +259,22 @@ def test_the_configurations_structural_keys_are_the_cores():
         checked += 1
     assert checked > 140  # every key of the core (148 today)
     assert all(name in {p.name for p in SCHEMA} for name in STRUCTURAL)
+
+
+def test_ros_parameters_are_live_exactly_where_the_core_takes_a_change():
+    """On a running graph a key is settable (ros2 param set) iff the core takes a change of it:
+    a key of the core that is not structural. The others are read-only, the reason and how to
+    change them (a restart) in their descriptor."""
+    from forceguide.config import SCHEMA, STRUCTURAL, core_field
+    from forceguide.ros.params import live, read_only_reason
+
+    for p in SCHEMA:
+        assert live(p) == (core_field(p) is not None and p.name not in STRUCTURAL), p.name
+        if not live(p):
+            reason = read_only_reason(p)
+            assert "read-only" in reason and "restart" in reason, p.name
+            if p.name in STRUCTURAL:
+                assert STRUCTURAL[p.name] in reason
+    assert live(next(p for p in SCHEMA if p.name == "motion_assistance.d_ttf"))
+    assert not live(next(p for p in SCHEMA if p.name == "occupancy_map.resolution"))
+    assert not live(next(p for p in SCHEMA if p.name == "ros.scan_delay"))  # the graph's own

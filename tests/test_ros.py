@@ -263,30 +263,76 @@ def _answer(client, request, timeout: float = 5.0):
     return future.result()
 
 
-def test_a_parameter_set_on_the_live_graph_is_refused_with_the_reason(robot):
-    """`ros2 param set` on a running graph: refused, naming why, and the value stays."""
-    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+def _parameter_clients(robot, node):
     from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 
-    name, node = "motion_assistance.v_max", "/user_force_control"
     clients = {kind: robot.node.create_client(srv, f"{node}/{kind}") for kind, srv in
                (("set_parameters", SetParameters), ("get_parameters", GetParameters),
                 ("describe_parameters", DescribeParameters))}
     assert all(c.wait_for_service(timeout_sec=5.0) for c in clients.values())
+    return clients
 
-    def value():
-        return _answer(clients["get_parameters"], GetParameters.Request(names=[name])).values[0].double_value
 
-    before = value()
-    change = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
-                                                       double_value=before / 5.0))
-    result = _answer(clients["set_parameters"], SetParameters.Request(parameters=[change])).results[0]
+def _get_double(clients, name):
+    from rcl_interfaces.srv import GetParameters
+
+    return _answer(clients["get_parameters"], GetParameters.Request(names=[name])).values[0].double_value
+
+
+def _set_double(clients, name, value):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    change = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+    return _answer(clients["set_parameters"], SetParameters.Request(parameters=[change])).results[0]
+
+
+def test_a_parameter_set_on_the_live_graph_is_refused_with_the_reason(robot):
+    """`ros2 param set` of a structural key on a running graph (the geometry: the state is in
+    its coordinates): refused, naming why, and the value stays. (Changed by design: every key was
+    read-only, motion_assistance.v_max the example; the core's keys that are not structural are
+    live now, the next test.)"""
+    from rcl_interfaces.srv import DescribeParameters
+
+    name = "geometry.l_diag"
+    clients = _parameter_clients(robot, "/user_force_control")
+    before = _get_double(clients, name)
+    result = _set_double(clients, name, before / 5.0)
     assert not result.successful and "read-only" in result.reason, result
-    assert value() == before
+    assert _get_double(clients, name) == before
     described = _answer(clients["describe_parameters"], DescribeParameters.Request(names=[name])).descriptors[0]
     assert described.read_only and "restart" in described.additional_constraints
-    (shown,) = described.floating_point_range  # the schema's "in (0, 100]"
-    assert 0.0 < shown.from_value < 1e-300 and shown.to_value == 100.0
+    assert "coordinates" in described.additional_constraints  # why: config.STRUCTURAL's reason
+    (shown,) = described.floating_point_range  # the schema's "in (0, 10]"
+    assert 0.0 < shown.from_value < 1e-300 and shown.to_value == 10.0
+
+
+def test_a_live_parameter_set_takes_effect_at_the_next_tick_or_is_refused_with_the_reason(robot):
+    """`ros2 param set motion_assistance.v_max 0.12` while pushed at full speed: accepted, and
+    /cmd_vel settles at the new limit with the platform still moving. A change that makes the configuration invalid (a jolt bound below
+    the residual bound it widens) is refused naming the keys, and changes nothing."""
+    name = "motion_assistance.v_max"
+    clients = _parameter_clients(robot, "/user_force_control")
+    before = _get_double(clients, name)
+    _push_until_moving(robot)
+    assert robot.wait_until(lambda: _forward_faster(robot.cmd_since(time.monotonic() - 0.05), 0.3),
+                            timeout=5.0, robot_time=True) is not None
+    try:
+        result = _set_double(clients, name, 0.12)
+        assert result.successful, result.reason
+        assert _get_double(clients, name) == 0.12
+
+        def at_new_limit() -> bool:
+            cmd = robot.cmd_since(time.monotonic() - 0.05)
+            return cmd.size > 0 and bool(np.all(cmd[:, 0] <= 0.12 + 1e-9)) and bool(np.all(cmd[:, 0] > 0.1))
+        assert robot.wait_until(at_new_limit, timeout=3.0, robot_time=True) is not None, \
+            robot.cmd_since(time.monotonic() - 0.05)[-5:]
+
+        refused = _set_double(clients, "monitor.statics_residual_jolt_max", 1.0)
+        assert not refused.successful and "monitor.statics_residual_jolt_max" in refused.reason, refused
+        assert _get_double(clients, "monitor.statics_residual_jolt_max") == fg.InputMonitorParams().statics_residual_jolt_max
+    finally:
+        assert _set_double(clients, name, before).successful  # the module's graph, as it was
 
 
 def test_joint_states_without_a_contract_joint_stop_and_name_it(robot):

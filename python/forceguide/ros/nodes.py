@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from forceguide._core import FAULT_DT
+from forceguide._core import FAULT_DT, SHARED_BLOCKED, SHARED_STALE_SCAN
 from forceguide.config import Config
 from forceguide.contract import DIAGNOSTIC_ERROR as ERROR
 from forceguide.contract import DIAGNOSTIC_OK as OK
@@ -53,13 +53,12 @@ from forceguide.flags import JOINT_FAULTS, LASER_FAULTS
 from .messages import (JointIndex, JointStateError, fill_costmap, fill_goal, fill_odometry, fill_path,
                        fill_twist, fill_wheel_commands, fill_wrench, ranges_of, set_stamp,
                        stamp_ns, STEER_JOINTS, WHEEL_JOINTS)
-from .params import NODE_SECTIONS, declare_sections, gather_config
+from .params import NODE_SECTIONS, LiveParameters, declare_sections, gather_config
 
 __all__ = ["ForceGuidanceGraph", "NODE_NAMES", "LatencyRecorder"]
 
 NODE_NAMES = ("user_force_control", "local_avoidance", "shared_control", "walker_supervisor",
               "twist_to_icr")
-
 
 
 class LatencyRecorder:
@@ -115,6 +114,9 @@ class ForceGuidanceGraph:
         # bag's replay runs too
         self.driver = fg.EventDriver(self.controller, self.config)
         self.frame = fg.Frame()
+        self.live = LiveParameters(self.config, self.controller)  # `ros2 param set` (params.py)
+        for node in self.nodes:
+            node.add_on_set_parameters_callback(self.live.on_set)
         ros = self.config.ros
         self.base_frame, self.odom_frame = ros.base_frame, ros.odom_frame
         self.shared_enabled = bool(self.config.shared_control.enabled)
@@ -216,6 +218,9 @@ class ForceGuidanceGraph:
         stamp = stamp_ns(msg.header.stamp) or time.time_ns()  # a driver without stamps
         gap = math.inf if self.last_good_wall is None else now - self.last_good_wall
         self.last_joint_wall = self.last_good_wall = now
+        if self.live.apply():  # parameters set since the last tick: the laser rule follows them
+            self.config = config = self.live.config
+            self.shared_enabled, self.scan_timeout = config.shared_control.enabled, config.shared_control.scan_timeout
         frame = self.frame
         frame.steer_torque, frame.steer_angle, frame.wheel_speed = torque, angle, speed
         cmd = self.driver.joint_state(stamp, frame, gap)  # the scans due, then the step
@@ -389,10 +394,4 @@ def _text(value: Any) -> str:
     return f"{value:.3f}" if isinstance(value, float) else str(value)
 
 
-def _blocked_flags() -> int:
-    import forceguide as fg
-
-    return int(fg.SHARED_BLOCKED) | int(fg.SHARED_STALE_SCAN)
-
-
-_BLOCKED = _blocked_flags()
+_BLOCKED = int(SHARED_BLOCKED) | int(SHARED_STALE_SCAN)

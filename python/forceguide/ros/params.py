@@ -22,10 +22,12 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from forceguide.config import PARAMS, SCHEMA, SECTIONS, Config, ConfigError, config_from_mapping
+from forceguide import _core
+from forceguide.config import (PARAMS, SCHEMA, SECTIONS, STRUCTURAL, Config, ConfigError, config_from_mapping,
+                               core_field)
 
 __all__ = ["NODE_SECTIONS", "READ_ONLY", "ros_defaults", "read_params_file", "params_yaml",
-           "declare_sections", "gather_config"]
+           "declare_sections", "gather_config", "live", "read_only_reason", "with_parameters", "LiveParameters"]
 
 #: The configuration sections each node of annex B owns (the stage it runs).
 NODE_SECTIONS: Mapping[str, tuple[str, ...]] = {
@@ -148,26 +150,60 @@ def _ros_value(value: Any) -> Any:
     return value
 
 
-#: Why every parameter is read-only on a live graph (what ``ros2 param describe`` shows).
-READ_ONLY = ("read-only while the graph runs: the Controller is built once from the whole "
-             "configuration, validated as one; set it in a parameters file "
-             "(`forceguide ros params`) and restart the graph with --params")
+#: How a read-only parameter is changed (what ``ros2 param describe`` shows, after the reason).
+READ_ONLY = ("set it in a parameters file (`forceguide ros params`) and restart the graph with --params")
+
+_GRAPH_OWN = "the graph reads it once, as it starts"
+_LIVE = ("takes effect at the next tick; refused, naming the reason, if the configuration it "
+         "makes is invalid")
+
+
+def live(p) -> bool:
+    """A key ``ros2 param set`` may change on a running graph: the core's, and not structural
+    (Controller.set_params takes it from the next tick, the state kept)."""
+    return core_field(p) is not None and p.name not in STRUCTURAL
+
+
+def read_only_reason(p) -> str:
+    """Why a key is read-only on a running graph, and how to change it."""
+    why = STRUCTURAL.get(p.name, _GRAPH_OWN)
+    return f"read-only while the graph runs ({why}): {READ_ONLY}"
 
 
 def declare_sections(node, sections: Iterable[str], config: Config) -> None:
     """Declare the node's parameters, one per key of ``sections``, at ``config``'s values (the
-    parameters file's overrides, already in ``config``, win either way). Each is read-only:
-    ``ros2 param set`` is refused with rclpy's reason, never accepted and then ignored."""
+    parameters file's overrides, already in ``config``, win either way). A structural key, or
+    one the graph reads once, is read-only (``ros2 param set`` refused with rclpy's reason and
+    the descriptor's); every other one is live (:func:`live`): the graph's on-set callback
+    checks a change through the schema and the core and takes it from the next tick."""
     from rcl_interfaces.msg import ParameterDescriptor
 
     values = config.to_dict()
     for section in sections:
         for p in (p for p in SCHEMA if p.section == section):
+            settable = live(p)
             descriptor = ParameterDescriptor(description=f"[{p.unit}] {p.reason}",
-                                             additional_constraints=READ_ONLY,
-                                             dynamic_typing=True, read_only=True)
+                                             additional_constraints=_LIVE if settable else read_only_reason(p),
+                                             dynamic_typing=True, read_only=not settable)
             _add_range(descriptor, p)
             node.declare_parameter(p.name, _ros_value(values[section][p.key]), descriptor)
+
+
+def _plain(raw: Any) -> Any:
+    """A ROS parameter's value as the schema takes it (arrays as lists)."""
+    return list(raw) if hasattr(raw, "__len__") and not isinstance(raw, str) else raw
+
+
+def with_parameters(config: Config, parameters: Iterable[Any], source: str = "ros2 param set") -> Config:
+    """``config`` with the ROS parameters (name, value) changed, validated as one configuration
+    by the schema (ConfigError naming ``section.key``). Names that are no key (rclpy's own,
+    such as use_sim_time) are left out."""
+    values = config.to_dict()
+    for parameter in parameters:
+        if parameter.name in PARAMS:
+            section, _, key = parameter.name.partition(".")
+            values[section][key] = _plain(parameter.value)
+    return config_from_mapping(values, source)
 
 
 def _add_range(descriptor, p) -> None:
@@ -193,8 +229,39 @@ def gather_config(nodes: Iterable[Any], source: str = "ROS parameters") -> Confi
     for node in nodes:
         for section in NODE_SECTIONS[node.get_name()]:
             for p in (p for p in SCHEMA if p.section == section):
-                raw = node.get_parameter(p.name).value
-                values.setdefault(section, {})[p.key] = list(raw) if hasattr(raw, "__len__") \
-                    and not isinstance(raw, str) else raw
+                values.setdefault(section, {})[p.key] = _plain(node.get_parameter(p.name).value)
     assert set(values) <= set(SECTIONS) and all(f"{s}.{k}" in PARAMS for s, t in values.items() for k in t)
     return config_from_mapping(values, source)
+
+
+class LiveParameters:
+    """``ros2 param set`` on a running graph: every node's on-set-parameters callback
+    (:meth:`on_set`). A change is checked at once -- the schema's validation of the whole
+    configuration it makes, then the core's ``Controller.set_params`` on a probe -- and refused
+    with the reason, or accepted and handed to the controller at the start of the next tick
+    (:meth:`apply`), never in the middle of one."""
+
+    def __init__(self, config: Config, controller):
+        self.config = config  # the configuration the graph runs, accepted changes included
+        self.controller = controller
+        self._pending = None  # ControllerParams accepted, for the next tick
+
+    def on_set(self, parameters):
+        from rcl_interfaces.msg import SetParametersResult
+
+        try:
+            candidate = with_parameters(self.config, parameters)
+            params = candidate.to_params()  # the core's validate(), as the config's message
+            _core.Controller(self.controller.params).set_params(params)  # the structural check
+        except (ConfigError, ValueError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.config, self._pending = candidate, params
+        return SetParametersResult(successful=True)
+
+    def apply(self) -> bool:
+        """Before a tick: hands an accepted change to the controller (True if there was one)."""
+        pending, self._pending = self._pending, None
+        if pending is None:
+            return False
+        self.controller.set_params(pending)
+        return True
