@@ -437,7 +437,8 @@ TEST(ControllerState, EventDriverSnapshotReplaysBitwise) {
   Plant plant;
   const ft::Scene w = world();
   const ft::ScanGeometry g;
-  auto events = [&](Controller& c, forceguide::EventDriver& d, Plant& pl, int from, int to, Trace& trace) {
+  // The events of ticks [from, to) through driver d: a scan every 40 ms, stamped in 1 ms steps.
+  auto events = [&](forceguide::EventDriver& d, Plant& pl, int from, int to, Trace& trace) {
     for (int k = from; k < to; ++k) {
       const std::int64_t stamp = 1'000'000'000 + static_cast<std::int64_t>(k) * 1'000'000;
       if (k % 40 == 0) {
@@ -450,17 +451,16 @@ TEST(ControllerState, EventDriverSnapshotReplaysBitwise) {
       trace.add(static_cast<double>(d.waiting()));
       for (std::size_t i = 0; i < d.applied_count(); ++i) trace.add(d.applied(i).stats);
       pl.follow(p, cmd, kDt);
-      (void)c;
     }
   };
   Trace head;
-  events(controller, driver, plant, 0, 1815, head);
+  events(driver, plant, 0, 1815, head);
   ASSERT_GT(driver.waiting(), 0u);  // a scan waits for its slot at the snapshot
   const ControllerState cs = controller.snapshot();
   const forceguide::EventDriverState ds = driver.state();
   const Plant at = plant;
   Trace expected;
-  events(controller, driver, plant, 1815, 3500, expected);
+  events(driver, plant, 1815, 3500, expected);
 
   Controller fresh(p);
   forceguide::EventDriver fresh_driver(fresh, dp);
@@ -468,7 +468,7 @@ TEST(ControllerState, EventDriverSnapshotReplaysBitwise) {
   fresh_driver.restore(ds);
   Plant again = at;
   Trace replay;
-  events(fresh, fresh_driver, again, 1815, 3500, replay);
+  events(fresh_driver, again, 1815, 3500, replay);
   expect_bitwise_equal(expected, replay, "a new controller and driver");
 
   forceguide::EventDriverParams other = dp;
