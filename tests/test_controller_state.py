@@ -278,3 +278,29 @@ def test_ros_parameters_are_live_exactly_where_the_core_takes_a_change():
     assert live(next(p for p in SCHEMA if p.name == "motion_assistance.d_ttf"))
     assert not live(next(p for p in SCHEMA if p.name == "occupancy_map.resolution"))
     assert not live(next(p for p in SCHEMA if p.name == "ros.scan_delay"))  # the graph's own
+
+
+def test_only_the_graphs_nodes_declare_live_parameters():
+    """The graph's nodes (whose on-set callback takes a change) declare the live keys settable;
+    any other node (the simulator's) declares every key read-only, so that a set is refused,
+    never accepted and then ignored."""
+    pytest.importorskip("rcl_interfaces")
+    from forceguide.config import SCHEMA
+    from forceguide.ros.params import declare_sections, live
+
+    class Node:
+        def __init__(self):
+            self.read_only = {}
+
+        def declare_parameter(self, name, value, descriptor):
+            self.read_only[name] = descriptor.read_only
+
+    config = fg.load_config()
+    sections = ("dea", "motion_assistance", "occupancy_map")
+    graph, other = Node(), Node()
+    declare_sections(graph, sections, config, settable_live=True)
+    declare_sections(other, sections, config)
+    keys = [p for p in SCHEMA if p.section in sections]
+    assert graph.read_only == {p.name: not live(p) for p in keys}
+    assert other.read_only == {p.name: True for p in keys}
+    assert not graph.read_only["dea.k"] and other.read_only["dea.k"]  # the estimator's K is live

@@ -86,7 +86,7 @@ def _stage_node(name: str, context, config: Config):
     from rclpy.node import Node
 
     node = Node(name, context=context, namespace=config.ros.namespace or None)
-    declare_sections(node, NODE_SECTIONS[name], config)
+    declare_sections(node, NODE_SECTIONS[name], config, settable_live=True)  # LiveParameters sets them
     return node
 
 

@@ -153,7 +153,7 @@ def _ros_value(value: Any) -> Any:
 #: How a read-only parameter is changed (what ``ros2 param describe`` shows, after the reason).
 READ_ONLY = ("set it in a parameters file (`forceguide ros params`) and restart the graph with --params")
 
-_GRAPH_OWN = "the graph reads it once, as it starts"
+_READ_ONCE = "the node reads it once, as it starts"
 _LIVE = ("takes effect at the next tick; refused, naming the reason, if the configuration it "
          "makes is invalid")
 
@@ -166,22 +166,23 @@ def live(p) -> bool:
 
 def read_only_reason(p) -> str:
     """Why a key is read-only on a running graph, and how to change it."""
-    why = STRUCTURAL.get(p.name, _GRAPH_OWN)
+    why = STRUCTURAL.get(p.name, _READ_ONCE)
     return f"read-only while the graph runs ({why}): {READ_ONLY}"
 
 
-def declare_sections(node, sections: Iterable[str], config: Config) -> None:
+def declare_sections(node, sections: Iterable[str], config: Config, settable_live: bool = False) -> None:
     """Declare the node's parameters, one per key of ``sections``, at ``config``'s values (the
-    parameters file's overrides, already in ``config``, win either way). A structural key, or
-    one the graph reads once, is read-only (``ros2 param set`` refused with rclpy's reason and
-    the descriptor's); every other one is live (:func:`live`): the graph's on-set callback
-    checks a change through the schema and the core and takes it from the next tick."""
+    parameters file's overrides, already in ``config``, win either way). With
+    ``settable_live`` (the graph's nodes, whose on-set callback is :class:`LiveParameters`'s)
+    the live keys (:func:`live`) may be set; every other key, and every key of a node without
+    that callback (the simulator's), is read-only: ``ros2 param set`` is refused with rclpy's
+    reason and the descriptor's, never accepted and then ignored."""
     from rcl_interfaces.msg import ParameterDescriptor
 
     values = config.to_dict()
     for section in sections:
         for p in (p for p in SCHEMA if p.section == section):
-            settable = live(p)
+            settable = settable_live and live(p)
             descriptor = ParameterDescriptor(description=f"[{p.unit}] {p.reason}",
                                              additional_constraints=_LIVE if settable else read_only_reason(p),
                                              dynamic_typing=True, read_only=not settable)
