@@ -304,3 +304,41 @@ def test_only_the_graphs_nodes_declare_live_parameters():
     assert graph.read_only == {p.name: not live(p) for p in keys}
     assert other.read_only == {p.name: True for p in keys}
     assert not graph.read_only["dea.k"] and other.read_only["dea.k"]  # the estimator's K is live
+
+
+def test_an_event_drivers_snapshot_replays_its_waiting_scans_bitwise():
+    """The EventDriver's snapshot holds the scans still waiting for their slot and the time
+    reference: restored with the controller's into a new pair, the same events give the same
+    Commands, to the bit."""
+    params = shared_on()
+    driver_params = fg.EventDriverParams()
+    driver_params.scan_delay = 0.03
+
+    def events(driver, work, start, stop):
+        rows = []
+        for k in range(start, stop):
+            stamp = 10**9 + k * 10**6
+            if k % 40 == 0:
+                driver.push_scan(stamp, driver.slot(stamp), *cast(work.pose, SEGMENTS))
+            fx, tz = push_at(k)
+            torque = push_torques(work.g, work.steer, fx, tz) + 2e-3 * np.sin(0.37 * k + np.arange(4))
+            c = driver.joint_state(stamp, fg.Frame(torque, work.steer, work.speed), 1e-3)
+            rows.append(command_row(c) + [driver.last_dt, driver.waiting])
+            work.steer, work.speed, _ = ideal_wheels(work.g, c, work.steer, DT)
+            x, y, yaw = work.pose
+            work.pose = work.pose + DT * np.array([c.twist.vx * math.cos(yaw), c.twist.vx * math.sin(yaw), c.twist.wz])
+        return rows
+
+    ctl = fg.Controller(params)
+    driver = fg._core.EventDriver(ctl, driver_params)
+    work = Workload(ctl)
+    events(driver, work, 0, 1215)
+    assert driver.waiting > 0  # a scan waits for its slot at the snapshot
+    state, driver_state, plant = ctl.snapshot(), driver.snapshot(), work.copy()
+    expected = events(driver, work, 1215, 2400)
+
+    fresh = fg.Controller(params)
+    fresh_driver = fg._core.EventDriver(fresh, driver_params)
+    fresh.restore(state)
+    fresh_driver.restore(copy.copy(driver_state))
+    assert bits(events(fresh_driver, plant, 1215, 2400)) == bits(expected)
