@@ -27,7 +27,7 @@ import tomllib
 
 __all__ = [
     "SCHEMA",
-    "SECTIONS",
+    "SECTIONS", "STRUCTURAL",
     "WHEEL_NAMES",
     "Config",
     "ConfigError",
@@ -46,6 +46,7 @@ from .checks import (KINDS, MAX_PATH_POINTS, WHEEL_NAMES, ConfigError, Param, _I
                      _describe, format_value)
 from .schema_force import FORCE_SCHEMA
 from .schema_safety import SAFETY_SCHEMA
+from .structural import STRUCTURAL, structural_markdown
 
 #: Every key, in the order of docs/parameters.md: one declarative table (two files of it).
 SCHEMA: tuple[Param, ...] = FORCE_SCHEMA + SAFETY_SCHEMA
@@ -381,6 +382,7 @@ def parameters_markdown() -> str:
         "`chosen`). Units are SI; angles are degrees only in keys ending in `_deg`.",
         "Per-wheel values follow the wheel order 0 front-left, 1 rear-left, 2 rear-right,",
         "3 front-right; a `number or 4 numbers` key takes one value for all wheels or a list.",
+        *structural_markdown(),
     ]
     for section in SECTIONS:
         core = SECTIONS[section]
