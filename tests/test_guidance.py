@@ -90,3 +90,37 @@ def test_with_encoder_noise_it_still_goes_around_without_contact():
     s = corridor.simulate(seed=1, layout=CENTRE_BLOCKED, time_limit=30.0,
                           sim=SimParams().with_sensor_noise()).summary
     assert s["outcome"] == "reached_end" and s["collision"] is None
+
+
+# Random corridors (``forceguide sim corridor --random 200 --seed 0``) that the lattice passes
+# with 10 and 5 cm to spare and that the planner failed before issue 12's session 7 (the walker
+# gave up in front of a box): the planner's distances fell back to straight lines, its goal
+# wavefront's way counted as a detour beyond max_detour (1.5 m) that was none.
+#  - 10: 3.01 m wide, a 0.54 x 0.43 m box whose near face is 1.0 m ahead of P at the start, P
+#    0.66 m right of the line to pass it. The goal (3.4 m ahead) lay deep in the box's shadow,
+#    and the way's unknown cells at 3x made a "detour" of 2.4-5.1 m of a way 0.6-1.0 m longer
+#    than the line.
+#  - 83: 1.92 m wide, a 0.54 x 0.22 m box on the centre line. In 45 % of the scans while it
+#    moved, the way crossed cells within 0.35 m (traversable) of the box or a wall, at 50x.
+#    (Cells from 0.29 m, squeeze, on are tight now, 3x, not blocked: none.)
+NARROW_WAYS = (10, 83)
+
+
+@pytest.fixture(scope="module", params=NARROW_WAYS)
+def narrow(request):
+    layout, sim_seed = corridor.random_layouts(max(NARROW_WAYS) + 1, 0)[request.param]
+    return layout, corridor.simulate(seed=sim_seed, layout=layout, time_limit=30.0)
+
+
+def test_a_way_the_fields_once_missed_is_taken_without_contact(narrow):
+    layout, sim = narrow
+    s = sim.summary
+    assert s["way_exists"] is True
+    assert s["outcome"] == "reached_end" and s["collision"] is None
+    assert s["min_clearance_any"] > 0.0
+    # it went around, not through: beside each box P is off it by more than the robot's half
+    # width over its wheels
+    x, y, _ = _xy(sim)
+    for (cx, cy), (sx, sy, _) in layout.boxes:
+        beside = np.abs(x - cx) < sx / 2
+        assert np.all(np.abs(y[beside] - cy) > sy / 2 + s["robot_width"] / 2)

@@ -93,14 +93,17 @@ void LocalPlannerParams::validate() const {
   detail::require_positive(chassis_half_y, "LocalPlannerParams.chassis_half_y");
   detail::require_non_negative(wheel_width, "LocalPlannerParams.wheel_width");
   detail::require_non_negative(traversable, "LocalPlannerParams.traversable");
+  if (!(squeeze >= 0.0 && squeeze <= traversable))
+    detail::fail("LocalPlannerParams.squeeze", "in [0, traversable]", squeeze);
   detail::require_non_negative(c_d_goal, "LocalPlannerParams.c_d_goal");
   detail::require_non_negative(c_d_path, "LocalPlannerParams.c_d_path");
   detail::require_non_negative(c_speed, "LocalPlannerParams.c_speed");
   detail::require_non_negative(c_steer, "LocalPlannerParams.c_steer");
   detail::require_non_negative(c_clearance, "LocalPlannerParams.c_clearance");
   if (unknown_cost < 1 || unknown_cost > 20) detail::fail("LocalPlannerParams.unknown_cost", "in [1, 20]", unknown_cost);
-  if (blocked_cost < unknown_cost || blocked_cost > 200)
-    detail::fail("LocalPlannerParams.blocked_cost", "in [unknown_cost, 200]", blocked_cost);
+  if (squeeze_cost < 1 || squeeze_cost > 20) detail::fail("LocalPlannerParams.squeeze_cost", "in [1, 20]", squeeze_cost);
+  if (blocked_cost < std::max(unknown_cost, squeeze_cost) || blocked_cost > 200)
+    detail::fail("LocalPlannerParams.blocked_cost", "in [max(unknown_cost, squeeze_cost), 200]", blocked_cost);
   detail::require_non_negative(comfort, "LocalPlannerParams.comfort");
   detail::require_non_negative(max_detour, "LocalPlannerParams.max_detour");
   detail::require_non_negative(stop_distance, "LocalPlannerParams.stop_distance");
@@ -148,7 +151,8 @@ LocalPlanner::LocalPlanner(const Geometry& geometry, const OccupancyMapParams& m
   const auto n = static_cast<std::size_t>(std::ceil(map.size / map.resolution - 1e-9));
   // Dial's circular buckets: every queued cost lies within the largest step (or the seeds'
   // spread, at the start) of the cost being settled.
-  const auto heaviest = static_cast<std::size_t>(std::max({1, params_.unknown_cost, params_.blocked_cost}));
+  const auto heaviest =
+      static_cast<std::size_t>(std::max({1, params_.unknown_cost, params_.squeeze_cost, params_.blocked_cost}));
   const auto seeds = static_cast<std::size_t>(std::ceil(10.0 * kSeedRadius / map.resolution)) + 1;
   const std::size_t buckets = std::max<std::size_t>(14 * heaviest, seeds) + 1;
   const std::size_t padded = (n + 2) * (n + 2);
@@ -285,17 +289,22 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
     return;
   fields_scan_ = map.scan_count();
   fields_goal_ = g;
-  // Where P can be: not within `traversable` of an occupied (seen or remembered) cell; such
-  // cells are crossed only at blocked_cost a step, the last resort of a goal behind obstacles.
-  // Unknown cells cost unknown_cost a step: a way through what has been seen is preferred to
-  // one through a shadow, where something may hide (the footprint check, which treats unknown
-  // as blocking, stays the safety).
+  // Where P can be: not within `squeeze` of an occupied (seen or remembered) cell; such cells
+  // are crossed only at blocked_cost a step, the last resort of a goal behind obstacles. Within
+  // `traversable`, P fits only with little to spare: such tight cells cost squeeze_cost a step
+  // (at least as much as an unknown one where they are unknown), so that a way keeps clear of
+  // obstacles where it can and still passes a gap that leaves 5 cm a side. Unknown cells cost
+  // unknown_cost a step: a way through what has been seen is preferred to one through a
+  // shadow, where something may hide (the footprint check, which treats unknown as blocking,
+  // stays the safety).
   // The distance is the map's, from each cell centre to the nearest obstacle box.
   const std::vector<CellState>& cells = map.cells();
   const std::vector<float>& obstacle = map.obstacle_distances();
   const auto unknown = static_cast<std::uint8_t>(params_.unknown_cost);
+  const auto tight = static_cast<std::uint8_t>(params_.squeeze_cost);
   const auto blocked = static_cast<std::uint8_t>(params_.blocked_cost);
   const auto near = static_cast<float>(params_.traversable);
+  const auto nearest = static_cast<float>(params_.squeeze);
   const auto n = static_cast<std::size_t>(map.cells_per_side());
   for (std::size_t iy = 0; iy < n; ++iy) {  // a row at a time, without branches: vectorised
     std::uint8_t* const row = traversable_.data() + (iy + 1) * (n + 2) + 1;
@@ -303,7 +312,8 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
     const CellState* const state_row = cells.data() + iy * n;
     for (std::size_t ix = 0; ix < n; ++ix) {
       const std::uint8_t seen = state_row[ix] == CellState::kUnknown ? unknown : std::uint8_t{1};
-      row[ix] = near_row[ix] < near ? blocked : seen;
+      const std::uint8_t close = near_row[ix] < near ? std::max(seen, tight) : seen;
+      row[ix] = near_row[ix] < nearest ? blocked : close;
     }
   }
   seed_wavefront(map, goal_wave_, false, goal);
@@ -314,7 +324,7 @@ void LocalPlanner::update_fields(const OccupancyMap& map, const PushGoal& goal) 
   // right answer.
   const double through = sample(map, goal_wave_, 0.0, 0.0);
   goal_reached_ = through < 0.5 * Wavefront::kUnreached &&
-                  through - std::hypot(goal.point.x, goal.point.y) <= params_.max_detour;
+                  way_length(map, goal_wave_) - std::hypot(goal.point.x, goal.point.y) <= params_.max_detour;
   path_reached_ = sample(map, path_wave_, 0.0, 0.0) < 0.5 * Wavefront::kUnreached;
 }
 
@@ -330,6 +340,23 @@ double LocalPlanner::sample(const OccupancyMap& map, Wavefront& wave, double x_n
   const std::int32_t k = (iy + 1) * (n + 2) + ix + 1, up = n + 2;  // on the padded grid
   const double f00 = wave.distance(k, traversable_), f10 = wave.distance(k + 1, traversable_);
   const double f01 = wave.distance(k + up, traversable_), f11 = wave.distance(k + up + 1, traversable_);
+  return (1.0 - uy) * ((1.0 - ux) * f00 + ux * f10) + uy * ((1.0 - ux) * f01 + ux * f11);
+}
+
+double LocalPlanner::way_length(const OccupancyMap& map, const Wavefront& wave) const {
+  // As sample() at P (whose four cells it has settled), of the ways' lengths: each step into a
+  // cell lighter than blocked_cost counted once (Wavefront::way_cost).
+  const auto t = map.to_scan();
+  const int n = map.cells_per_side();
+  const double res = map.params().resolution, o = map.origin();
+  const double gx = (t[2] - o) / res - 0.5, gy = (t[3] - o) / res - 0.5;
+  if (!(gx >= 0.0 && gy >= 0.0 && gx < n - 1.0 && gy < n - 1.0)) return Wavefront::kUnreached;
+  const int ix = static_cast<int>(gx), iy = static_cast<int>(gy);
+  const double ux = gx - ix, uy = gy - iy;
+  const std::int32_t k = (iy + 1) * (n + 2) + ix + 1, up = n + 2;
+  const auto counted = static_cast<std::uint8_t>(params_.blocked_cost);
+  const double f00 = wave.way_cost(k, traversable_, counted), f10 = wave.way_cost(k + 1, traversable_, counted);
+  const double f01 = wave.way_cost(k + up, traversable_, counted), f11 = wave.way_cost(k + up + 1, traversable_, counted);
   return (1.0 - uy) * ((1.0 - ux) * f00 + ux * f10) + uy * ((1.0 - ux) * f01 + ux * f11);
 }
 

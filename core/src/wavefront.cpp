@@ -50,6 +50,36 @@ void Wavefront::push(std::int32_t k, std::int32_t cost, std::int32_t bucket) {
   ++queued_;
 }
 
+float Wavefront::way_cost(std::int32_t k, const std::vector<std::uint8_t>& weights, std::uint8_t counted) const {
+  // Every cell on the way back from a settled cell holds its final cost: its predecessor's is
+  // lower by at least one step into it, so at most the cost the settling has reached, and a
+  // cell of such a cost was given it when its own predecessor was settled. A neighbour whose
+  // cost matches is therefore a predecessor on a shortest way (a cost not yet final is higher
+  // than the final one, and would make k's lower than its own).
+  std::int32_t cost = cost_[static_cast<std::size_t>(k)];
+  if (cost == kNoCost || cost < 0) return kUnreached;
+  const std::int32_t m = side_;
+  const std::int32_t offset[8] = {-m - 1, -m, -m + 1, -1, 1, m - 1, m, m + 1};
+  const std::int32_t length[8] = {14, 10, 14, 10, 10, 14, 10, 14};
+  std::int64_t total = 0;
+  for (std::size_t guard = cost_.size(); guard > 0; --guard) {
+    const std::uint8_t w = weights[static_cast<std::size_t>(k)];
+    const std::int32_t counted_as = w >= counted ? w : 1;
+    std::int32_t from = -1;
+    for (int d = 0; d < 8 && from < 0; ++d) {
+      const std::int32_t n = k + offset[d], c = cost_[static_cast<std::size_t>(n)];
+      if (c >= 0 && c != kNoCost && c + length[d] * w == cost) {
+        from = n;
+        total += static_cast<std::int64_t>(length[d]) * counted_as;
+      }
+    }
+    if (from < 0) break;  // a seed: what is left is its own cost
+    k = from;
+    cost = cost_[static_cast<std::size_t>(k)];
+  }
+  return static_cast<float>(total + cost) * metres_per_unit_;
+}
+
 void Wavefront::settle_next_bucket(const std::vector<std::uint8_t>& weights) {
   // Every entry of this bucket holds next_cost_ (the queued costs lie within one bucket ring of
   // it); an entry whose cell has a lower cost since is left behind.

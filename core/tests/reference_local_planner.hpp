@@ -120,6 +120,9 @@ class ReferencePlanner {
   void update_fields(const OccupancyMap& map, const PushGoal& goal);
   void wavefront(const OccupancyMap& map, std::vector<float>& field, bool from_path, const PushGoal& goal);
   double sample(const OccupancyMap& map, const std::vector<float>& field, double x, double y) const;
+  /// The goal wavefront's way from padded cell k back to its seeds, each step into a cell
+  /// lighter than blocked_cost counted at weight 1 [m] (issue 12, session 7).
+  double way_cost(std::size_t k, std::size_t side, float per_unit) const;
 
   LocalPlannerParams params_;
   Footprint footprint_{};
@@ -128,6 +131,7 @@ class ReferencePlanner {
   std::vector<float> goal_field_, path_field_;
   // The wavefronts' work buffers are on the grid padded by one cell each side (see wavefront).
   std::vector<std::int32_t> cost_;         ///< wavefront costs, 10 per cell step
+  std::vector<std::int32_t> goal_cost_;    ///< the goal wavefront's (cost_ is reused for the path's)
   std::vector<std::uint8_t> settled_;
   std::vector<std::uint8_t> traversable_;  ///< wavefront step weight of each cell (0: the border)
   std::vector<std::int32_t> entry_cell_, entry_next_;  ///< the queue's entries: a cell, the next in its bucket
@@ -155,6 +159,7 @@ inline ReferencePlanner::ReferencePlanner(const Geometry& geometry, const Occupa
   // that a cell's eight neighbours are fixed offsets, never checked against the edges.
   const std::size_t padded = (n + 2) * (n + 2);
   cost_.assign(padded, kNoCost);
+  goal_cost_.assign(padded, kNoCost);
   settled_.assign(padded, 0);
   traversable_.assign(padded, 0);
   // Each queued cell is an entry; a cell is queued at most once per neighbour that lowers its
@@ -163,7 +168,8 @@ inline ReferencePlanner::ReferencePlanner(const Geometry& geometry, const Occupa
   entry_next_.assign(9 * padded, -1);
   // Dial's circular buckets: every queued cost lies within the largest step (or the seeds'
   // spread, at the start) of the cost being settled.
-  const auto heaviest = static_cast<std::size_t>(std::max({1, params_.unknown_cost, params_.blocked_cost}));
+  const auto heaviest =
+      static_cast<std::size_t>(std::max({1, params_.unknown_cost, params_.squeeze_cost, params_.blocked_cost}));
   const auto seeds = static_cast<std::size_t>(std::ceil(10.0 * kSeedRadius / map.resolution)) + 1;
   bucket_head_.assign(std::max<std::size_t>(14 * heaviest, seeds) + 1, -1);
 }
@@ -357,24 +363,42 @@ inline void ReferencePlanner::update_fields(const OccupancyMap& map, const PushG
   const std::vector<CellState>& cells = map.cells();
   const std::vector<float>& obstacle = map.obstacle_distances();
   const auto unknown = static_cast<std::uint8_t>(params_.unknown_cost);
+  // Session 7 of issue 12: cells within `squeeze` block, those between squeeze and
+  // `traversable` are tight (squeeze_cost, at least unknown_cost where unknown).
   const auto blocked = static_cast<std::uint8_t>(params_.blocked_cost);
+  const auto tight = static_cast<std::uint8_t>(params_.squeeze_cost);
   const auto near = static_cast<float>(params_.traversable);
+  const auto nearest = static_cast<float>(params_.squeeze);
   const auto n = static_cast<std::size_t>(map.cells_per_side());
   for (std::size_t iy = 0; iy < n; ++iy)
     for (std::size_t ix = 0; ix < n; ++ix) {
       const std::size_t k = iy * n + ix;
+      const std::uint8_t seen = cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
       traversable_[(iy + 1) * (n + 2) + ix + 1] =
-          obstacle[k] < near ? blocked : cells[k] == CellState::kUnknown ? unknown : std::uint8_t{1};
+          obstacle[k] < nearest ? blocked : obstacle[k] < near ? std::max(seen, tight) : seen;
     }
   wavefront(map, goal_field_, false, goal);
+  goal_cost_ = cost_;
   wavefront(map, path_field_, true, goal);
   fields_valid_ = true;
   // No free way from P to the goal that the push can mean (off the grid, or a detour around a
   // wall across): the distances fall back to straight lines, and stopping in front is the
   // right answer.
+  // Session 7: the detour is the way's geometry (blocked cells at their weight), not its cost.
   const double through = sample(map, goal_field_, 0.0, 0.0);
-  goal_reached_ = through < 0.5 * kUnreached &&
-                  through - std::hypot(goal.point.x, goal.point.y) <= params_.max_detour;
+  double way = kUnreached;
+  {
+    const double gx = (t[2] - map.origin()) / res - 0.5, gy = (t[3] - map.origin()) / res - 0.5;
+    if (gx >= 0.0 && gy >= 0.0 && gx < n - 1.0 && gy < n - 1.0) {
+      const auto ix = static_cast<std::size_t>(gx), iy = static_cast<std::size_t>(gy);
+      const double ux = gx - ix, uy = gy - iy;
+      const std::size_t m = n + 2, k = (iy + 1) * m + ix + 1;
+      const auto u = static_cast<float>(res / 10.0);
+      way = (1.0 - uy) * ((1.0 - ux) * way_cost(k, m, u) + ux * way_cost(k + 1, m, u)) +
+            uy * ((1.0 - ux) * way_cost(k + m, m, u) + ux * way_cost(k + m + 1, m, u));
+    }
+  }
+  goal_reached_ = through < 0.5 * kUnreached && way - std::hypot(goal.point.x, goal.point.y) <= params_.max_detour;
   path_reached_ = sample(map, path_field_, 0.0, 0.0) < 0.5 * kUnreached;
 }
 
@@ -391,6 +415,31 @@ inline double ReferencePlanner::sample(const OccupancyMap& map, const std::vecto
   const std::size_t k = static_cast<std::size_t>(iy) * static_cast<std::size_t>(n) + static_cast<std::size_t>(ix);
   const std::size_t up = static_cast<std::size_t>(n);
   return (1.0 - uy) * ((1.0 - ux) * field[k] + ux * field[k + 1]) + uy * ((1.0 - ux) * field[k + up] + ux * field[k + up + 1]);
+}
+
+inline double ReferencePlanner::way_cost(std::size_t k, std::size_t side, float per_unit) const {
+  // Back from k to a seed: the first neighbour (in the order below) whose cost plus the step
+  // into the current cell is the current cell's cost, until there is none (a seed).
+  const auto m = static_cast<std::ptrdiff_t>(side);
+  const std::ptrdiff_t offset[8] = {-m - 1, -m, -m + 1, -1, 1, m - 1, m, m + 1};
+  const long length[8] = {14, 10, 14, 10, 10, 14, 10, 14};
+  if (goal_cost_[k] == kNoCost || goal_cost_[k] < 0) return kUnreached;
+  long total = 0;
+  for (std::size_t guard = 0; guard < goal_cost_.size(); ++guard) {
+    const long w = traversable_[k], c = goal_cost_[k];
+    bool found = false;
+    for (int d = 0; d < 8 && !found; ++d) {
+      const auto from = static_cast<std::size_t>(static_cast<std::ptrdiff_t>(k) + offset[d]);
+      const long before = goal_cost_[from];
+      if (before >= 0 && before != kNoCost && before + length[d] * w == c) {
+        total += length[d] * (w >= params_.blocked_cost ? w : 1);
+        k = from;
+        found = true;
+      }
+    }
+    if (!found) break;
+  }
+  return static_cast<float>(total + goal_cost_[k]) * per_unit;
 }
 
 inline double ReferencePlanner::goal_distance(const OccupancyMap& map, double x, double y) const {

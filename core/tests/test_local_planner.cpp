@@ -243,11 +243,13 @@ struct Drive {
 // --------------------------------------------------------------- reference wavefront (Dijkstra)
 // The wavefronts as documented (local_planner.hpp/.cpp): 8-connected over the grid, a step
 // costing 10 (sideways) or 14 (diagonal) per 0.1 res [m] times the weight of the cell entered:
-// 1 free, unknown_cost unknown, blocked_cost if its centre is nearer than `traversable` to an
-// obstacle's geometry (the boxes of the map's returns, OccupancyMap::obstacle_box). Seeds: for the goal, every cell within 0.5 m of the
-// goal at the rounded cost of its distance to it (local_planner.cpp's kSeedRadius); for the
-// path, the free cells (weight 1) within 0.75 res of a path point at 0, or, if there are none,
-// all the cells within 0.75 res of one. A textbook Dijkstra on a priority queue, costs in
+// 1 free, unknown_cost unknown, blocked_cost if its centre is nearer than `squeeze` to an
+// obstacle's geometry (the boxes of the map's returns, OccupancyMap::obstacle_box), and
+// squeeze_cost (or unknown_cost, if more and the cell is unknown) if nearer than
+// `traversable`. Seeds: for the goal, every cell within 0.5 m of the goal at the rounded cost
+// of its distance to it (local_planner.cpp's kSeedRadius); for the path, the free cells
+// (weight 1) within 0.75 res of a path point at 0, or, if there are none, all the cells within
+// 0.75 res of one. A textbook Dijkstra on a priority queue, costs in
 // integers as the planner's, returned in metres (-1: unreached).
 constexpr double kGoalSeedRadius = 0.5;
 
@@ -268,11 +270,16 @@ std::vector<double> reference_field(const OccupancyMap& map, const LocalPlannerP
     for (int ix = 0; ix < n; ++ix) {
       const Vec2 c = cell_centre(map, ix, iy);
       for (const forceguide::Box& b : boxes)
-        if (std::hypot(std::max({0.0, b.x0 - c.x, c.x - b.x1}), std::max({0.0, b.y0 - c.y, c.y - b.y1})) <
-            p.traversable - 1e-6) {
+      {
+        double nearest = std::numeric_limits<double>::infinity();
+        for (const forceguide::Box& b : boxes)
+          nearest = std::min(nearest, std::hypot(std::max({0.0, b.x0 - c.x, c.x - b.x1}),
+                                                 std::max({0.0, b.y0 - c.y, c.y - b.y1})));
+        if (nearest < p.squeeze - 1e-6)
           weight[at(ix, iy)] = p.blocked_cost;
-          break;
-        }
+        else if (nearest < p.traversable - 1e-6)
+          weight[at(ix, iy)] = std::max(weight[at(ix, iy)], p.squeeze_cost);
+      }
     }
   using Entry = std::pair<long, std::size_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
@@ -908,9 +915,10 @@ TEST(LocalPlanner, StopForcedByObstaclesFindsNoShape) {
 // The wavefronts against the reference Dijkstra above, on random small maps (3 m, 30 x 30
 // cells: obstacles, their shadows and the unseen rear unknown, in half of them a wedge of
 // invalid beams), for unknown_cost 1, 3 and 5, blocked_cost 10 and 50, traversable 0.2 and
-// 0.3 m (whole cells, where "within" is unambiguous): the goal and path distances at every cell
-// centre are the reference's shortest ways -- one step a free cell, unknown_cost an unknown one,
-// blocked_cost one within traversable of an occupied cell.
+// 0.3 m, squeeze 0.1 m less or none (whole cells, where "within" is unambiguous): the goal and
+// path distances at every cell centre are the reference's shortest ways -- one step a free
+// cell, unknown_cost an unknown one, squeeze_cost a tight one, blocked_cost one within squeeze
+// of an occupied cell.
 TEST(LocalPlanner, WavefrontMatchesAReferenceDijkstra) {
   OccupancyMapParams mp;
   mp.size = 3.0;
@@ -927,6 +935,9 @@ TEST(LocalPlanner, WavefrontMatchesAReferenceDijkstra) {
           lp.unknown_cost = unknown_cost;
           lp.blocked_cost = blocked_cost;
           lp.traversable = traversable;
+          lp.squeeze = k == 1 ? traversable : traversable - 0.1;  // a tight band, or none
+          lp.squeeze_cost = k == 2 ? 5 : 2;
+          lp.blocked_cost = std::max(blocked_cost, std::max(unknown_cost, lp.squeeze_cost));
           LocalPlanner planner(geometry, mp, lp);
           OccupancyMap map(mp);
           std::vector<double> r = ranges_of(random_scene(rng, 5, 2, 0.55, 1.4), mp);
@@ -983,6 +994,94 @@ TEST(LocalPlanner, WavefrontIsExactForTheLargestCosts) {
   }
   EXPECT_GT(check.compared, 30000);
   EXPECT_EQ(check.fallback, 0);
+}
+
+// The least half width of the robot in any heading: the wheels' swept discs about their
+// steering axes (annex A: the contact point turns about A_i at L_arm, the tyre's half width
+// further out and its radius along the rolling direction) or the chassis, with the wheels along
+// x (Mode 1), computed here from the geometry.
+double half_width_over_the_wheels(const Geometry& g, const LocalPlannerParams& p) {
+  double half = p.chassis_half_y;
+  for (const auto& w : g.wheels) half = std::max(half, std::abs(w.axis.y) + std::hypot(w.arm + 0.5 * p.wheel_width, g.wheel_radius));
+  return half;
+}
+
+// A wall across at x = 1.2 m with a doorway centred on a cell boundary (y = 0.1 m: the grid,
+// centred on P, has cell centres at 0.05 and 0.15): the goal behind it, 3.4 m ahead. A doorway
+// the robot's width and the 5 cm margin pass with 1 cm more a side is a way: the fields lead
+// through it (the goal distance at P is the wavefront's, longer than the straight line by the
+// premiums of its tight and unknown cells, not the straight-line fallback). One narrower than
+// the robot over its wheels is no way: the fields fall back to straight lines and the plan
+// slows and stops in front. (Until session 7 the first was shut too: every cell centre within
+// 0.35 m of the jambs blocked, and no centre of the doorway lies 0.35 m from both.)
+TEST(LocalPlanner, ADoorwayWithACentimetreToSpareIsAWayAndANarrowerOneIsNot) {
+  const OccupancyMapParams mp;
+  const LocalPlannerParams lp;
+  const Geometry geometry = forceguide::azimut3_geometry();
+  const double half = half_width_over_the_wheels(geometry, lp);
+  const double fits = 2.0 * (half + lp.safety_margin + 0.01), narrow = 2.0 * half - 0.01;
+  for (double width : {fits, narrow}) {
+    SCOPED_TRACE("doorway " + std::to_string(width) + " m wide");
+    LocalPlanner planner(geometry, mp, lp);
+    OccupancyMap map(mp);
+    Scene wall;
+    wall.segments.push_back({{1.2, -5.0}, {1.2, 0.1 - 0.5 * width}});
+    wall.segments.push_back({{1.2, 0.1 + 0.5 * width}, {1.2, 5.0}});
+    scan(map, wall, 0.0, forceguide::testing::fine_scan());
+    const PushGoal goal = point_goal({3.4, 0.1});
+    planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, goal);
+    const double straight = std::hypot(3.4, 0.1), at_p = planner.goal_distance(map, 0.0, 0.0);
+    if (width == fits) {
+      EXPECT_GT(at_p, straight + 0.05);  // the field's, with its premiums
+      EXPECT_LT(at_p, straight + 5.0);   // no obstacle band crossed (one costs 2 x 0.29 m x 50)
+    } else {
+      EXPECT_EQ(at_p, straight);  // the straight-line fallback
+    }
+  }
+}
+
+// A goal 1.5 m deep in a post's shadow: the way around the post is 0.5 m longer than the straight
+// line (around it at the post's radius plus traversable and a cell: 2 legs), well within
+// max_detour, so the fields lead around it. The unknown cells of the shadow that the way crosses
+// are a premium, not a detour. (Until session 7 the detour was the field's cost, those cells at
+// 3x: here more than 1.5 m, and the planner scored the shapes by straight lines, swerving too late:
+// 16 of the 19 random corridors it failed, `forceguide sim corridor --random 200`.)
+TEST(LocalPlanner, AGoalInAnObstaclesShadowIsReachedAroundItNotCountedAsADetour) {
+  const OccupancyMapParams mp;
+  const LocalPlannerParams lp;
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
+  OccupancyMap map(mp);
+  Scene post;
+  const double post_x = 0.9, post_r = 0.35, goal_x = 3.4;
+  post.circles.push_back({{post_x, 0.0}, post_r});
+  scan(map, post, 0.0, forceguide::testing::fine_scan());
+  const double aside = post_r + lp.traversable + 0.1;
+  const double around = std::hypot(post_x, aside) + std::hypot(goal_x - post_x, aside);
+  ASSERT_LT(around - goal_x, lp.max_detour - 0.5);
+  // The shadow is wider than the goal's seeds there: the way crosses unknown cells.
+  ASSERT_GT(goal_x * std::tan(std::asin(post_r / post_x)), 0.5 + 0.5);
+  planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, point_goal({goal_x, 0.0}));
+  EXPECT_GT(planner.goal_distance(map, 0.0, 0.0), goal_x + 0.05);  // the field's, not the fallback
+  // ... and the field leads around: beside the post it is lower than in front of it.
+  EXPECT_LT(planner.goal_distance(map, post_x, aside), planner.goal_distance(map, post_x - post_r - 0.2, 0.0));
+}
+
+// A wall across 1 m ahead whose end is 1.6 m aside: the way round its end is longer than the
+// straight line by more than max_detour (its geometry, from the end's position), so the push does
+// not mean it: the fields fall back to straight lines (the thesis's answer: stop in front).
+TEST(LocalPlanner, AWayRoundAWallsFarEndIsADetourThePushDoesNotMean) {
+  const OccupancyMapParams mp;
+  const LocalPlannerParams lp;
+  LocalPlanner planner(forceguide::azimut3_geometry(), mp, lp);
+  OccupancyMap map(mp);
+  Scene wall;
+  const double wall_x = 1.0, end_y = 1.6, goal_x = 3.4;
+  wall.segments.push_back({{wall_x, -5.0}, {wall_x, end_y}});
+  scan(map, wall, 0.0, forceguide::testing::fine_scan());
+  const double round = std::hypot(wall_x, end_y + lp.squeeze) + std::hypot(goal_x - wall_x, end_y + lp.squeeze);
+  ASSERT_GT(round - goal_x, lp.max_detour);  // the shortest way round, for P's centre
+  planner.plan(map, Twist{0.3, 0.0, 0.0}, Twist{0.3, 0.0, 0.0}, point_goal({goal_x, 0.0}));
+  EXPECT_EQ(planner.goal_distance(map, 0.0, 0.0), goal_x);
 }
 
 // No seed for a wavefront (the goal, or the whole path, off the grid): the distances fall back
@@ -1043,6 +1142,10 @@ TEST(LocalPlanner, InvalidParamsThrowNamingTheField) {
   expect_invalid(with([](LocalPlannerParams& p) { p.wheel_width = -0.01; }), "LocalPlannerParams.wheel_width");
   expect_invalid(with([](LocalPlannerParams& p) { p.traversable = -0.1; }), "LocalPlannerParams.traversable");
   expect_invalid(with([](LocalPlannerParams& p) { p.traversable = 0.61; }), "LocalPlannerParams.traversable");  // > clearance_cap
+  expect_invalid(with([](LocalPlannerParams& p) { p.squeeze = -0.01; }), "LocalPlannerParams.squeeze");
+  expect_invalid(with([](LocalPlannerParams& p) { p.squeeze = 0.36; }), "LocalPlannerParams.squeeze");  // > traversable
+  expect_invalid(with([](LocalPlannerParams& p) { p.squeeze_cost = 0; }), "LocalPlannerParams.squeeze_cost");
+  expect_invalid(with([](LocalPlannerParams& p) { p.squeeze_cost = 21; }), "LocalPlannerParams.squeeze_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.unknown_cost = 0; }), "LocalPlannerParams.unknown_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.unknown_cost = 21; }), "LocalPlannerParams.unknown_cost");
   expect_invalid(with([](LocalPlannerParams& p) { p.blocked_cost = 2; }), "LocalPlannerParams.blocked_cost");  // < unknown_cost

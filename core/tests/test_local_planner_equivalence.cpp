@@ -93,8 +93,11 @@ LocalPlannerParams random_params(std::mt19937& rng, const OccupancyMapParams& ma
   p.safety_margin = between(0.0, 0.1);
   p.wheel_width = between(0.0, 0.06);
   p.traversable = between(0.0, map.clearance_cap);
+  p.squeeze = unit(rng) < 0.2 ? p.traversable : between(0.0, p.traversable);
+  p.squeeze_cost = 1 + static_cast<int>(unit(rng) * 19.0);
   p.unknown_cost = 1 + static_cast<int>(unit(rng) * 19.0);
-  p.blocked_cost = p.unknown_cost + static_cast<int>(unit(rng) * (200.0 - p.unknown_cost));
+  const int lightest_blocked = std::max(p.unknown_cost, p.squeeze_cost);
+  p.blocked_cost = lightest_blocked + static_cast<int>(unit(rng) * (200.0 - lightest_blocked));
   p.max_detour = between(0.0, 4.0);
   p.c_d_goal = between(0.0, 2.0);
   p.c_d_path = between(0.0, 2.0);

@@ -474,6 +474,8 @@ void bind_params(nb::module_& m) {
       .def_rw("chassis_half_y", &fg::LocalPlannerParams::chassis_half_y)
       .def_rw("wheel_width", &fg::LocalPlannerParams::wheel_width)
       .def_rw("traversable", &fg::LocalPlannerParams::traversable)
+      .def_rw("squeeze", &fg::LocalPlannerParams::squeeze)
+      .def_rw("squeeze_cost", &fg::LocalPlannerParams::squeeze_cost)
       .def_rw("unknown_cost", &fg::LocalPlannerParams::unknown_cost)
       .def_rw("blocked_cost", &fg::LocalPlannerParams::blocked_cost)
       .def_rw("max_detour", &fg::LocalPlannerParams::max_detour)

@@ -45,7 +45,14 @@ namespace forceguide {
 struct LocalPlannerParams {
   int curvature_samples = 21;    ///< k1 values over [-1/min_turn_radius, 1/min_turn_radius] (not given).
   int return_samples = 9;        ///< k2 values over the same range (not given): 21 x 9 = 189 shapes.
-  double switch_distance = 0.6;  ///< where the second arc begins [m] (not given).
+  /// Where the second arc begins [m] (not given). Known limit (issue 12, session 7): the plan
+  /// executes a shape's first arc and re-plans, so a shape that holds its course to the switch
+  /// and turns hard after it is a promise re-made at every plan -- in front of a box the
+  /// platform held its course while the turn stayed 0.6 m ahead, until no turn could clear it.
+  /// 0.4 m passed 77 of the 89 random corridors with 5 cm to spare instead of 73, but then the
+  /// platform is turning in corridor layout 1 when test_faults biases a torque sensor at 3 s,
+  /// and the statics residual names the fault in 0.295 s, not within 0.1 s (0.5 m: 0.193 s).
+  double switch_distance = 0.6;
   double reach = 2.0;            ///< length of each shape [m] (not given): past a 0.4 m obstacle and back.
   double step = 0.1;             ///< between rolled-out poses [m] (a map cell; the footprint's circles are wider).
   double horizon = 2.0;          ///< kept for the time-to-collision scaling of SharedControl [s].
@@ -64,14 +71,28 @@ struct LocalPlannerParams {
   /// the footprint's half width over the wheels (0.287 m) and safety_margin, so that the way
   /// the wavefronts find is one the footprint check admits.
   double traversable = 0.35;
+  /// ... and those nearer than this cannot hold P [m] (not given): the footprint's least half
+  /// width (over the wheels' swept discs, 0.313 m) and safety_margin, less half a cell's diagonal
+  /// (0.071 m), by which a cell's centre may be nearer an obstacle than the best point of the
+  /// cell. Between squeeze and traversable a cell is *tight*: P fits there only with little to
+  /// spare, and the wavefronts cross it at squeeze_cost. (Until issue 12's session 7 every cell
+  /// within traversable was blocked: a gap with 5 cm to spare per side had no cell centre in
+  /// its free band, and the fields saw no way through it until the platform was in front.)
+  double squeeze = 0.29;
+  int squeeze_cost = 3;          ///< a wavefront step into a tight cell costs this many (not given).
   int unknown_cost = 3;          ///< a wavefront step into an unknown cell costs this many (not given).
-  /// ... and one into a cell closer than `traversable` to an obstacle this many (not given):
+  /// ... and one into a cell closer than `squeeze` to an obstacle this many (not given):
   /// crossing is never the short way, yet a goal behind an obstacle still has a distance,
   /// set by the way around it (the least obstacle band to cross, where none is free).
   int blocked_cost = 50;
   /// A free way to the goal longer than the straight line by more than this [m] is not what the
   /// push means (not given): behind a wall across, its end 3 m aside, the thesis's answer stands
-  /// -- slow down and stop in front -- and the distances fall back to straight lines.
+  /// -- slow down and stop in front -- and the distances fall back to straight lines. The way's
+  /// length is its geometry, each step into an unknown or a tight cell counted once, into a
+  /// blocked one blocked_cost times: the premium a shadow or a tight gap pays in the fields is
+  /// a preference, not a detour. (Until session 7 it was the field's cost, unknown cells at 3x:
+  /// a goal 1 m deep in an obstacle's shadow made a 2 m "detour", and the planner swerved by
+  /// straight-line distances, too late, in 16 of the 19 random corridors it failed.)
   double max_detour = 1.5;
   double c_d_goal = 0.8;         ///< table 4.2.
   double c_d_path = 0.6;         ///< table 4.2.
@@ -242,6 +263,9 @@ class LocalPlanner {
   void update_fields(const OccupancyMap& map, const PushGoal& goal);
   void seed_wavefront(const OccupancyMap& map, Wavefront& wave, bool from_path, const PushGoal& goal);
   double sample(const OccupancyMap& map, Wavefront& wave, double x, double y) const;
+  /// The length [m] of the way from P to the goal that the goal wavefront found (sampled as
+  /// sample() at P, after it): its geometry, blocked cells at their weight (max_detour).
+  double way_length(const OccupancyMap& map, const Wavefront& wave) const;
 
   LocalPlannerParams params_;
   Footprint footprint_{};

@@ -33,6 +33,12 @@ class Wavefront {
   /// Queues cell k at `cost` (its own cost if lower).
   void seed(std::int32_t k, std::int32_t cost);
   bool seeded() const { return queued_ > 0; }
+  /// The cost [m] of the way distance() found from cell k (settled: distance(k) called) to the
+  /// seeds, with each step into a cell lighter than `counted` counted at weight 1 and each into
+  /// one of `counted` or more at its weight; plus the seed's own cost (a distance). kUnreached
+  /// where no way leads. The way is followed back from k along the cells whose cost plus the
+  /// step into the next equals the next's (the first such neighbour, in a fixed order).
+  float way_cost(std::int32_t k, const std::vector<std::uint8_t>& weights, std::uint8_t counted) const;
   /// The distance [m] to cell k (padded index), kUnreached where no way leads; settles what the
   /// exact value takes. `weights`: the step weight of each cell (0: never entered).
   float distance(std::int32_t k, const std::vector<std::uint8_t>& weights) {

@@ -45,7 +45,7 @@ __all__ = [
 from .checks import (KINDS, MAX_PATH_POINTS, WHEEL_NAMES, ConfigError, Param, _Invalid, _RAD,  # noqa: F401
                      _describe, format_value)
 from .schema_force import FORCE_SCHEMA
-from .schema_safety import SAFETY_SCHEMA
+from .schema_safety import SAFETY_SCHEMA, planner_relations
 
 #: Every key, in the order of docs/parameters.md: one declarative table (two files of it).
 SCHEMA: tuple[Param, ...] = FORCE_SCHEMA + SAFETY_SCHEMA
@@ -319,9 +319,9 @@ def _check_relations(values: Mapping[str, Any], where: str) -> None:
     if values["occupancy_map.suspect_time"] > values["occupancy_map.memory_time"]:
         raise ConfigError(f"{where}occupancy_map.suspect_time must be <= occupancy_map.memory_time "
                           "(an obstacle must still be remembered to be found erased)")
-    if values["local_planner.traversable"] > values["occupancy_map.clearance_cap"]:
-        raise ConfigError(f"{where}local_planner.traversable must be <= occupancy_map.clearance_cap "
-                          "(the map's distances to obstacles end there)")
+    problem = planner_relations(values)
+    if problem is not None:
+        raise ConfigError(f"{where}{problem}")
     rho, gamma = values["push_intent.rho_max"], _RAD(values["push_intent.gamma_max_deg"])
     longest_arc = rho * gamma / math.sin(gamma)  # chord rho at bearing gamma on a tangent arc
     spacing = values["push_intent.path_spacing"]

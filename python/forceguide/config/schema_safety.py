@@ -102,9 +102,19 @@ SAFETY_SCHEMA: tuple[Param, ...] = (
        check=non_negative),
     _p("local_planner", "traversable", 0.35, "m", "chosen",
        "the wavefronts (d_goal, d_path through free space) cross cells this far from an obstacle's "
-       "returns: the footprint's half width over the wheels (0.287 m) plus safety_margin; at most "
-       "occupancy_map.clearance_cap, where the map's distances end",
+       "returns freely: the footprint's half width over the wheels (0.287 m) plus safety_margin; at "
+       "most occupancy_map.clearance_cap, where the map's distances end",
        check=non_negative),
+    _p("local_planner", "squeeze", 0.29, "m", "chosen",
+       "cells nearer than this to an obstacle's returns cannot hold P (blocked_cost): the "
+       "footprint's least half width (0.313 m, over the wheels' swept discs) plus safety_margin, "
+       "less half a cell's diagonal; between squeeze and traversable a cell is tight "
+       "(squeeze_cost), so that a gap with 5 cm to spare a side stays a way; at most traversable",
+       check=non_negative),
+    _p("local_planner", "squeeze_cost", 3, "-", "chosen",
+       "a wavefront step into a tight cell (between squeeze and traversable) costs this many: a "
+       "way keeps clear of obstacles where it can",
+       kind="integer", check=_check("in [1, 20]", lambda v: 1 <= v <= 20)),
     _p("local_planner", "unknown_cost", 3, "-", "chosen",
        "a wavefront step into an unknown cell costs this many: a seen way beats a shadow",
        kind="integer", check=_check("in [1, 20]", lambda v: 1 <= v <= 20)),
@@ -114,10 +124,12 @@ SAFETY_SCHEMA: tuple[Param, ...] = (
     _p("local_planner", "max_detour", 1.5, "m", "chosen",
        "a free way to the goal longer than the straight line by more than this is not what the "
        "push means: behind a wall across, the platform slows and stops in front (the thesis's "
-       "answer) rather than going round its end", check=non_negative),
+       "answer) rather than going round its end; the way's length is its geometry (an unknown or "
+       "tight cell counted once, a blocked one blocked_cost times)", check=non_negative),
     _p("local_planner", "blocked_cost", 50, "-", "chosen",
-       "a wavefront step into a cell within `traversable` of an obstacle costs this many: never "
-       "the short way, yet a goal behind obstacles keeps a distance set by the way around",
+       "a wavefront step into a cell within `squeeze` of an obstacle costs this many: never "
+       "the short way, yet a goal behind obstacles keeps a distance set by the way around; at "
+       "least unknown_cost and squeeze_cost",
        kind="integer", check=_check("in [1, 200]", lambda v: 1 <= v <= 200)),
     _p("local_planner", "c_steer", 0.2, "1/(1/m)", "chosen",
        "per 1/m of curvature away from the executed one: the wheels are not swung between shapes "
@@ -224,3 +236,18 @@ SAFETY_SCHEMA: tuple[Param, ...] = (
        "frame base_frame), as ros2_control's drive controllers take it since Jazzy; false: Twist",
        kind="boolean", check=anything, core=None),
 )
+
+
+def planner_relations(values) -> "str | None":
+    """What is wrong among the local planner's keys that depend on each other (None: nothing)."""
+    def lp(key):
+        return values[f"local_planner.{key}"]
+    if lp("traversable") > values["occupancy_map.clearance_cap"]:
+        return ("local_planner.traversable must be <= occupancy_map.clearance_cap (the map's "
+                "distances to obstacles end there)")
+    if lp("squeeze") > lp("traversable"):
+        return "local_planner.squeeze must be <= local_planner.traversable (tight cells lie between)"
+    if lp("blocked_cost") < max(lp("unknown_cost"), lp("squeeze_cost")):
+        return ("local_planner.blocked_cost must be >= local_planner.unknown_cost and "
+                "local_planner.squeeze_cost (a blocked cell is the dearest)")
+    return None
