@@ -97,14 +97,20 @@ def test_the_adversarial_pusher_shoves_toward_the_boxes_and_jerks_yet_nothing_is
 
 
 def test_a_jerked_handle_is_no_torque_sensor_fault():
-    """The adversarial pusher's jerks misfit the statics by up to 7 N for ~0.1 s while the
-    chassis rings (random corridor 301: twice, through the 0.06 s residual timer): healthy
-    sensors, so no fault is named and the run is not stopped for one (the monitor's bound is
-    statics_residual_jolt_max while the Controller's jerk test says the chassis rings)."""
+    """The adversarial pusher's jerks misfit the statics beyond statics_residual_max for longer
+    than statics_residual_time while the chassis rings (random corridor 306: 4.2 N, 83 ms beyond
+    2.5 N): healthy sensors, so no fault is named and the run is not stopped for one (the
+    monitor's bound is statics_residual_jolt_max while the Controller's jerk test says the
+    chassis rings). (Corridor 301, which showed 7 N before issue 12's session 7, now meets its
+    jerks where they misfit by 2.2 N at most: no test of the rule any more.)"""
     from forceguide.experiments.sweep_trials import _random_corridor
 
-    result = corridor.simulate(layout=_random_corridor(301), seed=0, person="adversarial",
+    result = corridor.simulate(layout=_random_corridor(306), seed=0, person="adversarial",
                                time_limit=30.0, way_check=False)
     assert result.summary["pusher"]["jerks"] >= 2
-    assert np.max(result.log.residual) > 5.0  # the misfit is there
+    # the misfit is there: beyond the usual bound for longer than its timer (it would latch)
+    monitor = fg.load_config().to_params().monitor
+    over = result.log.residual > monitor.statics_residual_max
+    runs = np.diff(np.flatnonzero(np.diff(np.concatenate(([0], over.astype(int), [0])))))[::2]
+    assert runs.size and runs.max() * 1e-3 > monitor.statics_residual_time
     assert not np.any(result.log.faults & fg.FAULT_STEER_TORQUE_RESIDUAL)
